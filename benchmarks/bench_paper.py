@@ -1,10 +1,18 @@
-"""Wall time of the paper-scale run of ``tracker paper`` (all 42 cells).
+"""Wall time of the paper-scale run of ``tracker paper`` (all 42 cells), and its solver.
 
-    /work/venv/bin/python benchmarks/bench_paper.py --workers 2
-    /work/venv/bin/python benchmarks/bench_paper.py --workers 2 --batches 2 --scenarios 2000
+    python benchmarks/bench_paper.py --workers 2 --repeat 3
+    python benchmarks/bench_paper.py --workers 2 --batches 2 --scenarios 2000 --solver scipy
+    python benchmarks/bench_paper.py --skip-full            # the per-problem figures only
 
-Prints the wall time of each repetition, the median, and the share of the time spent in
-Munkres (``scipy.optimize.linear_sum_assignment``), measured on one block in this process.
+Prints, measured in this process on the paper's own matrices (three blocks of 100
+scenarios, the 14 N x N problems of each cell group):
+
+* the solve time per problem at N = 10, 30 and 50 for the compiled Jonker-Volgenant batch
+  solver (jv) and for ``scipy.optimize.linear_sum_assignment`` called per problem (the
+  previous method, with column reduction), medians of ``--problem-repeats`` timings;
+* the time per scenario (all 42 cells) and the share spent solving, per solver;
+
+then the wall time of each full run (``run_experiment``) and their median.
 """
 
 from __future__ import annotations
@@ -15,29 +23,56 @@ import sys
 import time
 
 import numpy as np
+from common import write_json
 
+from tracker.association.batch_assignment import HAVE_NUMBA, resolve_solver
 from tracker.experiments import paper
 from tracker.experiments.paper import PaperSettings, run_experiment, table_cells
 
 
-def munkres_share(settings: PaperSettings) -> tuple[float, float]:
-    """(seconds per scenario in Munkres, seconds per scenario in total) on a few blocks."""
-    cells = table_cells(settings.n_tracks)
-    lsa_time = 0.0
-    t0 = time.perf_counter()
-    blocks = 3
+def _blocks(settings: PaperSettings, blocks: int = 3):
     for block in range(blocks):
         rng = np.random.default_rng(np.random.SeedSequence(settings.seed, spawn_key=(99, block)))
         draw = paper.draw_scenarios(rng, settings, settings.rng_block, max(settings.n_tracks))
-        costs = paper.block_cost_matrices(settings, draw)
+        yield paper.block_cost_matrices(settings, draw)
+
+
+def per_problem_times(
+    settings: PaperSettings, solvers: list[str], repeats: int
+) -> dict[str, dict[int, float]]:
+    """Median microseconds per problem, per solver and N, over the blocks' matrices."""
+    mats = list(_blocks(settings))
+    out: dict[str, dict[int, float]] = {s: {} for s in solvers}
+    for n in settings.n_tracks:
+        problems = np.concatenate(
+            [np.ascontiguousarray(m[:, :n, :n]) for costs in mats for m in costs.values()]
+        )
+        for solver in solvers:
+            paper._count_correct(problems[:2], n, solver)  # compile / warm up
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                paper._count_correct(problems, n, solver)
+                times.append(time.perf_counter() - t0)
+            out[solver][n] = 1e6 * statistics.median(times) / len(problems)
+    return out
+
+
+def solve_share(settings: PaperSettings, solver: str) -> tuple[float, float]:
+    """(seconds per scenario solving, seconds per scenario in total) on three blocks."""
+    cells = table_cells(settings.n_tracks)
+    solve = 0.0
+    t0 = time.perf_counter()
+    n_scenarios = 0
+    for costs in _blocks(settings):
         t1 = time.perf_counter()
         for c in cells:
-            mat = costs[(c.covariance, c.measurement, c.distance)]
-            paper.correct_assignments(mat[:, : c.n_tracks, : c.n_tracks])
-        lsa_time += time.perf_counter() - t1
-    total = time.perf_counter() - t0
-    n = blocks * settings.rng_block
-    return lsa_time / n, total / n
+            paper._count_correct(
+                costs[(c.covariance, c.measurement, c.distance)], c.n_tracks, solver
+            )
+        solve += time.perf_counter() - t1
+        n_scenarios += settings.rng_block
+    return solve / n_scenarios, (time.perf_counter() - t0) / n_scenarios
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,20 +80,38 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--batches", type=int, default=10)
     ap.add_argument("--scenarios", type=int, default=10_000)
-    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=1, help="full runs (default 1)")
+    ap.add_argument("--problem-repeats", type=int, default=5)
+    ap.add_argument("--solver", default="auto", help="solver of the full runs (default auto)")
+    ap.add_argument("--skip-full", action="store_true", help="per-problem figures only")
+    ap.add_argument("--json", metavar="FILE", help="write the figures to FILE")
     a = ap.parse_args(argv)
     s = PaperSettings(batches=a.batches, scenarios_per_batch=a.scenarios)
-    lsa, tot = munkres_share(s)
-    print(
-        f"one process: {1e3 * tot:.2f} ms per scenario, of which Munkres {1e3 * lsa:.2f} ms "
-        f"({100 * lsa / tot:.0f} %)"
-    )
-    times = []
-    for _ in range(a.repeat):
-        r = run_experiment(s, workers=a.workers)
-        times.append(r.elapsed_s)
-        print(f"{a.batches} x {a.scenarios} scenarios, {a.workers} workers: {r.elapsed_s:.1f} s")
-    print(f"median wall time: {statistics.median(times):.1f} s")
+    solvers = ["jv", "scipy"] if HAVE_NUMBA else ["scipy"]
+    figures: dict = {"per_problem_us": per_problem_times(s, solvers, a.problem_repeats)}
+    for n in s.n_tracks:
+        row = ", ".join(f"{sv} {figures['per_problem_us'][sv][n]:.1f} us" for sv in solvers)
+        print(f"N = {n}: {row} per problem")
+    for sv in solvers:
+        solve, total = solve_share(s, sv)
+        figures[f"{sv}_ms_per_scenario"] = 1e3 * total
+        print(
+            f"{sv}: one process {1e3 * total:.2f} ms per scenario, of which solving "
+            f"{1e3 * solve:.2f} ms ({100 * solve / total:.0f} %)"
+        )
+    if not a.skip_full:
+        solver = resolve_solver(a.solver)
+        times = []
+        for _ in range(a.repeat):
+            r = run_experiment(s, workers=a.workers, solver=solver)
+            times.append(r.elapsed_s)
+            print(
+                f"{a.batches} x {a.scenarios} scenarios, {a.workers} workers, {solver}: "
+                f"{r.elapsed_s:.1f} s"
+            )
+        figures["full_run_s"] = times
+        print(f"median wall time: {statistics.median(times):.1f} s")
+    write_json(a.json, figures)
     return 0
 
 

@@ -12,6 +12,7 @@ import pytest
 from scipy.linalg import solve_discrete_are
 from scipy.stats import multivariate_normal
 
+from tracker.association import batch_assignment
 from tracker.errors import InputError
 from tracker.experiments import paper
 from tracker.experiments.paper import (
@@ -30,6 +31,13 @@ from tracker.experiments.paper import (
 from tracker.experiments.paper_cli import add_paper_parser, run_paper
 from tracker.filters.measurement import H1, H2
 from tracker.filters.motion import cv_noise_gain, cv_transition
+
+SOLVER_PARAMS = [
+    "scipy",
+    pytest.param(
+        "jv", marks=pytest.mark.skipif(not batch_assignment.HAVE_NUMBA, reason="needs numba")
+    ),
+]
 
 # --------------------------------------------------------------------------------------------
 # Steady state
@@ -249,6 +257,18 @@ def test_cli_bad_options_raise_input_error(argv, where):
     assert where in str(info.value)
 
 
+def test_cli_solver_option(capsys, monkeypatch):
+    small = ("--batches", "2", "--scenarios-per-batch", "20", "--n-tracks", "3", "--quiet")
+    assert run_paper(_args(*small, "--solver", "scipy")) == 0
+    assert "scipy solver" in capsys.readouterr().out
+    monkeypatch.setattr(batch_assignment, "HAVE_NUMBA", False)
+    with pytest.raises(InputError, match="needs numba") as info:
+        run_paper(_args(*small, "--solver", "jv"))
+    assert "--solver" in str(info.value)
+    assert run_paper(_args(*small)) == 0  # auto falls back to scipy
+    assert "scipy solver" in capsys.readouterr().out
+
+
 def test_plots(tmp_path):
     pytest.importorskip("matplotlib")
     from tracker.experiments.paper_plots import draw_all
@@ -348,8 +368,9 @@ def test_reduced_scale_claim_mixed_tables_order(reduced):
     assert np.mean(gaps) > 0.0  # pooled: the n ln 2pi term helps
 
 
-def test_column_reduced_munkres_equals_plain_scipy_and_brute_force():
-    """run_block's column reduction keeps the optimal assignment (scipy and brute force)."""
+@pytest.mark.parametrize("solver", SOLVER_PARAMS)
+def test_count_correct_equals_plain_scipy_and_brute_force(solver):
+    """Both solvers of run_block (jv; column-reduced scipy) keep the optimal assignment."""
     from itertools import permutations
 
     from scipy.optimize import linear_sum_assignment
@@ -365,28 +386,35 @@ def test_column_reduced_munkres_equals_plain_scipy_and_brute_force():
             if n == 5:
                 best = perms[np.argmin(m[np.arange(5), perms].sum(axis=1))]
                 assert (best == cols).all()
-        assert paper._count_correct(mats, n) == expected
-        assert paper._count_correct(mats, n, np.empty(40 * 36)) == expected
+        assert paper._count_correct(mats, n, solver) == expected
     # a planted optimum that is not the identity
     swapped = np.array([[[1.0, 0.0, 5.0], [0.0, 1.0, 5.0], [5.0, 5.0, 0.0]]])
-    assert paper._count_correct(swapped, 3) == 1
+    assert paper._count_correct(swapped, 3, solver) == 1
 
 
-def test_run_block_equals_full_block_matrices():
-    """The chunked run_block counts equal Munkres on the whole-block matrices."""
+@pytest.mark.parametrize("solver", SOLVER_PARAMS)
+def test_run_block_equals_full_block_matrices(solver):
+    """The chunked run_block counts equal scipy's Munkres on the whole-block matrices."""
+    from scipy.optimize import linear_sum_assignment
+
     s = PaperSettings(batches=1, scenarios_per_batch=25, seed=2, rng_block=25, n_tracks=(4, 8))
     cells = table_cells(s.n_tracks)
-    got = paper.run_block(s, 0, 0, cells)
+    got = paper.run_block(s, 0, 0, cells, solver=solver)
     rng = np.random.default_rng(np.random.SeedSequence(2, spawn_key=(0, 0)))
     costs = block_cost_matrices(s, draw_scenarios(rng, s, 25, 8))
-    want = [
-        round(
-            correct_rate(
-                costs[(c.covariance, c.measurement, c.distance)][:, : c.n_tracks, : c.n_tracks]
-            )
-            * 25
-            * c.n_tracks
-        )
-        for c in cells
-    ]
+    want = []
+    for c in cells:
+        mat = costs[(c.covariance, c.measurement, c.distance)][:, : c.n_tracks, : c.n_tracks]
+        n = c.n_tracks
+        want.append(sum(int((linear_sum_assignment(m)[1] == np.arange(n)).sum()) for m in mat))
     assert got.tolist() == want
+
+
+@pytest.mark.skipif(not batch_assignment.HAVE_NUMBA, reason="needs numba")
+def test_solver_does_not_change_results():
+    """jv and scipy give the same counts in every batch of every cell (paper N, reduced scale)."""
+    s = PaperSettings(batches=2, scenarios_per_batch=200, seed=7, rng_block=100)
+    a = run_experiment(s, workers=1, solver="jv")
+    b = run_experiment(s, workers=1, solver="scipy")
+    assert [r.batch_rates for r in a.cells] == [r.batch_rates for r in b.cells]
+    assert (a.solver, b.solver) == ("jv", "scipy")

@@ -61,8 +61,12 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
+from tracker.association.batch_assignment import (
+    assign_batch,
+    count_diagonal_assignments,
+    resolve_solver,
+)
 from tracker.association.distances import (
     LOG_2PI,
     cholesky_lower,
@@ -268,6 +272,7 @@ class PaperResults:
     cells: tuple[CellResult, ...]
     elapsed_s: float = 0.0
     workers: int = 1
+    solver: str = ""
 
     def by_cell(self) -> dict[Cell, CellResult]:
         return {c.cell: c for c in self.cells}
@@ -564,14 +569,11 @@ def pair_distances_chunked(
     return maha, asso
 
 
-def correct_assignments(costs: NDArray[np.float64]) -> NDArray[np.int64]:
+def correct_assignments(costs: NDArray[np.float64], solver: str = "auto") -> NDArray[np.int64]:
     """Number of rows assigned their own column by Munkres, per scenario: ``costs (B, N, N)``."""
     costs = np.asarray(costs, dtype=float)
-    B, N, _ = costs.shape
-    cols = np.empty((B, N), dtype=np.intp)
-    for b in range(B):
-        cols[b] = linear_sum_assignment(costs[b])[1]
-    return np.count_nonzero(cols == np.arange(N), axis=1)
+    cols = assign_batch(costs, solver=solver)
+    return np.count_nonzero(cols == np.arange(costs.shape[1]), axis=1)
 
 
 def correct_rate(costs: NDArray[np.float64]) -> float:
@@ -711,26 +713,20 @@ def block_cost_matrices(
     return out
 
 
-def _count_correct(
-    mat: NDArray[np.float64], n: int, scratch: NDArray[np.float64] | None = None
-) -> int:
+def _count_correct(mat: NDArray[np.float64], n: int, solver: str = "auto") -> int:
     """Correct assignments of the leading n x n problems of ``mat (B, N, N)``.
 
-    Every problem is column-reduced first (c_ij - min_i c_ij): subtracting a constant from a
-    column changes the cost of every assignment by the same amount, so the optimal assignment
-    is the same, and Munkres (``linear_sum_assignment``, a shortest augmenting path method)
-    needs about 20 % less time on the reduced matrix. ``scratch``: a flat float64 array of
-    at least B n^2 elements for the reduced matrices.
+    ``solver`` "jv": the compiled batch solver (:mod:`tracker.association.batch_assignment`),
+    one call for the whole batch; "scipy": ``linear_sum_assignment`` per problem, each
+    column-reduced first (c_ij - min_i c_ij: the optimal assignment is the same and the
+    shortest augmenting path search needs about 20 % less time); "auto": jv if numba is
+    installed. Every solver returns the optimal assignment, so the counts are the same.
     """
+    if resolve_solver(solver) == "jv":
+        return count_diagonal_assignments(mat, n, solver="jv")
     sub = mat[:, :n, :n]
-    B = sub.shape[0]
-    red = np.empty((B, n, n)) if scratch is None else scratch[: B * n * n].reshape(B, n, n)
-    np.subtract(sub, sub.min(axis=1, keepdims=True), out=red)
-    sub = red
-    cols = np.empty((sub.shape[0], n), dtype=np.intp)
-    for b, problem in enumerate(sub):
-        cols[b] = linear_sum_assignment(problem)[1]
-    return int(np.count_nonzero(cols == np.arange(n)))
+    red = sub - sub.min(axis=1, keepdims=True)
+    return count_diagonal_assignments(red, n, solver="scipy")
 
 
 def run_block(
@@ -739,12 +735,15 @@ def run_block(
     block: int,
     cells: Sequence[Cell] | None = None,
     method: str = "fast",
+    solver: str = "auto",
 ) -> NDArray[np.int64]:
     """Correct-assignment counts of every cell for one random block of a batch.
 
     The distance matrices are computed and solved chunk by chunk (``PAIR_CHUNK_SCENARIOS``
     scenarios), so that they stay in the cache and no large array is allocated per block.
+    ``solver``: see :func:`_count_correct`; the counts do not depend on it.
     """
+    solver = resolve_solver(solver)
     cells = table_cells(settings.n_tracks) if cells is None else cells
     start = block * settings.rng_block
     count = min(settings.rng_block, settings.scenarios_per_batch - start)
@@ -756,7 +755,6 @@ def run_block(
     chunk = PAIR_CHUNK_SCENARIOS
     bufs = {key: np.empty((chunk, n_max, n_max)) for key in _matrix_keys(inputs)}
     work = [np.empty((chunk, n_max, n_max)) for _ in range(6)]
-    scratch = np.empty(chunk * n_max * n_max)
     keys = [(c.covariance, c.measurement, c.distance) for c in cells]
     totals = np.zeros(len(cells), dtype=np.int64)
     for first in range(0, count, chunk):
@@ -764,7 +762,7 @@ def run_block(
         _chunk_matrices(inputs, sl, bufs, method, work)
         m = sl.stop - sl.start
         for k, (cell, key) in enumerate(zip(cells, keys, strict=True)):
-            totals[k] += _count_correct(bufs[key][:m], cell.n_tracks, scratch)
+            totals[k] += _count_correct(bufs[key][:m], cell.n_tracks, solver)
     return totals
 
 
@@ -773,11 +771,13 @@ def run_block(
 # --------------------------------------------------------------------------------------------
 
 
-def _run_task(settings: PaperSettings, batch: int, blocks: range) -> tuple[int, NDArray]:
+def _run_task(
+    settings: PaperSettings, batch: int, blocks: range, solver: str
+) -> tuple[int, NDArray]:
     cells = table_cells(settings.n_tracks)
     total = np.zeros(len(cells), dtype=np.int64)
     for block in blocks:
-        total += run_block(settings, batch, block, cells)
+        total += run_block(settings, batch, block, cells, solver=solver)
     return batch, total
 
 
@@ -798,13 +798,16 @@ def run_experiment(
     workers: int = 1,
     progress: ProgressFn | None = None,
     blocks_per_task: int = 5,
+    solver: str = "auto",
 ) -> PaperResults:
     """Run all batches; ``progress(batches_done, batches_total, elapsed_s)`` after each batch.
 
     ``workers > 1`` runs tasks (a few random blocks each) in a process pool. The result depends
-    on ``settings`` only, not on ``workers`` or ``blocks_per_task``.
+    on ``settings`` only, not on ``workers``, ``blocks_per_task`` or ``solver`` ("auto",
+    "jv" or "scipy", see :func:`_count_correct`).
     """
     settings.validate()
+    solver = resolve_solver(solver)
     if workers < 1:
         raise InputError(f"must be >= 1, got {workers}", where="--workers")
     cells = table_cells(settings.n_tracks)
@@ -827,14 +830,14 @@ def run_experiment(
 
     if workers == 1:
         for batch, blocks in tasks:
-            finish(*_run_task(settings, batch, blocks))
+            finish(*_run_task(settings, batch, blocks, solver))
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(_run_task, settings, b, blk) for b, blk in tasks]
+            futures = [pool.submit(_run_task, settings, b, blk, solver) for b, blk in tasks]
             for fut in as_completed(futures):
                 finish(*fut.result())
     elapsed = time.perf_counter() - t0
-    return summarise(settings, cells, counts, elapsed, workers)
+    return summarise(settings, cells, counts, elapsed, workers, solver)
 
 
 def summarise(
@@ -843,6 +846,7 @@ def summarise(
     counts: NDArray[np.int64],
     elapsed: float = 0.0,
     workers: int = 1,
+    solver: str = "",
 ) -> PaperResults:
     """Per-cell mean and batch standard deviation from counts ``(batches, cells)``."""
     results = []
@@ -850,7 +854,7 @@ def summarise(
         rates = counts[:, k] / (settings.scenarios_per_batch * cell.n_tracks)
         std = float(np.std(rates, ddof=1)) if len(rates) > 1 else 0.0
         results.append(CellResult(cell, float(rates.mean()), std, tuple(float(r) for r in rates)))
-    return PaperResults(settings, tuple(results), elapsed, workers)
+    return PaperResults(settings, tuple(results), elapsed, workers, solver)
 
 
 # --------------------------------------------------------------------------------------------

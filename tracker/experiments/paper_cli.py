@@ -19,6 +19,7 @@ import os
 import sys
 from typing import Any
 
+from tracker.association.batch_assignment import SOLVERS, resolve_solver
 from tracker.errors import InputError
 from tracker.experiments.paper import (
     PaperSettings,
@@ -75,6 +76,14 @@ def add_paper_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=list(d.n_tracks),
         metavar="N",
         help="numbers of tracks (default %(default)s)",
+    )
+    p.add_argument(
+        "--solver",
+        choices=SOLVERS,
+        default="auto",
+        help="assignment solver: jv (compiled, needs numba: the 'fast' extra), scipy "
+        "(linear_sum_assignment), auto = jv if numba is installed; results do not depend on "
+        "it (default %(default)s)",
     )
     p.add_argument("--dt", type=float, default=d.dt, help="time step [s] (default %(default)s)")
     for flag, attr, unit in (
@@ -150,6 +159,7 @@ def run_paper(args: argparse.Namespace) -> int:
     if args.plots:
         _check_output_dir(args.plots, "--plots", create=True)
     settings = settings_from_args(args)
+    solver = resolve_solver(args.solver, where="--solver")
     if args.plots:
         from tracker.experiments.paper_plots import draw_all
 
@@ -162,12 +172,15 @@ def run_paper(args: argparse.Namespace) -> int:
         print(f"paper: batch {done}/{total} done, {elapsed:.1f} s", file=sys.stderr, flush=True)
 
     results = run_experiment(
-        settings, workers=args.workers, progress=None if args.quiet else progress
+        settings,
+        workers=args.workers,
+        progress=None if args.quiet else progress,
+        solver=solver,
     )
     print(format_tables(results))
     print(
         f"\n{settings.batches} batches x {settings.scenarios_per_batch} scenarios, "
-        f"{args.workers} worker(s), {results.elapsed_s:.1f} s"
+        f"{args.workers} worker(s), {solver} solver, {results.elapsed_s:.1f} s"
     )
     if args.json:
         atomic_write_text(args.json, json.dumps(results.to_json(), indent=2) + "\n")
