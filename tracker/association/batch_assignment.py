@@ -124,11 +124,6 @@ def _augment(
             j_min = 0
             while dist[j_min] != lowest:
                 j_min += 1
-            if y[j_min] >= 0:  # prefer a free column at the same distance
-                for j in range(j_min + 1, n):
-                    if dist[j] == lowest and y[j] < 0:
-                        j_min = j
-                        break
             if y[j_min] < 0:
                 break
             scanned[n_scanned] = j_min
