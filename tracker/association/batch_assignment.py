@@ -100,9 +100,7 @@ def _column_reduction(c, n, x, y, v, free):
     return n_free
 
 
-def _augment(
-    c, n, x, y, v, dist, penalty, pred, scanned, scan_dist, free, n_free
-):
+def _augment(c, n, x, y, v, dist, penalty, pred, scanned, scan_dist, free, n_free):
     """Shortest augmenting paths from the free rows (dense Dijkstra).
 
     ``dist`` holds the tentative distance of unscanned columns and +inf for scanned ones;

@@ -3,10 +3,12 @@
 For every scenario, N ground-truth states are drawn uniformly in the state volume
 [-20, 20]^2 m x [-40, 40]^2 m/s; every track i gets a predicted estimate
 xhat_i ~ N(xi_i, P_i^-) and a measurement z_i ~ N(H xi_i, R_i). The N x N matrix of a distance
-between predicted tracks (rows) and measurements (columns) is handed to Munkres
-(``scipy.optimize.linear_sum_assignment``) and the correct assignment rate is the fraction of
-tracks assigned their own measurement, averaged over all scenarios of a batch. The paper's four
-tables (42 cells) are reproduced:
+between predicted tracks (rows) and measurements (columns) goes to an exact solver of the linear
+assignment problem (the paper uses Munkres' algorithm; every exact solver returns the same
+optimum): :mod:`tracker.association.batch_assignment`, a compiled Jonker-Volgenant solver for
+a whole batch, or ``scipy.optimize.linear_sum_assignment`` per problem. The correct
+assignment rate is the fraction of tracks assigned their own measurement, averaged over all
+scenarios of a batch. The paper's four tables (42 cells) are reproduced:
 
 ====  ============  ===========  =====================================================
 table covariance    measurement  distances
@@ -39,11 +41,11 @@ spawn_key=(k, b)))``, so results depend on the seed only, never on the worker co
 
 Speed: the pair distances of the 2-D and 1-D models use :func:`pair_distances_fast`, the closed
 form of the n <= 2 case (tested equal to the library-based :func:`pair_distances`, which uses
-``tracker.association.distances``); most of the run time is Munkres (42 problems per
-scenario). :func:`run_block` computes and solves the matrices in chunks of
+``tracker.association.distances``); about half of the run time is the assignment (42 problems
+per scenario, 4.2 million at paper scale), solved one chunk of scenarios per call by the
+compiled batch solver. :func:`run_block` computes and solves the matrices in chunks of
 ``PAIR_CHUNK_SCENARIOS`` scenarios into reused buffers (cache-resident, no page faults from
-large temporaries) and column-reduces every matrix before Munkres (same optimum, about 20 %
-less Munkres time).
+large temporaries).
 
 Timing of the paper-scale run (10 batches x 10,000 scenarios, all 42 cells)::
 
@@ -570,7 +572,10 @@ def pair_distances_chunked(
 
 
 def correct_assignments(costs: NDArray[np.float64], solver: str = "auto") -> NDArray[np.int64]:
-    """Number of rows assigned their own column by Munkres, per scenario: ``costs (B, N, N)``."""
+    """Number of rows assigned their own column by the optimal assignment, per scenario.
+
+    ``costs (B, N, N)``; ``solver`` as in :func:`tracker.association.batch_assignment.assign_batch`.
+    """
     costs = np.asarray(costs, dtype=float)
     cols = assign_batch(costs, solver=solver)
     return np.count_nonzero(cols == np.arange(costs.shape[1]), axis=1)

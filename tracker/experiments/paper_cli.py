@@ -48,7 +48,7 @@ def add_paper_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="reproduce the paper's four correct-assignment-rate tables (single-scan Monte Carlo)",
         description=(
             "Single-scan association experiment of the paper's section 'Comparison of "
-            "distances': N tracks and N measurements per scenario, Munkres on d2_Maha, "
+            "distances': N tracks and N measurements per scenario, optimal assignment on d2_Maha, "
             "d2_AssoLL and d2_AssoLL - n ln 2pi; prints the four tables next to the published "
             "values. Variance ranges are LOW HIGH of the uniform diagonal entries before the "
             "random rotation. See docs/paper.md."
