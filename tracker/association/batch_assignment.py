@@ -1,10 +1,10 @@
 """Optimal assignment for batches of dense square cost matrices.
 
 The Monte-Carlo study of the paper solves millions of small square problems (N tracks, N
-measurements, P_D = 1, no gate). One call of ``scipy.optimize.linear_sum_assignment`` per
-problem spends about half its time outside the algorithm at N = 10 and does all the work of a
-shortest augmenting path search from every row. This module solves a whole batch in one
-compiled call (numba) with the Jonker-Volgenant method:
+measurements, P_D = 1, no gate). ``scipy.optimize.linear_sum_assignment`` is called once per
+problem and runs a shortest augmenting path search from every row. This module solves a whole
+batch in one compiled call (numba) with the Jonker-Volgenant method, whose initialisation
+leaves only part of the rows to augment:
 
 1. column reduction: v_j = min_i c_ij, each column is given to the row of its minimum when
    that row is still free, and reduction transfer lowers v of a row's only column by the
@@ -14,7 +14,8 @@ compiled call (numba) with the Jonker-Volgenant method:
    column, dual update of the scanned columns, and augmentation along the path.
 
 The result is an optimal assignment; costs of equal value apart, it is the assignment any
-exact solver returns. Costs must be finite.
+exact solver returns. Costs must be finite. On the paper's matrices it is about 3x faster than
+``linear_sum_assignment`` per problem at N = 10, 30 and 50 (``benchmarks/bench_paper.py``).
 
 numba is an optional dependency (the ``fast`` extra). Without it, :func:`assign_batch`
 falls back to ``linear_sum_assignment`` problem by problem, with the same results.
@@ -105,7 +106,7 @@ def _augment(c, n, x, y, v, dist, penalty, pred, scanned, scan_dist, free, n_fre
 
     ``dist`` holds the tentative distance of unscanned columns and +inf for scanned ones;
     ``penalty`` is 0 for unscanned and +inf for scanned columns, so that the relaxation
-    loop has no branch on the scanned set and compiles to vector code.
+    loop over a row needs no test of the scanned set (a scanned column's t is +inf).
     """
     inf = np.inf
     for f in range(n_free):
