@@ -28,7 +28,7 @@ from tracker.experiments.paper import (
     steady_state_prediction_cov,
     table_cells,
 )
-from tracker.experiments.paper_cli import add_paper_parser, run_paper
+from tracker.experiments.paper_cli import add_paper_parser, run_paper, usable_cpus
 from tracker.filters.measurement import H1, H2
 from tracker.filters.motion import cv_noise_gain, cv_transition
 
@@ -211,7 +211,17 @@ def _args(*argv):
 
 def test_cli_json_schema(tmp_path, capsys):
     out = tmp_path / "paper.json"
-    args = _args("--batches", "2", "--scenarios-per-batch", "60", "--json", str(out), "--quiet")
+    args = _args(
+        "--batches",
+        "2",
+        "--scenarios-per-batch",
+        "60",
+        "--json",
+        str(out),
+        "--quiet",
+        "--workers",
+        "1",
+    )
     assert run_paper(args) == 0
     printed = capsys.readouterr().out
     assert "Table 1" in printed and "Table 4" in printed and "79.3" in printed
@@ -259,14 +269,14 @@ def test_cli_bad_options_raise_input_error(argv, where):
 
 def test_cli_solver_option(capsys, monkeypatch):
     small = ("--batches", "2", "--scenarios-per-batch", "20", "--n-tracks", "3", "--quiet")
-    assert run_paper(_args(*small, "--solver", "scipy")) == 0
-    assert "scipy solver" in capsys.readouterr().out
+    assert run_paper(_args(*small, "--solver", "scipy", "--workers", "1")) == 0
+    assert "1 worker(s), scipy solver" in capsys.readouterr().out
     monkeypatch.setattr(batch_assignment, "HAVE_NUMBA", False)
     with pytest.raises(InputError, match="needs numba") as info:
         run_paper(_args(*small, "--solver", "jv"))
     assert "--solver" in str(info.value)
-    assert run_paper(_args(*small)) == 0  # auto falls back to scipy
-    assert "scipy solver" in capsys.readouterr().out
+    assert run_paper(_args(*small)) == 0  # auto falls back to scipy; all usable CPUs
+    assert f"{usable_cpus()} worker(s), scipy solver" in capsys.readouterr().out
 
 
 def test_plots(tmp_path):

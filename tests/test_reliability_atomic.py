@@ -97,6 +97,7 @@ def test_paper_json_keeps_previous_file(tmp_path, monkeypatch, capsys):
     out.write_text('{"previous": "complete"}\n')
     HalfWrite(monkeypatch, 1)
     argv = ["paper", "--batches", "1", "--scenarios-per-batch", "20", "--n-tracks", "2"]
+    argv += ["--workers", "1"]
     assert run_cli(*argv, "--json", str(out), "--quiet") == 2
     assert out.read_text() == '{"previous": "complete"}\n'
     no_temp_files(tmp_path)

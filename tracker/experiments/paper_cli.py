@@ -6,7 +6,7 @@
 
 Examples::
 
-    tracker paper                                   # paper scale: 10 batches x 10,000
+    tracker paper                                   # paper scale: 10 batches x 10,000, all CPUs
     tracker paper --batches 2 --scenarios-per-batch 2000 --workers 2 --json out.json
     tracker paper --plots docs/figures --batches 2 --scenarios-per-batch 500
 """
@@ -41,6 +41,13 @@ def _range_arg(name: str):
     return parse
 
 
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity mask where the platform has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
 def add_paper_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``paper`` on ``subparsers`` (from ``ArgumentParser.add_subparsers()``)."""
     p = subparsers.add_parser(
@@ -66,8 +73,9 @@ def add_paper_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--workers",
         type=int,
-        default=1,
-        help="worker processes; results do not depend on it (default %(default)s)",
+        default=None,
+        help="worker processes; results do not depend on it (default: the CPUs this process "
+        f"may use, {usable_cpus()} here)",
     )
     p.add_argument(
         "--n-tracks",
@@ -152,8 +160,9 @@ def _check_output_dir(path: str, flag: str, create: bool) -> None:
 
 def run_paper(args: argparse.Namespace) -> int:
     """Run ``tracker paper``; returns the exit status (0). Raises InputError on bad options."""
-    if args.workers < 1:
-        raise InputError(f"must be >= 1, got {args.workers}", where="--workers")
+    workers = usable_cpus() if args.workers is None else args.workers
+    if workers < 1:
+        raise InputError(f"must be >= 1, got {workers}", where="--workers")
     if args.json:
         _check_output_dir(args.json, "--json", create=False)
     if args.plots:
@@ -173,14 +182,14 @@ def run_paper(args: argparse.Namespace) -> int:
 
     results = run_experiment(
         settings,
-        workers=args.workers,
+        workers=workers,
         progress=None if args.quiet else progress,
         solver=solver,
     )
     print(format_tables(results))
     print(
         f"\n{settings.batches} batches x {settings.scenarios_per_batch} scenarios, "
-        f"{args.workers} worker(s), {solver} solver, {results.elapsed_s:.1f} s"
+        f"{workers} worker(s), {solver} solver, {results.elapsed_s:.1f} s"
     )
     if args.json:
         atomic_write_text(args.json, json.dumps(results.to_json(), indent=2) + "\n")
