@@ -152,16 +152,26 @@ def test_count_diagonal_equals_scipy():
 
 
 @pytest.mark.parametrize("solver", ["scipy", pytest.param("jv", marks=needs_numba)])
-@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
-def test_non_finite_cost_is_named(solver, bad):
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 1.01e300, -1e301])
+def test_bad_cost_is_named(solver, bad):
     costs = np.zeros((5, 4, 4))
     costs[3, 2, 1] = bad
-    with pytest.raises(InputError, match=r"cost \[3, 2, 1\] is not finite"):
+    with pytest.raises(InputError, match=r"cost \[3, 2, 1\] = .* is not finite or exceeds"):
         assign_batch(costs, solver=solver)
-    with pytest.raises(InputError, match=r"cost \[3, 2, 1\] is not finite"):
+    with pytest.raises(InputError, match=r"cost \[3, 2, 1\] = .* is not finite or exceeds"):
         count_diagonal_assignments(costs, solver=solver)
     # outside the solved leading block it does not matter
     assert assign_batch(costs, n=1, solver=solver).shape == (5, 1)
+
+
+@needs_numba
+def test_largest_accepted_costs():
+    """Costs of +-MAX_ABS_COST are solved exactly (no overflow in the reduced costs)."""
+    big = ba.MAX_ABS_COST
+    c = np.array([[[big, -big, 0.0], [-big, big, 0.0], [0.0, 0.0, -big]]])
+    got = assign_batch(c, solver="jv")[0]
+    assert got.tolist() == [1, 0, 2]
+    assert got.tolist() == linear_sum_assignment(c[0])[1].tolist()
 
 
 def test_bad_shapes_and_solver_names():

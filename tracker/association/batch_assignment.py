@@ -14,7 +14,8 @@ leaves only part of the rows to augment:
    column, dual update of the scanned columns, and augmentation along the path.
 
 The result is an optimal assignment; costs of equal value apart, it is the assignment any
-exact solver returns. Costs must be finite. On the paper's matrices it is about 3x faster than
+exact solver returns. Costs must be finite (at most ``MAX_ABS_COST`` in magnitude); an
+impossible pair has no place in a dense problem. On the paper's matrices it is about 3x faster than
 ``linear_sum_assignment`` per problem at N = 10, 30 and 50 (``benchmarks/bench_paper.py``).
 
 numba is an optional dependency (the ``fast`` extra). Without it, :func:`assign_batch`
@@ -38,6 +39,10 @@ try:
 except ImportError:
     HAVE_NUMBA = False
 
+#: Largest cost magnitude accepted: differences of costs and duals then stay finite for any
+#: practical n (a float64 overflows at 1.8e308).
+MAX_ABS_COST = 1e300
+
 #: Solvers :func:`assign_batch` knows: "auto" is "jv" when numba is installed, else "scipy".
 SOLVERS = ("auto", "jv", "scipy")
 
@@ -56,23 +61,26 @@ def resolve_solver(solver: str, where: str = "solver") -> str:
 def _column_reduction(c, n, x, y, v, free):
     """Initial duals and partial assignment; returns the number of free rows in ``free``.
 
-    Returns -1 if a cost is not finite (x * 0 is NaN exactly for x = +-inf or NaN; the
-    check rides on the scan for the column minima).
+    Returns -1 if a cost is not finite or exceeds MAX_ABS_COST in magnitude (x * 0 is NaN
+    exactly for x = +-inf or NaN; the checks ride on the scan for the column minima).
     """
     for i in range(n):
         x[i] = -1
     finite = 0.0
+    largest = 0.0
     for j in range(n):
         v[j] = c[0, j]
         y[j] = 0
         finite += c[0, j] * 0.0
+        largest = max(largest, abs(c[0, j]))
     for i in range(1, n):  # row-major scan for the column minima
         for j in range(n):
             finite += c[i, j] * 0.0
+            largest = max(largest, abs(c[i, j]))
             if c[i, j] < v[j]:
                 v[j] = c[i, j]
                 y[j] = i
-    if finite != 0.0:
+    if finite != 0.0 or largest > MAX_ABS_COST:
         return -1
     for j in range(n - 1, -1, -1):
         i1 = y[j]
@@ -121,7 +129,7 @@ def _augment(c, n, x, y, v, dist, penalty, pred, scanned, scan_dist, free, n_fre
             for j in range(n):
                 lowest = min(lowest, dist[j])
             j_min = 0
-            while dist[j_min] != lowest:
+            while j_min < n - 1 and dist[j_min] != lowest:
                 j_min += 1
             if y[j_min] < 0:
                 break
@@ -209,15 +217,27 @@ def _check(costs: NDArray[Any], n: int | None) -> tuple[NDArray[np.float64], int
     return a, size
 
 
-def _not_finite(a: NDArray[np.float64], size: int, b: int | None = None) -> InputError | None:
-    """The error for the first cost that is not finite (in problem ``b``, or in any)."""
+def _bad_cost(a: NDArray[np.float64], size: int, b: int | None = None) -> InputError | None:
+    """The error for the first cost that is not finite or too large (in problem ``b``, or any)."""
     block = a[:, :size, :size] if b is None else a[b : b + 1, :size, :size]
-    bad = np.argwhere(~np.isfinite(block))
+    with np.errstate(invalid="ignore"):
+        bad = np.argwhere(~(np.abs(block) <= MAX_ABS_COST))
     if len(bad) == 0:
         return None
     k, i, j = (int(t) for t in bad[0])
     k += 0 if b is None else b
-    return InputError(f"cost [{k}, {i}, {j}] is not finite (costs must be finite)", where="costs")
+    return InputError(
+        f"cost [{k}, {i}, {j}] = {a[k, i, j]} is not finite or exceeds {MAX_ABS_COST:g} in "
+        "magnitude",
+        where="costs",
+    )
+
+
+def _kernel_error(a: NDArray[np.float64], size: int, b: int) -> InputError:
+    """The error for problem ``b``, in which the compiled kernel found a bad cost."""
+    err = _bad_cost(a, size, b)
+    assert err is not None, "the kernel and _bad_cost disagree"
+    return err
 
 
 def assign_batch(
@@ -225,10 +245,10 @@ def assign_batch(
 ) -> NDArray[np.int64]:
     """Minimum-cost assignment of every problem of a batch.
 
-    ``costs (B, N, N)``: B square problems with finite costs; ``n``: solve the leading n x n
-    block of each (default N). Returns ``cols (B, n)``: row i of problem b takes column
-    ``cols[b, i]``. ``solver``: "jv" (compiled Jonker-Volgenant, needs numba), "scipy"
-    (``linear_sum_assignment`` per problem) or "auto".
+    ``costs (B, N, N)``: B square problems with finite costs (|c| <= MAX_ABS_COST);
+    ``n``: solve the leading n x n block of each (default N). Returns ``cols (B, n)``: row i
+    of problem b takes column ``cols[b, i]``. ``solver``: "jv" (compiled Jonker-Volgenant,
+    needs numba), "scipy" (``linear_sum_assignment`` per problem) or "auto".
     """
     a, size = _check(costs, n)
     out = np.empty((a.shape[0], size), dtype=np.int64)
@@ -237,9 +257,9 @@ def assign_batch(
     if resolve_solver(solver) == "jv":
         bad = _solve_batch(a, size, out)
         if bad >= 0:
-            raise _not_finite(a, size, bad) or AssertionError("non-finite cost not found")
+            raise _kernel_error(a, size, bad)
     else:
-        err = _not_finite(a, size)
+        err = _bad_cost(a, size)
         if err is not None:
             raise err
         for b in range(a.shape[0]):
@@ -261,7 +281,7 @@ def count_diagonal_assignments(
     if resolve_solver(solver) == "jv":
         count = int(_count_diagonal(a, size))
         if count < 0:
-            raise _not_finite(a, size, -1 - count) or AssertionError("non-finite cost not found")
+            raise _kernel_error(a, size, -1 - count)
         return count
     cols = assign_batch(a, size, "scipy")
     return int(np.count_nonzero(cols == np.arange(size)))
