@@ -11,6 +11,7 @@ scenarios, the 14 N x N problems of each cell group):
   solver (jv) and for ``scipy.optimize.linear_sum_assignment`` called per problem (the
   previous method, with column reduction), medians of ``--problem-repeats`` timings;
 * the time per scenario (all 42 cells) and the share spent solving, per solver;
+* the time per scenario of each stage of ``run_block`` (draws, inputs, matrices, solving);
 
 then the wall time of each full run (``run_experiment``) and their median.
 """
@@ -75,6 +76,36 @@ def solve_share(settings: PaperSettings, solver: str) -> tuple[float, float]:
     return solve / n_scenarios, (time.perf_counter() - t0) / n_scenarios
 
 
+def stage_times(settings: PaperSettings, solver: str, blocks: int = 5) -> dict[str, float]:
+    """Milliseconds per scenario of each stage of ``run_block``: draws, inputs (steady-state
+    DARE, predicted states, measurements), distance matrices, solving."""
+    cells = table_cells(settings.n_tracks)
+    keys = [(c.covariance, c.measurement, c.distance) for c in cells]
+    wanted = sorted({(c.covariance, c.measurement) for c in cells})
+    n_max, chunk = max(settings.n_tracks), paper.PAIR_CHUNK_SCENARIOS
+    t = dict.fromkeys(("draw", "inputs", "matrices", "solve"), 0.0)
+    for block in range(blocks):
+        t0 = time.perf_counter()
+        rng = np.random.default_rng(np.random.SeedSequence(settings.seed, spawn_key=(98, block)))
+        draw = paper.draw_scenarios(rng, settings, settings.rng_block, n_max)
+        t1 = time.perf_counter()
+        inputs = paper._block_inputs(settings, draw, wanted)
+        t2 = time.perf_counter()
+        t["draw"] += t1 - t0
+        t["inputs"] += t2 - t1
+        bufs = {key: np.empty((chunk, n_max, n_max)) for key in paper._matrix_keys(inputs)}
+        work = [np.empty((chunk, n_max, n_max)) for _ in range(6)]
+        for first in range(0, settings.rng_block, chunk):
+            t3 = time.perf_counter()
+            paper._chunk_matrices(inputs, slice(first, first + chunk), bufs, "fast", work)
+            t4 = time.perf_counter()
+            for c, key in zip(cells, keys, strict=True):
+                paper._count_correct(bufs[key], c.n_tracks, solver)
+            t["matrices"] += t4 - t3
+            t["solve"] += time.perf_counter() - t4
+    return {k: 1e3 * v / (blocks * settings.rng_block) for k, v in t.items()}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--workers", type=int, default=2)
@@ -99,6 +130,12 @@ def main(argv: list[str] | None = None) -> int:
             f"{sv}: one process {1e3 * total:.2f} ms per scenario, of which solving "
             f"{1e3 * solve:.2f} ms ({100 * solve / total:.0f} %)"
         )
+    stages = stage_times(s, solvers[0])
+    figures["stages_ms_per_scenario"] = stages
+    print(
+        f"{solvers[0]}: stages per scenario: "
+        + ", ".join(f"{k} {v:.3f} ms" for k, v in stages.items())
+    )
     if not a.skip_full:
         solver = resolve_solver(a.solver)
         times = []
