@@ -211,17 +211,8 @@ def _args(*argv):
 
 def test_cli_json_schema(tmp_path, capsys):
     out = tmp_path / "paper.json"
-    args = _args(
-        "--batches",
-        "2",
-        "--scenarios-per-batch",
-        "60",
-        "--json",
-        str(out),
-        "--quiet",
-        "--workers",
-        "1",
-    )
+    small = ("--batches", "2", "--scenarios-per-batch", "60", "--workers", "1", "--quiet")
+    args = _args(*small, "--json", str(out))
     assert run_paper(args) == 0
     printed = capsys.readouterr().out
     assert "Table 1" in printed and "Table 4" in printed and "79.3" in printed
