@@ -3,6 +3,9 @@
 * :func:`gospa` -- generalized optimal sub-pattern assignment metric (Rahmathullah,
   García-Fernández, Svensson 2017), with its split into localisation, missed and false costs
   (:class:`GospaResult`); :func:`gospa_assignment` gives the optimal truth-to-estimate pairs.
+* :func:`duplicate_tracks`, :func:`duplicate_mask` -- confirmed tracks the GOSPA assignment
+  leaves unassigned within ``c`` of a target it gave to another track
+  (:mod:`tracker.metrics.duplicates`).
 * :func:`ospa` -- optimal sub-pattern assignment metric (Schuhmacher, Vo, Vo 2008).
 * :func:`holders`, :func:`association_counts`, :func:`association_rate` -- which track holds a
   target (GOSPA assignment) and the correct association rate from origin labels
@@ -19,6 +22,7 @@ from tracker.metrics.association import (
     association_rate,
     holders,
 )
+from tracker.metrics.duplicates import duplicate_mask, duplicate_tracks
 from tracker.metrics.gospa import GospaResult, gospa, gospa_assignment
 from tracker.metrics.identity import IdentityEvents, identity_events
 from tracker.metrics.mot import MotResult, clear_mot
@@ -32,6 +36,8 @@ __all__ = [
     "association_counts",
     "association_rate",
     "clear_mot",
+    "duplicate_mask",
+    "duplicate_tracks",
     "gospa",
     "gospa_assignment",
     "holders",
