@@ -1,0 +1,279 @@
+"""Tracking quality of the association strategies on the benchmark load: GOSPA and its parts.
+
+    python benchmarks/bench_quality.py [--strategies gnn-maha,gnn-assoll,mht] [--sizes 10,50,200]
+        [--seeds 3] [--frames 100] [--clutter | --no-clutter] [--quick] [--json FILE]
+
+The load is benchmarks/common.py ``standard_load_with_truth`` (100 frames, dt 1 s, targets
+uniform in [-1000, 1000]^2 m, speeds U(-10, 10) m/s per axis, q = 0.05 m^2/s^3,
+R = diag(25, 25) m^2), in two variants:
+
+* clutter: P_D 0.9, Poisson clutter with mean 20 per frame uniform over the area;
+* no clutter: P_D 1, no clutter.
+
+Tracker settings (the same intent as the Stone Soup baseline of vs_stonesoup.py): constant
+velocity q = 0.05, gate P_G = chi2.cdf(9, 2) (a Mahalanobis distance of 3), confirmation on 3 of
+4 scans and deletion after 5 consecutive misses (``HistoryLogic(3, 4, 5)``), one-point
+initiation with velocity std 10 / sqrt(3) m/s (the std of U(-10, 10)), beta_NT = 1e-8 m^-2,
+beta_FD = clutter mean / area (20 / 4e6 m^-2) and tracker P_D = 0.9. For the no-clutter load
+the tracker uses beta_FD = 1e-9 instead of 0 and P_D = 0.99 instead of 1, so that a false
+detection and a missed detection remain possible in the model (gnn-assoll and mht have no
+hypothesis at all for a track without a detection in its gate when P_D = 1).
+
+Scored: the confirmed tracks after every frame of the second half of the frames
+(``frames // 2`` onwards), against the true positions. Per (strategy, N, load) the mean over the
+seeds of the per-frame means of
+
+* GOSPA (c = 50 m, p = 2, alpha = 2) and its parts: the localisation part (sum of squared
+  distances of the assigned pairs, m^2), missed targets and false tracks (counts per frame);
+* duplicate tracks per frame (``tracker.metrics.duplicates.duplicate_tracks``: false tracks
+  within c of a target another track holds);
+* distinct confirmed track ids over the whole run (every frame; ideally N), and confirmed tracks
+  at the last frame;
+* ms per frame of ``Tracker.step`` over the whole run (median over the seeds).
+
+Every strategy sees the same detections (same seed, same load). ``--strategies`` accepts the
+variants of ``tracker compare`` (``NAME:KEY=VALUE,...``, e.g. ``mht:max_hypotheses=100``).
+vs_stonesoup.py imports ``build_load``, ``score_run`` and ``measure`` from here, so that Stone
+Soup's tracker is fed and scored identically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from common import standard_load_with_truth, write_json
+from scipy.stats import chi2
+
+from tracker import AssociationParams, ConstantVelocity, HistoryLogic, OnePointInitiation, Tracker
+from tracker.experiments.compare_variants import Variant, parse_variants
+from tracker.metrics.duplicates import duplicate_tracks
+from tracker.metrics.gospa import gospa
+from tracker.types import Detection
+
+AREA = 2000.0 * 2000.0
+CLUTTER_MEAN = 20.0
+GOSPA_C, GOSPA_P, GOSPA_ALPHA = 50.0, 2.0, 2.0
+GATE = float(chi2.cdf(9.0, 2))
+VELOCITY_STD = 10.0 / math.sqrt(3.0)
+BETA_NT = 1e-8
+Q = 0.05
+
+Load = list[tuple[float, list[Detection]]]
+
+
+@dataclass
+class Run:
+    """What a tracker reported after every frame: confirmed positions (m, 2) and ids (m,)."""
+
+    positions: list[np.ndarray]
+    ids: list[np.ndarray]
+    seconds: float  # total time spent in the tracker's per-frame step
+
+
+#: a tracker under test: runs over a load and reports its confirmed tracks per frame
+Runner = Callable[[Load, bool], Run]
+
+
+def build_load(n_targets: int, frames: int, seed: int, clutter: bool) -> tuple[Load, list]:
+    """The benchmark load with or without clutter, and the true states per frame."""
+    if clutter:
+        return standard_load_with_truth(
+            n_targets, frames=frames, seed=seed, p_d=0.9, clutter_mean=CLUTTER_MEAN
+        )
+    return standard_load_with_truth(n_targets, frames=frames, seed=seed, p_d=1.0, clutter_mean=0)
+
+
+def tracker_params(clutter: bool) -> AssociationParams:
+    if clutter:
+        return AssociationParams(
+            p_d=0.9, beta_fd=CLUTTER_MEAN / AREA, beta_nt=BETA_NT, gate_probability=GATE
+        )
+    return AssociationParams(p_d=0.99, beta_fd=1e-9, beta_nt=BETA_NT, gate_probability=GATE)
+
+
+def make_tracker(variant: Variant, clutter: bool) -> Tracker:
+    return Tracker(
+        motion=ConstantVelocity(q=Q),
+        strategy=variant.name,
+        strategy_options=dict(variant.options),
+        params=tracker_params(clutter),
+        lifecycle=HistoryLogic(confirm_m=3, confirm_n=4, delete_misses=5),
+        initiation=OnePointInitiation(velocity_std=VELOCITY_STD),
+    )
+
+
+def ours(variant: Variant) -> Runner:
+    def run(load: Load, clutter: bool) -> Run:
+        tr = make_tracker(variant, clutter)
+        positions, ids, seconds = [], [], 0.0
+        for t, dets in load:
+            t0 = time.perf_counter()
+            tracks = tr.step(t, dets)
+            seconds += time.perf_counter() - t0
+            conf = [trk for trk in tracks if trk.confirmed]
+            positions.append(np.array([trk.position for trk in conf]).reshape(-1, 2))
+            ids.append(np.array([trk.id for trk in conf], dtype=np.int64))
+        return Run(positions, ids, seconds)
+
+    return run
+
+
+def score_run(truth: Sequence[np.ndarray], run: Run, first_scored: int) -> dict:
+    """The figures of one run (see the module docstring); frames ``first_scored`` onwards."""
+    cost = GOSPA_C**GOSPA_P / 2.0
+    g, loc, missed, false, dup = [], [], [], [], []
+    for k in range(first_scored, len(truth)):
+        x = truth[k][:, :2]
+        y = run.positions[k]
+        r = gospa(x, y, GOSPA_C, GOSPA_P, GOSPA_ALPHA)
+        g.append(r.total)
+        loc.append(r.localisation)
+        missed.append(r.missed / cost)
+        false.append(r.false / cost)
+        dup.append(duplicate_tracks(x, y, GOSPA_C, GOSPA_P))
+    all_ids = np.concatenate(run.ids) if run.ids else np.zeros(0, np.int64)
+    return {
+        "gospa": float(np.mean(g)),
+        "localisation": float(np.mean(loc)),
+        "missed": float(np.mean(missed)),
+        "false": float(np.mean(false)),
+        "duplicates": float(np.mean(dup)),
+        "distinct_ids": len(np.unique(all_ids)),
+        "confirmed_last": len(run.ids[-1]),
+        "ms_per_frame": 1e3 * run.seconds / len(truth),
+    }
+
+
+METRICS = ("gospa", "localisation", "missed", "false", "duplicates", "distinct_ids")
+
+
+def measure(
+    trackers: Sequence[tuple[str, Runner]],
+    sizes: Sequence[int],
+    clutters: Sequence[bool],
+    seeds: Sequence[int],
+    frames_of: Callable[[int], int],
+    progress: bool = True,
+) -> list[dict]:
+    """Rows (one per tracker, N and load) with the per-seed figures and their summaries.
+
+    For every (N, load, seed) the load is built once and run through every tracker."""
+    rows = []
+    for n in sizes:
+        frames = frames_of(n)
+        for clutter in clutters:
+            per: dict[str, list[dict]] = {label: [] for label, _ in trackers}
+            for seed in seeds:
+                load, truth = build_load(n, frames, seed, clutter)
+                for label, runner in trackers:
+                    res = score_run(truth, runner(load, clutter), frames // 2)
+                    per[label].append(res)
+                    if progress:
+                        print(
+                            f"  {label} N={n} {'clutter' if clutter else 'no clutter'} "
+                            f"seed={seed}: GOSPA {res['gospa']:.1f}, "
+                            f"{res['ms_per_frame']:.1f} ms/frame",
+                            flush=True,
+                        )
+            for label, _ in trackers:
+                runs = per[label]
+                row = {
+                    "tracker": label,
+                    "n_targets": n,
+                    "clutter": clutter,
+                    "frames": frames,
+                    "scored_frames": [frames // 2, frames - 1],
+                    "seeds": list(seeds),
+                    "per_seed": runs,
+                }
+                for key in (*METRICS, "confirmed_last"):
+                    row[key] = statistics.fmean(r[key] for r in runs)
+                row["ms_per_frame"] = statistics.median(r["ms_per_frame"] for r in runs)
+                rows.append(row)
+    return rows
+
+
+def markdown(rows: Sequence[dict]) -> str:
+    head = (
+        "| tracker | N | load | GOSPA | localisation [m^2] | missed | false | duplicates "
+        "| distinct ids | confirmed at last frame | ms / frame |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for r in sorted(rows, key=lambda r: (r["n_targets"], not r["clutter"])):
+        lines.append(
+            f"| {r['tracker']} | {r['n_targets']} | {'clutter' if r['clutter'] else 'no clutter'} "
+            f"| {r['gospa']:.1f} | {r['localisation']:.0f} | {r['missed']:.2f} | {r['false']:.2f} "
+            f"| {r['duplicates']:.2f} | {r['distinct_ids']:.1f} | {r['confirmed_last']:.1f} "
+            f"| {r['ms_per_frame']:.1f} |"
+        )
+    return head + "\n".join(lines)
+
+
+def int_list(text: str) -> list[int]:
+    return [int(s) for s in text.split(",") if s.strip()]
+
+
+def add_common_arguments(ap: argparse.ArgumentParser, sizes: str) -> None:
+    ap.add_argument("--sizes", type=int_list, default=int_list(sizes), help="numbers of targets")
+    ap.add_argument("--seeds", type=int, default=3, help="seeds 0 .. SEEDS-1 (default 3)")
+    ap.add_argument("--frames", type=int, default=100)
+    ap.add_argument(
+        "--clutter",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="only the clutter load (--clutter) or only the no-clutter load (--no-clutter); "
+        "both by default",
+    )
+    ap.add_argument("--json", metavar="FILE", help="save the rows and the settings")
+
+
+def clutter_options(flag: bool | None) -> list[bool]:
+    return [True, False] if flag is None else [flag]
+
+
+def settings() -> dict:
+    return {
+        "gospa": {"c": GOSPA_C, "p": GOSPA_P, "alpha": GOSPA_ALPHA},
+        "gate_probability": GATE,
+        "lifecycle": "HistoryLogic(confirm_m=3, confirm_n=4, delete_misses=5)",
+        "initiation": f"OnePointInitiation(velocity_std={VELOCITY_STD})",
+        "motion_q": Q,
+        "params_clutter": vars(tracker_params(True)),
+        "params_no_clutter": vars(tracker_params(False)),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--strategies", default="gnn-maha,gnn-assoll,mht")
+    add_common_arguments(ap, "10,50,200")
+    ap.add_argument("--quick", action="store_true", help="N = 10, 50, one seed, 40 frames")
+    args = ap.parse_args()
+    if args.quick:
+        args.sizes, args.seeds, args.frames = [10, 50], 1, 40
+    variants = parse_variants(args.strategies)
+    trackers = [(v.label, ours(v)) for v in variants]
+    seeds = list(range(args.seeds))
+    t0 = time.perf_counter()
+    rows = measure(
+        trackers, args.sizes, clutter_options(args.clutter), seeds, lambda n: args.frames
+    )
+    print()
+    print(
+        f"{args.frames} frames, scored over frames {args.frames // 2}-{args.frames - 1}; "
+        f"mean over seeds {seeds} (ms / frame: median); {time.perf_counter() - t0:.0f} s"
+    )
+    print()
+    print(markdown(rows))
+    write_json(args.json, {"settings": settings(), "rows": rows})
+
+
+if __name__ == "__main__":
+    main()
