@@ -43,6 +43,9 @@ REQUIRED_COLUMNS = {
     "correct_association_rate",
     "confirmed_tracks",
     "truth_objects",
+    "false_tracks",
+    "missed_targets",
+    "duplicate_tracks",
     "id_switches",
 }
 
@@ -80,6 +83,8 @@ def test_compare_writes_complete_outputs(tmp_path):
         # c = 20, p = 2: each missed target or false track costs c^2 / 2 = 200
         assert float(r["gospa_missed"]) == 200.0 * int(r["missed_targets"])
         assert float(r["gospa_false"]) == 200.0 * int(r["false_tracks"])
+        # the duplicates are some of the false tracks
+        assert 0 <= int(r["duplicate_tracks"]) <= int(r["false_tracks"])
 
     summary = json.loads((out / "summary.json").read_text())
     assert summary["runs"] == runs
@@ -94,6 +99,20 @@ def test_compare_writes_complete_outputs(tmp_path):
         sd = np.std(per_run, ddof=1)
         half = 12.706204736174705 * sd / math.sqrt(2)  # t_{0.975, 1}
         assert got["high"] - got["mean"] == pytest.approx(half)
+        # duplicate tracks: a mean over frames like the other counts, with an interval
+        per_run_dup = [
+            np.mean(
+                [
+                    int(r["duplicate_tracks"])
+                    for r in table
+                    if r["strategy"] == s and r["run"] == str(k)
+                ]
+            )
+            for k in range(runs)
+        ]
+        dup = summary["strategies"][s]["duplicate_tracks"]
+        assert dup["mean"] == pytest.approx(np.mean(per_run_dup))
+        assert dup["n"] == runs
         for m in ("mota", "idf1"):  # MOTP is undefined (null) for a run without a match
             assert summary["strategies"][s][m]["n"] == runs
         assert "motp" in summary["strategies"][s]
@@ -102,10 +121,17 @@ def test_compare_writes_complete_outputs(tmp_path):
     runs_table = rows(out / "runs.csv")
     assert len(runs_table) == n * runs
     assert {"mota", "motp", "idf1", "time_to_confirm", "fragmentations"} <= set(runs_table[0])
-    assert "| metric |" in (out / "summary.md").read_text()
+    md = (out / "summary.md").read_text()
+    assert "| metric |" in md
+    assert "| duplicate confirmed tracks, mean over frames |" in md
     if shutil.which("true") and _have("matplotlib"):
         pngs = sorted((out / "plots").glob("*.png"))
-        assert {p.stem for p in pngs} >= {"gospa", "ospa", "correct_association_rate"}
+        assert {p.stem for p in pngs} >= {
+            "gospa",
+            "ospa",
+            "correct_association_rate",
+            "duplicate_tracks",
+        }
         assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
 
 

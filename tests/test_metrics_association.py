@@ -198,6 +198,8 @@ def test_frame_columns_hand_made():
     assert cols["truth_objects"] == [2, 2, 2]
     assert cols["false_tracks"] == [0, 1, 0]
     assert cols["missed_targets"] == [2, 1, 0]
+    # the false track of frame 1 is 80+ m from every target: not a duplicate
+    assert cols["duplicate_tracks"] == [0, 0, 0]
     assert cols["id_switches"] == [0, 0, 1]
     assert cols["fragmentations"] == [0, 0, 0]
     assert cols["targets_born"] == [2, 0, 0]
@@ -210,6 +212,7 @@ def test_frame_columns_hand_made():
     assert v["time_to_confirm"] == pytest.approx(1.5)
     assert v["false_tracks"] == pytest.approx(1 / 3)
     assert v["missed_targets"] == pytest.approx(1.0)
+    assert v["duplicate_tracks"] == 0.0
     assert v["targets_never_confirmed"] == 0.0
 
 

@@ -14,6 +14,8 @@ confirmed_tracks           confirmed tracks after the frame
 truth_objects              targets alive at the frame
 false_tracks               confirmed tracks the GOSPA assignment leaves unassigned
 missed_targets             targets the GOSPA assignment leaves unassigned
+duplicate_tracks           of the false tracks, those within c (< c) of a target the GOSPA
+                           assignment gave to another track (:mod:`tracker.metrics.duplicates`)
 id_switches                see :mod:`tracker.metrics.identity`; so are ``fragmentations``,
                            ``targets_born``, ``targets_confirmed``, ``time_to_confirm_sum``
 =========================  =================================================================
@@ -34,6 +36,7 @@ from tracker.metrics import (
     association_counts,
     association_rate,
     clear_mot,
+    duplicate_tracks,
     gospa,
     holders,
     identity_events,
@@ -57,6 +60,7 @@ FRAME_COLUMNS = (
     "truth_objects",
     "false_tracks",
     "missed_targets",
+    "duplicate_tracks",
     "id_switches",
     "fragmentations",
     "targets_born",
@@ -75,6 +79,7 @@ RUN_METRICS: dict[str, tuple[str, str]] = {
     "confirmed_tracks": ("mean", "confirmed tracks, mean over frames"),
     "false_tracks": ("mean", "false confirmed tracks, mean over frames"),
     "missed_targets": ("mean", "missed targets, mean over frames"),
+    "duplicate_tracks": ("mean", "duplicate confirmed tracks, mean over frames"),
     "id_switches": ("sum", "ID switches per run"),
     "fragmentations": ("sum", "track fragmentations per run"),
     "time_to_confirm": ("ratio", "time to confirm [s], mean over acquired targets"),
@@ -122,6 +127,7 @@ def frame_columns(
         cols["truth_objects"].append(len(frame.truth_ids))
         cols["false_tracks"].append(len(rec.track_ids) - n_held)
         cols["missed_targets"].append(len(frame.truth_ids) - n_held)
+        cols["duplicate_tracks"].append(duplicate_tracks(truth, est, c, p))
     ev = identity_events(cols["time"], [f.truth_ids for f in frames], holder_ids)
     cols["id_switches"] = ev.id_switches.tolist()
     cols["fragmentations"] = ev.fragmentations.tolist()

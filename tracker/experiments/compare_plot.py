@@ -24,6 +24,7 @@ PLOTS: dict[str, tuple[str, bool]] = {
     "confirmed_tracks": ("confirmed tracks (dashed: truth objects)", False),
     "false_tracks": ("false confirmed tracks", False),
     "missed_targets": ("missed targets", False),
+    "duplicate_tracks": ("duplicate confirmed tracks", False),
     "id_switches": ("ID switches, cumulative", True),
     "fragmentations": ("fragmentations, cumulative", True),
 }
