@@ -30,6 +30,23 @@ def test_run_writes_tracks_and_summary(tmp_path):
     assert summary["strategy"] == "gnn-maha"
     assert summary["confirmed_tracks"] == summary["truth_objects"] == 4
     assert summary["position_rmse"] < 5.0
+    assert set(summary) == {
+        "scenario",
+        "strategy",
+        "frames",
+        "truth_objects",
+        "confirmed_tracks",
+        "position_rmse",
+        "matched_track_frames",
+        "mean_gospa",
+        "tracks_started",
+        "false_tracks_per_frame",
+        "missed_targets_per_frame",
+        "duplicate_tracks_per_frame",
+    }
+    # per frame: duplicates are some of the false tracks; at most 4 targets are missed
+    assert 0 <= summary["duplicate_tracks_per_frame"] <= summary["false_tracks_per_frame"]
+    assert 0 <= summary["missed_targets_per_frame"] <= 4
     rows = list(csv.DictReader((out / "tracks.csv").open()))
     assert {"frame", "time", "track_id", "status", "x", "y", "vx", "vy", "var_x"} <= set(rows[0])
     last = [r for r in rows if r["frame"] == "59" and r["status"] == "confirmed"]

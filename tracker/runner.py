@@ -28,7 +28,7 @@ import numpy as np
 from tracker.association.strategy import AssociationParams
 from tracker.core import Tracker
 from tracker.io import atomic_open_all
-from tracker.metrics import gospa, gospa_assignment
+from tracker.metrics import duplicate_tracks, gospa, gospa_assignment
 from tracker.simulation.frames import Frame, SensorScan
 from tracker.simulation.scenario import Scenario
 from tracker.simulation.simulate import simulate
@@ -65,17 +65,36 @@ class RunResult:
     gospa: list[float] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
+        """Counts of the last frame and scores over all frames (means over frames: None
+        without frames).
+
+        Per frame, on the confirmed tracks with the scenario's GOSPA ``c`` and ``p``: false
+        tracks and missed targets are those the GOSPA assignment leaves unassigned; duplicate
+        tracks are the false tracks within ``c`` (``< c``) of a target the assignment gave to
+        another track (:func:`tracker.metrics.duplicate_tracks`).
+        """
         last = self.frames[-1] if self.frames else None
         confirmed_last = [t for t in self.tracks[-1] if t.confirmed] if self.tracks else []
         sq_err, n_err = 0.0, 0
+        c, p = self.scenario.gospa_c, self.scenario.gospa_p
+        false_n: list[int] = []
+        missed_n: list[int] = []
+        duplicate_n: list[int] = []
         for frame, tracks in zip(self.frames, self.tracks, strict=True):
             est = np.array([t.position for t in tracks if t.confirmed]).reshape(-1, 2)
             truth = frame.truth_states[:, :2]
-            pairs = gospa_assignment(truth, est, c=self.scenario.gospa_c, p=self.scenario.gospa_p)
+            pairs = gospa_assignment(truth, est, c=c, p=p)
             if len(pairs):
                 d = truth[pairs[:, 0]] - est[pairs[:, 1]]
                 sq_err += float(np.sum(d * d))
                 n_err += len(pairs)
+            false_n.append(len(est) - len(pairs))
+            missed_n.append(len(truth) - len(pairs))
+            duplicate_n.append(duplicate_tracks(truth, est, c, p))
+
+        def per_frame(counts: list[int]) -> float | None:
+            return float(np.mean(counts)) if counts else None
+
         return {
             "scenario": self.scenario.name,
             "strategy": self.strategy,
@@ -86,6 +105,9 @@ class RunResult:
             "matched_track_frames": n_err,
             "mean_gospa": float(np.mean(self.gospa)) if self.gospa else None,
             "tracks_started": int(max((t.id for ts in self.tracks for t in ts), default=-1) + 1),
+            "false_tracks_per_frame": per_frame(false_n),
+            "missed_targets_per_frame": per_frame(missed_n),
+            "duplicate_tracks_per_frame": per_frame(duplicate_n),
         }
 
     def tracks_csv(self) -> str:
