@@ -45,11 +45,13 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from common import standard_load_with_truth, write_json
 from scipy.stats import chi2
 
+import tracker
 from tracker import AssociationParams, ConstantVelocity, HistoryLogic, OnePointInitiation, Tracker
 from tracker.experiments.compare_variants import Variant, parse_variants
 from tracker.metrics.duplicates import duplicate_tracks
@@ -240,6 +242,7 @@ def clutter_options(flag: bool | None) -> list[bool]:
 
 def settings() -> dict:
     return {
+        "tracker_package": str(Path(tracker.__file__).parent),
         "gospa": {"c": GOSPA_C, "p": GOSPA_P, "alpha": GOSPA_ALPHA},
         "gate_probability": GATE,
         "lifecycle": "HistoryLogic(confirm_m=3, confirm_n=4, delete_misses=5)",
@@ -268,7 +271,8 @@ def main() -> None:
     print()
     print(
         f"{args.frames} frames, scored over frames {args.frames // 2}-{args.frames - 1}; "
-        f"mean over seeds {seeds} (ms / frame: median); {time.perf_counter() - t0:.0f} s"
+        f"mean over seeds {seeds} (ms / frame: median); {time.perf_counter() - t0:.0f} s; "
+        f"tracker package {settings()['tracker_package']}"
     )
     print()
     print(markdown(rows))

@@ -1,0 +1,220 @@
+"""Our strategies and Stone Soup's GNN tracker on the same detections, scored identically.
+
+    /work/ssvenv/bin/python benchmarks/vs_stonesoup.py [--sizes 10,50,200] [--seeds 3]
+        [--frames 100] [--frames-200 30] [--clutter | --no-clutter]
+        [--strategies gnn-maha,gnn-assoll,mht] [--json FILE]
+
+Needs Stone Soup (``pip install stonesoup``, 1.9.x) in the environment that runs it, next to the
+tracker (``pip install -e .``). Stone Soup is a benchmark-only tool: it is not a dependency of
+the package.
+
+The loads, the tracker settings of our strategies and the scoring are those of
+bench_quality.py (imported from it): the same seed gives the same detections to every tracker,
+and every tracker's confirmed tracks after each frame are scored by the same function over the
+second half of the frames. N = 200 runs ``--frames-200`` frames (default 30, scored over frames
+15-29) because Stone Soup takes over a second per frame there.
+
+Stone Soup's tracker (its own components, configured here):
+
+* ``CombinedLinearGaussianTransitionModel`` of two ``ConstantVelocity(0.05)`` (Stone Soup's state
+  order is [x, vx, y, vy]; positions are read from components 0 and 2);
+* ``LinearGaussian`` measurement model, mapping (0, 2), R = diag(25, 25);
+* ``KalmanPredictor`` / ``KalmanUpdater``;
+* ``DistanceHypothesiser`` with the ``Mahalanobis`` measure and ``missed_distance=3`` (a detection
+  is a hypothesis when its Mahalanobis distance is below 3: the gate chi2.cdf(9, 2) of ours);
+* data association ``GNNWith2DAssignment`` (Stone Soup's GNN solved as one 2-D assignment).
+  Stone Soup's ``GlobalNearestNeighbour`` enumerates every joint hypothesis (the product of all
+  tracks' hypotheses), which cannot finish at 50 or 200 targets; both compute the same global
+  nearest neighbour (minimum total distance, missed distance 3);
+* ``UpdateTimeStepsDeleter(5)``: a track without an update in its last 5 steps is deleted (5
+  consecutive misses);
+* ``MultiMeasurementInitiator(min_points=3)`` with its own ``GNNWith2DAssignment`` over the same
+  hypothesiser and ``UpdateTimeStepsDeleter(2)`` for the tracks it holds: a track is released
+  (confirmed) at its third update, and a held track is dropped after two consecutive misses
+  (the nearest to our 3-of-4 confirmation: one miss allowed before confirmation). The prior
+  state has zero velocity with std 10 / sqrt(3) m/s; the position and its covariance come from
+  the detection (``SimpleMeasurementInitiator``);
+* ``MultiTargetTracker``; its tracks (the released ones) are the confirmed tracks.
+
+ms per frame is the time of one ``next()`` of the tracker (association, update, deletion,
+initiation); building Stone Soup's Detection objects is not included.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import math
+import time
+
+import numpy as np
+from bench_quality import (
+    Load,
+    Run,
+    Runner,
+    add_common_arguments,
+    clutter_options,
+    markdown,
+    measure,
+    ours,
+    settings,
+)
+from common import write_json
+from stonesoup.base import Property
+from stonesoup.dataassociator.neighbour import GNNWith2DAssignment
+from stonesoup.deleter.time import UpdateTimeStepsDeleter
+from stonesoup.hypothesiser.distance import DistanceHypothesiser
+from stonesoup.initiator.simple import MultiMeasurementInitiator
+from stonesoup.measures import Mahalanobis
+from stonesoup.models.measurement.linear import LinearGaussian
+from stonesoup.models.transition.linear import (
+    CombinedLinearGaussianTransitionModel,
+    ConstantVelocity,
+)
+from stonesoup.predictor.kalman import KalmanPredictor
+from stonesoup.reader.base import DetectionReader
+from stonesoup.tracker.simple import MultiTargetTracker
+from stonesoup.types.detection import Detection as SsDetection
+from stonesoup.types.state import GaussianState, StateVector
+from stonesoup.updater.kalman import KalmanUpdater
+
+from tracker.experiments.compare_variants import parse_variants
+
+EPOCH = datetime.datetime(2026, 1, 1)
+Q = 0.05
+R_VAR = 25.0
+VELOCITY_STD = 10.0 / math.sqrt(3.0)
+MISSED_DISTANCE = 3.0
+
+
+class FrameReader(DetectionReader):
+    """Yields prepared (timestamp, set of detections) frames."""
+
+    frames: list = Property(doc="(timestamp, set of Detection) per frame")
+
+    @DetectionReader.generator_method
+    def detections_gen(self):
+        yield from self.frames
+
+
+def stone_soup_frames(load: Load, measurement_model) -> list:
+    out = []
+    for t, dets in load:
+        stamp = EPOCH + datetime.timedelta(seconds=t)
+        out.append(
+            (
+                stamp,
+                {
+                    SsDetection(
+                        StateVector(np.asarray(d.z, float)),
+                        timestamp=stamp,
+                        measurement_model=measurement_model,
+                    )
+                    for d in dets
+                },
+            )
+        )
+    return out
+
+
+def measurement_model() -> LinearGaussian:
+    return LinearGaussian(ndim_state=4, mapping=(0, 2), noise_covar=np.diag([R_VAR] * 2))
+
+
+def stone_soup_tracker(frames: list, measurement: LinearGaussian) -> MultiTargetTracker:
+    transition = CombinedLinearGaussianTransitionModel([ConstantVelocity(Q), ConstantVelocity(Q)])
+    predictor = KalmanPredictor(transition)
+    updater = KalmanUpdater(measurement)
+    hypothesiser = DistanceHypothesiser(
+        predictor, updater, measure=Mahalanobis(), missed_distance=MISSED_DISTANCE
+    )
+    prior = GaussianState(
+        StateVector([0.0, 0.0, 0.0, 0.0]),
+        np.diag([0.0, VELOCITY_STD**2, 0.0, VELOCITY_STD**2]),
+        timestamp=EPOCH,
+    )
+    initiator = MultiMeasurementInitiator(
+        prior_state=prior,
+        measurement_model=measurement,
+        deleter=UpdateTimeStepsDeleter(2),
+        data_associator=GNNWith2DAssignment(hypothesiser),
+        updater=updater,
+        min_points=3,
+    )
+    tracker = MultiTargetTracker(
+        initiator=initiator,
+        deleter=UpdateTimeStepsDeleter(5),
+        detector=FrameReader(frames=frames),
+        data_associator=GNNWith2DAssignment(hypothesiser),
+        updater=updater,
+    )
+    return tracker
+
+
+def stone_soup(load: Load, clutter: bool) -> Run:
+    """Stone Soup's GNN tracker over ``load`` (``clutter`` is not used: it has no P_D or
+    clutter density)."""
+    measurement = measurement_model()
+    frames = stone_soup_frames(load, measurement)
+    tracker = stone_soup_tracker(frames, measurement)
+    ids: dict[str, int] = {}
+    positions, id_lists, seconds = [], [], 0.0
+    it = iter(tracker)
+    for _ in frames:
+        t0 = time.perf_counter()
+        _, tracks = next(it)
+        seconds += time.perf_counter() - t0
+        tracks = list(tracks)
+        positions.append(
+            np.array(
+                [np.asarray(trk.state_vector, float).ravel()[[0, 2]] for trk in tracks]
+            ).reshape(-1, 2)
+        )
+        id_lists.append(np.array([ids.setdefault(trk.id, len(ids)) for trk in tracks], np.int64))
+    return Run(positions, id_lists, seconds)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--strategies", default="gnn-maha,gnn-assoll,mht", help="our strategies")
+    add_common_arguments(ap, "10,50,200")
+    ap.add_argument("--frames-200", type=int, default=30, help="frames for N = 200 (default 30)")
+    args = ap.parse_args()
+    trackers: list[tuple[str, Runner]] = [
+        (v.label, ours(v)) for v in parse_variants(args.strategies)
+    ]
+    trackers.append(("stonesoup-gnn", stone_soup))
+    seeds = list(range(args.seeds))
+
+    def frames_of(n: int) -> int:
+        return args.frames_200 if n == 200 else args.frames
+
+    t0 = time.perf_counter()
+    rows = measure(trackers, args.sizes, clutter_options(args.clutter), seeds, frames_of)
+    print()
+    for n in args.sizes:
+        f = frames_of(n)
+        print(f"N = {n}: {f} frames, scored over frames {f // 2}-{f - 1}")
+    print(
+        f"mean over seeds {seeds} (ms / frame: median); same detections for every tracker; "
+        f"{time.perf_counter() - t0:.0f} s; tracker package {settings()['tracker_package']}"
+    )
+    print()
+    print(markdown(rows))
+    write_json(
+        args.json,
+        {
+            "settings": {
+                **settings(),
+                "stonesoup": "GNNWith2DAssignment, DistanceHypothesiser(Mahalanobis, "
+                "missed_distance=3), UpdateTimeStepsDeleter(5), MultiMeasurementInitiator("
+                "min_points=3, deleter=UpdateTimeStepsDeleter(2))",
+                "frames_200": args.frames_200,
+            },
+            "rows": rows,
+        },
+    )
+
+
+if __name__ == "__main__":
+    main()
