@@ -141,9 +141,7 @@ def long_run(
                     if trace
                     else None,
                     "live_tracks": len(tracks),
-                    "tracks_started": tracker._next_id
-                    if tracker.manager is None
-                    else tracker.manager._next_id,
+                    "tracks_started": tracker._next_id,
                 }
                 records.append(rec)
                 report(json.dumps(rec))

@@ -213,7 +213,7 @@ def test_mht_uses_the_same_term_choice(rng, log_det, dim_term):
     params = AssociationParams(p_d=0.8, beta_fd=1e-3, beta_nt=2e-4, gate_probability=0.999)
     pairs = scan_pairs(x, P, make_scan(0.0, dets), params.gate_probability)
     tr = Tracker(strategy="mht", strategy_options={"log_det": log_det, "dim_term": dim_term})
-    o = tr.manager.options
+    o = tr.strategy.options
     costs = scan_costs(pairs, params, o.log_det, o.dim_term)
     ref = _reference(x, P, dets, params.gate_probability, params.p_d, log_det, dim_term)
     ok = np.isfinite(ref)

@@ -502,12 +502,14 @@ def test_bad_variants_exit_2_with_one_line(tmp_path, capsys, strategies, expect)
 
 
 def test_variant_equals_the_same_options_in_the_scenario_file(tmp_path):
-    """``gnn-assoll:log_det=false`` on crossing.yaml tracks exactly as crossing.yaml with
+    """``gnn-assoll:log_det=false`` on closely_spaced_mixed_r.yaml (covariances that differ per
+    detection, so that ln|S| changes assignments) tracks exactly as that file with
     ``tracker: {strategy: gnn-assoll, options: {log_det: false}}`` compared as ``gnn-assoll``;
     ``gnn-assoll:log_det=true`` exactly as ``gnn-assoll``."""
-    text = CROSSING.read_text()
+    mixed = ROOT / "scenarios" / "closely_spaced_mixed_r.yaml"
+    text = mixed.read_text()
     assert "\n  strategy: gnn-maha\n" in text
-    edited = tmp_path / "crossing_no_logdet.yaml"
+    edited = tmp_path / "mixed_no_logdet.yaml"
     edited.write_text(
         text.replace(
             "\n  strategy: gnn-maha\n",
@@ -516,7 +518,7 @@ def test_variant_equals_the_same_options_in_the_scenario_file(tmp_path):
     )
     common = ("--runs", 2, "--seed", 5, "--no-plots", "--quiet")
     variants = "gnn-assoll,gnn-assoll:log_det=true,gnn-assoll:log_det=false"
-    assert cli(CROSSING, "--strategies", variants, "--out", tmp_path / "a", *common) == 0
+    assert cli(mixed, "--strategies", variants, "--out", tmp_path / "a", *common) == 0
     assert cli(edited, "--strategies", "gnn-assoll", "--out", tmp_path / "b", *common) == 0
 
     def by_strategy(path):

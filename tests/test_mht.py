@@ -16,14 +16,11 @@ from scipy import stats
 from tracker import AssociationParams, ConstantVelocity, Detection, Tracker, TrackStatus
 from tracker.association.assoll import AssoLLEntries, ranked_hypotheses
 from tracker.association.pairs import ScanPairs
-from tracker.association.strategy import FALSE_TRACK, NEW_TRACK, make_strategy
+from tracker.association.strategy import make_strategy
 from tracker.errors import InputError
-from tracker.filters import kalman
-from tracker.lifecycle.initiation import OnePointInitiation
 from tracker.mht.children import ChildQueue, factor_children, scan_costs
-from tracker.mht.manager import MhtTracker
+from tracker.mht.clusters import ClusterHypotheses
 from tracker.runner import run_scenario
-from tracker.scan import make_scan
 from tracker.simulation.scenario import load_scenario, scenario_from_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,86 +42,94 @@ def det(x, y):
     return Detection.make([x, y], R)
 
 
-# -- brute force over two scans ---------------------------------------------------------------
+# -- brute force over two scans of confirmed tracks -------------------------------------------
 
 
-def brute_force_two_scans(scans, params):
-    """Every two-scan joint hypothesis and its ln P, straight from
-    eq_joint_association_probability, scan by scan; no tracks before the first scan."""
-    (t1, d1), (t2, d2) = scans
+def confirmed_pair(params, **options) -> Tracker:
+    """Two targets 6 m apart, confirmed after two clean scans (2-of-3)."""
+    tr = mht(params, **options)
+    for k in range(2):
+        tr.step(float(k), [det(k * 1.0, 0.0), det(k * 1.0, 6.0)])
+    assert [t.status for t in tr.tracks] == [TrackStatus.CONFIRMED] * 2
+    return tr
+
+
+def brute_force_confirmed(tracks, t0, scans, params):
+    """ln P of every joint hypothesis of the confirmed ``tracks`` [(x, P)] at ``t0`` over
+    ``scans``, from eq_joint_association_probability with filterpy's Kalman filter and
+    scipy.stats densities: a detection hits one track or is explained by none (density
+    beta_FD + beta_NT: false, or a target not yet confirmed); a track without one is missed."""
+    from filterpy.kalman import KalmanFilter
+
     motion = ConstantVelocity(q=Q_MOTION)
-    F, Q = motion.F(t2 - t1), motion.Q(t2 - t1)
-    init = OnePointInitiation()
-    lb = {FALSE_TRACK: math.log(params.beta_fd), NEW_TRACK: math.log(params.beta_nt)}
-    out = []
-    for th1 in itertools.product([FALSE_TRACK, NEW_TRACK], repeat=len(d1)):
-        lp1 = sum(lb[a] for a in th1)
-        born = [j for j, a in enumerate(th1) if a == NEW_TRACK]
-        tracks = []
-        for j in born:
-            x0, P0, _ = init.initiate(make_scan(t1, d1), np.array([j]))
-            x, P = kalman.predict(x0, P0, F, Q)
-            tracks.append((x[0], P[0]))
-        n_t = len(tracks)
-        options = [[FALSE_TRACK, NEW_TRACK, *range(n_t)]] * len(d2)
-        for th2 in itertools.product(*options):
-            hits = [a for a in th2 if a >= 0]
-            if len(hits) != len(set(hits)):
-                continue
-            lp2 = 0.0
-            for j, a in enumerate(th2):
-                if a >= 0:
-                    x, P = tracks[a]
-                    S = P[:2, :2] + d2[j].R
-                    lp2 += stats.multivariate_normal.logpdf(d2[j].z, x[:2], S)
-                    lp2 += math.log(params.p_d)
-                else:
-                    lp2 += lb[a]
-            lp2 += (n_t - len(hits)) * math.log(1 - params.p_d)
-            out.append((lp1 + lp2, th1, th2))
-    out.sort(key=lambda h: -h[0])
-    return out
+    H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+    branches = [(0.0, [(np.asarray(x), np.asarray(P)) for x, P in tracks])]
+    t_prev = t0
+    for t, dets in scans:
+        F, Q = motion.F(t - t_prev), motion.Q(t - t_prev)
+        t_prev = t
+        out = []
+        for lp, trs in branches:
+            pred = [(F @ x, F @ P @ F.T + Q) for x, P in trs]
+            options = [[None, *range(len(pred))]] * len(dets)
+            for theta in itertools.product(*options):
+                hits = [a for a in theta if a is not None]
+                if len(hits) != len(set(hits)):
+                    continue
+                step = (len(pred) - len(hits)) * math.log(1.0 - params.p_d)
+                new = list(pred)
+                for j, a in enumerate(theta):
+                    if a is None:
+                        step += math.log(params.beta_fd + params.beta_nt)
+                        continue
+                    x, P = pred[a]
+                    S = H @ P @ H.T + dets[j].R
+                    step += math.log(params.p_d)
+                    step += stats.multivariate_normal.logpdf(dets[j].z, H @ x, S)
+                    kf = KalmanFilter(dim_x=4, dim_z=2)
+                    kf.x, kf.P, kf.H, kf.R = x.copy(), P.copy(), H, dets[j].R
+                    kf.update(dets[j].z)
+                    new[a] = (kf.x.copy(), kf.P.copy())
+                out.append((lp + step, new))
+        branches = out
+    return sorted((lp for lp, _ in branches), reverse=True)
+
+
+SCANS_AB = [
+    (2.0, [det(2.0, 0.5), det(2.5, 5.0)]),
+    (3.0, [det(3.1, 3.0), det(2.8, 6.2)]),
+]
 
 
 def test_two_scan_mht_equals_brute_force():
+    """Two confirmed tracks sharing both detections of two scans: one cluster holding all
+    7 x 7 = 49 joint hypotheses, each with the brute-force ln P."""
     params = AssociationParams(p_d=0.8, beta_fd=2e-3, beta_nt=1e-3, gate_probability=1.0)
-    scans = [
-        (0.0, [det(0.0, 0.0), det(30.0, 5.0)]),
-        (1.0, [det(1.0, 0.5), det(22.0, 4.0)]),
-    ]
-    ref = brute_force_two_scans(scans, params)
-    assert len(ref) == 34  # 4 first-scan hypotheses with 0, 1, 1, 2 tracks: 4 + 8 + 8 + 14
-    tr = mht(params, max_hypotheses=1000, ratio=0.0, n_scan=5)
-    for t, dets in scans:
+    tr = confirmed_pair(params, max_hypotheses=1000, ratio=0.0, n_scan=5)
+    before = [(x.copy(), P.copy()) for x, P in zip(tr.pool.x, tr.pool.P, strict=True)]
+    for t, dets in SCANS_AB:
         tr.step(t, dets)
-    hyps = tr.manager.hypotheses
-    assert len(hyps) == len(ref)
-    np.testing.assert_allclose([h.log_score for h in hyps], [lp for lp, _, _ in ref], rtol=1e-10)
-    assert tr.manager.log_score == pytest.approx(ref[0][0], rel=1e-10)
-    # the best hypothesis's tracks are the ones of the brute-force best
-    _, th1, th2 = ref[0]
-    n_born = th1.count(NEW_TRACK) + th2.count(NEW_TRACK)
-    assert len(tr.tracks) == n_born
-    assert sorted(t.detection for t in tr.tracks if t.hits == 2) == sorted(
-        j for j, a in enumerate(th2) if a >= 0
-    )
+    ref = brute_force_confirmed(before, 1.0, SCANS_AB, params)
+    assert len(ref) == 49
+    (cluster,) = tr.hypotheses.clusters
+    got = [h.log_score for h in cluster.hypotheses]
+    assert len(got) == 49
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
+    assert tr.hypotheses.log_score == pytest.approx(ref[0], rel=1e-10)
 
 
 def test_brute_force_best_is_kept_with_pruning():
     """K = 3 and a ratio threshold: the best hypothesis and its score do not change."""
     params = AssociationParams(p_d=0.8, beta_fd=2e-3, beta_nt=1e-3, gate_probability=1.0)
-    scans = [
-        (0.0, [det(0.0, 0.0), det(30.0, 5.0)]),
-        (1.0, [det(1.0, 0.5), det(22.0, 4.0)]),
-    ]
-    ref = brute_force_two_scans(scans, params)
-    tr = mht(params, max_hypotheses=3, ratio=1e-3, n_scan=1)
-    for t, dets in scans:
+    tr = confirmed_pair(params, max_hypotheses=3, ratio=1e-3, n_scan=2)
+    before = [(x.copy(), P.copy()) for x, P in zip(tr.pool.x, tr.pool.P, strict=True)]
+    for t, dets in SCANS_AB:
         tr.step(t, dets)
-    assert tr.manager.log_score == pytest.approx(ref[0][0], rel=1e-10)
-    assert 1 <= len(tr.manager.hypotheses) <= 3
-    best = ref[0][0]
-    assert all(h.log_score >= best + math.log(1e-3) for h in tr.manager.hypotheses)
+    ref = brute_force_confirmed(before, 1.0, SCANS_AB, params)
+    assert tr.hypotheses.log_score == pytest.approx(ref[0], rel=1e-10)
+    (cluster,) = tr.hypotheses.clusters
+    assert 1 <= len(cluster.hypotheses) <= 3
+    assert all(h.log_score >= ref[0] + math.log(1e-3) for h in cluster.hypotheses)
 
 
 # -- one parent's children: clusters + merge == Murty on the whole matrix ----------------------
@@ -193,22 +198,28 @@ def group_scans(offset, rng, n_scans=3):
 def test_far_apart_groups_equal_the_groups_solved_separately():
     params = AssociationParams(p_d=0.8, beta_fd=2e-3, beta_nt=1e-3, gate_probability=0.999)
     rng = np.random.default_rng(5)
-    a = group_scans((-5000.0, 0.0), rng)
-    b = group_scans((5000.0, 0.0), rng)
+    a = group_scans((-5000.0, 0.0), rng, n_scans=6)
+    b = group_scans((5000.0, 0.0), rng, n_scans=6)
     opts = {"max_hypotheses": 10_000, "ratio": 0.0, "n_scan": 10}
     ta, tb, tab = mht(params, **opts), mht(params, **opts), mht(params, **opts)
     for (t, da), (_, db) in zip(a, b, strict=True):
         ta.step(t, da)
         tb.step(t, db)
         tab.step(t, da + db)
-        ha, hb, hab = ta.manager.hypotheses, tb.manager.hypotheses, tab.manager.hypotheses
-        assert len(hab) == len(ha) * len(hb)
-        sums = sorted(x.log_score + y.log_score for x in ha for y in hb)
-        np.testing.assert_allclose(sorted(h.log_score for h in hab), sums, rtol=1e-10)
-        assert tab.manager.log_score == pytest.approx(ta.manager.log_score + tb.manager.log_score)
+
+        def scores(tr):
+            return sorted(tuple(h.log_score for h in c.hypotheses) for c in tr.hypotheses.clusters)
+
+        got, want = scores(tab), sorted(scores(ta) + scores(tb))
+        assert [len(x) for x in got] == [len(x) for x in want]
+        np.testing.assert_allclose(sum(got, ()), sum(want, ()), rtol=1e-10)
+        assert tab.hypotheses.log_score == pytest.approx(
+            ta.hypotheses.log_score + tb.hypotheses.log_score
+        )
         best = sorted(tuple(t.state.round(6)) for t in tab.tracks)
         sep = sorted(tuple(t.state.round(6)) for t in ta.tracks + tb.tracks)
         assert best == sep
+    assert any(len(c.hypotheses) > 1 for c in tab.hypotheses.clusters)
 
 
 # -- against gnn-assoll, ids, options -----------------------------------------------------------
@@ -257,13 +268,17 @@ def test_ids_are_unique_per_hypothesis_and_stable():
     n_multi = 0
     for frame in simulate(s):
         tr.step(frame.time, frame.detections)
-        man = tr.manager
-        n_multi += len(man.hypotheses) > 1
-        for i in range(len(man.hypotheses)):
-            ts = man.hypothesis_tracks(i)
-            assert len(set(ts.id.tolist())) == len(ts)
-            for tid, bt in zip(ts.id.tolist(), ts.birth_time.tolist(), strict=True):
-                assert birth_of.setdefault(tid, bt) == bt  # one birth per id, in all hypotheses
+        clusters = tr.hypotheses.clusters
+        n_multi += any(len(c.hypotheses) > 1 for c in clusters)
+        for c in clusters:
+            ids = None
+            for h in c.hypotheses:
+                ts = tr.pool.select(h.rows)
+                assert len(set(ts.id.tolist())) == len(ts)
+                ids = set(ts.id.tolist()) if ids is None else ids
+                assert set(ts.id.tolist()) <= ids | set(ts.id.tolist())
+                for tid, bt in zip(ts.id.tolist(), ts.birth_time.tolist(), strict=True):
+                    assert birth_of.setdefault(tid, bt) == bt  # one birth per id everywhere
         # a track reported in consecutive scans under one id is one track: same birth, one scan
         # older
         for t in tr.tracks:
@@ -286,22 +301,20 @@ def test_ids_are_unique_per_hypothesis_and_stable():
 
 
 def test_p_d_one_drops_hypotheses_that_miss_a_track():
-    params = AssociationParams(p_d=1.0, beta_fd=2e-3, beta_nt=1e-3, gate_probability=0.999)
-    tr = mht(params, max_hypotheses=50, ratio=0.0)
-    tr.step(0.0, [det(0.0, 0.0)])
-    assert len(tr.manager.hypotheses) == 2  # false or new
-    tr.step(1.0, [det(0.5, 0.0)])
-    # the hypothesis with the track must hit it: hit (1) and, from "false", false / new (2)
-    assert len(tr.manager.hypotheses) == 3
-    for i in range(3):
-        ts = tr.manager.hypothesis_tracks(i)
-        assert (ts.misses == 0).all()
-    # a confirmed hypothesis whose track then finds no detection has no possible child
-    tr2 = mht(dataclasses.replace(params, beta_nt=1.0), max_hypotheses=1)
-    tr2.step(0.0, [det(0.0, 0.0)])
-    assert len(tr2.tracks) == 1
+    params = AssociationParams(p_d=0.8, beta_fd=2e-3, beta_nt=1e-3, gate_probability=0.999)
+    tr = confirmed_pair(params, max_hypotheses=50, ratio=0.0)
+    pd1 = dataclasses.replace(params, p_d=1.0)
+    tr.step(2.0, [det(2.0, 0.0), det(2.0, 6.0)], pd1)
+    # every hypothesis hits both tracks: the two assignments of two detections to two tracks
+    # (both gated), never a miss
+    (cluster,) = tr.hypotheses.clusters
+    for h in cluster.hypotheses:
+        assert (tr.pool.select(h.rows).history & 1).all()
+    assert 1 <= len(cluster.hypotheses) <= 2
+    before = tr.hypotheses.log_score
     with pytest.raises(InputError, match="p_d"):
-        tr2.step(1.0, [])
+        tr.step(3.0, [det(3.0, 0.0)], pd1)  # one detection for two tracks that cannot be missed
+    assert tr.hypotheses.log_score == before and tr.time == 2.0
 
 
 def test_strategy_selectable_by_name_and_options_validated(tmp_path):
@@ -316,7 +329,8 @@ def test_strategy_selectable_by_name_and_options_validated(tmp_path):
     scen = scenario_from_text(text)
     assert scen.tracker.strategy == "mht"
     tr = Tracker(strategy="mht", strategy_options=scen.tracker.strategy_options)
-    assert isinstance(tr.manager, MhtTracker) and tr.manager.options.max_hypotheses == 4
+    assert isinstance(tr.hypotheses, ClusterHypotheses)
+    assert tr.hypotheses.options.max_hypotheses == 4
     path = tmp_path / "mht.yaml"
     path.write_text(text)
     r = subprocess.run(

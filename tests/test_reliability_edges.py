@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tracker.association.strategy import AssociationParams
-from tracker.core import Tracker
+from tracker.core import CONFIRMED_HIT, Tracker
 from tracker.errors import DetectionError, InputError
 from tracker.types import Detection
 
@@ -122,10 +122,10 @@ def test_duplicate_detections_update_one_track_each(strategy):
     t = two_tracks(strategy)
     t.step(3.0, [D(0.0, 0.0), D(0.0, 0.0), D(100.0, 0.0), D(100.0, 0.0)])
     used_once(t)
-    if t.last_assignment is not None:
-        a = t.last_assignment.det_track
-        hit = a[a >= 0]
-        assert len(hit) == len(set(hit.tolist())) == 2
+    d = t.last_decision
+    assert d is not None
+    hit = d.det_track_id[d.det_kind == CONFIRMED_HIT]
+    assert len(hit) == len(set(hit.tolist())) == 2
 
 
 @pytest.mark.parametrize("strategy", STRATEGIES)

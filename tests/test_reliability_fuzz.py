@@ -84,11 +84,10 @@ def valid_assignment(t: Tracker, n_dets: int) -> None:
         assert np.array_equal(tr.covariance, tr.covariance.T)
         d = np.sqrt(np.diag(tr.covariance))
         assert np.linalg.eigvalsh(tr.covariance / np.outer(d, d))[0] > 0
-    a = t.last_assignment
-    if t.manager is None and a is not None:
-        assert a.det_track.shape == (n_dets,)
-        used = a.det_track[a.det_track >= 0]
-        assert len(used) == len(set(used.tolist())), "a track takes two detections"
+    d = t.last_decision
+    assert d is not None and d.det_track_id.shape == (n_dets,)
+    used = d.det_track_id[d.det_track_id >= 0]
+    assert len(used) == len(set(used.tolist())), "a track takes two detections"
 
 
 @FUZZ

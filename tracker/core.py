@@ -8,18 +8,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 import tracker.strategies  # noqa: F401  (registers the built-in strategies)
+from tracker.association.assoll import AssoLLEntries, neg2_log, no_hypothesis_error
 from tracker.association.distances import LOG_2PI, cholesky_lower, log_det_from_cholesky
 from tracker.association.distances import solve_lower as _solve_lower
 from tracker.association.pairs import ScanPairs, scan_pairs
 from tracker.association.strategy import (
     NEW_TRACK,
-    Assignment,
     AssociationParams,
     AssociationStrategy,
     make_strategy,
@@ -29,6 +30,7 @@ from tracker.filters import filterpy_backend, kalman
 from tracker.filters.motion import ConstantVelocity, MotionModel
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
+from tracker.mht.clusters import ClusterHypotheses, ScanPlan
 from tracker.scan import ArrayScan, Scan, make_scan
 from tracker.trackset import TrackSet
 from tracker.types import Detection, Track, TrackStatus
@@ -159,6 +161,54 @@ def update_tracks(
     return loglik
 
 
+@dataclass(frozen=True)
+class SingleHypothesis:
+    """One hypothesis for all confirmed tracks: the strategy's best assignment of a scan.
+
+    The best joint hypothesis of independent clusters is the union of their best ones, so one
+    assignment over the whole scan is the per-cluster K = 1 case of hypothesis management
+    (:mod:`tracker.mht.clusters`), solved in one call. Every confirmed track is its own cluster.
+    """
+
+    strategy: AssociationStrategy
+
+    def plan(self, pairs: ScanPairs, params: AssociationParams) -> ScanPlan | None:
+        best = self.strategy.assign(pairs, params, k=1)[0]
+        src = np.arange(pairs.n_tracks, dtype=np.intp)
+        return ScanPlan(src, best.track_detection(pairs.n_tracks), best.det_track, [])
+
+    def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
+        """Nothing to keep: the pool is the one hypothesis."""
+
+    def best_rows(self, n_pool: int) -> NDArray[np.intp]:
+        return np.arange(n_pool, dtype=np.intp)
+
+
+def make_hypotheses(strategy: AssociationStrategy) -> SingleHypothesis | ClusterHypotheses:
+    """The hypothesis management a strategy asks for (``make_hypotheses``; one hypothesis by
+    default)."""
+    make = getattr(strategy, "make_hypotheses", None)
+    made = make() if callable(make) else None
+    return SingleHypothesis(strategy) if made is None else made
+
+
+@dataclass(frozen=True)
+class ScanDecision:
+    """What the last scan decided, for every strategy (the best hypothesis).
+
+    det_track_id : (N_D,) id of the track each detection updated or started, -1 for none.
+    det_kind : (N_D,) ``CONFIRMED_HIT`` (updated a confirmed track), ``TENTATIVE_HIT``,
+        ``STARTED`` (started a tentative track) or ``UNUSED`` (false, or inside a confirmed
+        track's birth gate).
+    """
+
+    det_track_id: NDArray[np.int64]
+    det_kind: NDArray[np.int8]
+
+
+UNUSED, CONFIRMED_HIT, TENTATIVE_HIT, STARTED = 0, 1, 2, 3
+
+
 class Tracker:
     """Multi-object tracker, one target per track.
 
@@ -178,13 +228,22 @@ class Tracker:
         Batched numpy Kalman equations (default), or filterpy's KalmanFilter /
         ExtendedKalmanFilter objects per track (the reference; same results, slower).
     start_tracks : "unassigned" or "new-track"
-        Which detections of a single-hypothesis strategy start tentative tracks: every detection
-        the best hypothesis leaves unassigned (default), or only those it labels ``NEW_TRACK``.
-        With constant P_D, beta_FD and beta_NT the best hypothesis labels every unassigned
-        detection alike (false when beta_FD > beta_NT), so following the label alone starts no
+        Which detections left over by the confirmed and the tentative tracks start tentative
+        tracks: every one (default), or only those the tentative tracks' assignment labels
+        ``NEW_TRACK`` (with constant P_D, beta_FD and beta_NT it labels every unassigned
+        detection alike: false when beta_FD > beta_NT, so following the label alone starts no
         track in clutter denser than the births; by default the tentative track carries the
-        doubt and the track logic (M-of-N, or the score starting at ln(beta_NT / beta_FD))
-        decides. Multi-hypothesis strategies keep both alternatives and ignore this.
+        doubt and the track logic decides).
+    birth_gate : float
+        A detection inside this chi-square gate (probability, at least the assignment gate's) of
+        a confirmed track starts no track (default 0.9999): a target's own detection that fell
+        just outside the assignment gate must not start a duplicate of its track.
+
+    One scan (docs/architecture.md, "One scan"): the confirmed tracks take their detections
+    first, under the strategy's hypotheses (one for ``gnn-*``, K per cluster for ``mht``); the
+    tentative tracks then take theirs from the rest; what is left starts tentative tracks,
+    outside the birth gate of every confirmed track. A tentative track never competes with a
+    confirmed one for a detection, so it cannot steal the detections of a target already held.
     """
 
     def __init__(
@@ -197,6 +256,7 @@ class Tracker:
         filter_backend: FilterBackend = "batched",
         strategy_options: dict | None = None,
         start_tracks: StartTracks = "unassigned",
+        birth_gate: float = 0.9999,
     ) -> None:
         self.motion: MotionModel = motion if motion is not None else ConstantVelocity(q=1.0)
         if isinstance(strategy, str):
@@ -217,16 +277,20 @@ class Tracker:
                 f"unknown value {start_tracks!r} (known: unassigned, new-track)", "start_tracks"
             )
         self.start_tracks: StartTracks = start_tracks
+        if isinstance(birth_gate, bool) or not (
+            isinstance(birth_gate, int | float) and 0.0 < birth_gate <= 1.0
+        ):
+            raise InputError(f"must be a probability in (0, 1], got {birth_gate!r}", "birth_gate")
+        self.birth_gate = float(birth_gate)
+        self.hypotheses = make_hypotheses(self.strategy)
         self.time: float | None = None
-        self.state = TrackSet.empty()
+        self.pool = TrackSet.empty()  # the confirmed tracks of every hypothesis, once each
+        self.tentative = TrackSet.empty()
+        self.state = TrackSet.empty()  # what ``step`` returned: the best hypothesis's tracks
         self._next_id = 0
         self.last_pairs: ScanPairs | None = None
-        self.last_assignment: Assignment | None = None
+        self.last_decision: ScanDecision | None = None
         self.deleted_ids: list[int] = []
-        # A strategy that keeps several global hypotheses (``mht``) offers ``make_manager``; the
-        # scans then run through the manager it makes, which reuses this module's pieces.
-        make_manager = getattr(self.strategy, "make_manager", None)
-        self.manager = make_manager(self) if callable(make_manager) else None
 
     # -- one scan ---------------------------------------------------------------------------
     def step(
@@ -255,45 +319,99 @@ class Tracker:
         scan or repeat it with other ``params`` (e.g. P_D < 1).
         """
         params = self.params if params is None else params
-        if self.manager is not None:
-            tracks = self.manager.step(time, detections, params)
-            self.time, self.state = self.manager.time, self.manager.state
-            self.deleted_ids = self.manager.deleted_ids
-            return tracks
         # 1. validate and predict (a copy: a step that raises changes nothing)
-        scan, tracks = prepare_scan(
-            self.state, self.time, time, detections, self.motion, self.filter_backend
+        n_pool = len(self.pool)
+        scan, predicted = prepare_scan(
+            self.pool.concat(self.tentative),
+            self.time,
+            time,
+            detections,
+            self.motion,
+            self.filter_backend,
         )
+        pool, tentative = predicted.split(n_pool)
 
-        # 2-3. pairs, gate; 4. assign
-        pairs = scan_pairs(tracks.x, tracks.P, scan, params.gate_probability)
-        best = self.strategy.assign(pairs, params, k=1)[0]
-        self.time = time
-        self.last_pairs, self.last_assignment = pairs, best
-        track_det = best.track_detection(len(tracks))
+        # 2-3. pairs, gated once at the wider of the assignment and birth gates
+        wide = max(params.gate_probability, self.birth_gate)
+        pairs = scan_pairs(predicted.x, predicted.P, scan, wide)
+        in_gate = pairs.gated(params.gate_probability)
+        all_dets = np.arange(scan.size, dtype=np.intp)
 
-        # 5. update the detected tracks; missed ones keep the prediction
-        loglik = update_tracks(tracks, scan, track_det, self.filter_backend)
-        tracks.detection = track_det
-        tracks.record_scan(track_det >= 0)
+        # 4a. the confirmed tracks take their detections, under the strategy's hypotheses
+        plan = self.hypotheses.plan(in_gate.select(np.arange(n_pool), all_dets), params)
+        if plan is None:
+            raise no_hypothesis_error(
+                AssoLLEntries(
+                    np.zeros((scan.size, n_pool)),
+                    neg2_log(params.beta_fd),
+                    neg2_log(params.beta_nt),
+                    neg2_log(1.0 - params.p_d),
+                ),
+                "the confirmed tracks ({n} distinct tracks in all)",
+            )
+        free = np.flatnonzero(plan.det_label < 0)
 
-        # new tentative tracks (see ``start_tracks``)
-        if self.start_tracks == "new-track":
-            candidates = np.flatnonzero(best.det_track == NEW_TRACK)
-        else:
-            candidates = np.flatnonzero(best.det_track < 0)
+        # 4b. the tentative tracks take theirs from the detections left over
+        t_rows = np.arange(n_pool, n_pool + len(tentative), dtype=np.intp)
+        t_best = self.strategy.assign(in_gate.select(t_rows, free), params, k=1)[0]
+        t_det = np.full(len(tentative), -1, np.intp)
+        t_hit = np.flatnonzero(t_best.det_track >= 0)
+        t_det[t_best.det_track[t_hit]] = free[t_hit]
+
+        # 4c. births: what is left, outside every confirmed track's birth gate
+        label = t_best.det_track
+        left = free[label == NEW_TRACK] if self.start_tracks == "new-track" else free[label < 0]
+        near = pairs.select(np.arange(n_pool), left)
+        candidates = np.delete(left, np.unique(near.det))
+
+        # 5. update: the confirmed tracks' new pool rows, the tentative tracks
+        confirmed = pool.select(plan.src)
+        loglik_c = update_tracks(confirmed, scan, plan.det, self.filter_backend)
+        confirmed.detection = plan.det
+        confirmed.record_scan(plan.det >= 0)
+        loglik_t = update_tracks(tentative, scan, t_det, self.filter_backend)
+        tentative.detection = t_det
+        tentative.record_scan(t_det >= 0)
         born = start_tracks(self.initiation, scan, candidates, self._next_id)
-        if len(born):
-            self._next_id += len(born)
-            tracks = tracks.concat(born)
-            loglik = np.concatenate([loglik, np.full(len(born), np.nan)])
+        tracks = confirmed.concat(tentative).concat(born)
+        loglik = np.concatenate([loglik_c, loglik_t, np.full(len(born), np.nan)])
 
-        # 6. lifecycle: confirm and delete; deleted tracks are released
+        # 6. lifecycle: confirm and delete, on every track at once
         self.lifecycle.update(tracks, loglik, params)
-        dead = tracks.status == TrackStatus.DELETED
-        self.deleted_ids = tracks.id[dead].tolist()
-        self.state = tracks.select(~dead) if dead.any() else tracks
+        n_c, n_t = len(confirmed), len(tentative) + len(born)
+        status = tracks.status
+        dead = status == TrackStatus.DELETED
+        promoted = np.flatnonzero(status[n_c:] == TrackStatus.CONFIRMED) + n_c
+        still = np.flatnonzero(status[n_c:] == TrackStatus.TENTATIVE) + n_c
+        self.hypotheses.apply(plan, ~dead[:n_c], promoted.size)
+        reported = np.zeros(n_c + n_t, bool)
+        reported[n_c:] = True
+        reported[self._best_rows(plan, n_c)] = True
+        self.deleted_ids = sorted(tracks.id[dead & reported].tolist())
+
+        self.time, self._next_id = time, self._next_id + len(born)
+        self.pool = tracks.select(np.concatenate([np.flatnonzero(~dead[:n_c]), promoted]))
+        self.tentative = tracks.select(still)
+        self.last_pairs = pairs
+        self.last_decision = _decision(scan.size, tracks, plan, n_c, t_det, n_pool, born)
+        self.state = self._report()
         return self.state.snapshot(time)
+
+    def _best_rows(self, plan: ScanPlan, n_rows: int) -> NDArray[np.intp]:
+        if isinstance(self.hypotheses, SingleHypothesis):
+            return np.arange(n_rows, dtype=np.intp)
+        rows = [c.hypotheses[0].rows for c in plan.clusters]
+        return np.concatenate(rows) if rows else np.zeros(0, np.intp)
+
+    def _report(self) -> TrackSet:
+        """The best hypothesis's confirmed tracks and the tentative tracks, in id order."""
+        if isinstance(self.hypotheses, SingleHypothesis):
+            best = self.hypotheses.best_rows(len(self.pool))
+        else:
+            best = self.hypotheses.best_rows()
+        out = self.pool.select(best).concat(self.tentative)
+        order = np.argsort(out.id, kind="stable")
+        return out if np.all(order == np.arange(len(order))) else out.select(order)
 
     @property
     def tracks(self) -> list[Track]:
@@ -303,3 +421,26 @@ class Tracker:
     @property
     def confirmed_tracks(self) -> list[Track]:
         return [t for t in self.tracks if t.status == TrackStatus.CONFIRMED]
+
+
+def _decision(
+    n_dets: int,
+    tracks: TrackSet,
+    plan: ScanPlan,
+    n_c: int,
+    t_det: NDArray[np.intp],
+    n_pool: int,
+    born: TrackSet,
+) -> ScanDecision:
+    """The best hypothesis's use of every detection (see :class:`ScanDecision`)."""
+    ids = np.full(n_dets, -1, np.int64)
+    kind = np.full(n_dets, UNUSED, np.int8)
+    hit = np.flatnonzero(plan.det_label >= 0)
+    ids[hit] = tracks.id[plan.det_label[hit]]
+    kind[hit] = CONFIRMED_HIT
+    t = np.flatnonzero(t_det >= 0)
+    ids[t_det[t]] = tracks.id[n_c + t]
+    kind[t_det[t]] = TENTATIVE_HIT
+    ids[born.detection] = born.id
+    kind[born.detection] = STARTED
+    return ScanDecision(ids, kind)

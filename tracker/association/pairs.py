@@ -12,6 +12,7 @@ with the number of gated pairs, not with N_T x N_D.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,15 @@ from tracker.association.distances import (
 )
 from tracker.filters.kalman import symmetrize
 from tracker.scan import Scan
+
+
+@functools.lru_cache(maxsize=64)
+def gate_table(gate_probability: float, max_dim: int = 8) -> NDArray[np.float64]:
+    """chi2.ppf(gate_probability, n) for n = 0 .. max_dim (index n), computed once per P_G."""
+    out = np.full(max_dim + 1, np.inf)
+    out[1:] = gate_threshold(gate_probability, np.arange(1, max_dim + 1))
+    out.flags.writeable = False
+    return out
 
 
 @dataclass(frozen=True)
@@ -63,6 +73,43 @@ class ScanPairs:
     def neg_log_likelihood2(self) -> NDArray[np.float64]:
         """-2 ln N(z_j; h(x_i^-), S_ij) per pair = d2_Maha + ln|S| + n ln 2pi."""
         return self.d2_maha + self.log_det_s + self.dim * LOG_2PI
+
+    def select(self, tracks: NDArray[np.intp], dets: NDArray[np.intp]) -> ScanPairs:
+        """The pairs between the tracks ``tracks`` and the detections ``dets`` (index arrays),
+        renumbered: track ``tracks[a]`` becomes ``a`` and detection ``dets[b]`` becomes ``b``."""
+        tracks, dets = np.asarray(tracks, np.intp), np.asarray(dets, np.intp)
+        t_new = np.full(self.n_tracks, -1, np.intp)
+        t_new[tracks] = np.arange(tracks.size)
+        d_new = np.full(self.n_dets, -1, np.intp)
+        d_new[dets] = np.arange(dets.size)
+        keep = np.flatnonzero((t_new[self.track] >= 0) & (d_new[self.det] >= 0))
+        return ScanPairs(
+            n_tracks=int(tracks.size),
+            n_dets=int(dets.size),
+            track=t_new[self.track[keep]],
+            det=d_new[self.det[keep]],
+            d2_maha=self.d2_maha[keep],
+            log_det_s=self.log_det_s[keep],
+            dim=self.dim[keep],
+            det_dim=self.det_dim[dets],
+        )
+
+    def gated(self, gate_probability: float) -> ScanPairs:
+        """The pairs with d2_Maha <= chi2.ppf(gate_probability, n) (a narrower gate than the
+        one they were formed with)."""
+        keep = np.flatnonzero(self.d2_maha <= gate_table(gate_probability)[self.dim])
+        if keep.size == self.size:
+            return self
+        return ScanPairs(
+            self.n_tracks,
+            self.n_dets,
+            self.track[keep],
+            self.det[keep],
+            self.d2_maha[keep],
+            self.log_det_s[keep],
+            self.dim[keep],
+            self.det_dim,
+        )
 
     def dense(self, values: NDArray[np.float64], fill: float = np.inf) -> NDArray[np.float64]:
         """Scatter per-pair ``values`` into an (N_T, N_D) matrix, ``fill`` elsewhere."""

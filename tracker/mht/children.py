@@ -54,6 +54,34 @@ def scan_costs(
     return ScanCosts(e.hit, e.false, e.new, e.miss, pair_track=pairs.track, pair_det=pairs.det)
 
 
+#: Below this many edges the components are found by union-find in Python, faster than building
+#: a sparse graph for scipy.
+SMALL_GRAPH_EDGES = 32
+
+
+def component_labels(n: int, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
+    """Connected-component labels (0, 1, ... in order of first node) of the undirected graph on
+    ``n`` nodes with edges ``(u[e], v[e])``."""
+    if len(u) >= SMALL_GRAPH_EDGES:
+        graph = coo_matrix((np.ones(len(u)), (u, v)), shape=(n, n))
+        return connected_components(graph, directed=False)[1].astype(np.intp)
+    parent = list(range(n))
+
+    def root(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for a, b in zip(u.tolist(), v.tolist(), strict=True):
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([root(a) for a in range(n)], np.intp)
+    _, lab = np.unique(roots, return_inverse=True)
+    return lab.astype(np.intp)
+
+
 @dataclass(frozen=True)
 class FactoredChildren:
     """All children of one hypothesis, as a best child and per-cluster alternatives.
@@ -115,8 +143,7 @@ def factor_children(
     if not math.isfinite(base_cost):
         return None
 
-    graph = coo_matrix((np.ones(len(pt)), (pt, n_pool + pd)), shape=(n_pool + n_d,) * 2)
-    _, lab = connected_components(graph, directed=False)
+    lab = component_labels(n_pool + n_d, pt, n_pool + pd)
     det_lab = lab[n_pool:]
     trk_lab = lab[gated_tracks]
     n_comp = int(lab.max()) + 1 if lab.size else 0

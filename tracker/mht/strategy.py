@@ -1,9 +1,9 @@
-"""The ``mht`` strategy: its options, its single-scan ranking and the manager it hands the Tracker.
+"""The ``mht`` strategy: its options, its single-scan ranking and its hypothesis management.
 
 ``Tracker(strategy="mht", strategy_options={...})`` (or ``tracker: {strategy: mht, options:
-{...}}`` in a scenario file, or ``--strategy mht``) builds an :class:`MhtStrategy`; because it
-offers ``make_manager``, the Tracker delegates every scan to the
-:class:`~tracker.mht.manager.MhtTracker` it makes, which keeps several global hypotheses.
+{...}}`` in a scenario file, or ``--strategy mht``) builds an :class:`MhtStrategy`; its
+``make_hypotheses`` gives the Tracker the per-cluster hypotheses of
+:class:`~tracker.mht.clusters.ClusterHypotheses` for its confirmed tracks.
 """
 
 from __future__ import annotations
@@ -18,8 +18,7 @@ from tracker.association.strategy import Assignment, AssociationParams, register
 from tracker.errors import InputError
 
 if TYPE_CHECKING:
-    from tracker.core import Tracker
-    from tracker.mht.manager import MhtTracker
+    from tracker.mht.clusters import ClusterHypotheses
 
 
 @dataclass(frozen=True)
@@ -77,8 +76,8 @@ class MhtStrategy:
     """Hypothesis-oriented MHT on the truncated association-LL matrix (Reid; Cox & Hingorani).
 
     ``assign`` ranks the k best distinct hypotheses of one scan (Murty on the truncated matrix,
-    as ``gnn-assoll``); ``make_manager`` gives the multi-hypothesis tracker that the
-    :class:`~tracker.core.Tracker` delegates to.
+    as ``gnn-assoll``; the Tracker uses it for the tentative tracks); ``make_hypotheses`` gives
+    the per-cluster hypothesis management of the confirmed tracks.
     """
 
     name = "mht"
@@ -98,24 +97,14 @@ class MhtStrategy:
         o = self.options
         return GnnAssoLL(log_det=o.log_det, dim_term=o.dim_term).assign(pairs, params, k)
 
-    def make_manager(self, tracker: Tracker) -> MhtTracker:
-        from tracker.mht.manager import MhtTracker
+    def make_hypotheses(self) -> ClusterHypotheses | None:
+        """Per-cluster hypotheses for K > 1; None (the Tracker's single hypothesis) for K = 1."""
+        from tracker.mht.clusters import ClusterHypotheses
 
-        if not getattr(tracker.initiation, "starts_every_detection", True):
-            raise InputError(
-                "mht needs an initiation that starts a track from every detection "
-                "(one-point): each new-track hypothesis holds its track",
-                "tracker.initiation",
-            )
-
-        return MhtTracker(
-            motion=tracker.motion,
-            params=tracker.params,
-            lifecycle=tracker.lifecycle,
-            initiation=tracker.initiation,
-            filter_backend=tracker.filter_backend,
-            options=self.options,
-        )
+        o = self.options
+        if o.max_hypotheses == 1:
+            return None
+        return ClusterHypotheses(o, o.log_det, o.dim_term)
 
 
 register_strategy("mht", MhtStrategy)

@@ -1,0 +1,427 @@
+"""Hypotheses of the confirmed tracks, managed per cluster (Reid; Cox & Hingorani).
+
+A *cluster* is a set of confirmed targets whose tracks have shared a detection; it holds its own
+ranked hypotheses, each a set of rows of the tracker's pool of distinct tracks (one row per
+target and history: the same birth and the same detections since) and a log score. Independent
+clusters never compete for one budget: the K of ``max_hypotheses`` applies per cluster, and a
+cluster of one target with one detection in its gate costs what a single assignment costs.
+
+One scan (:meth:`ClusterHypotheses.plan`):
+
+1. The gated pairs of the pool rows and the scan's detections form a graph between clusters and
+   detections; its connected components (``scipy.sparse.csgraph.connected_components``) say
+   which clusters a detection joins. Clusters that share a detection merge: the merged cluster's
+   hypotheses are the K most probable products of theirs.
+2. Each component's parents (its cluster's hypotheses) spawn their children in order of
+   probability (:mod:`tracker.mht.children`: the sub-clusters of the parent's own gating graph,
+   the k best options of each, a lazy best-first merge of their products), pruned while they
+   are taken off one queue: at most K per cluster, at most ``children`` per parent, none less
+   probable than ``ratio`` times the best, and N-scan pruning (a child whose ancestor N scans
+   back is not the best child's is dropped, so associations older than N scans are those of
+   the best hypothesis).
+3. A cluster without a detection in any gate has one child per hypothesis: every track missed.
+
+After the tracks are updated and the lifecycle has run (:meth:`ClusterHypotheses.apply`):
+deleted rows leave every hypothesis, hypotheses that became equal are merged (the more probable
+kept), and a row that every hypothesis of its cluster holds splits off as a cluster of its own
+(the hypotheses are then the product of that row and the rest, exactly), so clusters split as
+soon as their targets' histories no longer differ between hypotheses. Tracks confirmed in this
+scan join as new clusters of one hypothesis.
+
+Costs (-2 ln of the factors of eq_joint_association_probability, V_z = 1): d2_AssoLL for a hit,
+-2 ln(1 - P_D) for a missed confirmed track, and -2 ln(beta_FD + beta_NT) for a detection that no
+confirmed track explains: such a detection is a false detection or comes from a target not yet
+confirmed, and the tentative tracks (:mod:`tracker.engine`) decide which over several scans.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from tracker.association.assoll import neg2_log, pair_costs
+from tracker.association.pairs import ScanPairs
+from tracker.association.strategy import FALSE_TRACK, AssociationParams
+from tracker.mht.children import ChildQueue, FactoredChildren, ScanCosts, factor_children
+from tracker.mht.strategy import MhtOptions
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """One hypothesis of a cluster: its pool rows (sorted), its log score (the sum over scans of
+    ln P of its association events), and the node ids of its last N ancestors (``path[-1]`` is
+    itself) for N-scan pruning."""
+
+    rows: NDArray[np.intp]
+    log_score: float
+    path: tuple[int, ...]
+
+
+@dataclass
+class Cluster:
+    """Ranked hypotheses (best first) over one set of targets."""
+
+    hypotheses: list[Hypothesis]
+
+    @property
+    def rows(self) -> NDArray[np.intp]:
+        """Every pool row that some hypothesis holds."""
+        return np.unique(np.concatenate([h.rows for h in self.hypotheses]))
+
+
+@dataclass(frozen=True)
+class ScanPlan:
+    """What the confirmed tracks become in one scan.
+
+    src, det : (R,) the new pool: row ``r`` is pool row ``src[r]`` updated with detection
+        ``det[r]`` (-1: missed).
+    det_label : (N_D,) per detection the new row it updates in the best hypothesis of its
+        cluster, or ``FALSE_TRACK`` (explained by no confirmed track).
+    clusters : the clusters after the scan, their hypotheses' rows indexing the new pool.
+    """
+
+    src: NDArray[np.intp]
+    det: NDArray[np.intp]
+    det_label: NDArray[np.intp]
+    clusters: list[Cluster]
+
+
+#: Components with one detection enumerate their children in closed form (False: through the
+#: general ranking, which gives the same children; kept for the test that shows it).
+ONE_DETECTION_CLOSED_FORM = True
+
+Child = tuple[float, int, tuple[NDArray[np.intp], NDArray[np.intp]]]
+"""A child: (log score, parent index, (pool rows hit, local indices of their detections))."""
+
+
+class _Children:
+    """Children of a component's parents, in non-increasing log score."""
+
+    def pop(self) -> Child | None: ...
+
+    def expand(self) -> None:
+        """The child last popped is kept: make its successors available."""
+
+
+def _misses(count: int, costs: ScanCosts) -> float:
+    """The log-score change of ``count`` missed tracks (0 for none, also when P_D = 1)."""
+    return 0.5 * costs.miss * count if count else 0.0
+
+
+class _OneDetection(_Children):
+    """Every child of a component with one detection, enumerated in closed form: the detection
+    hits one of the parent's tracks in its gate (the parent's other tracks missed), or no
+    confirmed track explains it (all missed)."""
+
+    def __init__(
+        self,
+        parents: list[Hypothesis],
+        pair_row: NDArray[np.intp],
+        pair_hit: NDArray[np.float64],
+        costs: ScanCosts,
+    ) -> None:
+        out: list[Child] = []
+        none = np.zeros(0, np.intp)
+        zero = np.zeros(1, np.intp)
+        gated = list(zip(pair_row.tolist(), pair_hit.tolist(), strict=True))
+        for p, h in enumerate(parents):
+            n_rows = len(h.rows)
+            out.append((h.log_score - _misses(n_rows, costs) - 0.5 * costs.false, p, (none, none)))
+            held = set(h.rows.tolist())
+            for r, c in gated:
+                if r in held:  # a hit replaces one miss: d2_AssoLL instead of -2 ln(1 - P_D)
+                    score = h.log_score - _misses(n_rows - 1, costs) - 0.5 * c
+                    out.append((score, p, (np.array([r]), zero)))
+        out = [c for c in out if c[0] == c[0] and c[0] > -math.inf]
+        out.sort(key=lambda c: -c[0])
+        self._children = iter(out)
+
+    def pop(self) -> Child | None:
+        return next(self._children, None)
+
+
+class _Ranked(_Children):
+    """Children of a component with several detections: the parents' factored children
+    (:func:`tracker.mht.children.factor_children`) merged lazily in one queue."""
+
+    def __init__(
+        self,
+        parents: list[Hypothesis],
+        local: ScanCosts,
+        local_row: NDArray[np.intp],
+        rows: NDArray[np.intp],
+        k: int,
+    ) -> None:
+        cache: dict = {}
+        self.factored: list[FactoredChildren | None] = [
+            factor_children(local, local_row[h.rows], k, cache) for h in parents
+        ]
+        self.queue = ChildQueue(self.factored, [h.log_score for h in parents])
+        self.rows = rows
+        self._last: object = None
+
+    def pop(self) -> Child | None:
+        child = self.queue.pop()
+        self._last = child
+        if child is None:
+            return None
+        f = self.factored[child.parent]
+        assert f is not None
+        labels = f.labels(child.mods())  # per local detection: local row or FALSE_TRACK
+        hit_dets = np.flatnonzero(labels >= 0)
+        hit_rows = self.rows[labels[hit_dets]]
+        order = np.argsort(hit_rows)
+        return child.log_score, child.parent, (hit_rows[order], hit_dets[order])
+
+    def expand(self) -> None:
+        self.queue.expand(self._last)  # type: ignore[arg-type]
+
+
+class ClusterHypotheses:
+    """Per-cluster hypotheses of the confirmed tracks (the ``mht`` strategy, K > 1)."""
+
+    def __init__(self, options: MhtOptions, log_det: bool = True, dim_term: bool = True) -> None:
+        self.options = options
+        self.log_det, self.dim_term = log_det, dim_term
+        self.clusters: list[Cluster] = []
+        self._next_node = 1
+        self._settled = 0.0  # log score of clusters that have dissolved into single tracks
+
+    # -- inspection -------------------------------------------------------------------------
+    @property
+    def log_score(self) -> float:
+        """ln P of the best joint hypothesis of the confirmed tracks, summed over the scans."""
+        return self._settled + math.fsum(c.hypotheses[0].log_score for c in self.clusters)
+
+    def best_rows(self) -> NDArray[np.intp]:
+        """The pool rows of every cluster's best hypothesis."""
+        if not self.clusters:
+            return np.zeros(0, np.intp)
+        return np.concatenate([c.hypotheses[0].rows for c in self.clusters])
+
+    # -- one scan ---------------------------------------------------------------------------
+    def plan(self, pairs: ScanPairs, params: AssociationParams) -> ScanPlan | None:
+        """The children of every cluster for the gated ``pairs`` of the pool and the scan.
+
+        Returns None when some cluster has no possible child (P_D = 1 and a track without a
+        detection of its own in its gate, or beta_FD = beta_NT = 0 and a detection that its
+        cluster cannot explain).
+        """
+        n_pool, n_d = pairs.n_tracks, pairs.n_dets
+        det_label = np.full(n_d, FALSE_TRACK, np.intp)
+        if not self.clusters:
+            empty = np.zeros(0, np.intp)
+            return ScanPlan(empty, empty, det_label, [])
+        costs = ScanCosts(
+            hit=np.zeros((0, 0)),
+            false=neg2_log(params.beta_fd + params.beta_nt),
+            new=math.inf,
+            miss=neg2_log(1.0 - params.p_d),
+            pair_track=pairs.track,
+            pair_det=pairs.det,
+        )
+        hit = pair_costs(pairs, params.p_d, self.log_det, self.dim_term)
+        n_c = len(self.clusters)
+        row_cluster = np.full(n_pool, -1, np.intp)
+        for c, cl in enumerate(self.clusters):
+            row_cluster[cl.rows] = c
+        pc = row_cluster[pairs.track]
+        graph = coo_matrix((np.ones(pairs.size), (pc, n_c + pairs.det)), shape=(n_c + n_d,) * 2)
+        _, comp = connected_components(graph, directed=False)
+        cl_comp, det_comp = comp[:n_c], comp[n_c:]
+
+        children: list[tuple[list[Hypothesis], list[NDArray[np.intp]]]] = []
+        # clusters with a detection in some gate: their components, one at a time
+        order = np.argsort(comp, kind="stable")
+        starts = np.searchsorted(comp[order], np.arange(comp.max() + 2 if comp.size else 1))
+        pair_comp = det_comp[pairs.det]
+        pair_order = np.argsort(pair_comp, kind="stable")
+        pair_starts = np.searchsorted(pair_comp[pair_order], np.arange(int(comp.max()) + 2))
+        for k in np.unique(cl_comp[np.isin(cl_comp, det_comp)]).tolist():
+            members = order[starts[k] : starts[k + 1]]
+            cls = members[members < n_c].tolist()
+            dets = members[members >= n_c] - n_c
+            sel = pair_order[pair_starts[k] : pair_starts[k + 1]]
+            got = self._component(cls, dets, sel, pairs, hit, costs)
+            if got is None:
+                return None
+            children.append(got)
+        # clusters with no detection in any gate: every track missed
+        quiet = np.flatnonzero(~np.isin(cl_comp, det_comp)).tolist()
+        for c in quiet:
+            hyps = self.clusters[c].hypotheses
+            kept: list[tuple[float, Hypothesis, NDArray[np.intp]]] = []
+            for h in hyps:
+                score = h.log_score - _misses(len(h.rows), costs)
+                if math.isfinite(score):
+                    kept.append((score, h, np.full(len(h.rows), -1, np.intp)))
+            if not kept:
+                return None
+            children.append(self._keep(kept))
+
+        # the new pool: one row per distinct (pool row, detection)
+        base = n_d + 1
+        keys_per_child = []
+        for hyps, track_dets in children:
+            for h, td in zip(hyps, track_dets, strict=True):
+                keys_per_child.append(h.rows * base + td + 1)
+        keys = np.unique(np.concatenate(keys_per_child)) if keys_per_child else np.zeros(0, np.intp)
+        src, det = keys // base, keys % base - 1
+        new_clusters = []
+        child_keys = iter(keys_per_child)
+        for hyps, _ in children:
+            out = []
+            for h in hyps:
+                rows = np.searchsorted(keys, next(child_keys))
+                out.append(Hypothesis(np.sort(rows), h.log_score, h.path))
+            new_clusters.append(Cluster(out))
+        for cl in new_clusters:
+            best = cl.hypotheses[0].rows
+            hit_rows = best[det[best] >= 0]
+            det_label[det[hit_rows]] = hit_rows
+        return ScanPlan(src.astype(np.intp), det.astype(np.intp), det_label, new_clusters)
+
+    def _component(
+        self,
+        cls: list[int],
+        dets: NDArray[np.intp],
+        sel: NDArray[np.intp],
+        pairs: ScanPairs,
+        hit: NDArray[np.float64],
+        costs: ScanCosts,
+    ) -> tuple[list[Hypothesis], list[NDArray[np.intp]]] | None:
+        """The kept children of the merged clusters ``cls`` that share the detections ``dets``
+        (``sel``: their gated pairs). Returns the children (as hypotheses over the old pool
+        rows, with their scores and paths) and the detection of each of their rows."""
+        parents = self._merged(cls)
+        k = self.options.children_per_parent
+        if dets.size == 1 and ONE_DETECTION_CLOSED_FORM:
+            source: _Children = _OneDetection(parents, pairs.track[sel], hit[sel], costs)
+        else:
+            rows = np.unique(np.concatenate([h.rows for h in parents]))
+            local_row = np.full(pairs.n_tracks, -1, np.intp)
+            local_row[rows] = np.arange(rows.size)
+            local_det = np.full(pairs.n_dets, -1, np.intp)
+            local_det[dets] = np.arange(dets.size)
+            sel = sel[local_row[pairs.track[sel]] >= 0]  # rows of merged products not kept
+            pt, pd = local_row[pairs.track[sel]], local_det[pairs.det[sel]]
+            h_local = np.full((dets.size, rows.size), np.inf)
+            h_local[pd, pt] = hit[sel]
+            local = ScanCosts(h_local, costs.false, costs.new, costs.miss, pt, pd)
+            source = _Ranked(parents, local, local_row, rows, k)
+        kept: list[tuple[float, Hypothesis, NDArray[np.intp]]] = []
+        n = self.options.n_scan
+        count = np.zeros(len(parents), np.intp)
+        best_ancestor: int | None = None
+        floor = -math.inf
+        while len(kept) < self.options.max_hypotheses:
+            child = source.pop()
+            if child is None:
+                break
+            score, p, hit_row = child
+            if count[p] >= k:
+                continue
+            parent = parents[p]
+            ancestor = parent.path[-n] if n and len(parent.path) >= n else None
+            if not kept:
+                best_ancestor = ancestor
+                floor = score + self.options.log_ratio
+            elif score < floor:
+                break
+            elif ancestor != best_ancestor:
+                continue  # N-scan pruning: its association N scans back is not the best's
+            # the detection of each of the parent's rows (-1: missed)
+            track_det = np.full(len(parent.rows), -1, np.intp)
+            track_det[np.searchsorted(parent.rows, hit_row[0])] = dets[hit_row[1]]
+            kept.append((score, parent, track_det))
+            count[p] += 1
+            if n == 0:
+                break
+            if count[p] < k:
+                source.expand()
+        if not kept:
+            return None
+        return self._keep(kept)
+
+    def _keep(
+        self, kept: list[tuple[float, Hypothesis, NDArray[np.intp]]]
+    ) -> tuple[list[Hypothesis], list[NDArray[np.intp]]]:
+        """Children as new hypotheses (scores, new path nodes) and their rows' detections."""
+        n = self.options.n_scan
+        hyps, track_dets = [], []
+        for score, parent, td in kept:
+            path = (parent.path + (self._next_node,))[-n:] if n else ()
+            self._next_node += 1
+            hyps.append(Hypothesis(parent.rows, score, path))
+            track_dets.append(td)
+        return hyps, track_dets
+
+    def _merged(self, cls: list[int]) -> list[Hypothesis]:
+        """The K most probable hypotheses of the union of the clusters ``cls`` (their products),
+        best first; merged paths get new node ids, one per distinct tuple of ancestors."""
+        hyps = self.clusters[cls[0]].hypotheses
+        K = self.options.max_hypotheses
+        for c in cls[1:]:
+            other = self.clusters[c].hypotheses
+            pairs = sorted(
+                (
+                    (a.log_score + b.log_score, i, j)
+                    for i, a in enumerate(hyps)
+                    for j, b in enumerate(other)
+                ),
+                key=lambda t: -t[0],
+            )[:K]
+            intern: dict[tuple[int, int], int] = {}
+            merged = []
+            for score, i, j in pairs:
+                a, b = hyps[i], other[j]
+                depth = max(len(a.path), len(b.path))
+                pa = (0,) * (depth - len(a.path)) + a.path
+                pb = (0,) * (depth - len(b.path)) + b.path
+                path = []
+                for x, y in zip(pa, pb, strict=True):
+                    if (x, y) not in intern:
+                        intern[(x, y)] = self._next_node
+                        self._next_node += 1
+                    path.append(intern[(x, y)])
+                rows = np.sort(np.concatenate([a.rows, b.rows]))
+                merged.append(Hypothesis(rows, score, tuple(path)))
+            hyps = merged
+        return hyps
+
+    # -- after the lifecycle ----------------------------------------------------------------
+    def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
+        """Take the plan's clusters with the rows that survived the lifecycle (``alive`` over the
+        plan's new pool), then split and merge as the module docstring says; ``n_new`` tracks
+        confirmed in this scan follow the surviving rows and join as clusters of their own."""
+        new_index = np.cumsum(alive) - 1
+        n_alive = int(alive.sum())
+        clusters: list[Cluster] = []
+        for cl in plan.clusters:
+            seen: dict[bytes, Hypothesis] = {}
+            for h in cl.hypotheses:
+                rows = new_index[h.rows[alive[h.rows]]]
+                key = rows.tobytes()
+                if key not in seen:  # the hypotheses are best first: keep the more probable
+                    seen[key] = Hypothesis(rows, h.log_score, h.path)
+            hyps = list(seen.values())
+            # rows held by every hypothesis are independent of the rest: clusters of their own
+            all_rows = np.concatenate([h.rows for h in hyps])
+            uniq, counts = np.unique(all_rows, return_counts=True)
+            common = uniq[counts == len(hyps)]
+            if common.size:
+                clusters.extend(Cluster([Hypothesis(np.array([r]), 0.0, ())]) for r in common)
+                hyps = [Hypothesis(np.setdiff1d(h.rows, common), h.log_score, h.path) for h in hyps]
+            if all(len(h.rows) == 0 for h in hyps):
+                self._settled += hyps[0].log_score
+                continue
+            clusters.append(Cluster(hyps))
+        clusters.extend(
+            Cluster([Hypothesis(np.array([n_alive + i]), 0.0, ())]) for i in range(n_new)
+        )
+        self.clusters = clusters
