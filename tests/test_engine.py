@@ -193,13 +193,16 @@ def test_closed_form_one_detection_children_equal_the_ranked_ones(monkeypatch):
             [(t.id, t.detection, tuple(t.state.round(9))) for t in tr.tracks],
         )
 
+    def snapshots(scans) -> list:
+        out: list = []
+        run_mht(scans, lambda tr: out.append(snapshot(tr)), max_hypotheses=8, n_scan=3)
+        return out
+
     for seed in range(3):
         scans = crossing_scans(seed)
-        fast: list = []
-        run_mht(scans, lambda tr: fast.append(snapshot(tr)), max_hypotheses=8, n_scan=3)
+        fast = snapshots(scans)
         monkeypatch.setattr(clusters, "ONE_DETECTION_CLOSED_FORM", False)
-        slow: list = []
-        run_mht(scans, lambda tr: slow.append(snapshot(tr)), max_hypotheses=8, n_scan=3)
+        slow = snapshots(scans)
         monkeypatch.setattr(clusters, "ONE_DETECTION_CLOSED_FORM", True)
         assert fast == slow
 
