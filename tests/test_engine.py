@@ -10,6 +10,7 @@ from scipy import stats
 import tracker.mht.clusters as clusters
 from tracker import AssociationParams, ConstantVelocity, Detection, Tracker, TrackStatus
 from tracker.core import CONFIRMED_HIT, STARTED, UNUSED
+from tracker.errors import InputError
 from tracker.lifecycle.history import HistoryLogic
 
 R = 4.0 * np.eye(2)
@@ -237,3 +238,15 @@ def test_rare_births_are_confirmed_in_clutter(k):
     d = np.linalg.norm(x[:, None, :2] - est[None, :, :], axis=-1)
     assert (d.min(axis=1) < 10.0).all()  # every target held
     assert ((d < 10.0).sum(axis=1) == 1).all()  # by one track
+
+
+def test_densities_from_rates():
+    """20 false detections and 0.5 new targets per scan over [-1000, 1000]^2 m with P_D 0.9:
+    beta_FD = 20 / 4e6 = 5e-6, beta_NT = 0.9 x 0.5 / 4e6 = 1.125e-7 (worked by hand)."""
+    p = AssociationParams.from_rates(4e6, 20.0, 0.5, p_d=0.9)
+    assert p.beta_fd == pytest.approx(5e-6, rel=1e-15)
+    assert p.beta_nt == pytest.approx(1.125e-7, rel=1e-15)
+    assert (p.p_d, p.gate_probability) == (0.9, 0.999)
+    for bad in ((0.0, 1.0, 1.0), (1.0, -1.0, 1.0), (1.0, 1.0, float("nan"))):
+        with pytest.raises(InputError):
+            AssociationParams.from_rates(*bad)
