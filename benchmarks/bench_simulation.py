@@ -1,6 +1,6 @@
 """Simulation benchmark: 1,000 targets x 1,000 frames with clutter.
 
-    /work/venv/bin/python benchmarks/bench_simulation.py [--repeats 3] [--random-r] [--write]
+    python benchmarks/bench_simulation.py [--repeats 3] [--random-r] [--write]
         [--json FILE]
 
 The load: a random group of 1,000 targets uniform in [-1000, 1000]^2 m with speeds uniform in

@@ -4,8 +4,8 @@ Scores settings at reduced scale against the published tables. Tables 1 and 3 de
 (dt, V, R) only, tables 2 and 4 on (R, arbitrary P) only, so the two halves can be searched
 separately for a given R range.
 
-    /work/venv/bin/python benchmarks/paper_search.py grid-steady --scenarios 2000
-    /work/venv/bin/python benchmarks/paper_search.py grid-arbitrary --scenarios 2000 --r-var 0.1 4
+    python benchmarks/paper_search.py grid-steady --scenarios 2000
+    python benchmarks/paper_search.py grid-arbitrary --scenarios 2000 --r-var 0.1 4
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Our strategies and Stone Soup's GNN tracker on the same detections, scored identically.
 
-    /work/ssvenv/bin/python benchmarks/vs_stonesoup.py [--sizes 10,50,200] [--seeds 3]
+    BENCH_VENV/bin/python benchmarks/vs_stonesoup.py [--sizes 10,50,200] [--seeds 3]
         [--frames 100] [--frames-200 30] [--clutter | --no-clutter]
         [--strategies gnn-maha,gnn-assoll,mht] [--json FILE]
 
