@@ -182,9 +182,9 @@ def test_children_per_parent_cap():
     assert max(max(s, default=1) for s in sizes3) > 1
 
 
-def test_closed_form_one_detection_children_equal_the_ranked_ones(monkeypatch):
-    """The closed form for components with one detection gives the same hypotheses as the
-    general ranking (factored children, Murty) does."""
+def test_small_components_enumerated_equal_the_ranked_ones(monkeypatch):
+    """The direct enumeration of small components (one detection in closed form, a few by
+    enumeration) gives the same hypotheses as the general ranking (factored children, Murty)."""
 
     def snapshot(tr):
         return (
@@ -202,9 +202,9 @@ def test_closed_form_one_detection_children_equal_the_ranked_ones(monkeypatch):
     for seed in range(3):
         scans = crossing_scans(seed)
         fast = snapshots(scans)
-        monkeypatch.setattr(clusters, "ONE_DETECTION_CLOSED_FORM", False)
+        monkeypatch.setattr(clusters, "ENUMERATE_SMALL", False)
         slow = snapshots(scans)
-        monkeypatch.setattr(clusters, "ONE_DETECTION_CLOSED_FORM", True)
+        monkeypatch.setattr(clusters, "ENUMERATE_SMALL", True)
         assert fast == slow
 
 

@@ -368,3 +368,21 @@ def test_mht_reports_confirmed_tracks_like_tracker():
     assert len(tracks) == 1 and tracks[0].status == TrackStatus.CONFIRMED
     assert [t.id for t in tr.confirmed_tracks] == [tracks[0].id]
     assert tr.time == 4.0
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_enumerated_small_clusters_equal_murty(seed):
+    """The enumeration that ranks small clusters gives Murty's k best (costs and labels)."""
+    from tracker.mht.children import enumerated_hypotheses
+
+    rng = np.random.default_rng(seed)
+    n_t, n_d = int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    hit = np.where(rng.random((n_d, n_t)) < 0.7, rng.exponential(5.0, (n_d, n_t)), np.inf)
+    new = math.inf if seed % 2 else float(rng.uniform(5, 15))
+    e = AssoLLEntries(hit, float(rng.uniform(5, 15)), new, float(rng.uniform(0.5, 5)))
+    k = int(rng.integers(1, 40))
+    got = enumerated_hypotheses(e, k)
+    ref = ranked_hypotheses(e, k)
+    assert got is not None and len(got) == len(ref)
+    np.testing.assert_allclose([c for c, _ in got], [c for c, _ in ref], rtol=1e-12)
+    assert {tuple(lab.tolist()) for _, lab in got} == {tuple(lab.tolist()) for _, lab in ref}

@@ -172,7 +172,9 @@ class SingleHypothesis:
 
     strategy: AssociationStrategy
 
-    def plan(self, pairs: ScanPairs, params: AssociationParams) -> ScanPlan | None:
+    def plan(
+        self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
+    ) -> ScanPlan | None:
         best = self.strategy.assign(pairs, params, k=1)[0]
         src = np.arange(pairs.n_tracks, dtype=np.intp)
         return ScanPlan(src, best.track_detection(pairs.n_tracks), best.det_track, [])
@@ -320,7 +322,7 @@ class Tracker:
         """
         params = self.params if params is None else params
         # 1. validate and predict (a copy: a step that raises changes nothing)
-        n_pool = len(self.pool)
+        n_pool, n_tent = len(self.pool), len(self.tentative)
         scan, predicted = prepare_scan(
             self.pool.concat(self.tentative),
             self.time,
@@ -329,7 +331,6 @@ class Tracker:
             self.motion,
             self.filter_backend,
         )
-        pool, tentative = predicted.split(n_pool)
 
         # 2-3. pairs, gated once at the wider of the assignment and birth gates
         wide = max(params.gate_probability, self.birth_gate)
@@ -338,7 +339,9 @@ class Tracker:
         all_dets = np.arange(scan.size, dtype=np.intp)
 
         # 4a. the confirmed tracks take their detections, under the strategy's hypotheses
-        plan = self.hypotheses.plan(in_gate.select(np.arange(n_pool), all_dets), params)
+        plan = self.hypotheses.plan(
+            in_gate.select(np.arange(n_pool), all_dets), params, self.pool.id
+        )
         if plan is None:
             raise no_hypothesis_error(
                 AssoLLEntries(
@@ -352,9 +355,9 @@ class Tracker:
         free = np.flatnonzero(plan.det_label < 0)
 
         # 4b. the tentative tracks take theirs from the detections left over
-        t_rows = np.arange(n_pool, n_pool + len(tentative), dtype=np.intp)
+        t_rows = np.arange(n_pool, n_pool + n_tent, dtype=np.intp)
         t_best = self.strategy.assign(in_gate.select(t_rows, free), params, k=1)[0]
-        t_det = np.full(len(tentative), -1, np.intp)
+        t_det = np.full(n_tent, -1, np.intp)
         t_hit = np.flatnonzero(t_best.det_track >= 0)
         t_det[t_best.det_track[t_hit]] = free[t_hit]
 
@@ -364,21 +367,19 @@ class Tracker:
         near = pairs.select(np.arange(n_pool), left)
         candidates = np.delete(left, np.unique(near.det))
 
-        # 5. update: the confirmed tracks' new pool rows, the tentative tracks
-        confirmed = pool.select(plan.src)
-        loglik_c = update_tracks(confirmed, scan, plan.det, self.filter_backend)
-        confirmed.detection = plan.det
-        confirmed.record_scan(plan.det >= 0)
-        loglik_t = update_tracks(tentative, scan, t_det, self.filter_backend)
-        tentative.detection = t_det
-        tentative.record_scan(t_det >= 0)
+        # 5. update: the confirmed tracks' new pool rows and the tentative tracks, together
+        det = np.concatenate([plan.det, t_det])
+        tracks = predicted.select(np.concatenate([plan.src, t_rows]))
+        loglik = update_tracks(tracks, scan, det, self.filter_backend)
+        tracks.detection = det
+        tracks.record_scan(det >= 0)
         born = start_tracks(self.initiation, scan, candidates, self._next_id)
-        tracks = confirmed.concat(tentative).concat(born)
-        loglik = np.concatenate([loglik_c, loglik_t, np.full(len(born), np.nan)])
+        tracks = tracks.concat(born)
+        loglik = np.concatenate([loglik, np.full(len(born), np.nan)])
 
         # 6. lifecycle: confirm and delete, on every track at once
         self.lifecycle.update(tracks, loglik, params)
-        n_c, n_t = len(confirmed), len(tentative) + len(born)
+        n_c, n_t = len(plan.src), n_tent + len(born)
         status = tracks.status
         dead = status == TrackStatus.DELETED
         promoted = np.flatnonzero(status[n_c:] == TrackStatus.CONFIRMED) + n_c
@@ -393,7 +394,7 @@ class Tracker:
         self.pool = tracks.select(np.concatenate([np.flatnonzero(~dead[:n_c]), promoted]))
         self.tentative = tracks.select(still)
         self.last_pairs = pairs
-        self.last_decision = _decision(scan.size, tracks, plan, n_c, t_det, n_pool, born)
+        self.last_decision = _decision(scan.size, tracks, plan, n_c, t_det, born)
         self.state = self._report()
         return self.state.snapshot(time)
 
@@ -429,7 +430,6 @@ def _decision(
     plan: ScanPlan,
     n_c: int,
     t_det: NDArray[np.intp],
-    n_pool: int,
     born: TrackSet,
 ) -> ScanDecision:
     """The best hypothesis's use of every detection (see :class:`ScanDecision`)."""

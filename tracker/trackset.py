@@ -83,11 +83,6 @@ class TrackSet:
         """The tracks at ``index`` (boolean mask or integer indices), as copies."""
         return TrackSet(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
 
-    def split(self, n: int) -> tuple[TrackSet, TrackSet]:
-        """The first ``n`` tracks and the rest, as copies."""
-        index = np.arange(len(self))
-        return self.select(index[:n]), self.select(index[n:])
-
     def concat(self, other: TrackSet) -> TrackSet:
         return TrackSet(
             **{

@@ -12,6 +12,7 @@ entry points (``cholesky``) raise instead.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -150,5 +151,15 @@ def gate_threshold(gate_probability: float, dim: int | ArrayLike) -> NDArray[np.
         raise ValueError(f"gate probability must be in (0, 1], got {gate_probability}")
     if gate_probability == 1.0:
         return np.full(np.shape(dim), np.inf) if np.ndim(dim) else math.inf
-    out = stats.chi2.ppf(gate_probability, dim)
-    return float(out) if np.ndim(out) == 0 else out
+    if np.ndim(dim) == 0:
+        return _chi2_ppf(float(gate_probability), float(np.asarray(dim)))
+    dims = np.asarray(dim)
+    uniq, inverse = np.unique(dims, return_inverse=True)
+    values = np.array([_chi2_ppf(float(gate_probability), float(n)) for n in uniq.tolist()])
+    return values[inverse].reshape(dims.shape)
+
+
+@functools.lru_cache(maxsize=256)
+def _chi2_ppf(p: float, dof: float) -> float:
+    """chi2.ppf(p, dof), computed once per (p, dof): the gates of a scan ask for a handful."""
+    return float(stats.chi2.ppf(p, dof))

@@ -82,6 +82,55 @@ def component_labels(n: int, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArra
     return lab.astype(np.intp)
 
 
+#: A cluster with at most this many joint hypotheses (before the one-track-one-detection rule)
+#: is ranked by enumerating them all, which is faster than Murty's method at that size.
+ENUMERATE_MAX = 256
+
+
+def enumerated_hypotheses(e: AssoLLEntries, k: int) -> list | None:
+    """The k most probable joint hypotheses of a small cluster by enumeration, as
+    :func:`~tracker.association.assoll.ranked_hypotheses` gives them (``(cost, labels)``, best
+    first, cost -2 ln P of eq_joint_association_probability); None when the cluster has more
+    than :data:`ENUMERATE_MAX` candidate label vectors.
+
+    Each detection takes one of its gated tracks, ``FALSE_TRACK`` or ``NEW_TRACK`` (where that
+    factor is possible); vectors that give a track two detections are dropped; every track
+    without a detection adds the miss cost.
+    """
+    n_d, n_t = e.n_dets, e.n_tracks
+    options = []
+    size = 1
+    for j in range(n_d):
+        opt = np.flatnonzero(np.isfinite(e.hit[j])).tolist()
+        opt += [lab for lab, c in ((FALSE_TRACK, e.false), (NEW_TRACK, e.new)) if math.isfinite(c)]
+        options.append(opt)
+        size *= len(opt)
+        if size > ENUMERATE_MAX:
+            return None
+    if size == 0:
+        return []
+    grids = np.meshgrid(*[np.array(o, np.intp) for o in options], indexing="ij")
+    labels = np.stack([g.ravel() for g in grids], axis=1)  # (H, n_d)
+    hit = labels >= 0
+    tracks = np.where(hit, labels, n_t + np.arange(n_d))  # distinct dummies for non-hits
+    tracks.sort(axis=1)
+    ok = (np.diff(tracks, axis=1) != 0).all(axis=1)
+    labels, hit = labels[ok], hit[ok]
+    n_hit = hit.sum(axis=1)
+    cols = np.where(hit, labels, 0)
+    rows = np.broadcast_to(np.arange(n_d), labels.shape)
+    cost = np.where(hit, e.hit[rows, cols], 0.0).sum(axis=1)
+    with np.errstate(invalid="ignore"):
+        cost = cost + np.where(labels == FALSE_TRACK, e.false, 0.0).sum(axis=1)
+        cost = cost + np.where(labels == NEW_TRACK, e.new, 0.0).sum(axis=1)
+        misses = n_t - n_hit
+        cost = cost + np.where(misses > 0, misses * e.miss, 0.0)
+    finite = np.isfinite(cost)
+    labels, cost = labels[finite], cost[finite]
+    order = np.argsort(cost, kind="stable")[:k]
+    return [(float(cost[i]), labels[i].copy()) for i in order.tolist()]
+
+
 @dataclass(frozen=True)
 class FactoredChildren:
     """All children of one hypothesis, as a best child and per-cluster alternatives.
@@ -195,7 +244,9 @@ def factor_children(
                 e = AssoLLEntries(
                     costs.hit[np.ix_(dets, tracks)], costs.false, costs.new, costs.miss
                 )
-                ranked = ranked_hypotheses(e, k)
+                ranked = enumerated_hypotheses(e, k)
+                if ranked is None:
+                    ranked = ranked_hypotheses(e, k)
                 if cache is not None:
                     cache[key] = ranked
             if not ranked:

@@ -37,17 +37,24 @@ confirmed, and the tentative tracks (:mod:`tracker.engine`) decide which over se
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from tracker.association.assoll import neg2_log, pair_costs
+from tracker.association.assoll import AssoLLEntries, neg2_log, pair_costs
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import FALSE_TRACK, AssociationParams
-from tracker.mht.children import ChildQueue, FactoredChildren, ScanCosts, factor_children
+from tracker.mht.children import (
+    ChildQueue,
+    FactoredChildren,
+    ScanCosts,
+    component_labels,
+    enumerated_hypotheses,
+    factor_children,
+)
 from tracker.mht.strategy import MhtOptions
 
 
@@ -64,9 +71,14 @@ class Hypothesis:
 
 @dataclass
 class Cluster:
-    """Ranked hypotheses (best first) over one set of targets."""
+    """Ranked hypotheses (best first) over one set of targets.
+
+    ``links`` maps a pair of track ids (smaller first) to the last scan in which some
+    hypothesis's tracks of both gated one detection: what holds the cluster together.
+    """
 
     hypotheses: list[Hypothesis]
+    links: dict[tuple[int, int], int] = field(default_factory=dict)
 
     @property
     def rows(self) -> NDArray[np.intp]:
@@ -83,17 +95,20 @@ class ScanPlan:
     det_label : (N_D,) per detection the new row it updates in the best hypothesis of its
         cluster, or ``FALSE_TRACK`` (explained by no confirmed track).
     clusters : the clusters after the scan, their hypotheses' rows indexing the new pool.
+    ids : (R,) the track id of every new row.
     """
 
     src: NDArray[np.intp]
     det: NDArray[np.intp]
     det_label: NDArray[np.intp]
     clusters: list[Cluster]
+    ids: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
 
 
-#: Components with one detection enumerate their children in closed form (False: through the
-#: general ranking, which gives the same children; kept for the test that shows it).
-ONE_DETECTION_CLOSED_FORM = True
+#: Small components enumerate their children directly (one detection in closed form, a few by
+#: :func:`~tracker.mht.children.enumerated_hypotheses`); False sends every component through
+#: the general ranking, which gives the same children (kept for the test that shows it).
+ENUMERATE_SMALL = True
 
 Child = tuple[float, int, tuple[NDArray[np.intp], NDArray[np.intp]]]
 """A child: (log score, parent index, (pool rows hit, local indices of their detections))."""
@@ -145,6 +160,49 @@ class _OneDetection(_Children):
         return next(self._children, None)
 
 
+class _Enumerated(_Children):
+    """Every parent's k best children by enumerating its joint hypotheses
+    (:func:`~tracker.mht.children.enumerated_hypotheses`), merged in one sorted list; for
+    components whose parents each have few."""
+
+    def __init__(self, out: list[Child]) -> None:
+        out.sort(key=lambda c: -c[0])
+        self._children = iter(out)
+
+    @classmethod
+    def of(
+        cls,
+        parents: list[Hypothesis],
+        dets: NDArray[np.intp],
+        sel: NDArray[np.intp],
+        pairs: ScanPairs,
+        hit: NDArray[np.float64],
+        costs: ScanCosts,
+        k: int,
+    ) -> _Enumerated | None:
+        """None when a parent has too many hypotheses to enumerate."""
+        local_det = {d: i for i, d in enumerate(dets.tolist())}
+        pair_row, pair_det, pair_hit = pairs.track[sel], pairs.det[sel], hit[sel]
+        out: list[Child] = []
+        for p, h in enumerate(parents):
+            mine = np.isin(pair_row, h.rows)
+            m = np.full((dets.size, len(h.rows)), np.inf)
+            cols = np.searchsorted(h.rows, pair_row[mine])
+            m[[local_det[d] for d in pair_det[mine].tolist()], cols] = pair_hit[mine]
+            ranked = enumerated_hypotheses(AssoLLEntries(m, costs.false, costs.new, costs.miss), k)
+            if ranked is None:
+                return None
+            for cost, labels in ranked:
+                hit_dets = np.flatnonzero(labels >= 0)
+                rows = h.rows[labels[hit_dets]]
+                order = np.argsort(rows)
+                out.append((h.log_score - 0.5 * cost, p, (rows[order], hit_dets[order])))
+        return cls(out)
+
+    def pop(self) -> Child | None:
+        return next(self._children, None)
+
+
 class _Ranked(_Children):
     """Children of a component with several detections: the parents' factored children
     (:func:`tracker.mht.children.factor_children`) merged lazily in one queue."""
@@ -191,6 +249,7 @@ class ClusterHypotheses:
         self.clusters: list[Cluster] = []
         self._next_node = 1
         self._settled = 0.0  # log score of clusters that have dissolved into single tracks
+        self._scan = 0
 
     # -- inspection -------------------------------------------------------------------------
     @property
@@ -205,14 +264,18 @@ class ClusterHypotheses:
         return np.concatenate([c.hypotheses[0].rows for c in self.clusters])
 
     # -- one scan ---------------------------------------------------------------------------
-    def plan(self, pairs: ScanPairs, params: AssociationParams) -> ScanPlan | None:
-        """The children of every cluster for the gated ``pairs`` of the pool and the scan.
+    def plan(
+        self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
+    ) -> ScanPlan | None:
+        """The children of every cluster for the gated ``pairs`` of the pool and the scan;
+        ``ids`` are the track ids of the pool rows.
 
         Returns None when some cluster has no possible child (P_D = 1 and a track without a
         detection of its own in its gate, or beta_FD = beta_NT = 0 and a detection that its
         cluster cannot explain).
         """
         n_pool, n_d = pairs.n_tracks, pairs.n_dets
+        self._scan += 1
         det_label = np.full(n_d, FALSE_TRACK, np.intp)
         if not self.clusters:
             empty = np.zeros(0, np.intp)
@@ -236,6 +299,7 @@ class ClusterHypotheses:
         cl_comp, det_comp = comp[:n_c], comp[n_c:]
 
         children: list[tuple[list[Hypothesis], list[NDArray[np.intp]]]] = []
+        links: list[dict[tuple[int, int], int]] = []
         # clusters with a detection in some gate: their components, one at a time
         order = np.argsort(comp, kind="stable")
         starts = np.searchsorted(comp[order], np.arange(comp.max() + 2 if comp.size else 1))
@@ -251,6 +315,7 @@ class ClusterHypotheses:
             if got is None:
                 return None
             children.append(got)
+            links.append(self._links(cls, ids[pairs.track[sel]], pairs.det[sel]))
         # clusters with no detection in any gate: every track missed
         quiet = np.flatnonzero(~np.isin(cl_comp, det_comp)).tolist()
         for c in quiet:
@@ -263,6 +328,7 @@ class ClusterHypotheses:
             if not kept:
                 return None
             children.append(self._keep(kept))
+            links.append(self.clusters[c].links)
 
         # the new pool: one row per distinct (pool row, detection)
         base = n_d + 1
@@ -274,17 +340,37 @@ class ClusterHypotheses:
         src, det = keys // base, keys % base - 1
         new_clusters = []
         child_keys = iter(keys_per_child)
-        for hyps, _ in children:
+        for (hyps, _), cl_links in zip(children, links, strict=True):
             out = []
             for h in hyps:
                 rows = np.searchsorted(keys, next(child_keys))
                 out.append(Hypothesis(np.sort(rows), h.log_score, h.path))
-            new_clusters.append(Cluster(out))
+            new_clusters.append(Cluster(out, cl_links))
         for cl in new_clusters:
             best = cl.hypotheses[0].rows
             hit_rows = best[det[best] >= 0]
             det_label[det[hit_rows]] = hit_rows
-        return ScanPlan(src.astype(np.intp), det.astype(np.intp), det_label, new_clusters)
+        src = src.astype(np.intp)
+        return ScanPlan(src, det.astype(np.intp), det_label, new_clusters, ids[src])
+
+    def _links(
+        self, cls: list[int], pair_ids: NDArray[np.int64], pair_dets: NDArray[np.intp]
+    ) -> dict[tuple[int, int], int]:
+        """The links of the merged clusters ``cls``, with those of this scan: the ids whose
+        tracks gate one detection (``pair_ids``, ``pair_dets``: the component's pairs)."""
+        out: dict[tuple[int, int], int] = {}
+        for c in cls:
+            out.update(self.clusters[c].links)
+        ids = pair_ids.tolist()
+        if len(set(ids)) > 1:
+            by_det: dict[int, set[int]] = {}
+            for d, i in zip(pair_dets.tolist(), ids, strict=True):
+                by_det.setdefault(d, set()).add(i)
+            for held in by_det.values():
+                srt = sorted(held)
+                for a, b in zip(srt, srt[1:], strict=False):
+                    out[(a, b)] = self._scan
+        return out
 
     def _component(
         self,
@@ -300,9 +386,12 @@ class ClusterHypotheses:
         rows, with their scores and paths) and the detection of each of their rows."""
         parents = self._merged(cls)
         k = self.options.children_per_parent
-        if dets.size == 1 and ONE_DETECTION_CLOSED_FORM:
-            source: _Children = _OneDetection(parents, pairs.track[sel], hit[sel], costs)
-        else:
+        source: _Children | None = None
+        if dets.size == 1 and ENUMERATE_SMALL:
+            source = _OneDetection(parents, pairs.track[sel], hit[sel], costs)
+        elif ENUMERATE_SMALL:
+            source = _Enumerated.of(parents, dets, sel, pairs, hit, costs, k)
+        if source is None:
             rows = np.unique(np.concatenate([h.rows for h in parents]))
             local_row = np.full(pairs.n_tracks, -1, np.intp)
             local_row[rows] = np.arange(rows.size)
@@ -397,10 +486,12 @@ class ClusterHypotheses:
     # -- after the lifecycle ----------------------------------------------------------------
     def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
         """Take the plan's clusters with the rows that survived the lifecycle (``alive`` over the
-        plan's new pool), then split and merge as the module docstring says; ``n_new`` tracks
+        plan's new pool), then split them as the module docstring says; ``n_new`` tracks
         confirmed in this scan follow the surviving rows and join as clusters of their own."""
         new_index = np.cumsum(alive) - 1
         n_alive = int(alive.sum())
+        row_ids = plan.ids[alive]
+        oldest = self._scan - max(self.options.n_scan, 1)
         clusters: list[Cluster] = []
         for cl in plan.clusters:
             seen: dict[bytes, Hypothesis] = {}
@@ -420,8 +511,52 @@ class ClusterHypotheses:
             if all(len(h.rows) == 0 for h in hyps):
                 self._settled += hyps[0].log_score
                 continue
-            clusters.append(Cluster(hyps))
+            links = {k: v for k, v in cl.links.items() if v > oldest}
+            clusters.extend(self._split(hyps, row_ids, links))
         clusters.extend(
             Cluster([Hypothesis(np.array([n_alive + i]), 0.0, ())]) for i in range(n_new)
         )
         self.clusters = clusters
+
+    def _split(
+        self,
+        hyps: list[Hypothesis],
+        row_ids: NDArray[np.int64],
+        links: dict[tuple[int, int], int],
+    ) -> list[Cluster]:
+        """The cluster ``hyps`` split into the groups of targets that no link of the last N
+        scans joins (N of N-scan pruning, at least 1).
+
+        Older associations are the same in every hypothesis (N-scan pruning), so two such groups
+        share no detection in any hypothesis that their products could use twice. Each group
+        keeps the distinct projections of the hypotheses onto its tracks, each scored by the
+        best hypothesis it comes from (max-marginal, relative to the best): the best hypothesis
+        of every group is the projection of the best one, and the log score is kept.
+        """
+        ids = np.unique(row_ids[np.concatenate([h.rows for h in hyps])])
+        if ids.size <= 1:
+            return [Cluster(hyps, links)]
+        index = {int(t): i for i, t in enumerate(ids.tolist())}
+        u = [index[a] for a, b in links if a in index and b in index]
+        v = [index[b] for a, b in links if a in index and b in index]
+        group = component_labels(ids.size, np.array(u, np.intp), np.array(v, np.intp))
+        n_groups = int(group.max()) + 1
+        if n_groups == 1:
+            return [Cluster(hyps, links)]
+        best = hyps[0].log_score
+        self._settled += best
+        out = []
+        for g in range(n_groups):
+            members = ids[group == g]
+            proj: dict[bytes, Hypothesis] = {}
+            for h in hyps:
+                rows = h.rows[np.isin(row_ids[h.rows], members)]
+                key = rows.tobytes()
+                if key not in proj:
+                    proj[key] = Hypothesis(rows, h.log_score - best, h.path)
+            kept = list(proj.values())
+            if all(len(h.rows) == 0 for h in kept):
+                continue
+            mine = set(members.tolist())
+            out.append(Cluster(kept, {k: t for k, t in links.items() if k[0] in mine}))
+        return out
