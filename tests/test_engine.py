@@ -250,3 +250,24 @@ def test_densities_from_rates():
     for bad in ((0.0, 1.0, 1.0), (1.0, -1.0, 1.0), (1.0, 1.0, float("nan"))):
         with pytest.raises(InputError):
             AssociationParams.from_rates(*bad)
+
+
+def test_clusters_merge_while_targets_share_detections_and_split_after():
+    """Two targets that start 4 m apart and move apart at 2 m/s: their confirmed tracks share
+    detections at first (one cluster of both ids), and once they have shared none for N scans
+    the cluster splits into one cluster per target, with the same reported tracks."""
+    scans = [(float(k), [det(-1.0 * k, 0.0), det(4.0 + 1.0 * k, 0.0)]) for k in range(20)]
+    n_ids = []
+    reported = []
+
+    def record(tr):
+        n_ids.append(
+            max((len(set(tr.pool.id[c.rows].tolist())) for c in tr.hypotheses.clusters), default=0)
+        )
+        reported.append(sorted(t.detection for t in tr.tracks))
+
+    tr = run_mht(scans, record, max_hypotheses=20, n_scan=2)
+    assert max(n_ids) == 2  # merged
+    assert n_ids[-1] == 1 and len(tr.hypotheses.clusters) == 2  # split again
+    assert all(r == [0, 1] for r in reported[2:])  # every scan: each target its own detection
+    assert [t.status for t in tr.tracks] == [TrackStatus.CONFIRMED] * 2
