@@ -59,7 +59,8 @@ from tracker.metrics.gospa import gospa
 from tracker.types import Detection
 
 AREA = 2000.0 * 2000.0
-CLUTTER_MEAN = 20.0
+CLUTTER_MEAN = 20.0  # clutter per frame of the clutter load (--clutter-mean)
+P_D = 0.9  # detection probability of the clutter load (--p-d)
 GOSPA_C, GOSPA_P, GOSPA_ALPHA = 50.0, 2.0, 2.0
 GATE = float(chi2.cdf(9.0, 2))
 VELOCITY_STD = 10.0 / math.sqrt(3.0)
@@ -86,7 +87,7 @@ def build_load(n_targets: int, frames: int, seed: int, clutter: bool) -> tuple[L
     """The benchmark load with or without clutter, and the true states per frame."""
     if clutter:
         return standard_load_with_truth(
-            n_targets, frames=frames, seed=seed, p_d=0.9, clutter_mean=CLUTTER_MEAN
+            n_targets, frames=frames, seed=seed, p_d=P_D, clutter_mean=CLUTTER_MEAN
         )
     return standard_load_with_truth(n_targets, frames=frames, seed=seed, p_d=1.0, clutter_mean=0)
 
@@ -94,7 +95,7 @@ def build_load(n_targets: int, frames: int, seed: int, clutter: bool) -> tuple[L
 def tracker_params(clutter: bool) -> AssociationParams:
     if clutter:
         return AssociationParams(
-            p_d=0.9, beta_fd=CLUTTER_MEAN / AREA, beta_nt=BETA_NT, gate_probability=GATE
+            p_d=P_D, beta_fd=CLUTTER_MEAN / AREA, beta_nt=BETA_NT, gate_probability=GATE
         )
     return AssociationParams(p_d=0.99, beta_fd=1e-9, beta_nt=BETA_NT, gate_probability=GATE)
 
@@ -224,7 +225,12 @@ def int_list(text: str) -> list[int]:
 
 def add_common_arguments(ap: argparse.ArgumentParser, sizes: str) -> None:
     ap.add_argument("--sizes", type=int_list, default=int_list(sizes), help="numbers of targets")
-    ap.add_argument("--seeds", type=int, default=3, help="seeds 0 .. SEEDS-1 (default 3)")
+    ap.add_argument("--seeds", type=int, default=3, help="how many seeds (default 3)")
+    ap.add_argument("--first-seed", type=int, default=0, help="seeds FIRST .. FIRST+SEEDS-1")
+    ap.add_argument(
+        "--clutter-mean", type=float, default=CLUTTER_MEAN, help="clutter per frame (default 20)"
+    )
+    ap.add_argument("--p-d", type=float, default=P_D, help="P_D of the clutter load (0.9)")
     ap.add_argument("--frames", type=int, default=100)
     ap.add_argument(
         "--clutter",
@@ -234,6 +240,14 @@ def add_common_arguments(ap: argparse.ArgumentParser, sizes: str) -> None:
         "both by default",
     )
     ap.add_argument("--json", metavar="FILE", help="save the rows and the settings")
+
+
+def load_options(args: argparse.Namespace) -> list[int]:
+    """Apply ``--clutter-mean`` and ``--p-d`` to the clutter load (and its tracker settings);
+    return the seeds."""
+    global CLUTTER_MEAN, P_D
+    CLUTTER_MEAN, P_D = args.clutter_mean, args.p_d
+    return list(range(args.first_seed, args.first_seed + args.seeds))
 
 
 def clutter_options(flag: bool | None) -> list[bool]:
@@ -248,6 +262,8 @@ def settings() -> dict:
         "lifecycle": "HistoryLogic(confirm_m=3, confirm_n=4, delete_misses=5)",
         "initiation": f"OnePointInitiation(velocity_std={VELOCITY_STD})",
         "motion_q": Q,
+        "clutter_mean": CLUTTER_MEAN,
+        "p_d": P_D,
         "params_clutter": vars(tracker_params(True)),
         "params_no_clutter": vars(tracker_params(False)),
     }
@@ -263,7 +279,7 @@ def main() -> None:
         args.sizes, args.seeds, args.frames = [10, 50], 1, 40
     variants = parse_variants(args.strategies)
     trackers = [(v.label, ours(v)) for v in variants]
-    seeds = list(range(args.seeds))
+    seeds = load_options(args)
     t0 = time.perf_counter()
     rows = measure(
         trackers, args.sizes, clutter_options(args.clutter), seeds, lambda n: args.frames

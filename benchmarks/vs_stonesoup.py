@@ -54,6 +54,7 @@ from bench_quality import (
     Runner,
     add_common_arguments,
     clutter_options,
+    load_options,
     markdown,
     measure,
     ours,
@@ -184,7 +185,7 @@ def main() -> None:
         (v.label, ours(v)) for v in parse_variants(args.strategies)
     ]
     trackers.append(("stonesoup-gnn", stone_soup))
-    seeds = list(range(args.seeds))
+    seeds = load_options(args)
 
     def frames_of(n: int) -> int:
         return args.frames_200 if n == 200 else args.frames

@@ -23,10 +23,18 @@ One scan (:meth:`ClusterHypotheses.plan`):
 
 After the tracks are updated and the lifecycle has run (:meth:`ClusterHypotheses.apply`):
 deleted rows leave every hypothesis, hypotheses that became equal are merged (the more probable
-kept), and a row that every hypothesis of its cluster holds splits off as a cluster of its own
-(the hypotheses are then the product of that row and the rest, exactly), so clusters split as
-soon as their targets' histories no longer differ between hypotheses. Tracks confirmed in this
-scan join as new clusters of one hypothesis.
+kept), and clusters split:
+
+* a row that every hypothesis of its cluster holds splits off as a cluster of its own (the
+  hypotheses are then the product of that row and the rest, exactly);
+* a cluster records *links*, the pairs of targets whose tracks gated one detection, with the
+  scan; targets that no link of the last N scans joins (N of N-scan pruning, at least 1) form
+  separate clusters. Their older associations are the same in every hypothesis, so no product
+  of the groups' hypotheses uses a detection twice; each group keeps the distinct projections
+  of the hypotheses, scored by the best hypothesis each comes from (max-marginal), so the best
+  hypothesis and the log score are kept and the alternatives are ranked as before.
+
+Tracks confirmed in this scan join as new clusters of one hypothesis.
 
 Costs (-2 ln of the factors of eq_joint_association_probability, V_z = 1): d2_AssoLL for a hit,
 -2 ln(1 - P_D) for a missed confirmed track, and -2 ln(beta_FD + beta_NT) for a detection that no
