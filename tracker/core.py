@@ -30,7 +30,7 @@ from tracker.filters import filterpy_backend, kalman
 from tracker.filters.motion import ConstantVelocity, MotionModel
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
-from tracker.mht.clusters import ClusterHypotheses, ScanPlan
+from tracker.mht.clusters import ScanPlan
 from tracker.scan import ArrayScan, Scan, make_scan
 from tracker.trackset import TrackSet
 from tracker.types import Detection, Track, TrackStatus
@@ -177,7 +177,8 @@ class SingleHypothesis:
     ) -> ScanPlan | None:
         best = self.strategy.assign(pairs, params, k=1)[0]
         src = np.arange(pairs.n_tracks, dtype=np.intp)
-        return ScanPlan(src, best.track_detection(pairs.n_tracks), best.det_track, [])
+        best_mask = np.ones(pairs.n_tracks, bool)
+        return ScanPlan(src, best.track_detection(pairs.n_tracks), best.det_track, [], best_mask)
 
     def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
         """Nothing to keep: the pool is the one hypothesis."""
@@ -186,7 +187,26 @@ class SingleHypothesis:
         return np.arange(n_pool, dtype=np.intp)
 
 
-def make_hypotheses(strategy: AssociationStrategy) -> SingleHypothesis | ClusterHypotheses:
+class HypothesisManagement(Protocol):
+    """The hypotheses of the confirmed tracks (a pool of distinct track rows) over the scans.
+
+    ``plan(pairs, params, ids)``: the scan's :class:`~tracker.mht.clusters.ScanPlan` for the
+    gated pairs of the pool rows (``ids`` their track ids), or None when no hypothesis is
+    possible; ``apply(plan, alive, n_new)`` keeps the plan's rows that survived the lifecycle
+    (``alive``) and ``n_new`` tracks confirmed in the scan; ``best_rows(n_pool)`` the pool rows
+    of the best hypothesis.
+    """
+
+    def plan(
+        self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
+    ) -> ScanPlan | None: ...
+
+    def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None: ...
+
+    def best_rows(self, n_pool: int) -> NDArray[np.intp]: ...
+
+
+def make_hypotheses(strategy: AssociationStrategy) -> HypothesisManagement:
     """The hypothesis management a strategy asks for (``make_hypotheses``; one hypothesis by
     default)."""
     make = getattr(strategy, "make_hypotheses", None)
@@ -284,7 +304,7 @@ class Tracker:
         ):
             raise InputError(f"must be a probability in (0, 1], got {birth_gate!r}", "birth_gate")
         self.birth_gate = float(birth_gate)
-        self.hypotheses = make_hypotheses(self.strategy)
+        self.hypotheses: HypothesisManagement = make_hypotheses(self.strategy)
         self.time: float | None = None
         self.pool = TrackSet.empty()  # the confirmed tracks of every hypothesis, once each
         self.tentative = TrackSet.empty()
@@ -385,9 +405,7 @@ class Tracker:
         promoted = np.flatnonzero(status[n_c:] == TrackStatus.CONFIRMED) + n_c
         still = np.flatnonzero(status[n_c:] == TrackStatus.TENTATIVE) + n_c
         self.hypotheses.apply(plan, ~dead[:n_c], promoted.size)
-        reported = np.zeros(n_c + n_t, bool)
-        reported[n_c:] = True
-        reported[self._best_rows(plan, n_c)] = True
+        reported = np.concatenate([plan.best, np.ones(n_t, bool)])
         self.deleted_ids = sorted(tracks.id[dead & reported].tolist())
 
         self.time, self._next_id = time, self._next_id + len(born)
@@ -398,19 +416,9 @@ class Tracker:
         self.state = self._report()
         return self.state.snapshot(time)
 
-    def _best_rows(self, plan: ScanPlan, n_rows: int) -> NDArray[np.intp]:
-        if isinstance(self.hypotheses, SingleHypothesis):
-            return np.arange(n_rows, dtype=np.intp)
-        rows = [c.hypotheses[0].rows for c in plan.clusters]
-        return np.concatenate(rows) if rows else np.zeros(0, np.intp)
-
     def _report(self) -> TrackSet:
         """The best hypothesis's confirmed tracks and the tentative tracks, in id order."""
-        if isinstance(self.hypotheses, SingleHypothesis):
-            best = self.hypotheses.best_rows(len(self.pool))
-        else:
-            best = self.hypotheses.best_rows()
-        out = self.pool.select(best).concat(self.tentative)
+        out = self.pool.select(self.hypotheses.best_rows(len(self.pool))).concat(self.tentative)
         order = np.argsort(out.id, kind="stable")
         return out if np.all(order == np.arange(len(order))) else out.select(order)
 

@@ -103,6 +103,7 @@ class ScanPlan:
     det_label : (N_D,) per detection the new row it updates in the best hypothesis of its
         cluster, or ``FALSE_TRACK`` (explained by no confirmed track).
     clusters : the clusters after the scan, their hypotheses' rows indexing the new pool.
+    best : (R,) the new rows that the best hypothesis of their cluster holds.
     ids : (R,) the track id of every new row.
     """
 
@@ -110,6 +111,7 @@ class ScanPlan:
     det: NDArray[np.intp]
     det_label: NDArray[np.intp]
     clusters: list[Cluster]
+    best: NDArray[np.bool_]
     ids: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
 
 
@@ -265,8 +267,8 @@ class ClusterHypotheses:
         """ln P of the best joint hypothesis of the confirmed tracks, summed over the scans."""
         return self._settled + math.fsum(c.hypotheses[0].log_score for c in self.clusters)
 
-    def best_rows(self) -> NDArray[np.intp]:
-        """The pool rows of every cluster's best hypothesis."""
+    def best_rows(self, n_pool: int = 0) -> NDArray[np.intp]:
+        """The pool rows of every cluster's best hypothesis (``n_pool`` is not needed)."""
         if not self.clusters:
             return np.zeros(0, np.intp)
         return np.concatenate([c.hypotheses[0].rows for c in self.clusters])
@@ -287,7 +289,7 @@ class ClusterHypotheses:
         det_label = np.full(n_d, FALSE_TRACK, np.intp)
         if not self.clusters:
             empty = np.zeros(0, np.intp)
-            return ScanPlan(empty, empty, det_label, [])
+            return ScanPlan(empty, empty, det_label, [], np.zeros(0, bool))
         costs = ScanCosts(
             hit=np.zeros((0, 0)),
             false=neg2_log(params.beta_fd + params.beta_nt),
@@ -354,12 +356,14 @@ class ClusterHypotheses:
                 rows = np.searchsorted(keys, next(child_keys))
                 out.append(Hypothesis(np.sort(rows), h.log_score, h.path))
             new_clusters.append(Cluster(out, cl_links))
+        best = np.zeros(len(keys), bool)
         for cl in new_clusters:
-            best = cl.hypotheses[0].rows
-            hit_rows = best[det[best] >= 0]
+            rows = cl.hypotheses[0].rows
+            best[rows] = True
+            hit_rows = rows[det[rows] >= 0]
             det_label[det[hit_rows]] = hit_rows
         src = src.astype(np.intp)
-        return ScanPlan(src, det.astype(np.intp), det_label, new_clusters, ids[src])
+        return ScanPlan(src, det.astype(np.intp), det_label, new_clusters, best, ids[src])
 
     def _links(
         self, cls: list[int], pair_ids: NDArray[np.int64], pair_dets: NDArray[np.intp]
