@@ -1,7 +1,8 @@
-"""The tracker: one scan is predict -> gate & cost -> assign -> update -> lifecycle.
+"""The tracker, the one scan engine of every strategy: predict -> pairs & gate -> confirmed
+tracks, tentative tracks, births -> update -> lifecycle (docs/architecture.md, "One scan").
 
-DESIGN.md section 3. ``Tracker.step(time, detections)`` runs one scan and returns the live
-(tentative and confirmed) tracks.
+``Tracker.step(time, detections)`` runs one scan and returns the live (tentative and confirmed)
+tracks.
 """
 
 from __future__ import annotations
@@ -83,7 +84,7 @@ def check_scan_time(previous: float | None, time: float) -> None:
 def predict_tracks(
     tracks: TrackSet, motion: MotionModel, dt: float, backend: FilterBackend
 ) -> None:
-    """Predict every track by ``dt`` in place (DESIGN.md section 3, step 1)."""
+    """Predict every track by ``dt`` in place (docs/architecture.md, "One scan", step 2)."""
     if not len(tracks):
         return
     F, Q = motion.F(dt), motion.Q(dt)
@@ -101,8 +102,8 @@ def prepare_scan(
     motion: MotionModel,
     backend: FilterBackend,
 ) -> tuple[Scan, TrackSet]:
-    """Validate a scan and predict a copy of ``tracks`` to its time (DESIGN.md section 3,
-    step 1). ``tracks`` itself is left as it is, so a scan that raises later (a bad detection,
+    """Validate a scan and predict a copy of ``tracks`` to its time (docs/architecture.md,
+    "One scan", steps 1-2). ``tracks`` itself is left as it is, so a scan that raises later (a bad detection,
     no possible hypothesis, a failing track logic) changes nothing."""
     check_scan_time(previous_time, time)
     scan = make_scan(time, detections)

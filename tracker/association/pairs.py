@@ -1,6 +1,6 @@
 """Pair quantities of a scan: every (track, detection) innovation, gated, in sparse form.
 
-DESIGN.md section 3, steps 2-3: for track i and detection j, dz_ij = z_j - h_j(x_i^-) and
+docs/architecture.md, "One scan", step 3: for track i and detection j, dz_ij = z_j - h_j(x_i^-) and
 S_ij = H_j P_i^- H_j^T + R_j, with H_j the Jacobian of detection j's own model at x_i^-. The pairs
 are computed group by group (detections that share a measurement model, hence a dimension), each
 group vectorised over all tracks x detections, with one unrolled Cholesky of every S_ij.
@@ -156,7 +156,7 @@ def _group_pairs(
 def scan_pairs(
     x: NDArray[np.float64], P: NDArray[np.float64], scan: Scan, gate_probability: float
 ) -> ScanPairs:
-    """All gated pairs of a scan: d2_Maha <= chi2.ppf(gate_probability, n) (DESIGN.md section 3).
+    """All gated pairs of a scan: d2_Maha <= chi2.ppf(gate_probability, n) (docs/architecture.md, step 3).
 
     ``x (N_T, 4)`` and ``P (N_T, 4, 4)`` are the predicted tracks. Vectorised over the tracks and
     the detections of each measurement-model group.

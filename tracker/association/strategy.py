@@ -4,7 +4,7 @@ A strategy turns the gated pairs of a scan (:class:`~tracker.association.pairs.S
 ranked joint hypotheses. Each hypothesis labels every detection with the index of the track it
 updates, or with ``FALSE_TRACK`` (declared clutter) or ``NEW_TRACK`` (starts a tentative track);
 a track that no detection names is missed. Single-hypothesis strategies return one hypothesis;
-the k-best machinery asks for more (DESIGN.md section 5: strategies are points on one axis).
+the k-best machinery asks for more (docs/strategies.md: strategies are points on one axis).
 """
 
 from __future__ import annotations
