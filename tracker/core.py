@@ -103,8 +103,8 @@ def prepare_scan(
     backend: FilterBackend,
 ) -> tuple[Scan, TrackSet]:
     """Validate a scan and predict a copy of ``tracks`` to its time (docs/architecture.md,
-    "One scan", steps 1-2). ``tracks`` itself is left as it is, so a scan that raises later (a bad detection,
-    no possible hypothesis, a failing track logic) changes nothing."""
+    "One scan", steps 1-2). ``tracks`` itself is left as it is, so a scan that raises later
+    (a bad detection, no possible hypothesis, a failing track logic) changes nothing."""
     check_scan_time(previous_time, time)
     scan = make_scan(time, detections)
     predicted = tracks.copy()

@@ -156,7 +156,7 @@ def _group_pairs(
 def scan_pairs(
     x: NDArray[np.float64], P: NDArray[np.float64], scan: Scan, gate_probability: float
 ) -> ScanPairs:
-    """All gated pairs of a scan: d2_Maha <= chi2.ppf(gate_probability, n) (docs/architecture.md, step 3).
+    """All gated pairs of a scan: d2_Maha <= chi2.ppf(gate_probability, n).
 
     ``x (N_T, 4)`` and ``P (N_T, 4, 4)`` are the predicted tracks. Vectorised over the tracks and
     the detections of each measurement-model group.
