@@ -259,7 +259,7 @@ class ClusterHypotheses:
         self.clusters: list[Cluster] = []
         self._next_node = 1
         self._settled = 0.0  # log score of clusters that have dissolved into single tracks
-        self._scan = 0
+        self._scan = 0  # scans applied
 
     # -- inspection -------------------------------------------------------------------------
     @property
@@ -285,7 +285,6 @@ class ClusterHypotheses:
         cluster cannot explain).
         """
         n_pool, n_d = pairs.n_tracks, pairs.n_dets
-        self._scan += 1
         det_label = np.full(n_d, FALSE_TRACK, np.intp)
         if not self.clusters:
             empty = np.zeros(0, np.intp)
@@ -381,7 +380,7 @@ class ClusterHypotheses:
             for held in by_det.values():
                 srt = sorted(held)
                 for a, b in zip(srt, srt[1:], strict=False):
-                    out[(a, b)] = self._scan
+                    out[(a, b)] = self._scan + 1  # this scan (counted in apply)
         return out
 
     def _component(
@@ -503,6 +502,7 @@ class ClusterHypotheses:
         new_index = np.cumsum(alive) - 1
         n_alive = int(alive.sum())
         row_ids = plan.ids[alive]
+        self._scan += 1
         oldest = self._scan - max(self.options.n_scan, 1)
         clusters: list[Cluster] = []
         for cl in plan.clusters:
