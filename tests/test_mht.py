@@ -376,7 +376,7 @@ def test_enumerated_small_clusters_equal_murty(seed):
     from tracker.mht.children import enumerated_hypotheses
 
     rng = np.random.default_rng(seed)
-    n_t, n_d = int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    n_t, n_d = int(rng.integers(0, 4)), int(rng.integers(1, 4))  # 0: a hypothesis without tracks
     hit = np.where(rng.random((n_d, n_t)) < 0.7, rng.exponential(5.0, (n_d, n_t)), np.inf)
     new = math.inf if seed % 2 else float(rng.uniform(5, 15))
     e = AssoLLEntries(hit, float(rng.uniform(5, 15)), new, float(rng.uniform(0.5, 5)))

@@ -119,7 +119,8 @@ def enumerated_hypotheses(e: AssoLLEntries, k: int) -> list | None:
     n_hit = hit.sum(axis=1)
     cols = np.where(hit, labels, 0)
     rows = np.broadcast_to(np.arange(n_d), labels.shape)
-    cost = np.where(hit, e.hit[rows, cols], 0.0).sum(axis=1)
+    hits = e.hit[rows, cols] if n_t else np.zeros(labels.shape)
+    cost = np.where(hit, hits, 0.0).sum(axis=1)
     with np.errstate(invalid="ignore"):
         cost = cost + np.where(labels == FALSE_TRACK, e.false, 0.0).sum(axis=1)
         cost = cost + np.where(labels == NEW_TRACK, e.new, 0.0).sum(axis=1)
