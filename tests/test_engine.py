@@ -271,3 +271,45 @@ def test_clusters_merge_while_targets_share_detections_and_split_after():
     assert n_ids[-1] == 1 and len(tr.hypotheses.clusters) == 2  # split again
     assert all(r == [0, 1] for r in reported[2:])  # every scan: each target its own detection
     assert [t.status for t in tr.tracks] == [TrackStatus.CONFIRMED] * 2
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_cluster_invariants_over_random_scans(seed):
+    """Random dense scenes (targets appearing and vanishing, clutter, misses, quick deletion):
+    after every scan each pool row belongs to one cluster, a cluster's hypotheses are distinct,
+    best first, hold each track id at most once, and the reported tracks are the best
+    hypotheses' confirmed tracks and the tentative ones, ids unique."""
+    rng = np.random.default_rng(100 + seed)
+    params = AssociationParams(p_d=0.8, beta_fd=2e-3, beta_nt=5e-4, gate_probability=0.999)
+    tr = Tracker(
+        motion=MOTION,
+        strategy="mht",
+        params=params,
+        strategy_options={"max_hypotheses": 6, "n_scan": int(rng.integers(1, 4)), "ratio": 1e-3},
+        lifecycle=HistoryLogic(2, 3, 2),
+    )
+    x = rng.uniform(-30, 30, (6, 2))
+    v = rng.normal(0, 2, (6, 2))
+    for k in range(25):
+        alive = (k // 8 + np.arange(6)) % 3 != 0  # targets come and go
+        x = x + v
+        dets = [det(*(p + rng.normal(0, 2, 2))) for p in x[alive] if rng.random() < 0.8]
+        dets += [det(*rng.uniform(-40, 40, 2)) for _ in range(rng.poisson(3))]
+        tracks = tr.step(float(k), dets)
+        seen_rows: set[int] = set()
+        for c in tr.hypotheses.clusters:
+            rows = set(c.rows.tolist())
+            assert not rows & seen_rows
+            seen_rows |= rows
+            keys = [h.rows.tobytes() for h in c.hypotheses]
+            assert len(set(keys)) == len(keys)
+            scores = [h.log_score for h in c.hypotheses]
+            assert scores == sorted(scores, reverse=True)
+            for h in c.hypotheses:
+                ids = tr.pool.id[h.rows].tolist()
+                assert len(set(ids)) == len(ids)
+        assert seen_rows == set(range(len(tr.pool)))
+        ids = [t.id for t in tracks]
+        assert len(set(ids)) == len(ids) == len(tracks)
+        best = set(tr.pool.id[tr.hypotheses.best_rows(len(tr.pool))].tolist())
+        assert {t.id for t in tracks if t.status == TrackStatus.CONFIRMED} == best

@@ -138,7 +138,37 @@ def _misses(count: int, costs: ScanCosts) -> float:
     return 0.5 * costs.miss * count if count else 0.0
 
 
-class _OneDetection(_Children):
+class _Listed(_Children):
+    """Children enumerated in full, then handed out best first."""
+
+    def __init__(self, out: list[Child]) -> None:
+        out = [c for c in out if c[0] > -math.inf]  # impossible children (P_D = 1, beta = 0)
+        out.sort(key=lambda c: -c[0])
+        self._children = iter(out)
+
+    def pop(self) -> Child | None:
+        return next(self._children, None)
+
+
+class _AllMissed(_Listed):
+    """The one child of each parent of a cluster with no detection in any gate: every track
+    missed."""
+
+    def __init__(self, parents: list[Hypothesis], costs: ScanCosts) -> None:
+        none = np.zeros(0, np.intp)
+        out = [
+            (h.log_score - _misses(len(h.rows), costs), p, (none, none))
+            for p, h in enumerate(parents)
+        ]
+        out = [c for c in out if c[0] > -math.inf]
+        out.sort(key=lambda c: -c[0])
+        self._children = iter(out)
+
+    def pop(self) -> Child | None:
+        return next(self._children, None)
+
+
+class _OneDetection(_Listed):
     """Every child of a component with one detection, enumerated in closed form: the detection
     hits one of the parent's tracks in its gate (the parent's other tracks missed), or no
     confirmed track explains it (all missed)."""
@@ -162,22 +192,13 @@ class _OneDetection(_Children):
                 if r in held:  # a hit replaces one miss: d2_AssoLL instead of -2 ln(1 - P_D)
                     score = h.log_score - _misses(n_rows - 1, costs) - 0.5 * c
                     out.append((score, p, (np.array([r]), zero)))
-        out = [c for c in out if c[0] == c[0] and c[0] > -math.inf]
-        out.sort(key=lambda c: -c[0])
-        self._children = iter(out)
-
-    def pop(self) -> Child | None:
-        return next(self._children, None)
+        super().__init__(out)
 
 
-class _Enumerated(_Children):
+class _Enumerated(_Listed):
     """Every parent's k best children by enumerating its joint hypotheses
     (:func:`~tracker.mht.children.enumerated_hypotheses`), merged in one sorted list; for
     components whose parents each have few."""
-
-    def __init__(self, out: list[Child]) -> None:
-        out.sort(key=lambda c: -c[0])
-        self._children = iter(out)
 
     @classmethod
     def of(
@@ -208,9 +229,6 @@ class _Enumerated(_Children):
                 order = np.argsort(rows)
                 out.append((h.log_score - 0.5 * cost, p, (rows[order], hit_dets[order])))
         return cls(out)
-
-    def pop(self) -> Child | None:
-        return next(self._children, None)
 
 
 class _Ranked(_Children):
@@ -327,16 +345,12 @@ class ClusterHypotheses:
             links.append(self._links(cls, ids[pairs.track[sel]], pairs.det[sel]))
         # clusters with no detection in any gate: every track missed
         quiet = np.flatnonzero(~np.isin(cl_comp, det_comp)).tolist()
+        no_dets = np.zeros(0, np.intp)
         for c in quiet:
-            hyps = self.clusters[c].hypotheses
-            kept: list[tuple[float, Hypothesis, NDArray[np.intp]]] = []
-            for h in hyps:
-                score = h.log_score - _misses(len(h.rows), costs)
-                if math.isfinite(score):
-                    kept.append((score, h, np.full(len(h.rows), -1, np.intp)))
-            if not kept:
+            got = self._component([c], no_dets, no_dets, pairs, hit, costs)
+            if got is None:
                 return None
-            children.append(self._keep(kept))
+            children.append(got)
             links.append(self.clusters[c].links)
 
         # the new pool: one row per distinct (pool row, detection)
@@ -398,7 +412,9 @@ class ClusterHypotheses:
         parents = self._merged(cls)
         k = self.options.children_per_parent
         source: _Children | None = None
-        if dets.size == 1 and ENUMERATE_SMALL:
+        if dets.size == 0:
+            source = _AllMissed(parents, costs)
+        elif dets.size == 1 and ENUMERATE_SMALL:
             source = _OneDetection(parents, pairs.track[sel], hit[sel], costs)
         elif ENUMERATE_SMALL:
             source = _Enumerated.of(parents, dets, sel, pairs, hit, costs, k)
