@@ -47,6 +47,15 @@ def test_run_writes_tracks_and_summary(tmp_path):
     # per frame: duplicates are some of the false tracks; at most 4 targets are missed
     assert 0 <= summary["duplicate_tracks_per_frame"] <= summary["false_tracks_per_frame"]
     assert 0 <= summary["missed_targets_per_frame"] <= 4
+    f, d, m = (
+        summary[k]
+        for k in (
+            "false_tracks_per_frame",
+            "duplicate_tracks_per_frame",
+            "missed_targets_per_frame",
+        )
+    )
+    assert f"per frame: {f:.2f} false tracks ({d:.2f} duplicates), {m:.2f} missed" in r.stdout
     rows = list(csv.DictReader((out / "tracks.csv").open()))
     assert {"frame", "time", "track_id", "status", "x", "y", "vx", "vy", "var_x"} <= set(rows[0])
     last = [r for r in rows if r["frame"] == "59" and r["status"] == "confirmed"]

@@ -42,6 +42,12 @@ def run(args: argparse.Namespace) -> int:
         f"  position RMSE {rmse} over {s['matched_track_frames']} matched track-frames;"
         f" mean GOSPA {gospa}; {s['tracks_started']} tracks started"
     )
+    if s["false_tracks_per_frame"] is not None:
+        print(
+            f"  per frame: {s['false_tracks_per_frame']:.2f} false tracks"
+            f" ({s['duplicate_tracks_per_frame']:.2f} duplicates),"
+            f" {s['missed_targets_per_frame']:.2f} missed targets"
+        )
     if args.out:
         result.write(args.out)
         print(f"  wrote {args.out}/tracks.csv and {args.out}/summary.json")
