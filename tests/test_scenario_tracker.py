@@ -29,13 +29,15 @@ def test_history_logic_from_the_file():
     assert logic.delete_window in (None, 4)  # 4 of the last 4 scans missed
     assert spec.initiation == OnePointInitiation()
     assert spec.start_tracks == "unassigned"
+    assert spec.birth_gate == 0.9999 == build_tracker(scenario_from_text(CROSSING)).birth_gate
 
 
 def test_score_logic_with_wald_thresholds():
     text = with_tracker_lines(
         "lifecycle: {logic: score, alpha: 1.0e-5, beta: 1.0e-2}\n"
         "  initiation: {method: two-point, max_speed: 30}\n"
-        "  start_tracks: new-track"
+        "  start_tracks: new-track\n"
+        "  birth_gate: 0.99995"
     )
     sc = scenario_from_text(text)
     logic = sc.tracker.lifecycle
@@ -51,6 +53,7 @@ def test_score_logic_with_wald_thresholds():
     assert sc.tracker.start_tracks == "new-track"
     tr = build_tracker(sc)
     assert tr.lifecycle is logic and tr.start_tracks == "new-track"
+    assert sc.tracker.birth_gate == tr.birth_gate == 0.99995
     assert isinstance(tr.initiation, TwoPointInitiation) and tr.initiation is not init
 
 
@@ -62,6 +65,7 @@ def test_score_logic_with_wald_thresholds():
         ("lifecycle: {logic: score, alpha: 2.0}", "lifecycle.alpha"),
         ("initiation: {method: two-point, max_sped: 3}", "did you mean 'max_speed'"),
         ("start_tracks: every", "known: unassigned, new-track"),
+        ("birth_gate: 1.5", "birth_gate"),
     ],
 )
 def test_tracker_section_errors_name_file_line_and_key(lines, message):

@@ -50,6 +50,7 @@ def build_tracker(scenario: Scenario, strategy: str | None = None, **kwargs: Any
         lifecycle=spec.lifecycle,
         initiation=copy.deepcopy(spec.initiation),  # an initiation may keep per-tracker memory
         start_tracks=spec.start_tracks,
+        birth_gate=spec.birth_gate,
         **kwargs,
     )
 

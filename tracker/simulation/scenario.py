@@ -75,6 +75,7 @@ class TrackerSpec:
     lifecycle: TrackLogic = field(default_factory=HistoryLogic)
     initiation: Initiation = field(default_factory=OnePointInitiation)
     start_tracks: StartTracks = "unassigned"
+    birth_gate: float = 0.9999
 
 
 def _per_sensor(value: PerSensor, sensor: str) -> float | None:
@@ -220,6 +221,7 @@ def _tracker(tr: Node, names: list[str]) -> TrackerSpec:
             "lifecycle",
             "initiation",
             "start_tracks",
+            "birth_gate",
         )
     )
     strategy_node = tr.child("strategy", "gnn-maha")
@@ -242,6 +244,7 @@ def _tracker(tr: Node, names: list[str]) -> TrackerSpec:
         start_tracks=tr.child("start_tracks", "unassigned").string(  # type: ignore[arg-type]
             ("unassigned", "new-track")
         ),
+        birth_gate=tr.child("birth_gate", 0.9999).number(0.0, 1.0, low_open=True),
     )
 
 
