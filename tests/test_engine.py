@@ -313,3 +313,18 @@ def test_cluster_invariants_over_random_scans(seed):
         assert len(set(ids)) == len(ids) == len(tracks)
         best = set(tr.pool.id[tr.hypotheses.best_rows(len(tr.pool))].tolist())
         assert {t.id for t in tracks if t.status == TrackStatus.CONFIRMED} == best
+
+
+@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht"])
+def test_a_second_target_beside_a_detected_track_starts_a_track(strategy):
+    """The birth gate excludes only for confirmed tracks without a detection: a track that took
+    its own detection cannot have another, so a detection beside it (inside its birth gate,
+    outside its assignment gate) starts a track."""
+    tr = one_confirmed(strategy)
+    (t,) = tr.tracks
+    gate, birth = stats.chi2.ppf(0.999, 2), stats.chi2.ppf(0.9999, 2)
+    x = next(v for v in np.arange(0.0, 50.0, 0.05) if predicted_d2(t, [v, 0.0]) > gate + 0.3)
+    assert gate < predicted_d2(t, [x, 0.0]) < birth
+    tracks = tr.step(5.0, [det(0.0, 0.0), det(x, 0.0)])
+    assert len(tracks) == 2
+    assert tr.last_decision.det_kind.tolist() == [CONFIRMED_HIT, STARTED]

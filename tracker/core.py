@@ -259,14 +259,17 @@ class Tracker:
         doubt and the track logic decides).
     birth_gate : float
         A detection inside this chi-square gate (probability, at least the assignment gate's) of
-        a confirmed track starts no track (default 0.9999): a target's own detection that fell
-        just outside the assignment gate must not start a duplicate of its track.
+        a confirmed track that got no detection in the scan starts no track (default 0.9999): a
+        target's own detection that fell just outside the assignment gate must not start a
+        duplicate of its track. A confirmed track that got a detection excludes nothing (a
+        target gives at most one detection per scan), so a target next to it can start one.
 
     One scan (docs/architecture.md, "One scan"): the confirmed tracks take their detections
     first, under the strategy's hypotheses (one for ``gnn-*``, K per cluster for ``mht``); the
     tentative tracks then take theirs from the rest; what is left starts tentative tracks,
-    outside the birth gate of every confirmed track. A tentative track never competes with a
-    confirmed one for a detection, so it cannot steal the detections of a target already held.
+    outside the birth gate of every confirmed track left without a detection. A tentative
+    track never competes with a confirmed one for a detection, so it cannot steal the
+    detections of a target already held.
     """
 
     def __init__(
@@ -382,10 +385,13 @@ class Tracker:
         t_hit = np.flatnonzero(t_best.det_track >= 0)
         t_det[t_best.det_track[t_hit]] = free[t_hit]
 
-        # 4c. births: what is left, outside every confirmed track's birth gate
+        # 4c. births: what is left, outside the birth gate of every confirmed track that the
+        # best hypothesis leaves without a detection (a track that has its detection cannot
+        # have another: a target gives at most one detection per scan)
         label = t_best.det_track
         left = free[label == NEW_TRACK] if self.start_tracks == "new-track" else free[label < 0]
-        near = pairs.select(np.arange(n_pool), left)
+        missed = plan.src[plan.best & (plan.det < 0)]
+        near = pairs.select(missed, left)
         candidates = np.delete(left, np.unique(near.det))
 
         # 5. update: the confirmed tracks' new pool rows and the tentative tracks, together
