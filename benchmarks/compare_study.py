@@ -49,6 +49,7 @@ TABLE = {
     "gospa": ("GOSPA [m]", 2),
     "correct_association_rate": ("CAR", 4),
     "false_tracks": ("false tracks", 3),
+    "duplicate_tracks": ("duplicates", 3),
     "missed_targets": ("missed", 3),
     "id_switches": ("ID sw./run", 2),
     "time_to_confirm": ("confirm [s]", 2),
