@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import stats
+from scipy import special
 
 LOG_2PI = math.log(2.0 * math.pi)
 _UNROLL_MAX = 6
@@ -161,5 +161,7 @@ def gate_threshold(gate_probability: float, dim: int | ArrayLike) -> NDArray[np.
 
 @functools.lru_cache(maxsize=256)
 def _chi2_ppf(p: float, dof: float) -> float:
-    """chi2.ppf(p, dof), computed once per (p, dof): the gates of a scan ask for a handful."""
-    return float(stats.chi2.ppf(p, dof))
+    """chi2.ppf(p, dof) = 2 P^-1(dof / 2, p) (the regularised lower incomplete gamma function's
+    inverse, as scipy.stats computes it), once per (p, dof): the gates of a scan ask for a
+    handful. scipy.special rather than scipy.stats keeps ``import tracker`` light."""
+    return float(2.0 * special.gammaincinv(0.5 * dof, p))

@@ -4,12 +4,14 @@
 ``filterpy.kalman.ExtendedKalmanFilter`` nonlinear ones. The tracker selects this path with
 ``Tracker(filter_backend="filterpy")``; the default batched path (:mod:`tracker.filters.kalman`)
 implements the same equations on arrays of tracks and is tested equal to this one.
+
+filterpy is imported where it is used: it loads scipy.stats, which would add about half a second
+to ``import tracker`` for every user of the batched path.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
 from numpy.typing import NDArray
 
 from tracker.filters.kalman import symmetrize
@@ -20,6 +22,8 @@ def predict(
     x: NDArray[np.float64], P: NDArray[np.float64], F: NDArray[np.float64], Q: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """filterpy ``KalmanFilter.predict`` for each track; F, Q (4, 4) or (N, 4, 4)."""
+    from filterpy.kalman import KalmanFilter
+
     n, dim_x = x.shape
     Fs = np.broadcast_to(F, (n, dim_x, dim_x))
     Qs = np.broadcast_to(Q, (n, dim_x, dim_x))
@@ -43,6 +47,8 @@ def update_one(
     model: MeasurementModel,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """One track, one detection: filterpy KalmanFilter (linear) or ExtendedKalmanFilter update."""
+    from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
+
     dim_x = x.shape[0]
     if model.linear:
         kf = KalmanFilter(dim_x=dim_x, dim_z=model.dim)

@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from filterpy.common import Q_continuous_white_noise
 from numpy.typing import ArrayLike, NDArray
 
 STATE_DIM = 4
@@ -42,8 +41,11 @@ def cv_process_noise_continuous(dt: float, q: float) -> NDArray[np.float64]:
     """Q of continuous white-noise acceleration with spectral density ``q`` [m^2/s^3] per axis.
 
     Delegates to ``filterpy.common.Q_continuous_white_noise`` and reorders from filterpy's
-    ``[x, vx, y, vy]`` blocks to the state order ``[x, y, vx, vy]``.
+    ``[x, vx, y, vy]`` blocks to the state order ``[x, y, vx, vy]``. (filterpy is imported
+    here, on first use: it loads scipy.stats, which would make ``import tracker`` slow.)
     """
+    from filterpy.common import Q_continuous_white_noise
+
     return np.asarray(
         Q_continuous_white_noise(
             dim=2, dt=dt, spectral_density=q, block_size=2, order_by_dim=False
