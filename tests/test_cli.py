@@ -2,6 +2,7 @@
 
 import csv
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -110,3 +111,20 @@ def _write_bytes(d: Path, data: bytes) -> Path:
     p = d / "bad.yaml"
     p.write_bytes(data)
     return p
+
+
+def test_version_and_python_m_tracker():
+    """``tracker --version`` prints the installed distribution's version (package metadata);
+    ``python -m tracker`` is the same command; help text has no doubled percent signs."""
+    from importlib.metadata import version
+
+    r = tracker("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"tracker {version('tracker')}"
+    m = subprocess.run(
+        [sys.executable, "-m", "tracker", "compare", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert m.returncode == 0 and "%%" not in m.stdout
+    assert re.search(r"95\s+%\s+intervals", m.stdout)

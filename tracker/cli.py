@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 
 import tracker.strategies  # noqa: F401  (registers the built-in strategies)
+from tracker import __version__
 from tracker.commands import COMMAND_MODULES
 from tracker.errors import TrackerError
 
@@ -21,6 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="tracker",
         description="Multi-object tracking with the association log-likelihood distance.",
     )
+    parser.add_argument("--version", action="version", version=f"tracker {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         try:

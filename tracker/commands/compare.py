@@ -86,7 +86,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Simulate SCENARIO once per run (seeded from --seed and the run index), track the"
             " frames with every strategy, and write per-frame metrics (metrics.csv), per-run"
-            " values (runs.csv), means with 95%% intervals and paired differences"
+            " values (runs.csv), means with 95 % intervals and paired differences"
             " (summary.json, summary.md) and plots into --out."
         ),
     )
