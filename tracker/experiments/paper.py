@@ -49,7 +49,7 @@ large temporaries).
 
 Timing of the paper-scale run (10 batches x 10,000 scenarios, all 42 cells)::
 
-    /work/venv/bin/python benchmarks/bench_paper.py --workers 2
+    python benchmarks/bench_paper.py --workers 2
 """
 
 from __future__ import annotations
