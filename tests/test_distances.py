@@ -7,12 +7,8 @@ import pytest
 from conftest import random_spd
 from scipy import stats
 
-from tracker.association.distances import (
-    asso_ll_sq,
-    cholesky_lower,
-    gate_threshold,
-    mahalanobis_sq,
-)
+from tracker.association.distances import asso_ll_sq, gate_threshold, mahalanobis_sq
+from tracker.linalg import cholesky_lower
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 7])

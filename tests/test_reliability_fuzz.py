@@ -14,11 +14,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tracker.association.distances import asso_ll_sq, is_positive_definite, mahalanobis_sq
+from tracker.association.distances import asso_ll_sq, mahalanobis_sq
 from tracker.association.strategy import AssociationParams
 from tracker.core import Tracker
 from tracker.errors import DetectionError, InputError, ScenarioError
 from tracker.filters.measurement import H1, H11, RangeBearing
+from tracker.linalg import is_positive_definite
 from tracker.simulation.recorded import read_recording, write_recording
 from tracker.simulation.scenario import scenario_from_text
 from tracker.simulation.simulate import simulate

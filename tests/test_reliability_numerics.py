@@ -13,13 +13,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from tracker.association.distances import (
-    asso_ll_sq,
-    cholesky_lower,
-    is_positive_definite,
-    log_det_from_cholesky,
-    mahalanobis_sq,
-)
+from tracker.association.distances import asso_ll_sq, mahalanobis_sq
 from tracker.association.pairs import scan_pairs
 from tracker.association.strategy import AssociationParams
 from tracker.core import Tracker
@@ -27,6 +21,7 @@ from tracker.errors import DetectionError, ScenarioError
 from tracker.filters import kalman
 from tracker.filters.measurement import H1, H11, RangeBearing
 from tracker.filters.motion import ConstantVelocity
+from tracker.linalg import cholesky_lower, is_positive_definite, log_det_from_cholesky
 from tracker.scan import make_scan
 from tracker.simulation.scenario import scenario_from_text
 from tracker.types import Detection

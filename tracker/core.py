@@ -17,8 +17,6 @@ from numpy.typing import NDArray
 
 import tracker.strategies  # noqa: F401  (registers the built-in strategies)
 from tracker.association.assoll import AssoLLEntries, neg2_log, no_hypothesis_error
-from tracker.association.distances import LOG_2PI, cholesky_lower, log_det_from_cholesky
-from tracker.association.distances import solve_lower as _solve_lower
 from tracker.association.pairs import ScanPairs, scan_pairs
 from tracker.association.strategy import (
     NEW_TRACK,
@@ -31,6 +29,8 @@ from tracker.filters import filterpy_backend, kalman
 from tracker.filters.motion import ConstantVelocity, MotionModel
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
+from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, symmetrize
+from tracker.linalg import solve_lower as _solve_lower
 from tracker.mht.clusters import ScanPlan
 from tracker.scan import ArrayScan, Scan, make_scan
 from tracker.trackset import TrackSet
@@ -147,7 +147,7 @@ def update_tracks(
         H = g.model.jacobian(x)
         dz = g.model.residual(g.z[j], g.model.h(x))
         R = g.R[j]
-        S = kalman.symmetrize(H @ P @ np.swapaxes(H, -1, -2) + R)
+        S = symmetrize(H @ P @ np.swapaxes(H, -1, -2) + R)
         L = cholesky_lower(S)
         y = _solve_lower(L, dz)
         n = g.model.dim

@@ -9,9 +9,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.distances import PD_RTOL, is_positive_definite
 from tracker.errors import DetectionError
 from tracker.filters.measurement import MeasurementModel
+from tracker.linalg import PD_RTOL, is_positive_definite
 from tracker.types import Detection
 
 
@@ -118,7 +118,7 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
 
     Raises :class:`DetectionError` naming the detection index when a detection has a non-finite
     z or R, a shape that does not match its model's dimension, an R that is not symmetric
-    positive definite (:func:`~tracker.association.distances.is_positive_definite`: a singular
+    positive definite (:func:`~tracker.linalg.is_positive_definite`: a singular
     R, e.g. perfectly correlated, is rejected), or a z outside its model's domain (a negative
     range).
     """

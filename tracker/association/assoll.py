@@ -58,7 +58,6 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.distances import LOG_2PI
 from tracker.association.gnn import solve_rectangular
 from tracker.association.murty import k_best_assignments
 from tracker.association.pairs import ScanPairs
@@ -70,6 +69,7 @@ from tracker.association.strategy import (
     register_strategy,
 )
 from tracker.errors import InputError
+from tracker.linalg import LOG_2PI
 
 MatrixForm = Literal["truncated", "full"]
 

@@ -18,14 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.distances import (
-    LOG_2PI,
-    cholesky_lower,
-    gate_threshold,
-    log_det_from_cholesky,
-    solve_lower,
-)
-from tracker.filters.kalman import symmetrize
+from tracker.association.distances import gate_threshold
+from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, solve_lower, symmetrize
 from tracker.scan import Scan
 
 

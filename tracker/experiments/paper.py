@@ -69,14 +69,9 @@ from tracker.association.batch_assignment import (
     count_diagonal_assignments,
     resolve_solver,
 )
-from tracker.association.distances import (
-    LOG_2PI,
-    cholesky_lower,
-    log_det_from_cholesky,
-    solve_lower,
-)
 from tracker.errors import InputError
 from tracker.filters.measurement import H1, H2, H11
+from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, solve_lower
 
 # --------------------------------------------------------------------------------------------
 # The paper's published values (percent), tables tab_results_* of the .tex.

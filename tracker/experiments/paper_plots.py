@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from tracker.association.distances import LOG_2PI, asso_ll_sq, mahalanobis_sq
+from tracker.association.distances import asso_ll_sq, mahalanobis_sq
 from tracker.errors import InputError
 from tracker.experiments.paper import (
     PaperSettings,
@@ -31,6 +31,7 @@ from tracker.experiments.paper import (
     steady_state_prediction_cov,
 )
 from tracker.filters.measurement import H1
+from tracker.linalg import LOG_2PI
 
 #: Error ellipses are drawn at this Mahalanobis radius (1 sigma).
 ELLIPSE_SIGMA = 1.0

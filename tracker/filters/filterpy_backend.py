@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.filters.kalman import symmetrize
 from tracker.filters.measurement import MeasurementModel
+from tracker.linalg import symmetrize
 
 
 def predict(

@@ -15,12 +15,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.distances import cholesky_lower
-
-
-def symmetrize(P: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(P + P^T) / 2 over the last two axes."""
-    return 0.5 * (P + np.swapaxes(P, -1, -2))
+from tracker.linalg import (
+    backward_solve_transposed,
+    cholesky_lower,
+    forward_solve_matrix,
+    symmetrize,
+)
 
 
 def predict(
@@ -35,26 +35,6 @@ def predict(
     return x_pred, symmetrize(P_pred)
 
 
-def _forward_solve(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Solve L Y = B for lower-triangular L (..., n, n) and B (..., n, k)."""
-    n = L.shape[-1]
-    Y = np.empty(np.broadcast_shapes(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
-    for i in range(n):
-        acc = B[..., i, :] - np.einsum("...j,...jk->...k", L[..., i, :i], Y[..., :i, :])
-        Y[..., i, :] = acc / L[..., i, i, None]
-    return Y
-
-
-def _backward_solve_transposed(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray:
-    """Solve L^T X = B for lower-triangular L (..., n, n) and B (..., n, k)."""
-    n = L.shape[-1]
-    X = np.empty(np.broadcast_shapes(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
-    for i in range(n - 1, -1, -1):
-        acc = B[..., i, :] - np.einsum("...j,...jk->...k", L[..., i + 1 :, i], X[..., i + 1 :, :])
-        X[..., i, :] = acc / L[..., i, i, None]
-    return X
-
-
 def gain(
     P: NDArray[np.float64], H: NDArray[np.float64], R: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -63,7 +43,7 @@ def gain(
     S = symmetrize(HP @ np.swapaxes(H, -1, -2) + R)
     L = cholesky_lower(S)
     # K^T = S^-1 H P  (S symmetric, P symmetric)
-    Kt = _backward_solve_transposed(L, _forward_solve(L, HP))
+    Kt = backward_solve_transposed(L, forward_solve_matrix(L, HP))
     return np.swapaxes(Kt, -1, -2), S
 
 

@@ -34,7 +34,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.distances import PD_RTOL, is_positive_definite
 from tracker.errors import DetectionError
 from tracker.filters.measurement import (
     NAMED_MODELS,
@@ -43,6 +42,7 @@ from tracker.filters.measurement import (
     RangeBearing,
 )
 from tracker.io import atomic_open_all
+from tracker.linalg import PD_RTOL, is_positive_definite
 from tracker.simulation.frames import UNKNOWN_ORIGIN, Frame, SensorScan
 from tracker.simulation.scenario import Scenario
 

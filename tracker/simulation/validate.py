@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.distances import PD_RTOL, is_positive_definite
 from tracker.errors import ScenarioError
+from tracker.linalg import PD_RTOL, is_positive_definite
 from tracker.simulation.yamlio import KeyPath, format_path
 
 _MISSING = object()

@@ -1,0 +1,136 @@
+"""Shared numerics of the filters, the scan and the association: Cholesky factors of stacks
+of small symmetric matrices, triangular solves, log-determinants, the positive-definiteness test.
+
+Everything broadcasts over leading dimensions: a matrix argument has shape ``(..., n, n)`` and a
+vector ``(..., n)``. Inverses are never formed: a quadratic form or a gain comes from a Cholesky
+factor and triangular solves. For the small ``n`` of tracking (1 to 6) the factorisation is
+unrolled over the matrix dimension and vectorised over the leading dimensions, which is several
+times faster than ``numpy.linalg.cholesky`` on a stack of tiny matrices; larger ``n`` uses LAPACK.
+
+A matrix that is not positive definite gives ``nan`` in the element-wise routines, so a caller can
+locate the offending element; :func:`is_positive_definite` is the validating test.
+
+This module imports nothing from the package: it is the bottom layer (docs/architecture.md,
+"Layers").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+LOG_2PI = math.log(2.0 * math.pi)
+_UNROLL_MAX = 6
+
+
+def cholesky_lower(S: ArrayLike) -> NDArray[np.float64]:
+    """Lower Cholesky factor of a stack of symmetric matrices, shape ``(..., n, n)``.
+
+    Entries of a matrix that is not positive definite come out as ``nan`` (no exception), so a
+    caller can locate the offending element with ``np.isnan``.
+    """
+    S = np.asarray(S, dtype=float)
+    n = S.shape[-1]
+    if S.shape[-2] != n:
+        raise ValueError(f"S must be square in its last two axes, got shape {S.shape}")
+    if n > _UNROLL_MAX:
+        with np.errstate(invalid="ignore"):
+            try:
+                return np.linalg.cholesky(S)
+            except np.linalg.LinAlgError:
+                out = np.full_like(S, np.nan)
+                flat_in = S.reshape(-1, n, n)
+                flat_out = out.reshape(-1, n, n)
+                for k in range(flat_in.shape[0]):  # rare error path only
+                    try:
+                        flat_out[k] = np.linalg.cholesky(flat_in[k])
+                    except np.linalg.LinAlgError:
+                        pass
+                return out
+    L = np.zeros_like(S)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for j in range(n):
+            diag = S[..., j, j] - np.sum(L[..., j, :j] ** 2, axis=-1)
+            # sqrt of a non-positive pivot -> nan (or 0): marks a non-PD matrix
+            ljj = np.sqrt(np.where(diag > 0.0, diag, np.nan))
+            L[..., j, j] = ljj
+            for i in range(j + 1, n):
+                L[..., i, j] = (S[..., i, j] - np.sum(L[..., i, :j] * L[..., j, :j], axis=-1)) / ljj
+    return L
+
+
+#: Smallest Cholesky pivot, relative to its diagonal entry, of a matrix accepted as positive
+#: definite (:func:`is_positive_definite`): the pivot d_j = L_jj^2 satisfies d_j / S_jj <= 1 with
+#: equality for a diagonal matrix, and d_j / S_jj = 1 - rho^2 for a 2 x 2 matrix of correlation
+#: rho. A singular matrix (perfectly correlated R) rounds to pivots of about 1e-16 instead of 0.
+PD_RTOL = 1e-12
+
+
+def is_positive_definite(S: ArrayLike, rtol: float = PD_RTOL) -> NDArray[np.bool_]:
+    """Whether each matrix of a stack ``(..., n, n)`` is numerically positive definite.
+
+    True when every entry is finite and every Cholesky pivot ``L_jj^2`` exceeds ``rtol * S_jj``.
+    The test is invariant under a positive diagonal scaling of ``S`` (units, coordinates of
+    1e7 m or variances of 1e-12 m^2 alike) and rejects a singular matrix whose factorisation
+    rounds to a tiny positive pivot (a perfectly correlated R), which a plain ``pivot > 0`` test
+    accepts about one time in twenty.
+    """
+    S = np.asarray(S, dtype=float)
+    finite = np.isfinite(S).all(axis=(-1, -2))
+    S_ok = np.where(finite[..., None, None], S, 1.0)
+    L = cholesky_lower(S_ok)
+    with np.errstate(invalid="ignore"):
+        pivots = np.diagonal(L, axis1=-2, axis2=-1) ** 2
+        diag = np.diagonal(S_ok, axis1=-2, axis2=-1)
+        ok = np.all(pivots > rtol * diag, axis=-1)  # nan (not PD) compares False
+    return finite & ok
+
+
+def solve_lower(L: NDArray[np.float64], b: ArrayLike) -> NDArray[np.float64]:
+    """Forward substitution ``L y = b`` for stacks: ``L (..., n, n)``, ``b (..., n)``."""
+    b = np.asarray(b, dtype=float)
+    n = L.shape[-1]
+    shape = np.broadcast_shapes(L.shape[:-2], b.shape[:-1]) + (n,)
+    y = np.empty(shape)
+    for i in range(n):
+        acc = b[..., i] - np.sum(L[..., i, :i] * y[..., :i], axis=-1)
+        y[..., i] = acc / L[..., i, i]
+    return y
+
+
+def whitened_innovation(dz: ArrayLike, S: ArrayLike) -> tuple[NDArray, NDArray]:
+    """Return ``(y, L)`` with ``L L^T = S`` and ``y = L^-1 dz``; ``|y|^2`` is d2_Maha."""
+    L = cholesky_lower(S)
+    return solve_lower(L, dz), L
+
+
+def log_det_from_cholesky(L: NDArray[np.float64]) -> NDArray[np.float64]:
+    """ln|S| = 2 sum ln diag(L), for ``L`` the lower Cholesky factor of ``S``."""
+    return 2.0 * np.sum(np.log(np.diagonal(L, axis1=-2, axis2=-1)), axis=-1)
+
+
+def symmetrize(P: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(P + P^T) / 2 over the last two axes."""
+    return 0.5 * (P + np.swapaxes(P, -1, -2))
+
+
+def forward_solve_matrix(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Solve L Y = B for lower-triangular L (..., n, n) and B (..., n, k)."""
+    n = L.shape[-1]
+    Y = np.empty(np.broadcast_shapes(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
+    for i in range(n):
+        acc = B[..., i, :] - np.einsum("...j,...jk->...k", L[..., i, :i], Y[..., :i, :])
+        Y[..., i, :] = acc / L[..., i, i, None]
+    return Y
+
+
+def backward_solve_transposed(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray:
+    """Solve L^T X = B for lower-triangular L (..., n, n) and B (..., n, k)."""
+    n = L.shape[-1]
+    X = np.empty(np.broadcast_shapes(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
+    for i in range(n - 1, -1, -1):
+        acc = B[..., i, :] - np.einsum("...j,...jk->...k", L[..., i + 1 :, i], X[..., i + 1 :, :])
+        X[..., i, :] = acc / L[..., i, i, None]
+    return X
