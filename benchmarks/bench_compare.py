@@ -16,9 +16,8 @@ from pathlib import Path
 
 from common import write_json
 
-import tracker.strategies  # noqa: F401
-from tracker.association.strategy import strategy_names
 from tracker.experiments.compare import compare
+from tracker.strategies import strategy_names
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -27,14 +27,10 @@ from tracker.association.assoll import (
 from tracker.association.gnn import GnnMahalanobis
 from tracker.association.murty import k_best_assignments
 from tracker.association.pairs import ScanPairs, scan_pairs
-from tracker.association.strategy import (
-    FALSE_TRACK,
-    NEW_TRACK,
-    AssociationParams,
-    make_strategy,
-)
+from tracker.association.strategy import FALSE_TRACK, NEW_TRACK, AssociationParams
 from tracker.errors import InputError
 from tracker.scan import make_scan
+from tracker.strategies import make_strategy
 from tracker.types import Detection
 
 

@@ -90,6 +90,12 @@ def scenario_with(tmp_path: Path, old: str, new: str) -> Path:
             lambda d: scenario_with(d, "strategy: gnn-maha", "strategy: gnn-mahal"),
             "did you mean 'gnn-maha'",
         ),
+        (
+            lambda d: scenario_with(
+                d, "strategy: gnn-maha", "strategy: gnn-maha\n  options: {non_assignment_cost: -1}"
+            ),
+            "tracker.options.non_assignment_cost: non_assignment_cost must be a finite number",
+        ),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(tmp_path, make, expect):

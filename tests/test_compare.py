@@ -12,8 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import tracker.strategies  # noqa: F401
-from tracker.association.strategy import strategy_names
 from tracker.cli import main
 from tracker.errors import InputError
 from tracker.experiments import compare_exec
@@ -22,6 +20,7 @@ from tracker.experiments.compare_job import run_seed
 from tracker.experiments.compare_metrics import FRAME_COLUMNS
 from tracker.experiments.compare_progress import Progress
 from tracker.experiments.compare_stats import interval_bands, t_interval
+from tracker.strategies import strategy_names
 
 ROOT = Path(__file__).resolve().parents[1]
 CROSSING = ROOT / "scenarios" / "crossing.yaml"

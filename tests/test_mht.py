@@ -16,12 +16,12 @@ from scipy import stats
 from tracker import AssociationParams, ConstantVelocity, Detection, Tracker, TrackStatus
 from tracker.association.assoll import AssoLLEntries, ranked_hypotheses
 from tracker.association.pairs import ScanPairs
-from tracker.association.strategy import make_strategy
 from tracker.errors import InputError
 from tracker.mht.children import ChildQueue, factor_children, scan_costs
 from tracker.mht.clusters import ClusterHypotheses
 from tracker.runner import run_scenario
 from tracker.simulation.scenario import load_scenario, scenario_from_text
+from tracker.strategies import make_strategy
 
 ROOT = Path(__file__).resolve().parents[1]
 CROSSING = ROOT / "scenarios" / "crossing.yaml"
@@ -321,7 +321,7 @@ def test_strategy_selectable_by_name_and_options_validated(tmp_path):
     s = make_strategy("mht", max_hypotheses=5, n_scan=2, ratio=1e-3, children=3)
     assert s.options.max_hypotheses == 5 and s.options.children_per_parent == 3
     for bad in ({"max_hypotheses": 0}, {"n_scan": -1}, {"ratio": 1.5}, {"children": 0}):
-        with pytest.raises(InputError, match="tracker.options"):
+        with pytest.raises(InputError, match=f"options.{next(iter(bad))}"):
             make_strategy("mht", **bad)
     text = CROSSING.read_text().replace(
         "strategy: gnn-maha", "strategy: mht\n  options: {max_hypotheses: 4, n_scan: 2}"

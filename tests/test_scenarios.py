@@ -177,7 +177,30 @@ CASES = [
     ),
     (mutate("model: H1", "model: H1\n    scan: {times: [0.5]}"), "is not a frame time"),
     (mutate("tracker:\n", "tracker:\n  p_d: {radr: 0.5}\n"), "tracker.p_d.radr: unknown key"),
-    (mutate("tracker:\n", "tracker:\n  options: {foo: 1}\n"), "tracker.options: bad options"),
+    (
+        mutate("tracker:\n", "tracker:\n  options: {foo: 1}\n"),
+        "tracker.options.foo: unknown option 'foo' for strategy 'gnn-maha'",
+    ),
+    (
+        mutate("tracker:\n", "tracker:\n  options: {non_assignment_cost: -1}\n"),
+        "tracker.options.non_assignment_cost: non_assignment_cost must be a finite number in (0,",
+    ),
+    (
+        mutate("tracker:\n", "tracker:\n  options: {non_assignment_cost: yes}\n"),
+        "tracker.options.non_assignment_cost: non_assignment_cost must be a finite number",
+    ),
+    (
+        mutate("strategy: gnn-maha", "strategy: mht\n  options: {max_hypotheses: 2.5}"),
+        "tracker.options.max_hypotheses: max_hypotheses must be an integer >= 1, got 2.5",
+    ),
+    (
+        mutate("strategy: gnn-maha", "strategy: gnn-assoll\n  options: {form: square}"),
+        "tracker.options.form: form must be one of truncated, full, got 'square'",
+    ),
+    (
+        mutate("strategy: gnn-maha", "strategy: mht\n  options: {n_scans: 2}"),
+        "did you mean 'n_scan'?",
+    ),
     (
         mutate("motion: {q: 0.1}", "motion: {q: 0.1, V: [1, 1]}"),
         "targets[0].motion: give exactly one of",

@@ -17,12 +17,9 @@ from tracker.association.strategy import (
     Assignment,
     AssociationParams,
     AssociationStrategy,
-    make_strategy,
-    register_strategy,
-    strategy_names,
 )
 from tracker.core import Tracker
-from tracker.errors import DetectionError, InputError, ScenarioError, TrackerError
+from tracker.errors import DetectionError, InputError, OptionError, ScenarioError, TrackerError
 from tracker.filters.measurement import (
     H1,
     H2,
@@ -42,6 +39,7 @@ from tracker.lifecycle import (
 )
 from tracker.metrics import GospaResult, gospa, ospa
 from tracker.mht.strategy import MhtStrategy
+from tracker.strategies import make_strategy, register_strategy, strategy_names
 from tracker.types import CLUTTER, Detection, Track, TrackStatus
 
 __version__ = "0.1.0"
@@ -65,6 +63,7 @@ __all__ = [
     "GospaResult",
     "HistoryLogic",
     "InputError",
+    "OptionError",
     "LinearMeasurement",
     "MeasurementModel",
     "MhtStrategy",

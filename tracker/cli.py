@@ -11,7 +11,6 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-import tracker.strategies  # noqa: F401  (registers the built-in strategies)
 from tracker import __version__
 from tracker.commands import COMMAND_MODULES
 from tracker.errors import TrackerError

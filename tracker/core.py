@@ -15,15 +15,9 @@ from typing import Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-import tracker.strategies  # noqa: F401  (registers the built-in strategies)
 from tracker.association.assoll import AssoLLEntries, neg2_log, no_hypothesis_error
 from tracker.association.pairs import ScanPairs, scan_pairs
-from tracker.association.strategy import (
-    NEW_TRACK,
-    AssociationParams,
-    AssociationStrategy,
-    make_strategy,
-)
+from tracker.association.strategy import NEW_TRACK, AssociationParams, AssociationStrategy
 from tracker.errors import DetectionError, InputError
 from tracker.filters import filterpy_backend, kalman
 from tracker.filters.motion import ConstantVelocity, MotionModel
@@ -33,6 +27,7 @@ from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, symme
 from tracker.linalg import solve_lower as _solve_lower
 from tracker.mht.clusters import ScanPlan
 from tracker.scan import ArrayScan, Scan, make_scan
+from tracker.strategies import make_strategy
 from tracker.trackset import TrackSet
 from tracker.types import Detection, Track, TrackStatus
 

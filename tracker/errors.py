@@ -28,3 +28,12 @@ class ScenarioError(InputError):
 
 class DetectionError(InputError):
     """A detection handed to the tracker that cannot be used (NaN, wrong shape, R not PD)."""
+
+
+class OptionError(InputError):
+    """A strategy option with a bad value or an unknown name; ``key`` is the option's name, so
+    that a scenario file can point at its line."""
+
+    def __init__(self, message: str, key: str) -> None:
+        self.key = key
+        super().__init__(message, f"options.{key}")

@@ -1,9 +1,94 @@
-"""Imports every built-in association strategy so that each registers its name.
+"""The registry of association strategies: names selectable in the API, scenario files and the CLI.
 
-Add a module here when it adds a strategy; ``tracker.association.strategy.make_strategy`` then
-finds it by name in the API, scenario files and the CLI.
+The built-in strategies are listed here, not registered as a side effect of importing their
+modules. A strategy is a frozen dataclass whose fields are its options (each checked in its
+``__post_init__``, :mod:`tracker.association.options`), so that the names of the options are
+known without building one and every bad option is an :class:`~tracker.errors.OptionError`
+naming its key. :func:`register_strategy` adds a strategy of one's own: a dataclass in the same
+way, or any callable returning an :class:`~tracker.association.strategy.AssociationStrategy`.
 """
 
-import tracker.association.assoll  # noqa: F401  (gnn-assoll)
-import tracker.association.gnn  # noqa: F401  (gnn-maha)
-import tracker.mht.strategy  # noqa: F401  (mht)
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import inspect
+from collections.abc import Callable, Mapping
+
+from tracker.association.assoll import GnnAssoLL
+from tracker.association.gnn import GnnMahalanobis
+from tracker.association.strategy import AssociationStrategy
+from tracker.errors import InputError, OptionError
+from tracker.mht.strategy import MhtStrategy
+
+StrategyFactory = Callable[..., AssociationStrategy]
+
+_BUILT_IN: dict[str, StrategyFactory] = {
+    "gnn-maha": GnnMahalanobis,
+    "gnn-assoll": GnnAssoLL,
+    "mht": MhtStrategy,
+}
+_REGISTRY: dict[str, StrategyFactory] = dict(_BUILT_IN)
+
+
+def register_strategy(name: str, factory: StrategyFactory) -> None:
+    """Make a strategy selectable by ``name`` in the API, scenario files and the CLI."""
+    if not isinstance(name, str) or not name:
+        raise InputError(f"a strategy name must be a non-empty string, got {name!r}", "name")
+    if not callable(factory):
+        raise InputError(f"the factory of {name!r} is not callable: {factory!r}", "factory")
+    _REGISTRY[name] = factory
+
+
+def strategy_names() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+def _factory(name: str, where: str) -> StrategyFactory:
+    try:
+        return _REGISTRY[name]
+    except (KeyError, TypeError):
+        close = difflib.get_close_matches(str(name), list(_REGISTRY), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise InputError(
+            f"unknown strategy {name!r} (known: {', '.join(strategy_names())}){hint}", where
+        ) from None
+
+
+def option_names(name: str, where: str = "strategy") -> list[str] | None:
+    """The options of strategy ``name`` (the fields of its dataclass, or its factory's keyword
+    parameters); None when its factory accepts any keyword."""
+    factory = _factory(name, where)
+    if isinstance(factory, type) and dataclasses.is_dataclass(factory):
+        return [f.name for f in dataclasses.fields(factory) if f.init]
+    params = inspect.signature(factory).parameters.values()
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return None
+    return [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+
+
+def make_strategy(
+    name: str, where: str = "strategy", options: Mapping[str, object] | None = None, **kw: object
+) -> AssociationStrategy:
+    """The strategy registered under ``name`` with ``options`` (a mapping, or keywords).
+
+    An unknown name or option raises InputError (with a did-you-mean); a bad value raises the
+    strategy's OptionError, whose ``key`` names the option.
+    """
+    factory = _factory(name, where)
+    opts = {**(options or {}), **kw}
+    known = option_names(name, where)
+    if known is not None:
+        for key in opts:
+            if key not in known:
+                close = difflib.get_close_matches(str(key), known, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise OptionError(
+                    f"unknown option {key!r} for strategy {name!r} "
+                    f"(known: {', '.join(known) or 'none'}){hint}",
+                    str(key),
+                )
+    try:
+        return factory(**opts)
+    except TypeError as exc:  # a user factory's own signature check
+        raise InputError(f"bad options for strategy {name!r}: {exc}", where) from None

@@ -53,20 +53,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.gnn import solve_rectangular
 from tracker.association.murty import k_best_assignments
+from tracker.association.options import check_bool, check_choice
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import (
     FALSE_TRACK,
     NEW_TRACK,
     Assignment,
     AssociationParams,
-    register_strategy,
 )
 from tracker.errors import InputError
 from tracker.linalg import LOG_2PI
@@ -300,8 +300,9 @@ def no_hypothesis_error(e: AssoLLEntries, tracks: str = "its {n} tracks") -> Inp
     return InputError(reason, "tracker.beta_fd")
 
 
+@dataclass(frozen=True)
 class GnnAssoLL:
-    """Asso-LL GNN: the best hypothesis of the association-LL matrix (DESIGN.md section 5).
+    """Asso-LL GNN: the best hypothesis of the association-LL matrix (docs/strategies.md).
 
     ``form`` selects the truncated matrix (default, smaller and without duplicates) or the full
     matrix of eq_large_assignment_matrix; both give the same best hypothesis. ``assign(k > 1)``
@@ -313,19 +314,15 @@ class GnnAssoLL:
     -2 ln P(theta) but the sum of the modified entries).
     """
 
-    name = "gnn-assoll"
+    name: ClassVar[str] = "gnn-assoll"
+    form: MatrixForm = "truncated"
+    log_det: bool = True
+    dim_term: bool = True
 
-    def __init__(
-        self, form: MatrixForm = "truncated", log_det: bool = True, dim_term: bool = True
-    ) -> None:
-        if form not in ("truncated", "full"):
-            raise InputError(f"unknown matrix form {form!r} (known: truncated, full)", "form")
-        for key, v in (("log_det", log_det), ("dim_term", dim_term)):
-            if not isinstance(v, bool | np.bool_):
-                raise InputError(f"{key} must be true or false, got {v!r}", f"options.{key}")
-        self.form: MatrixForm = form
-        self.log_det = bool(log_det)
-        self.dim_term = bool(dim_term)
+    def __post_init__(self) -> None:
+        check_choice(self, "form", ("truncated", "full"))
+        check_bool(self, "log_det")
+        check_bool(self, "dim_term")
 
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
         e = assoll_entries(pairs, params, self.log_det, self.dim_term)
@@ -334,6 +331,3 @@ class GnnAssoLL:
         if not ranked:
             raise no_hypothesis_error(e)
         return [Assignment(labels, cost) for cost, labels in ranked]
-
-
-register_strategy("gnn-assoll", GnnAssoLL)

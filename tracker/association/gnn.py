@@ -11,17 +11,16 @@ the false ones).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from tracker.association.distances import gate_threshold
+from tracker.association.options import check_number
 from tracker.association.pairs import ScanPairs
-from tracker.association.strategy import (
-    NEW_TRACK,
-    Assignment,
-    AssociationParams,
-    register_strategy,
-)
+from tracker.association.strategy import NEW_TRACK, Assignment, AssociationParams
 
 #: Non-assignment cost when the gate is infinite (gate probability 1): the solver needs a finite
 #: diagonal to keep the problem feasible; any pair with d2 above it stays unassigned.
@@ -41,15 +40,19 @@ def solve_rectangular(cost: np.ndarray) -> tuple[np.ndarray, float]:
     return out, float(cost[rows, cols].sum())
 
 
+@dataclass(frozen=True)
 class GnnMahalanobis:
-    """Mahalanobis gate + GNN/Munkres (DESIGN.md section 5, first row)."""
+    """Mahalanobis gate + GNN/Munkres (docs/strategies.md, ``gnn-maha``).
 
-    name = "gnn-maha"
+    non_assignment_cost : the cost of leaving a detection unassigned, > 0 (default: the gate
+        threshold of the detection's dimension, so that every gated pair is preferred).
+    """
 
-    def __init__(self, non_assignment_cost: float | None = None) -> None:
-        if non_assignment_cost is not None and not non_assignment_cost > 0:
-            raise ValueError(f"non_assignment_cost must be > 0, got {non_assignment_cost}")
-        self.non_assignment_cost = non_assignment_cost
+    name: ClassVar[str] = "gnn-maha"
+    non_assignment_cost: float | None = None
+
+    def __post_init__(self) -> None:
+        check_number(self, "non_assignment_cost", low=0.0, low_open=True, optional=True)
 
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
         n_t, n_d = pairs.n_tracks, pairs.n_dets
@@ -65,6 +68,3 @@ class GnnMahalanobis:
         cols, total = solve_rectangular(cost)
         det_track = np.where(cols < n_t, cols, NEW_TRACK).astype(np.intp)
         return [Assignment(det_track, total)]
-
-
-register_strategy("gnn-maha", GnnMahalanobis)

@@ -1,16 +1,15 @@
-"""The pluggable association strategy: one Protocol, a registry of named strategies.
+"""The pluggable association strategy: its Protocol, the hypothesis it returns, its parameters.
 
 A strategy turns the gated pairs of a scan (:class:`~tracker.association.pairs.ScanPairs`) into
 ranked joint hypotheses. Each hypothesis labels every detection with the index of the track it
 updates, or with ``FALSE_TRACK`` (declared clutter) or ``NEW_TRACK`` (starts a tentative track);
 a track that no detection names is missed. Single-hypothesis strategies return one hypothesis;
 the k-best machinery asks for more (docs/strategies.md: strategies are points on one axis).
+The registry of named strategies is :mod:`tracker.strategies`.
 """
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -110,37 +109,9 @@ class Assignment:
 class AssociationStrategy(Protocol):
     """Ranks the joint hypotheses of a scan; ``k`` asks for up to the k best."""
 
-    name: str
+    @property
+    def name(self) -> str: ...
 
     def assign(
         self, pairs: ScanPairs, params: AssociationParams, k: int = 1
     ) -> list[Assignment]: ...
-
-
-StrategyFactory = Callable[..., AssociationStrategy]
-_REGISTRY: dict[str, StrategyFactory] = {}
-
-
-def register_strategy(name: str, factory: StrategyFactory) -> None:
-    """Make a strategy selectable by ``name`` in the API, scenario files and the CLI."""
-    _REGISTRY[name] = factory
-
-
-def strategy_names() -> list[str]:
-    return sorted(_REGISTRY)
-
-
-def make_strategy(name: str, where: str = "strategy", **options: object) -> AssociationStrategy:
-    """The strategy registered under ``name``; an unknown name raises InputError (did you mean)."""
-    try:
-        factory = _REGISTRY[name]
-    except KeyError:
-        close = difflib.get_close_matches(str(name), list(_REGISTRY), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise InputError(
-            f"unknown strategy {name!r} (known: {', '.join(strategy_names())}){hint}", where
-        ) from None
-    try:
-        return factory(**options)
-    except TypeError as exc:
-        raise InputError(f"bad options for strategy {name!r}: {exc}", where) from None

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from tracker.association.strategy import strategy_names
+from tracker.strategies import strategy_names
 
 
 def run(args: argparse.Namespace) -> int:

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import tracker.strategies  # noqa: F401  (registers the built-in strategies)
 from tracker.errors import InputError
 from tracker.experiments.compare_exec import run_dask, run_local
 from tracker.experiments.compare_plot import have_matplotlib, write_plots

@@ -21,9 +21,8 @@ import inspect
 from dataclasses import dataclass
 from typing import Any
 
-import tracker.strategies  # noqa: F401  (registers the built-in strategies)
-from tracker.association.strategy import make_strategy, strategy_names
 from tracker.errors import InputError
+from tracker.strategies import make_strategy, strategy_names
 
 WHERE = "--strategies"
 

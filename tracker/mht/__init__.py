@@ -1,6 +1,7 @@
 """Hypothesis-oriented multiple hypothesis tracking (strategy ``mht``).
 
-* :mod:`tracker.mht.strategy` -- the ``mht`` strategy object and its options (registered name).
+* :mod:`tracker.mht.options` -- the options of ``mht`` (K, children, N-scan, ratio).
+* :mod:`tracker.mht.strategy` -- the ``mht`` strategy object.
 * :mod:`tracker.mht.children` -- one hypothesis's children: independent clusters of the gating
   graph, the k best of each cluster, and the lazy best-first merge of their products.
 * :mod:`tracker.mht.clusters` -- :class:`~tracker.mht.clusters.ClusterHypotheses`, the

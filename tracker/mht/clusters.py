@@ -63,7 +63,7 @@ from tracker.mht.children import (
     enumerated_hypotheses,
     factor_children,
 )
-from tracker.mht.strategy import MhtOptions
+from tracker.mht.options import MhtOptions
 
 
 @dataclass(frozen=True)

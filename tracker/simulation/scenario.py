@@ -18,10 +18,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-import tracker.strategies  # noqa: F401  (registers the built-in strategies)
-from tracker.association.strategy import AssociationParams, make_strategy, strategy_names
+from tracker.association.strategy import AssociationParams
 from tracker.core import Initiation, StartTracks, TrackLogic
-from tracker.errors import InputError
+from tracker.errors import InputError, OptionError
 from tracker.filters.motion import ConstantVelocity
 from tracker.lifecycle.config import parse_initiation, parse_lifecycle
 from tracker.lifecycle.history import HistoryLogic
@@ -40,6 +39,7 @@ from tracker.simulation.targets import (
 )
 from tracker.simulation.validate import Node
 from tracker.simulation.yamlio import load_yaml, load_yaml_text
+from tracker.strategies import make_strategy, strategy_names
 
 __all__ = [
     "GroupSpec",
@@ -229,7 +229,9 @@ def _tracker(tr: Node, names: list[str]) -> TrackerSpec:
     opts = tr.child("options", {})
     opts.mapping([k for k in opts.mapping_keys() if isinstance(k, str)])
     try:
-        make_strategy(strategy, **opts.value)
+        make_strategy(strategy, options=opts.value)
+    except OptionError as exc:
+        raise opts.error(exc.detail, exc.key) from None
     except InputError as exc:
         raise opts.error(exc.detail) from None
     return TrackerSpec(
