@@ -26,6 +26,7 @@ from tracker import (
     Tracker,
     TrackStatus,
 )
+from tracker.config.lifecycle import parse_initiation, parse_lifecycle
 from tracker.lifecycle import (
     CovarianceLimit,
     HistoryLogic,
@@ -39,11 +40,10 @@ from tracker.lifecycle import (
     position_estimate,
     wald_thresholds,
 )
-from tracker.lifecycle.config import parse_initiation, parse_lifecycle
+from tracker.nodes import Node
 from tracker.scan import make_scan
-from tracker.simulation.validate import Node
-from tracker.simulation.yamlio import load_yaml_text
 from tracker.trackset import TrackSet
+from tracker.yamlio import load_yaml_text
 
 TENTATIVE, CONFIRMED, DELETED = TrackStatus.TENTATIVE, TrackStatus.CONFIRMED, TrackStatus.DELETED
 

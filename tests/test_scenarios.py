@@ -15,8 +15,8 @@ from tracker.errors import ScenarioError
 from tracker.runner import run_scenario
 from tracker.simulation.scenario import load_scenario, scenario_from_text
 from tracker.simulation.simulate import simulate
-from tracker.simulation.yamlio import MAX_NODES
 from tracker.types import CLUTTER
+from tracker.yamlio import MAX_NODES
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))

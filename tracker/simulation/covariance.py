@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.simulation.validate import Node
+from tracker.nodes import Node
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,8 +10,7 @@ Every mistake raises :class:`~tracker.errors.ScenarioError` naming file:line and
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -19,12 +18,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.strategy import AssociationParams
-from tracker.core import Initiation, StartTracks, TrackLogic
-from tracker.errors import InputError, OptionError
-from tracker.filters.motion import ConstantVelocity
-from tracker.lifecycle.config import parse_initiation, parse_lifecycle
-from tracker.lifecycle.history import HistoryLogic
-from tracker.lifecycle.initiation import OnePointInitiation
+from tracker.config.lifecycle import parse_lifecycle
+from tracker.config.tracker_section import TrackerSpec, parse_tracker, per_sensor
+from tracker.nodes import Node
 from tracker.simulation.sensors import (
     Region,
     SensorSpec,
@@ -34,12 +30,9 @@ from tracker.simulation.sensors import (
 from tracker.simulation.targets import (
     GroupSpec,
     TargetSpec,
-    parse_motion,
     parse_targets,
 )
-from tracker.simulation.validate import Node
-from tracker.simulation.yamlio import load_yaml, load_yaml_text
-from tracker.strategies import make_strategy, strategy_names
+from tracker.yamlio import load_yaml, load_yaml_text
 
 __all__ = [
     "GroupSpec",
@@ -52,36 +45,6 @@ __all__ = [
     "parse_scenario",
     "scenario_from_text",
 ]
-
-#: A tracker parameter given for every sensor (a number) or per sensor name.
-PerSensor = float | Mapping[str, float] | None
-
-
-@dataclass(frozen=True)
-class TrackerSpec:
-    """The tracker section: strategy and its parameters.
-
-    ``p_d``, ``beta_fd`` and ``beta_nt`` are None (derived per sensor from the sensors, see
-    :class:`Scenario`), one number for every sensor, or a mapping sensor name -> number.
-    """
-
-    strategy: str = "gnn-maha"
-    strategy_options: dict[str, Any] = field(default_factory=dict)
-    gate: float = 0.999
-    p_d: PerSensor = None
-    beta_fd: PerSensor = None
-    beta_nt: PerSensor = None
-    motion: ConstantVelocity = field(default_factory=lambda: ConstantVelocity(q=1.0))
-    lifecycle: TrackLogic = field(default_factory=HistoryLogic)
-    initiation: Initiation = field(default_factory=OnePointInitiation)
-    start_tracks: StartTracks = "unassigned"
-    birth_gate: float = 0.9999
-
-
-def _per_sensor(value: PerSensor, sensor: str) -> float | None:
-    if value is None or isinstance(value, float | int):
-        return value
-    return value.get(sensor)
 
 
 @dataclass(frozen=True)
@@ -124,14 +87,14 @@ class Scenario:
     def p_d(self, sensor: str | None = None) -> float:
         """The tracker's P_D for scans of ``sensor``: the tracker section's, else the sensor's."""
         s = self.sensor(sensor)
-        v = _per_sensor(self.tracker.p_d, s.name)
+        v = per_sensor(self.tracker.p_d, s.name)
         return float(v) if v is not None else s.p_d
 
     def beta_fd(self, sensor: str | None = None) -> float:
         """beta_FD for scans of ``sensor``: the tracker section's, else the sensor's clutter
         rate per scan (at least 1e-3) over its measurement-space volume."""
         s = self.sensor(sensor)
-        v = _per_sensor(self.tracker.beta_fd, s.name)
+        v = per_sensor(self.tracker.beta_fd, s.name)
         if v is not None:
             return float(v)
         vol = measurement_volume(s, self.region)
@@ -142,7 +105,7 @@ class Scenario:
         """beta_NT for scans of ``sensor``: the tracker section's, else the expected births
         between two of its scans, times its P_D, over its measurement-space volume."""
         s = self.sensor(sensor)
-        v = _per_sensor(self.tracker.beta_nt, s.name)
+        v = per_sensor(self.tracker.beta_nt, s.name)
         if v is not None:
             return float(v)
         vol = measurement_volume(s, self.region)
@@ -198,58 +161,6 @@ def _timing(timing: Node) -> NDArray[np.float64]:
     return np.asarray(start + dt * np.arange(frames), dtype=np.float64)
 
 
-def _per_sensor_number(tr: Node, key: str, names: list[str], **bounds: Any) -> PerSensor:
-    c = tr.child(key, None)
-    if c.value is None:
-        return None
-    if isinstance(c.value, dict):
-        c.mapping(names)
-        return {str(k): c.child(k).number(**bounds) for k in c.mapping_keys()}
-    return c.number(**bounds)
-
-
-def _tracker(tr: Node, names: list[str]) -> TrackerSpec:
-    tr.mapping(
-        (
-            "strategy",
-            "options",
-            "gate",
-            "p_d",
-            "beta_fd",
-            "beta_nt",
-            "motion",
-            "lifecycle",
-            "initiation",
-            "start_tracks",
-            "birth_gate",
-        )
-    )
-    strategy_node = tr.child("strategy", "gnn-maha")
-    strategy = strategy_node.string(strategy_names())
-    opts = tr.child("options", {})
-    opts.mapping([k for k in opts.mapping_keys() if isinstance(k, str)])
-    try:
-        make_strategy(strategy, options=opts.value)
-    except OptionError as exc:
-        raise opts.error(exc.detail, exc.key) from None
-    except InputError as exc:
-        raise opts.error(exc.detail) from None
-    return TrackerSpec(
-        strategy=strategy,
-        strategy_options=dict(opts.value),
-        gate=tr.child("gate", 0.999).number(0.0, 1.0, low_open=True),
-        p_d=_per_sensor_number(tr, "p_d", names, low=0.0, high=1.0, low_open=True),
-        beta_fd=_per_sensor_number(tr, "beta_fd", names, low=0.0),
-        beta_nt=_per_sensor_number(tr, "beta_nt", names, low=0.0),
-        motion=parse_motion(tr.child("motion", {"q": 1.0}), allow_random=False),  # type: ignore[arg-type]
-        initiation=parse_initiation(tr.child("initiation", {})),
-        start_tracks=tr.child("start_tracks", "unassigned").string(  # type: ignore[arg-type]
-            ("unassigned", "new-track")
-        ),
-        birth_gate=tr.child("birth_gate", 0.9999).number(0.0, 1.0, low_open=True),
-    )
-
-
 def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
     """Validate parsed YAML data and build a :class:`Scenario`."""
     root = Node(data, (), marks, file).mapping(TOP_KEYS)
@@ -275,11 +186,11 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
         sensors.append(sensor)
     names = [s.name for s in sensors]
 
-    spec = _tracker(root.child("tracker", {}), names)
+    spec = parse_tracker(root.child("tracker", {}), names)
     for spec_s, node in zip(sensors, sensor_items, strict=True):
         if measurement_volume(spec_s, region) is None and (
-            _per_sensor(spec.beta_fd, spec_s.name) is None
-            or _per_sensor(spec.beta_nt, spec_s.name) is None
+            per_sensor(spec.beta_fd, spec_s.name) is None
+            or per_sensor(spec.beta_nt, spec_s.name) is None
         ):
             raise node.error(
                 "cannot derive the clutter density of this measurement model; "

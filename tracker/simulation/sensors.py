@@ -36,8 +36,8 @@ from tracker.filters.measurement import (
     RangeBearing,
     measurement_model,
 )
+from tracker.nodes import Node
 from tracker.simulation.covariance import CovarianceSpec, FixedCovariance, parse_covariance
-from tracker.simulation.validate import Node
 
 TWO_PI = 2.0 * math.pi
 

@@ -26,13 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.config.tracker_section import parse_fixed_motion
 from tracker.filters.motion import ConstantVelocity
+from tracker.nodes import Node
 from tracker.simulation.covariance import (
     FixedCovariance,
     RandomRotatedDiagonal,
     parse_covariance,
 )
-from tracker.simulation.validate import Node
 
 #: Upper bound on the expected number of targets of a random group (memory guard).
 MAX_GROUP_TARGETS = 5_000_000
@@ -89,20 +90,21 @@ class GroupSpec:
         return self.birth_rate * (self.last_birth_frame - self.birth_frame + 1)
 
 
-def parse_motion(node: Node, allow_random: bool = True) -> Motion:
-    """``{model: cv, q: ...}`` or ``{model: cv, V: <covariance>}``."""
+def parse_motion(node: Node) -> Motion:
+    """``{model: cv, q: ...}`` or ``{model: cv, V: <covariance>}``, where V may be drawn at
+    random per target (``V: {random: ...}``, see
+    :func:`~tracker.simulation.covariance.parse_covariance`)."""
+    V = node.child("V", None)
+    if not isinstance(V.value, dict):
+        return parse_fixed_motion(node)
     node.mapping(("model", "q", "V"))
     if node.has("model"):
         node.child("model").string(["cv"])
-    if node.has("q") == node.has("V"):
-        raise node.error("give exactly one of 'q' (spectral density) or 'V' (2x2 covariance)")
     if node.has("q"):
-        return ConstantVelocity(q=node.child("q").number(0.0))
-    spec = parse_covariance(node.child("V"), 2)
-    if isinstance(spec, FixedCovariance):
+        raise node.error("give exactly one of 'q' (spectral density) or 'V' (2x2 covariance)")
+    spec = parse_covariance(V, 2)
+    if isinstance(spec, FixedCovariance):  # not reached: a mapping is a random covariance
         return ConstantVelocity(V=spec.matrix)
-    if not allow_random:
-        raise node.error("the tracker's motion model needs a fixed q or V, not a random one", "V")
     return RandomMotion(spec)
 
 

@@ -31,17 +31,15 @@ Every mistake raises ScenarioError with file:line and the key path (did-you-mean
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from tracker.association.strategy import AssociationParams
+from tracker.core import Initiation, TrackLogic
 from tracker.errors import InputError
 from tracker.lifecycle.history import CovarianceLimit, HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation, TwoPointInitiation
 from tracker.lifecycle.score import ScoreLogic
-from tracker.simulation.validate import Node
-
-if TYPE_CHECKING:
-    from tracker.core import Initiation, TrackLogic
+from tracker.nodes import Node
 
 LOGICS = ("history", "score")
 HISTORY_KEYS = (

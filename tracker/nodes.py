@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from tracker.errors import ScenarioError
 from tracker.linalg import PD_RTOL, is_positive_definite
-from tracker.simulation.yamlio import KeyPath, format_path
+from tracker.yamlio import KeyPath, format_path
 
 _MISSING = object()
 
