@@ -14,12 +14,11 @@ import pytest
 
 from tracker.cli import main
 from tracker.errors import InputError
-from tracker.experiments import compare_exec
-from tracker.experiments.compare import compare
-from tracker.experiments.compare_job import run_seed
-from tracker.experiments.compare_metrics import FRAME_COLUMNS
-from tracker.experiments.compare_progress import Progress
-from tracker.experiments.compare_stats import interval_bands, t_interval
+from tracker.experiments.compare import backends, compare
+from tracker.experiments.compare.job import run_seed
+from tracker.experiments.compare.metrics import FRAME_COLUMNS
+from tracker.experiments.compare.progress import Progress
+from tracker.experiments.compare.stats import interval_bands, t_interval
 from tracker.strategies import strategy_names
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -212,14 +211,14 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_result(tmp_path, m
     assert full.computed_runs == 4
 
     # interrupt at the third run: runs 0 and 1 are finished and kept
-    real = compare_exec.run_job
+    real = backends.run_job
 
     def interrupted(scenario, strategies, seed, run, mot):
         if run == 2:
             raise KeyboardInterrupt
         return real(scenario, strategies, seed, run, mot)
 
-    monkeypatch.setattr(compare_exec, "run_job", interrupted)
+    monkeypatch.setattr(backends, "run_job", interrupted)
     part = tmp_path / "part"
     with pytest.raises(KeyboardInterrupt):
         compare(CROSSING, names, 4, part, plots=False, quiet=True)
@@ -228,7 +227,7 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_result(tmp_path, m
         "run-00001.json",
     ]
     assert not (part / "metrics.csv").exists()
-    monkeypatch.setattr(compare_exec, "run_job", real)
+    monkeypatch.setattr(backends, "run_job", real)
 
     resumed = compare(CROSSING, names, 4, part, resume=True, plots=False, quiet=True)
     assert (resumed.resumed_runs, resumed.computed_runs) == (2, 2)
@@ -411,7 +410,7 @@ def test_t_interval_hand_computed():
 
 
 def test_paired_differences_hand_computed():
-    from tracker.experiments.compare_stats import summarize
+    from tracker.experiments.compare.stats import summarize
 
     values = {"a": {"m": [1.0, 2.0, 3.0]}, "b": {"m": [0.0, 2.0, 1.0]}}
     out = summarize(values, ["a", "b"], ["m"])
@@ -536,7 +535,7 @@ def test_variant_equals_the_same_options_in_the_scenario_file(tmp_path):
 
 
 def test_variant_options_add_to_the_scenario_options(tmp_path):
-    from tracker.experiments.compare_track import variant_tracker
+    from tracker.experiments.compare.track import variant_tracker
     from tracker.simulation.scenario import load_scenario
 
     path = tmp_path / "full.yaml"

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from tracker.errors import InputError
-from tracker.experiments.compare_metrics import frame_columns, run_values
-from tracker.experiments.compare_track import FrameRecord
+from tracker.experiments.compare.metrics import frame_columns, run_values
+from tracker.experiments.compare.track import FrameRecord
 from tracker.metrics import (
     association_counts,
     association_rate,

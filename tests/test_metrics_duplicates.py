@@ -11,8 +11,8 @@ from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
 
 from tracker.errors import InputError
-from tracker.experiments.compare_metrics import frame_columns, run_values
-from tracker.experiments.compare_track import FrameRecord
+from tracker.experiments.compare.metrics import frame_columns, run_values
+from tracker.experiments.compare.track import FrameRecord
 from tracker.metrics import duplicate_mask, duplicate_tracks
 from tracker.runner import RunResult
 from tracker.simulation.frames import Frame

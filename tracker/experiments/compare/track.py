@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.core import Tracker
-from tracker.experiments.compare_variants import variant_of
+from tracker.experiments.compare.variants import variant_of
 from tracker.runner import build_tracker, sensor_params, step_frame
 from tracker.simulation.frames import UNKNOWN_ORIGIN, Frame
 from tracker.simulation.scenario import Scenario

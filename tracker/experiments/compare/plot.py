@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from tracker.errors import InputError
-from tracker.experiments.compare_stats import interval_bands
+from tracker.experiments.compare.stats import interval_bands
 
 #: Plotted frame columns: name -> (y label, cumulative over the run).
 PLOTS: dict[str, tuple[str, bool]] = {

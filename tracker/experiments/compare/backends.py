@@ -1,6 +1,6 @@
 """Where the runs of a comparison are computed: this process, local worker processes, or a Dask
 distributed cluster. Each backend yields run results as they finish (in any order); the results
-themselves do not depend on the backend (see :mod:`tracker.experiments.compare_job`)."""
+themselves do not depend on the backend (see :mod:`tracker.experiments.compare.job`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 from tracker.errors import InputError
-from tracker.experiments.compare_job import run_job
+from tracker.experiments.compare.job import run_job
 from tracker.simulation.scenario import Scenario
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from tracker.errors import InputError
-from tracker.experiments.compare_metrics import FRAME_COLUMNS, KEY_COLUMNS, MOT_METRICS, RUN_METRICS
+from tracker.experiments.compare.metrics import FRAME_COLUMNS, KEY_COLUMNS, MOT_METRICS, RUN_METRICS
 from tracker.io import atomic_open_all, atomic_write_text
 
 FORMAT = 2  # 2: frame column and run value duplicate_tracks

@@ -3,21 +3,21 @@ same detections, metrics per frame, a summary with intervals, and plots.
 
 ``compare(...)`` is the job behind ``tracker compare``:
 
-1. :func:`~tracker.experiments.compare_store.prepare` the output directory (``settings.json``;
+1. :func:`~tracker.experiments.compare.store.prepare` the output directory (``settings.json``;
    with ``resume`` the settings must match it);
 2. compute the runs that have no finished run file, here, in local processes or on a Dask
-   cluster (:mod:`~tracker.experiments.compare_exec`); each finished run is written at once
+   cluster (:mod:`~tracker.experiments.compare.backends`); each finished run is written at once
    (``runs/run-NNNNN.json``, atomically), so an interruption keeps it;
 3. merge the run files into ``metrics.csv`` and ``runs.csv`` (sorted by strategy, run, frame),
-   write ``summary.json`` / ``summary.md`` (:mod:`~tracker.experiments.compare_report`) and the
-   plots (``plots/*.png``, :mod:`~tracker.experiments.compare_plot`).
+   write ``summary.json`` / ``summary.md`` (:mod:`~tracker.experiments.compare.report`) and the
+   plots (``plots/*.png``, :mod:`~tracker.experiments.compare.plot`).
 
 Run r simulates with the seed derived from ``(seed, r)`` and every strategy tracks those same
-frames (:mod:`~tracker.experiments.compare_job`): results are the same for any worker count and
+frames (:mod:`~tracker.experiments.compare.job`): results are the same for any worker count and
 backend.
 
 A compared tracker is a strategy name or a variant with options, ``NAME:KEY=VALUE,...``
-(:mod:`~tracker.experiments.compare_variants`), e.g. ``gnn-assoll:log_det=false``; its label
+(:mod:`~tracker.experiments.compare.variants`), e.g. ``gnn-assoll:log_det=false``; its label
 names it in every output.
 """
 
@@ -28,11 +28,11 @@ from pathlib import Path
 from typing import Any
 
 from tracker.errors import InputError
-from tracker.experiments.compare_exec import run_dask, run_local
-from tracker.experiments.compare_plot import have_matplotlib, write_plots
-from tracker.experiments.compare_progress import Progress
-from tracker.experiments.compare_report import write_summary
-from tracker.experiments.compare_store import (
+from tracker.experiments.compare.backends import run_dask, run_local
+from tracker.experiments.compare.plot import have_matplotlib, write_plots
+from tracker.experiments.compare.progress import Progress
+from tracker.experiments.compare.report import write_summary
+from tracker.experiments.compare.store import (
     CompareSettings,
     file_sha256,
     finished_runs,
@@ -40,7 +40,7 @@ from tracker.experiments.compare_store import (
     prepare,
     write_run,
 )
-from tracker.experiments.compare_variants import parse_variants
+from tracker.experiments.compare.variants import parse_variants
 from tracker.metrics.mot import require_motmetrics
 from tracker.simulation.scenario import load_scenario
 
@@ -62,7 +62,7 @@ class CompareOutcome:
 def parse_strategies(text: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
     """The labels of the compared trackers from ``"a,b,c"`` (or a list), checked against the
     registry: strategy names, or variants ``NAME:KEY=VALUE,...`` with options
-    (:mod:`~tracker.experiments.compare_variants`)."""
+    (:mod:`~tracker.experiments.compare.variants`)."""
     return tuple(v.label for v in parse_variants(text))
 
 
@@ -99,7 +99,7 @@ def compare(
     if mot:
         require_motmetrics()
     if plots:
-        from tracker.experiments.compare_plot import _pyplot
+        from tracker.experiments.compare.plot import _pyplot
 
         _pyplot()
     scenario = load_scenario(scenario_path)

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from tracker.experiments.compare_metrics import frame_columns, mot_values, run_values
-from tracker.experiments.compare_track import track_records
+from tracker.experiments.compare.metrics import frame_columns, mot_values, run_values
+from tracker.experiments.compare.track import track_records
 from tracker.simulation.scenario import Scenario
 from tracker.simulation.simulate import simulate
 

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from tracker.experiments.compare_track import FrameRecord
+from tracker.experiments.compare.track import FrameRecord
 from tracker.metrics import (
     association_counts,
     association_rate,

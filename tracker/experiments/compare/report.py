@@ -7,9 +7,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-from tracker.experiments.compare_metrics import MOT_METRICS, RUN_METRICS
-from tracker.experiments.compare_stats import summarize
-from tracker.experiments.compare_store import CompareSettings
+from tracker.experiments.compare.metrics import MOT_METRICS, RUN_METRICS
+from tracker.experiments.compare.stats import summarize
+from tracker.experiments.compare.store import CompareSettings
 from tracker.io import atomic_open_all
 
 
