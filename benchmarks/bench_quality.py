@@ -53,9 +53,9 @@ from scipy.stats import chi2
 
 import tracker
 from tracker import AssociationParams, ConstantVelocity, HistoryLogic, OnePointInitiation, Tracker
-from tracker.experiments.compare.variants import Variant, parse_variants
 from tracker.metrics.duplicates import duplicate_tracks
 from tracker.metrics.gospa import gospa
+from tracker.runner.variants import Variant, parse_variants
 from tracker.types import Detection
 
 AREA = 2000.0 * 2000.0

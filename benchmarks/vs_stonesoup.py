@@ -79,7 +79,7 @@ from stonesoup.types.detection import Detection as SsDetection
 from stonesoup.types.state import GaussianState, StateVector
 from stonesoup.updater.kalman import KalmanUpdater
 
-from tracker.experiments.compare.variants import parse_variants
+from tracker.runner.variants import parse_variants
 
 EPOCH = datetime.datetime(2026, 1, 1)
 Q = 0.05

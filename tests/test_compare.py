@@ -535,7 +535,7 @@ def test_variant_equals_the_same_options_in_the_scenario_file(tmp_path):
 
 
 def test_variant_options_add_to_the_scenario_options(tmp_path):
-    from tracker.experiments.compare.track import variant_tracker
+    from tracker.runner import build_tracker
     from tracker.simulation.scenario import load_scenario
 
     path = tmp_path / "full.yaml"
@@ -545,10 +545,10 @@ def test_variant_options_add_to_the_scenario_options(tmp_path):
         )
     )
     sc = load_scenario(path)
-    s = variant_tracker(sc, "gnn-assoll:dim_term=false").strategy
+    s = build_tracker(sc, "gnn-assoll:dim_term=false").strategy
     assert (s.form, s.log_det, s.dim_term) == ("full", True, False)
-    s = variant_tracker(sc, "gnn-assoll").strategy
+    s = build_tracker(sc, "gnn-assoll").strategy
     assert (s.form, s.log_det, s.dim_term) == ("full", True, True)
     # another strategy's variant does not inherit the scenario's gnn-assoll options
-    m = variant_tracker(sc, "mht:max_hypotheses=3").strategy
+    m = build_tracker(sc, "mht:max_hypotheses=3").strategy
     assert m.options.max_hypotheses == 3

@@ -17,7 +17,7 @@ frames (:mod:`~tracker.experiments.compare.job`): results are the same for any w
 backend.
 
 A compared tracker is a strategy name or a variant with options, ``NAME:KEY=VALUE,...``
-(:mod:`~tracker.experiments.compare.variants`), e.g. ``gnn-assoll:log_det=false``; its label
+(:mod:`~tracker.runner.variants`), e.g. ``gnn-assoll:log_det=false``; its label
 names it in every output.
 """
 
@@ -29,7 +29,7 @@ from typing import Any
 
 from tracker.errors import InputError
 from tracker.experiments.compare.backends import run_dask, run_local
-from tracker.experiments.compare.plot import have_matplotlib, write_plots
+from tracker.experiments.compare.plot import _pyplot, have_matplotlib, write_plots
 from tracker.experiments.compare.progress import Progress
 from tracker.experiments.compare.report import write_summary
 from tracker.experiments.compare.store import (
@@ -40,8 +40,8 @@ from tracker.experiments.compare.store import (
     prepare,
     write_run,
 )
-from tracker.experiments.compare.variants import parse_variants
 from tracker.metrics.mot import require_motmetrics
+from tracker.runner.variants import parse_variants
 from tracker.simulation.scenario import load_scenario
 
 __all__ = ["CompareOutcome", "compare", "parse_strategies"]
@@ -62,7 +62,7 @@ class CompareOutcome:
 def parse_strategies(text: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
     """The labels of the compared trackers from ``"a,b,c"`` (or a list), checked against the
     registry: strategy names, or variants ``NAME:KEY=VALUE,...`` with options
-    (:mod:`~tracker.experiments.compare.variants`)."""
+    (:mod:`~tracker.runner.variants`)."""
     return tuple(v.label for v in parse_variants(text))
 
 
@@ -99,8 +99,6 @@ def compare(
     if mot:
         require_motmetrics()
     if plots:
-        from tracker.experiments.compare.plot import _pyplot
-
         _pyplot()
     scenario = load_scenario(scenario_path)
     settings = CompareSettings(

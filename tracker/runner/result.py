@@ -1,58 +1,23 @@
-"""Run a tracker over the frames of a scenario and summarise the result.
-
-``run_scenario`` is the main job of ``tracker run``: simulate the detections, step a
-:class:`~tracker.core.Tracker` built from the scenario's tracker section through every frame, and
-collect one row per track per frame plus a summary. ``run_recorded`` does the same with the
-detections (and truth) of a recording written by ``tracker simulate``.
-
-Frames and scans: every frame holds one scan per sensor that scans at that frame, in the
-scenario's sensor order. Each scan is one ``Tracker.step`` at its time (scans of one frame are
-dt = 0 apart), with that sensor's P_D, beta_FD and beta_NT (``Scenario.association_params``).
-A frame at which no sensor scans leaves the tracks as they were after the previous scan.
-"""
+"""What ``tracker run`` produces: the tracks of every frame, their summary (``summary.json``)
+and their rows (``tracks.csv``, :data:`TRACK_COLUMNS`)."""
 
 from __future__ import annotations
 
-import copy
 import csv
 import io
 import json
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from tracker.association.strategy import AssociationParams
-from tracker.core import Tracker
 from tracker.io import atomic_open_all
-from tracker.metrics import duplicate_tracks, gospa, gospa_assignment
-from tracker.simulation.frames import Frame, SensorScan
+from tracker.metrics import duplicate_tracks, gospa_assignment
+from tracker.simulation.frames import Frame
 from tracker.simulation.scenario import Scenario
-from tracker.simulation.simulate import simulate
-from tracker.types import Track, TrackStatus
-
-
-def build_tracker(scenario: Scenario, strategy: str | None = None, **kwargs: Any) -> Tracker:
-    """A Tracker configured from the scenario's tracker section (``strategy`` overrides it).
-
-    Its ``params`` are those of the first sensor; ``run_frames`` sets each scan's sensor's.
-    """
-    spec = scenario.tracker
-    name = strategy or spec.strategy
-    return Tracker(
-        motion=spec.motion,
-        strategy=name,
-        strategy_options=spec.strategy_options if name == spec.strategy else None,
-        params=scenario.association_params(),
-        lifecycle=spec.lifecycle,
-        initiation=copy.deepcopy(spec.initiation),  # an initiation may keep per-tracker memory
-        start_tracks=spec.start_tracks,
-        birth_gate=spec.birth_gate,
-        **kwargs,
-    )
+from tracker.types import Track
 
 
 @dataclass
@@ -179,65 +144,3 @@ def track_rows(frame: int, time: float, tracks: list[Track]) -> list[list[Any]]:
             ]
         )
     return rows
-
-
-def step_frame(
-    tracker: Tracker, frame: Frame, params: dict[str, AssociationParams]
-) -> Iterator[tuple[SensorScan, list[Track]]]:
-    """Run one ``Tracker.step`` per sensor scan of ``frame`` (scenario sensor order, dt = 0
-    apart), each with its sensor's ``params``; yield every scan with the tracks after it.
-
-    A scan holds at most one detection per target, so sensors that see the same targets are
-    processed one after the other. An empty scan is still a step: every track is predicted and
-    counts a miss. The scans go to the tracker as arrays (no Detection objects are built).
-    """
-    for scan in frame.scans:
-        yield scan, tracker.step(scan.time, scan, params.get(scan.sensor))
-
-
-def sensor_params(scenario: Scenario) -> dict[str, AssociationParams]:
-    """The association parameters of every sensor's scans, by sensor name."""
-    return {s.name: scenario.association_params(s.name) for s in scenario.sensors}
-
-
-def run_frames(
-    scenario: Scenario, frames: list[Frame], strategy: str | None = None, **kwargs: Any
-) -> RunResult:
-    """Step a tracker built from ``scenario`` through ``frames``, one step per sensor scan."""
-    tracker = build_tracker(scenario, strategy, **kwargs)
-    params = sensor_params(scenario)
-    result = RunResult(scenario, tracker.strategy.name, frames, [])
-    for frame in frames:
-        tracks = tracker.tracks
-        for _scan, after in step_frame(tracker, frame, params):
-            tracks = after
-        result.tracks.append(tracks)
-        est = np.array([t.position for t in tracks if t.status == TrackStatus.CONFIRMED])
-        g = gospa(frame.truth_states[:, :2], est.reshape(-1, 2), scenario.gospa_c, scenario.gospa_p)
-        result.gospa.append(g.total)
-    return result
-
-
-def run_scenario(
-    scenario: Scenario, strategy: str | None = None, seed: int | None = None, **kwargs: Any
-) -> RunResult:
-    """Simulate ``scenario`` (its seed unless given) and track it."""
-    return run_frames(scenario, simulate(scenario, seed), strategy, **kwargs)
-
-
-def run_recorded(
-    scenario: Scenario,
-    detections: str | Path,
-    truth: str | Path | None = None,
-    strategy: str | None = None,
-    **kwargs: Any,
-) -> RunResult:
-    """Track the recorded ``detections`` (JSON Lines) with the scenario's sensors and tracker.
-
-    ``truth`` defaults to ``truth.jsonl`` beside the detections file when that exists;
-    without truth the frames have no truth objects (metrics count every track as false).
-    """
-    from tracker.simulation.recorded import read_recording
-
-    frames = read_recording(scenario, detections, truth)
-    return run_frames(scenario, frames, strategy, **kwargs)

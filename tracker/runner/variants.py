@@ -1,4 +1,5 @@
-"""Strategy variants of a comparison: ``NAME`` or ``NAME:KEY=VALUE,KEY=VALUE``.
+"""Strategy variants: ``NAME`` or ``NAME:KEY=VALUE,KEY=VALUE``, the strategies that
+:func:`~tracker.runner.build.build_tracker` accepts and ``tracker compare --strategies`` lists.
 
 ``tracker compare --strategies gnn-assoll,gnn-assoll:log_det=false,mht:max_hypotheses=1`` compares
 three trackers: each entry is a registered strategy name, optionally followed by ``:`` and its
@@ -11,8 +12,8 @@ are integers, other numbers floats, anything else a string. The variant's label 
 outputs) is its canonical text, ``NAME:KEY=VALUE,...`` with the keys in the order given.
 
 A variant's options are added to the scenario's ``tracker.options`` when the scenario's strategy
-is the same name, and replace them otherwise (a bare name behaves as before: the scenario's
-options for its own strategy, the defaults for any other).
+is the same name, and replace them otherwise; a bare name gets the scenario's options for its own
+strategy, the defaults for any other (:func:`~tracker.runner.build.build_tracker`).
 """
 
 from __future__ import annotations
@@ -90,14 +91,14 @@ def _split(text: str | list[str] | tuple[str, ...]) -> list[str]:
     return entries
 
 
-def parse_variant(text: str) -> Variant:
+def parse_variant(text: str, where: str = WHERE) -> Variant:
     """One entry ``NAME`` or ``NAME:KEY=VALUE,...``, checked against the registry and the
-    strategy's options (InputError naming ``--strategies``)."""
+    strategy's options (InputError naming ``where``, by default ``--strategies``)."""
     name, sep, rest = text.partition(":")
     name = name.strip()
     known = strategy_names()
     if name not in known:
-        raise InputError(f"unknown strategy {name!r} (registered: {', '.join(known)})", WHERE)
+        raise InputError(f"unknown strategy {name!r} (registered: {', '.join(known)})", where)
     if not sep:
         return Variant(name)
     options: dict[str, Any] = {}
@@ -105,22 +106,22 @@ def parse_variant(text: str) -> Variant:
     for item in rest.split(","):
         key, eq, value = (s.strip() for s in item.partition("="))
         if not eq or not key or not value:
-            raise InputError(f"{text!r}: expected KEY=VALUE, got {item.strip()!r}", WHERE)
+            raise InputError(f"{text!r}: expected KEY=VALUE, got {item.strip()!r}", where)
         if keys is not None and key not in keys:
             raise InputError(
                 f"{text!r}: unknown option {key!r} for strategy {name!r}"
                 f" (known: {', '.join(keys) or 'none'})",
-                WHERE,
+                where,
             )
         if key in options:
-            raise InputError(f"{text!r}: option {key!r} is given more than once", WHERE)
+            raise InputError(f"{text!r}: option {key!r} is given more than once", where)
         options[key] = parse_value(value)
     try:
-        make_strategy(name, WHERE, **options)
+        make_strategy(name, where, **options)
     except InputError as exc:
-        raise InputError(f"{text!r}: {exc.detail}", WHERE) from None
+        raise InputError(f"{text!r}: {exc.detail}", where) from None
     except (TypeError, ValueError) as exc:
-        raise InputError(f"{text!r}: {exc}", WHERE) from None
+        raise InputError(f"{text!r}: {exc}", where) from None
     return Variant(name, tuple(options.items()))
 
 
@@ -134,8 +135,3 @@ def parse_variants(text: str | list[str] | tuple[str, ...]) -> tuple[Variant, ..
     if dup:
         raise InputError(f"strategy {dup[0]!r} is given more than once", WHERE)
     return tuple(variants)
-
-
-def variant_of(label: str) -> Variant:
-    """The variant of a label written by :func:`parse_variants` (already validated)."""
-    return parse_variant(label)

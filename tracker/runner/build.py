@@ -1,0 +1,44 @@
+"""The one tracker builder of ``tracker run`` and ``tracker compare``: a
+:class:`~tracker.core.Tracker` from a scenario's tracker section and an optional strategy,
+given as a registered name or a variant label ``NAME:KEY=VALUE,...``
+(:mod:`~tracker.runner.variants`)."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+from tracker.core import Tracker
+from tracker.runner.variants import parse_variant
+from tracker.simulation.scenario import Scenario
+
+
+def build_tracker(scenario: Scenario, strategy: str | None = None, **kwargs: Any) -> Tracker:
+    """A Tracker configured from the scenario's tracker section; ``strategy`` overrides its
+    strategy (``kwargs`` go to :class:`~tracker.core.Tracker`, e.g. ``filter_backend``).
+
+    Strategy options: without ``strategy``, the scenario's ``tracker.options``. With a name or
+    a variant ``NAME:KEY=VALUE,...``, the variant's options are added to the scenario's when
+    NAME is the scenario's strategy and replace them otherwise (a bare name of another
+    strategy gets that strategy's defaults). An unknown name or option raises InputError.
+
+    Its ``params`` are those of the first sensor; the frame loop
+    (:func:`tracker.runner.loop.track_frames`) gives every scan its sensor's.
+    """
+    spec = scenario.tracker
+    name, options = spec.strategy, dict(spec.strategy_options)
+    if strategy is not None:
+        variant = parse_variant(strategy, where="strategy")
+        base = options if variant.name == spec.strategy else {}
+        name, options = variant.name, {**base, **dict(variant.options)}
+    return Tracker(
+        motion=spec.motion,
+        strategy=name,
+        strategy_options=options,
+        params=scenario.association_params(),
+        lifecycle=spec.lifecycle,
+        initiation=copy.deepcopy(spec.initiation),  # an initiation may keep per-tracker memory
+        start_tracks=spec.start_tracks,
+        birth_gate=spec.birth_gate,
+        **kwargs,
+    )
