@@ -18,12 +18,11 @@ strategy, the defaults for any other (:func:`~tracker.runner.build.build_tracker
 
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass
 from typing import Any
 
 from tracker.errors import InputError
-from tracker.strategies import make_strategy, strategy_names
+from tracker.strategies import make_strategy, option_names, strategy_names
 
 WHERE = "--strategies"
 
@@ -67,14 +66,6 @@ def parse_value(text: str) -> Any:
         return text
 
 
-def _option_keys(name: str) -> list[str] | None:
-    """The keyword options of strategy ``name`` (None when its factory takes ``**kwargs``)."""
-    params = inspect.signature(type(make_strategy(name, WHERE))).parameters.values()
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
-        return None
-    return [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
-
-
 def _split(text: str | list[str] | tuple[str, ...]) -> list[str]:
     """The entries of the list, with option-only items joined to the entry before them."""
     items = [s.strip() for s in text.split(",")] if isinstance(text, str) else list(text)
@@ -102,7 +93,7 @@ def parse_variant(text: str, where: str = WHERE) -> Variant:
     if not sep:
         return Variant(name)
     options: dict[str, Any] = {}
-    keys = _option_keys(name)
+    keys = option_names(name, where)
     for item in rest.split(","):
         key, eq, value = (s.strip() for s in item.partition("="))
         if not eq or not key or not value:
