@@ -192,15 +192,16 @@ def _mask_tables(n_cols: int) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
     return tables
 
 
-def _exact_batch(
+def _exact_batch_log(
     a: NDArray[np.float64], skip: NDArray[np.float64], unused: NDArray[np.float64]
 ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """Exact marginals of a batch of B clusters with R rows and C columns.
 
     ``a (B, R, C)``: log weight of row r taking column c (-inf: not possible); ``skip (B, R)``:
     log factor of a row left without a column; ``unused (B, C)``: log factor of a column no
-    row takes. Returns ``(log_pair (B, R, C), log_skip (B, R), log_unused (B, C), log_z (B,))``
-    with the log marginals unnormalised (subtract ``log_z``).
+    row takes. Returns ``(pair (B, R, C), skip (B, R), unused (B, C), log_z (B,))``: the
+    marginal probabilities (NaN for a cluster without a possible hypothesis) and the log
+    normaliser. Everything in the log domain.
     """
     n_b, n_r, n_c = a.shape
     flip, has = _mask_tables(n_c)
@@ -230,7 +231,79 @@ def _exact_batch(
         log_skip[:, r] = _lse(f[r] + g[r + 1], 1) + skip[:, r]
     end = np.where(has[None, :, :], _NEG_INF, (f[n_r] + g_end)[:, :, None])  # (B, M, C)
     log_unused = _lse(end, 1)
-    return log_pair, log_skip, log_unused, log_z
+    return (
+        _probabilities(log_pair, log_z[:, None, None]),
+        _probabilities(log_skip, log_z[:, None]),
+        _probabilities(log_unused, log_z[:, None]),
+        log_z,
+    )
+
+
+def _exact_batch(
+    a: NDArray[np.float64], skip: NDArray[np.float64], unused: NDArray[np.float64]
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """:func:`_exact_batch_log` in the linear domain, rescaled after every row.
+
+    Every row's factors are divided by their largest (so they lie in [0, 1]) and every layer of
+    the forward and backward passes by its largest state, the logarithms of the scales kept
+    apart (as in the scaled forward-backward of hidden Markov models): the passes are sums of
+    products without exp or log. A state below 1e-308 of its layer's largest underflows to 0,
+    a change far below rounding; a cluster whose normaliser underflows entirely (only such
+    states possible) is recomputed in the log domain. Returns probabilities, as
+    :func:`_exact_batch_log`.
+    """
+    n_b, n_r, n_c = a.shape
+    flip, has = _mask_tables(n_c)
+    hasf = has.astype(float)
+    nothasf = 1.0 - hasf
+    n_m = flip.shape[0]
+    row_max = np.maximum(a.max(axis=2, initial=_NEG_INF), skip)
+    row_max = np.where(np.isfinite(row_max), row_max, 0.0)
+    A = np.exp(a - row_max[:, :, None])
+    Sk = np.exp(skip - row_max)
+    lg_end = np.where(has[None, :, :], 0.0, unused[:, None, :]).sum(axis=-1)  # (B, M)
+    end_max = lg_end.max(axis=1)
+    end_max = np.where(np.isfinite(end_max), end_max, 0.0)
+    g_end = np.exp(lg_end - end_max[:, None])
+
+    def rescale(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        mx = v.max(axis=1)
+        mx = np.where(mx > 0.0, mx, 1.0)
+        return v / mx[:, None], np.log(mx)
+
+    f = np.empty((n_r + 1, n_b, n_m))
+    cf = np.zeros((n_r + 1, n_b))
+    f[0] = 0.0
+    f[0, :, 0] = 1.0
+    for r in range(n_r):
+        take = (f[r][:, flip] * (hasf[None, :, :] * A[:, r, None, :])).sum(axis=-1)
+        f[r + 1], lc = rescale(f[r] * Sk[:, r, None] + take)
+        cf[r + 1] = cf[r] + lc
+    g = np.empty((n_r + 1, n_b, n_m))
+    cg = np.zeros((n_r + 1, n_b))
+    g[n_r], cg[n_r] = g_end, end_max
+    for r in range(n_r - 1, -1, -1):
+        take = (g[r + 1][:, flip] * (nothasf[None, :, :] * A[:, r, None, :])).sum(axis=-1)
+        g[r], lc = rescale(g[r + 1] * Sk[:, r, None] + take)
+        cg[r] = cg[r + 1] + lc
+    z = g[0][:, 0]
+    with np.errstate(divide="ignore"):
+        log_z = np.log(z) + cg[0] + row_max.sum(axis=1)
+    p_pair = np.empty((n_b, n_r, n_c))
+    p_skip = np.empty((n_b, n_r))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for r in range(n_r):
+            scale = np.exp(cf[r] + cg[r + 1] - cg[0]) / z  # (B,)
+            both = np.einsum("bm,bmc->bc", f[r], g[r + 1][:, flip] * nothasf[None, :, :])
+            p_pair[:, r, :] = both * A[:, r, :] * scale[:, None]
+            p_skip[:, r] = np.einsum("bm,bm->b", f[r], g[r + 1]) * Sk[:, r] * scale
+        scale = np.exp(cf[n_r] + end_max - cg[0]) / z
+        p_unused = np.einsum("bm,mc->bc", f[n_r] * g_end, nothasf) * scale[:, None]
+    low = ~(z > 0.0)
+    if low.any():  # underflow (or no possible hypothesis): the log domain decides
+        lp, ls, lu, lz = _exact_batch_log(a[low], skip[low], unused[low])
+        p_pair[low], p_skip[low], p_unused[low], log_z[low] = lp, ls, lu, lz
+    return p_pair, p_skip, p_unused, log_z
 
 
 # --------------------------------------------------------------------------------------------
@@ -352,6 +425,7 @@ def jpda_marginals(
     *,
     exact_max: int = EXACT_MAX,
     k: int = K_BEST,
+    log_domain: bool = False,
 ) -> JpdaMarginals:
     """The JPDA marginals of a scan (eq_joint_association_probability; module docstring).
 
@@ -375,6 +449,9 @@ def jpda_marginals(
         cluster that has a pair to the k best.
     k : int
         Number of hypotheses per approximated cluster.
+    log_domain : bool
+        Run the exact passes in the log domain (logsumexp) instead of the rescaled linear
+        domain; slower, the same marginals to rounding (a cross-check).
 
     Returns
     -------
@@ -456,19 +533,19 @@ def jpda_marginals(
         rows_d = ~tracks_are_rows[d_lab[dm]]
         skip[db[rows_d], dr[rows_d]] = log_none
         unused[db[~rows_d], dr[~rows_d]] = log_none
-        lp, ls, lu, lz = _exact_batch(a, skip, unused)
+        pp, ps, pu, lz = (_exact_batch_log if log_domain else _exact_batch)(a, skip, unused)
         log_norm[members] = lz
         # read back
         pb = slot[e_lab[sel]]
-        pair[edge_idx[sel]] = _probabilities(lp[pb, e_row[sel], e_col[sel]], lz[pb])
+        pair[edge_idx[sel]] = pp[pb, e_row[sel], e_col[sel]]
         t_idx = np.flatnonzero(tm)
-        p_rows = np.where(rows_t, ls[tb, np.minimum(tr, r_n - 1)], 0.0)
-        p_cols = np.where(rows_t, 0.0, lu[tb, np.minimum(tr, c_n - 1)])
-        miss[t_idx] = _probabilities(np.where(rows_t, p_rows, p_cols), lz[tb])
+        p_rows = ps[tb, np.minimum(tr, r_n - 1)]
+        p_cols = pu[tb, np.minimum(tr, c_n - 1)]
+        miss[t_idx] = np.where(rows_t, p_rows, p_cols)
         d_idx = np.flatnonzero(dm)
-        p_rows = np.where(rows_d, ls[db, np.minimum(dr, r_n - 1)], 0.0)
-        p_cols = np.where(rows_d, 0.0, lu[db, np.minimum(dr, c_n - 1)])
-        none[d_idx] = _probabilities(np.where(rows_d, p_rows, p_cols), lz[db])
+        p_rows = ps[db, np.minimum(dr, r_n - 1)]
+        p_cols = pu[db, np.minimum(dr, c_n - 1)]
+        none[d_idx] = np.where(rows_d, p_rows, p_cols)
 
     # clusters above the exact limit: the k best hypotheses, one cluster at a time
     for c in np.flatnonzero(~lone & ~exact_c).tolist():
@@ -508,6 +585,7 @@ def jpda_marginals_from_pairs(
     *,
     exact_max: int = EXACT_MAX,
     k: int = K_BEST,
+    log_domain: bool = False,
 ) -> JpdaMarginals:
     """:func:`jpda_marginals` of a scan's gated pairs with ``params``' densities.
 
@@ -525,4 +603,5 @@ def jpda_marginals_from_pairs(
         params.beta_nt,
         exact_max=exact_max,
         k=k,
+        log_domain=log_domain,
     )
