@@ -74,6 +74,10 @@ def dense_cluster(n: int, rng: np.random.Generator):
     return n, n_d, track, det, log_lik
 
 
+def kb_run(params: tuple, k: int):
+    return jpda_marginals(*params, exact_max=0, k=k)
+
+
 def max_error(a, b) -> float:
     return max(
         float(np.abs(a.pair - b.pair).max(initial=0.0)),
@@ -92,11 +96,12 @@ def main(argv: list[str] | None = None) -> int:
     p_d, beta_fd, beta_nt = 0.9, 1e-4, 1e-5
     rows = []
     print(
-        f"{'case':6} {'n_t':>4} {'n_d':>4} {'pairs':>5} {'C':>3} {'exact ms':>9} "
+        f"{'case':6} {'n_t':>4} {'n_d':>4} {'pairs':>5} {'C':>3} {'W':>3} {'exact ms':>9} "
         f"{'k-best ms':>9} {'k-best err':>10} {'bound':>8}"
     )
+    sizes = {"row": (2, 4, 8, 12, 16, 24, 32, 64), "dense": (2, 4, 6, 8, 10, 12, 14, 16)}
     for case, make in (("row", row_cluster), ("dense", dense_cluster)):
-        for n in (2, 4, 6, 8, 10, 12, 14):
+        for n in sizes[case]:
             rng = np.random.default_rng([args.seed, n, 0 if case == "row" else 1])
             n_t, n_d, track, det, ll = make(n, rng)
             params = (n_t, n_d, track, det, ll, p_d, beta_fd, beta_nt)
@@ -105,25 +110,29 @@ def main(argv: list[str] | None = None) -> int:
             nt_c = np.bincount(exact.track_cluster, minlength=n_clusters)
             nd_c = np.bincount(exact.det_cluster, minlength=n_clusters)
             c_max = int(np.minimum(nt_c, nd_c).max(initial=0))
-            if not exact.exact.all():
-                continue  # above the exact limit
+            width = int(exact.width.max(initial=0))
             kb = jpda_marginals(*params, exact_max=0, k=args.k)
+            if not exact.exact.all():  # above the exact limit: the k-best time only
+                t_kbest = median_ms(lambda p=params: kb_run(p, args.k), args.repeats)
+                print(f"{case:6} {n_t:4d} {n_d:4d} {len(track):5d} {c_max:3d} {width:3d} {'-':>9} "
+                      f"{t_kbest:9.2f} {'-':>10} {'-':>8}")  # fmt: skip
+                continue
             t_exact = median_ms(lambda p=params: jpda_marginals(*p), args.repeats)
-            t_kbest = median_ms(
-                lambda p=params: jpda_marginals(*p, exact_max=0, k=args.k), args.repeats
-            )
+            t_kbest = median_ms(lambda p=params: kb_run(p, args.k), args.repeats)
             err = max_error(exact, kb)
             bound = 1.0 - float(np.exp(np.sum(kb.log_norm) - np.sum(exact.log_norm)))
             biggest = int(nt_c.max(initial=0))
+            width = int(exact.width.max(initial=0))
             rows.append(
                 dict(
                     case=case, n_tracks=n_t, n_dets=n_d, pairs=int(len(track)),
-                    largest_cluster_tracks=biggest, min_side=c_max, exact_ms=t_exact,
+                    largest_cluster_tracks=biggest, min_side=c_max, width=width,
+                    exact_ms=t_exact,
                     kbest_ms=t_kbest, k=args.k, kbest_max_error=err, kbest_bound=bound,
                 )
             )  # fmt: skip
             print(
-                f"{case:6} {n_t:4d} {n_d:4d} {len(track):5d} {c_max:3d} {t_exact:9.2f} "
+                f"{case:6} {n_t:4d} {n_d:4d} {len(track):5d} {c_max:3d} {width:3d} {t_exact:9.2f} "
                 f"{t_kbest:9.2f} {err:10.2e} {bound:8.2e}"
             )
     write_json(

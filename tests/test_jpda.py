@@ -17,6 +17,7 @@ from conftest import random_spd
 from filterpy.kalman import KalmanFilter
 from scipy.stats import multivariate_normal
 
+from tracker.association import jpda
 from tracker.association.jpda import EXACT_MAX, jpda_marginals, jpda_marginals_from_pairs
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import AssociationParams
@@ -110,7 +111,10 @@ def assert_marginals(result, pairs, ref, atol=1e-12):
 
 @pytest.mark.parametrize("seed", range(12))
 @pytest.mark.parametrize("p_d_kind", ["scalar", "per-track", "one"])
-def test_exact_marginals_equal_enumeration(seed, p_d_kind):
+@pytest.mark.parametrize("slots_from", [jpda.SLOTS_FROM, 0])
+def test_exact_marginals_equal_enumeration(seed, p_d_kind, slots_from, monkeypatch):
+    """slots_from = 0: every cluster shares slots between columns (the net of EHM)."""
+    monkeypatch.setattr(jpda, "SLOTS_FROM", slots_from)
     rng = np.random.default_rng([seed, 101])
     n_t = int(rng.integers(1, 7))
     n_d = int(rng.integers(1, 9))
@@ -196,6 +200,63 @@ def test_linear_and_log_domain_passes_agree(seed):
     log = jpda_marginals_from_pairs(pairs, params, log_domain=True)
     for name in ("pair", "miss", "none", "log_norm"):
         np.testing.assert_allclose(getattr(lin, name), getattr(log, name), rtol=0, atol=1e-12)
+
+
+def _chain_scan(rng, n_t, n_d, reach=2):
+    """Track i gates detections near i * n_d / n_t: a band, as targets in a row."""
+    centre = np.arange(n_t) * n_d / n_t
+    gate = np.abs(np.arange(n_d)[None, :] - centre[:, None]) <= reach
+    gate &= rng.random(gate.shape) < 0.8
+    track, det = np.nonzero(gate)
+    ll = rng.normal(-3.0, 1.0, track.size)
+    return track, det, ll
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_shared_slots_and_numbering_do_not_change_the_marginals(seed, monkeypatch):
+    """Banded clusters of up to 12 columns: one slot per column (the reference, held to
+    enumeration above), slots shared, and the same scan with tracks and detections renumbered
+    (another row order, other slots) give the same marginals."""
+    rng = np.random.default_rng([seed, 606])
+    n_t, n_d = 12, 14
+    track, det, ll = _chain_scan(rng, n_t, n_d)
+    p_d = rng.uniform(0.6, 0.95, n_t)
+    args = (n_t, n_d, track, det, ll, p_d, 0.02, 0.01)
+    monkeypatch.setattr(jpda, "SLOTS_FROM", 100)
+    ref = jpda_marginals(*args)
+    monkeypatch.setattr(jpda, "SLOTS_FROM", 0)
+    shared = jpda_marginals(*args)
+    pt, pd_ = rng.permutation(n_t), rng.permutation(n_d)  # new index of each old one
+    order = rng.permutation(track.size)
+    renum = jpda_marginals(
+        n_t, n_d, pt[track][order], pd_[det][order], ll[order], p_d[np.argsort(pt)], 0.02, 0.01
+    )
+    assert ref.exact.all() and shared.exact.all() and renum.exact.all()
+    for r in (shared,):
+        np.testing.assert_allclose(r.pair, ref.pair, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(r.miss, ref.miss, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(r.none, ref.none, rtol=0, atol=1e-12)
+    back = np.empty(track.size)
+    back[order] = renum.pair
+    np.testing.assert_allclose(back, ref.pair, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(renum.miss[pt], ref.miss, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(renum.none[pd_], ref.none, rtol=0, atol=1e-12)
+
+
+def test_long_band_is_exact_beyond_the_column_limit():
+    """A row of 60 tracks and 66 detections: 60 columns, but a narrow band, so exact; the
+    marginals are a distribution per track and per detection, and agree with the log-domain
+    passes."""
+    rng = np.random.default_rng(707)
+    n_t, n_d = 60, 66
+    track, det, ll = _chain_scan(rng, n_t, n_d)
+    r = jpda_marginals(n_t, n_d, track, det, ll, 0.9, 0.02, 0.01)
+    assert r.exact.all()
+    assert np.bincount(r.track_cluster).max() > EXACT_MAX
+    np.testing.assert_allclose(r.miss + np.bincount(track, r.pair, n_t), 1.0, atol=1e-12)
+    np.testing.assert_allclose(r.none + np.bincount(det, r.pair, n_d), 1.0, atol=1e-12)
+    log = jpda_marginals(n_t, n_d, track, det, ll, 0.9, 0.02, 0.01, log_domain=True)
+    np.testing.assert_allclose(r.pair, log.pair, rtol=0, atol=1e-12)
 
 
 def test_extreme_likelihoods_fall_back_to_the_log_domain():

@@ -4,9 +4,9 @@ The joint hypotheses and their probability are those of the paper's joint associ
 probability (eq_joint_association_probability; docs/strategies.md): a joint hypothesis theta
 gives each track at most one detection and each detection at most one track, and
 
-    P(theta) ∝ prod_{(i, j) in theta} P_D,i N(z_j; h(x_i^-), S_ij)
-               x prod_{i missed} (1 - P_D,i)
-               x prod_{j unassigned} (beta_FD + beta_NT)
+    P(theta) = 1/c prod_{(i, j) in theta} P_D,i N(z_j; h(x_i^-), S_ij)
+                 x prod_{i missed} (1 - P_D,i)
+                 x prod_{j unassigned} (beta_FD + beta_NT)
 
 (an unassigned detection is false or the first detection of a new target; both alternatives are
 summed, as the mht does with ln(beta_FD + beta_NT); V_z = 1 unit). JPDA needs the marginals of
@@ -25,38 +25,50 @@ Clusters
 The distribution factorises over the connected components of the gating graph (tracks and
 detections as nodes, gated pairs of non-zero likelihood as edges;
 ``scipy.sparse.csgraph.connected_components``), so the marginals are computed cluster by
-cluster. Isolated tracks and isolated detections (no edge) are closed form. Every computation is
-in the log domain; a probability of zero (P_D = 1 for a miss, beta_FD + beta_NT = 0 for an
-unassigned detection, a gated-out pair) is ``-inf``.
+cluster. Isolated tracks and isolated detections (no edge) are closed form. A probability of
+zero (P_D = 1 for a miss, beta_FD + beta_NT = 0 for an unassigned detection, a gated-out pair) is
+a log weight of ``-inf``.
 
-Exact method (clusters with min(N_T, N_D) <= ``exact_max``)
-----------------------------------------------------------
-Forward-backward dynamic programming over the larger side of the cluster (the *rows*), with the
-state the set (bitmask) of already-used members of the smaller side (the *columns*). With tracks
-as rows and detections as columns, ``f_r(m)`` is the summed weight of every assignment of the
-first ``r`` tracks that uses exactly the detections in ``m``:
+Exact method (clusters of width W <= ``exact_max``)
+---------------------------------------------------
+Forward-backward over the larger side of the cluster (the *rows*), the state being the set of
+already-used members of the smaller side (the *columns*) that later rows can still take: the net
+of efficient hypothesis management (Maskell's EHM, as in Stone Soup's JPDA with EHM), in which
+the partial hypotheses of the first r rows are merged when they leave the same columns usable.
+With tracks as rows and detections as columns, ``a_rc = P_D,r N(z_c; h(x_r^-), S_rc)``, and the
+forward weight ``f_r(m)`` sums every assignment of the first r tracks whose used, still-open
+detections are ``m``:
 
-    f_{r+1}(m) = f_r(m) (1 - P_D,r)  +  sum_{c in m} f_r(m \\ c) a_rc ,     f_0 = [m = 0],
+    f'_r(m) = f_r(m) (1 - P_D,r) + sum_{c in m} f_r(m - c) a_rc          (row r: miss or take c)
+    f_{r+1}(m) = f'_r(m) (beta_FD + beta_NT) + f'_r(m + c)  for m not containing c
+                                                    (c's last row was r: c leaves the state)
 
-and the backward pass ``g_r(m)`` sums the completions of rows ``r ..`` from state ``m``, with
-``g_R(m) = prod_{c not in m} (beta_FD + beta_NT)``. Then, with ``Z = g_0(0)``,
+with ``f_0 = [m = {}]``; the backward pass ``g`` is the transpose of the same steps, and with
+``Z = g_0({})`` and ``gp_r`` the backward weight between the two steps of row r,
 
-    beta_rc = sum_{m not containing c} f_r(m) a_rc g_{r+1}(m + c) / Z,
-    P(row r skipped)   = sum_m f_r(m) (1 - P_D,r) g_{r+1}(m) / Z,
-    P(column c unused) = sum_{m not containing c} f_R(m) g_R(m) / Z.
+    beta_rc          = sum_{m not containing c} f_r(m) a_rc gp_r(m + c) / Z,
+    P(row r skipped) = sum_m f_r(m) (1 - P_D,r) gp_r(m) / Z,
+    P(column c unused) = 1 - sum_r beta_rc.
 
-When there are fewer tracks than detections the roles swap (detections are rows, whose skip
-factor is beta_FD + beta_NT; tracks are columns, whose unused factor is 1 - P_D): only per-row
-and per-column factors change. The state space is the 2^C subsets of the C = min(N_T, N_D)
-columns, so a cluster costs O(R 2^C C) time and O(R 2^C) memory, R = max(N_T, N_D) — linear in
-the larger side, against the up to sum_k C(R, k) C! / (C - k)! joint hypotheses of enumeration.
-This is the same net as efficient hypothesis management (Maskell's EHM: the hypotheses of the
-first r tracks merged by the detections they leave usable), keyed here by the full used set of
-the smaller side, which keeps it a dense array that is vectorised over the 2^C states and over
-all the clusters of the same C at once (a batch of clusters, padded to a common number of rows
-with rows that are always skipped with factor 1). The loop in Python is over the rows of the
-largest cluster of each batch, never over pairs. The default limit ``EXACT_MAX = 12``
-(4096 states) keeps a cluster below about 10 ms per 10 rows; see benchmarks/bench_jpda.py.
+When there are fewer tracks than detections the roles swap (detections are rows with the skip
+factor beta_FD + beta_NT; tracks are columns with the unused factor 1 - P_D,i). A column that
+has left the state frees its bit for a later column: the columns are given *slots*, two columns
+whose runs of rows overlap never sharing one (greedy colouring of the interval graph, with the
+rows in reverse Cuthill-McKee order of the gating graph so that every column's run is short).
+The width W is the number of slots: the largest number of columns in use at once, W <= min(N_T,
+N_D), and W = min(N_T, N_D) for clusters of up to ``SLOTS_FROM`` columns (one slot each). A
+cluster with R rows costs O(R 2^W W) time and O(R 2^W) memory: linear in the length of a chain
+of targets (as in formation), against the up to sum_k C(R, k) C! / (C - k)! joint hypotheses
+of enumeration.
+
+The states are a dense array over the 2^W masks, vectorised over the masks and over every
+cluster of the same W at once (a batch, padded to a common number of rows with rows that are
+always skipped with factor 1); the loop in Python is over the rows of each batch, never over
+pairs. The passes run in the linear domain, rescaled after every row (the scaled forward-backward
+of hidden Markov models), and fall back to the log domain (logsumexp) for a cluster whose
+normaliser underflows; ``log_domain=True`` runs them in the log domain throughout. The default
+limit ``EXACT_MAX = 12`` (4096 states per row) keeps a cluster of width 12 at about 30 ms for
+16 rows on one core (benchmarks/bench_jpda.py).
 
 Approximate method (larger clusters)
 ------------------------------------
@@ -73,13 +85,15 @@ reaches the number of hypotheses. ``k`` (default ``K_BEST = 200``) is an option.
 
 from __future__ import annotations
 
+import heapq
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
 
 from tracker.association.murty import k_best_assignments
 from tracker.association.pairs import ScanPairs
@@ -94,10 +108,14 @@ __all__ = [
     "jpda_marginals_from_pairs",
 ]
 
-#: Largest min(N_T, N_D) of a cluster whose marginals are computed exactly (2^EXACT_MAX states).
+#: Largest width (column slots) of a cluster whose marginals are computed exactly (2^EXACT_MAX
+#: states per row).
 EXACT_MAX = 12
 #: Number of hypotheses behind the marginals of a cluster above the exact limit.
 K_BEST = 200
+#: Clusters with more columns than this share slots between columns (above it the width, the
+#: largest number of columns in use at once, is usually smaller than the number of columns).
+SLOTS_FROM = 6
 
 _NEG_INF = -math.inf
 
@@ -121,6 +139,10 @@ class JpdaMarginals:
         marks a cluster without any possible hypothesis; its marginals are NaN.
     exact : bool array (n_clusters,)
         Whether the cluster's marginals are exact (False: from the k best hypotheses).
+    width : int array (n_clusters,)
+        The size of the cluster for the exact method: its number of column slots W (the
+        largest number of columns in use at once; 0 for a cluster without a pair). The exact
+        method costs O(R 2^W W); clusters with W > ``exact_max`` use the k best.
     """
 
     pair: NDArray[np.float64]
@@ -130,6 +152,7 @@ class JpdaMarginals:
     det_cluster: NDArray[np.intp]
     log_norm: NDArray[np.float64]
     exact: NDArray[np.bool_]
+    width: NDArray[np.intp]
 
     @property
     def possible(self) -> NDArray[np.bool_]:
@@ -165,13 +188,6 @@ def _log(p: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.log(p)
 
 
-def _probabilities(logp: NDArray[np.float64], log_norm: NDArray[np.float64]) -> NDArray:
-    """exp(logp - log_norm), NaN where the normaliser is -inf (no possible hypothesis)."""
-    with np.errstate(invalid="ignore"):
-        out = np.exp(logp - log_norm)
-    return np.where(np.isfinite(log_norm), out, np.nan)
-
-
 # --------------------------------------------------------------------------------------------
 # exact: forward-backward over the rows, bitmask over the columns, a batch of clusters at once
 
@@ -192,118 +208,138 @@ def _mask_tables(n_cols: int) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
     return tables
 
 
-def _exact_batch_log(
-    a: NDArray[np.float64], skip: NDArray[np.float64], unused: NDArray[np.float64]
-) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """Exact marginals of a batch of B clusters with R rows and C columns.
+def _exact_net(
+    a: NDArray[np.float64],
+    skip: NDArray[np.float64],
+    close: NDArray[np.float64],
+    log_domain: bool = False,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Exact marginals of a batch of B clusters with R rows and W column slots.
 
-    ``a (B, R, C)``: log weight of row r taking column c (-inf: not possible); ``skip (B, R)``:
-    log factor of a row left without a column; ``unused (B, C)``: log factor of a column no
-    row takes. Returns ``(pair (B, R, C), skip (B, R), unused (B, C), log_z (B,))``: the
-    marginal probabilities (NaN for a cluster without a possible hypothesis) and the log
-    normaliser. Everything in the log domain.
+    ``a (B, R, W)``: log weight of row r taking the column that holds slot w at row r (-inf: not
+    possible); ``skip (B, R)``: log factor of row r left without a column; ``close (B, R, W)``:
+    log unused factor of the column that leaves slot w after row r (its last row), NaN where
+    no column leaves. A state is the set of occupied slots that are used; a column leaving its
+    slot is summed out of the state (used, or unused with its factor), which frees the slot
+    for a later column. Returns ``(pair (B, R, W), skip (B, R), log_z (B,))``: the marginal
+    probabilities of row r taking slot w's column and of row r being skipped (NaN for a cluster
+    without a possible hypothesis), and the log normaliser.
+
+    ``log_domain=False`` runs the passes in the linear domain, every row's factors divided by
+    their largest and every layer by its largest state, the logarithms of the scales kept apart
+    (the scaled forward-backward of hidden Markov models): sums of products, no exp or log in
+    the loop. A state below 1e-308 of its layer's largest underflows to 0, far below rounding;
+    a cluster whose normaliser underflows entirely is recomputed in the log domain
+    (``log_domain=True``: logsumexp throughout).
     """
-    n_b, n_r, n_c = a.shape
-    flip, has = _mask_tables(n_c)
+    n_b, n_r, n_w = a.shape
+    flip, has = _mask_tables(n_w)
     n_m = flip.shape[0]
-    f = np.empty((n_r + 1, n_b, n_m))
-    f[0] = _NEG_INF
-    f[0, :, 0] = 0.0
-    for r in range(n_r):
-        take = f[r][:, flip] + a[:, r, None, :]  # (B, M, C): m reached from m \ c
-        take = np.where(has, take, _NEG_INF)
-        f[r + 1] = np.logaddexp(f[r] + skip[:, r, None], _lse(take, -1))
-    # g_R(m): the unused factor of every column outside m
-    g_end = np.where(has[None, :, :], 0.0, unused[:, None, :]).sum(axis=-1)  # (B, M)
-    g = np.empty((n_r + 1, n_b, n_m))
-    g[n_r] = g_end
-    for r in range(n_r - 1, -1, -1):
-        take = g[r + 1][:, flip] + a[:, r, None, :]  # from m, row r takes c not in m
-        take = np.where(has, _NEG_INF, take)
-        g[r] = np.logaddexp(g[r + 1] + skip[:, r, None], _lse(take, -1))
-    log_z = g[0][:, 0]
-    log_pair = np.empty((n_b, n_r, n_c))
-    log_skip = np.empty((n_b, n_r))
-    for r in range(n_r):
-        both = f[r][:, :, None] + g[r + 1][:, flip]  # (B, M, C): m without c, then m + c
-        both = np.where(has, _NEG_INF, both)
-        log_pair[:, r, :] = _lse(both, 1) + a[:, r, :]
-        log_skip[:, r] = _lse(f[r] + g[r + 1], 1) + skip[:, r]
-    end = np.where(has[None, :, :], _NEG_INF, (f[n_r] + g_end)[:, :, None])  # (B, M, C)
-    log_unused = _lse(end, 1)
-    return (
-        _probabilities(log_pair, log_z[:, None, None]),
-        _probabilities(log_skip, log_z[:, None]),
-        _probabilities(log_unused, log_z[:, None]),
-        log_z,
-    )
-
-
-def _exact_batch(
-    a: NDArray[np.float64], skip: NDArray[np.float64], unused: NDArray[np.float64]
-) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """:func:`_exact_batch_log` in the linear domain, rescaled after every row.
-
-    Every row's factors are divided by their largest (so they lie in [0, 1]) and every layer of
-    the forward and backward passes by its largest state, the logarithms of the scales kept
-    apart (as in the scaled forward-backward of hidden Markov models): the passes are sums of
-    products without exp or log. A state below 1e-308 of its layer's largest underflows to 0,
-    a change far below rounding; a cluster whose normaliser underflows entirely (only such
-    states possible) is recomputed in the log domain. Returns probabilities, as
-    :func:`_exact_batch_log`.
-    """
-    n_b, n_r, n_c = a.shape
-    flip, has = _mask_tables(n_c)
-    hasf = has.astype(float)
-    nothasf = 1.0 - hasf
-    n_m = flip.shape[0]
+    closing = ~np.isnan(close)
+    slots_closing = [np.flatnonzero(closing[:, r, :].any(axis=0)).tolist() for r in range(n_r)]
     row_max = np.maximum(a.max(axis=2, initial=_NEG_INF), skip)
     row_max = np.where(np.isfinite(row_max), row_max, 0.0)
-    A = np.exp(a - row_max[:, :, None])
-    Sk = np.exp(skip - row_max)
-    lg_end = np.where(has[None, :, :], 0.0, unused[:, None, :]).sum(axis=-1)  # (B, M)
-    end_max = lg_end.max(axis=1)
-    end_max = np.where(np.isfinite(end_max), end_max, 0.0)
-    g_end = np.exp(lg_end - end_max[:, None])
+    la = a - row_max[:, :, None]
+    lsk = skip - row_max
+    lu = np.where(closing, close, _NEG_INF)
+    if log_domain:
+        zero, one = _NEG_INF, 0.0
+        A, S, U = la, lsk, lu
+        mul: Callable[..., NDArray[np.float64]] = np.add
+        add: Callable[..., NDArray[np.float64]] = np.logaddexp
+        total = _lse
+        to_log: Callable[[NDArray[np.float64]], NDArray[np.float64]] = _identity
 
-    def rescale(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        mx = v.max(axis=1)
-        mx = np.where(mx > 0.0, mx, 1.0)
-        return v / mx[:, None], np.log(mx)
+        def rescale(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+            mx = v.max(axis=1)
+            mx = np.where(np.isfinite(mx), mx, 0.0)
+            return v - mx[:, None], mx
 
-    f = np.empty((n_r + 1, n_b, n_m))
-    cf = np.zeros((n_r + 1, n_b))
-    f[0] = 0.0
-    f[0, :, 0] = 1.0
-    for r in range(n_r):
-        take = (f[r][:, flip] * (hasf[None, :, :] * A[:, r, None, :])).sum(axis=-1)
-        f[r + 1], lc = rescale(f[r] * Sk[:, r, None] + take)
-        cf[r + 1] = cf[r] + lc
-    g = np.empty((n_r + 1, n_b, n_m))
-    cg = np.zeros((n_r + 1, n_b))
-    g[n_r], cg[n_r] = g_end, end_max
-    for r in range(n_r - 1, -1, -1):
-        take = (g[r + 1][:, flip] * (nothasf[None, :, :] * A[:, r, None, :])).sum(axis=-1)
-        g[r], lc = rescale(g[r + 1] * Sk[:, r, None] + take)
-        cg[r] = cg[r + 1] + lc
-    z = g[0][:, 0]
-    with np.errstate(divide="ignore"):
-        log_z = np.log(z) + cg[0] + row_max.sum(axis=1)
-    p_pair = np.empty((n_b, n_r, n_c))
-    p_skip = np.empty((n_b, n_r))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    else:
+        zero, one = 0.0, 1.0
+        A, S, U = np.exp(la), np.exp(lsk), np.exp(lu)
+        mul, add, total, to_log = np.multiply, np.add, _sum, _log
+
+        def rescale(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+            mx = v.max(axis=1)
+            mx = np.where(mx > 0.0, mx, 1.0)
+            return v / mx[:, None], np.log(mx)
+
+    with np.errstate(invalid="ignore"):
+        # forward: f[r] before row r; take or skip, then sum out the columns that leave
+        f = np.empty((n_r + 1, n_b, n_m))
+        cf = np.zeros((n_r + 1, n_b))
+        f[0] = zero
+        f[0, :, 0] = one
         for r in range(n_r):
-            scale = np.exp(cf[r] + cg[r + 1] - cg[0]) / z  # (B,)
-            both = np.einsum("bm,bmc->bc", f[r], g[r + 1][:, flip] * nothasf[None, :, :])
-            p_pair[:, r, :] = both * A[:, r, :] * scale[:, None]
-            p_skip[:, r] = np.einsum("bm,bm->b", f[r], g[r + 1]) * Sk[:, r] * scale
-        scale = np.exp(cf[n_r] + end_max - cg[0]) / z
-        p_unused = np.einsum("bm,mc->bc", f[n_r] * g_end, nothasf) * scale[:, None]
-    low = ~(z > 0.0)
-    if low.any():  # underflow (or no possible hypothesis): the log domain decides
-        lp, ls, lu, lz = _exact_batch_log(a[low], skip[low], unused[low])
-        p_pair[low], p_skip[low], p_unused[low], log_z[low] = lp, ls, lu, lz
-    return p_pair, p_skip, p_unused, log_z
+            take = total(mul(f[r][:, flip], np.where(has, A[:, r, None, :], zero)), -1)
+            v = add(mul(f[r], S[:, r, None]), take)
+            for w in slots_closing[r]:
+                merged = add(mul(v, U[:, r, w, None]), v[:, flip[:, w]])
+                v = np.where(closing[:, r, w, None], np.where(has[:, w], zero, merged), v)
+            f[r + 1], lc = rescale(v)
+            cf[r + 1] = cf[r] + lc
+        # backward: gp[r] between row r's take-or-skip and its columns' leaving
+        g = np.full((n_b, n_m), zero)
+        g[:, 0] = one
+        cg = np.zeros(n_b)
+        gp = np.empty((n_r, n_b, n_m))
+        cgp = np.empty((n_r, n_b))
+        for r in range(n_r - 1, -1, -1):
+            h = g
+            for w in slots_closing[r]:
+                spread = np.where(has[:, w], h[:, flip[:, w]], mul(h, U[:, r, w, None]))
+                h = np.where(closing[:, r, w, None], spread, h)
+            gp[r], lc = rescale(h)
+            cgp[r] = cg + lc
+            take = total(mul(gp[r][:, flip], np.where(has, zero, A[:, r, None, :])), -1)
+            g, lc = rescale(add(mul(gp[r], S[:, r, None]), take))
+            cg = cgp[r] + lc
+        log_z0 = to_log(g[:, 0])
+        log_z = log_z0 + cg + row_max.sum(axis=1)
+        ok = np.isfinite(log_z)
+        p_pair = np.empty((n_b, n_r, n_w))
+        p_skip = np.empty((n_b, n_r))
+        for r in range(n_r):
+            shift = np.where(ok, cf[r] + cgp[r] - cg - log_z0, 0.0)
+            both = total(mul(f[r][:, :, None], np.where(has, zero, gp[r][:, flip])), 1)
+            p_pair[:, r, :] = np.exp(to_log(mul(both, A[:, r, :])) + shift[:, None])
+            p_skip[:, r] = np.exp(to_log(mul(total(mul(f[r], gp[r]), 1), S[:, r])) + shift)
+    p_pair[~ok] = np.nan
+    p_skip[~ok] = np.nan
+    if not log_domain and not ok.all():  # underflow, or no possible hypothesis: log domain
+        low = ~ok
+        p_pair[low], p_skip[low], log_z[low] = _exact_net(a[low], skip[low], close[low], True)
+    return p_pair, p_skip, log_z
+
+
+def _identity(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    return x
+
+
+def _sum(x: NDArray[np.float64], axis: int) -> NDArray[np.float64]:
+    return np.sum(x, axis=axis)
+
+
+def _interval_slots(first: NDArray[np.intp], last: NDArray[np.intp]) -> tuple[NDArray, int]:
+    """Slots for columns used by rows ``first[c] .. last[c]``: two columns whose row ranges
+    overlap get different slots, with as few slots as the largest overlap (greedy colouring of
+    an interval graph in order of the first row)."""
+    n = first.size
+    slots = np.empty(n, np.intp)
+    busy: list[tuple[int, int]] = []  # (last row, slot) of the occupied slots
+    free: list[int] = []
+    n_slots = 0
+    for c in np.lexsort((last, first)).tolist():
+        while busy and busy[0][0] < first[c]:
+            heapq.heappush(free, heapq.heappop(busy)[1])
+        if free:
+            w = heapq.heappop(free)
+        else:
+            w, n_slots = n_slots, n_slots + 1
+        slots[c] = w
+        heapq.heappush(busy, (int(last[c]), w))
+    return slots, n_slots
 
 
 # --------------------------------------------------------------------------------------------
@@ -444,9 +480,9 @@ def jpda_marginals(
         False-detection and new-target densities; an unassigned detection has the factor
         beta_fd + beta_nt.
     exact_max : int
-        Clusters with min(N_T, N_D) <= exact_max are exact (O(R 2^C C), see the module
-        docstring); larger ones use the ``k`` best hypotheses. ``exact_max = 0`` sends every
-        cluster that has a pair to the k best.
+        Clusters of width W <= exact_max are exact (O(R 2^W W), see the module docstring and
+        :attr:`JpdaMarginals.width`); wider ones use the ``k`` best hypotheses.
+        ``exact_max = 0`` sends every cluster that has a pair to the k best.
     k : int
         Number of hypotheses per approximated cluster.
     log_domain : bool
@@ -497,55 +533,75 @@ def jpda_marginals(
     log_norm[t_lab[lone_t]] = log_miss[lone_t]
     log_norm[d_lab[lone_d]] = log_none
 
-    # clusters with edges: rows the larger side, columns the smaller
+    # clusters with edges: rows the larger side, columns the smaller. Rows in reverse
+    # Cuthill-McKee order of the gating graph (a narrow band: a column is used by a short run
+    # of consecutive rows); columns in slots, shared by columns whose row runs do not overlap.
     tracks_are_rows = nt_c >= nd_c
     n_cols = np.where(tracks_are_rows, nd_c, nt_c)
     n_rows = np.where(tracks_are_rows, nt_c, nd_c)
+    node_lab = lab
+    is_row = np.concatenate([tracks_are_rows[t_lab], ~tracks_are_rows[d_lab]])
+    rank = np.concatenate([t_rank, d_rank])  # columns: in index order
+    if et.size:
+        perm = reverse_cuthill_mckee(graph.tocsr() + graph.T.tocsr(), symmetric_mode=True)
+        rows_in_order = perm[is_row[perm]]
+        rank[rows_in_order] = _rank_in_group(node_lab[rows_in_order], n_clusters)
+    node_factor = np.concatenate([log_miss, np.full(n_dets, log_none)])
     e_lab = t_lab[et]
-    e_row = np.where(tracks_are_rows[e_lab], t_rank[et], d_rank[ed])
-    e_col = np.where(tracks_are_rows[e_lab], d_rank[ed], t_rank[et])
+    e_rows_t = tracks_are_rows[e_lab]
+    e_row_node = np.where(e_rows_t, et, n_tracks + ed)
+    e_col_node = np.where(e_rows_t, n_tracks + ed, et)
+    e_row = rank[e_row_node]
     edge_idx = np.flatnonzero(edge)
+    col_first = np.full(n_nodes, np.iinfo(np.intp).max)
+    col_last = np.full(n_nodes, -1)
+    np.minimum.at(col_first, e_col_node, e_row)
+    np.maximum.at(col_last, e_col_node, e_row)
+    slot = np.where(is_row, -1, rank)  # SLOTS_FROM columns or fewer: one slot per column
+    width = n_cols.copy()
+    wide = np.flatnonzero(~lone & (n_cols > SLOTS_FROM))
+    for c in wide.tolist():
+        nodes = np.flatnonzero((node_lab == c) & ~is_row)
+        slot[nodes], width[c] = _interval_slots(col_first[nodes], col_last[nodes])
+    e_slot = slot[e_col_node]
 
-    exact_c = ~lone & (n_cols <= exact_max)
-    # batches: same number of columns, rows padded to the next power of two
+    exact_c = ~lone & (width <= exact_max)
+    # batches: same number of slots, rows padded to the next power of two
     row_bucket = np.left_shift(1, np.ceil(np.log2(np.maximum(n_rows, 1))).astype(np.intp))
-    key = n_cols * (1 << 20) + row_bucket
+    key = width * (1 << 20) + row_bucket
     for kv in np.unique(key[exact_c]).tolist():
         members = np.flatnonzero(exact_c & (key == kv))
-        c_n = int(n_cols[members[0]])
+        w_n = int(width[members[0]])
         r_n = int(n_rows[members].max())
-        slot = np.full(n_clusters, -1, np.intp)
-        slot[members] = np.arange(members.size)
+        pos = np.full(n_clusters, -1, np.intp)
+        pos[members] = np.arange(members.size)
         b_n = members.size
-        a = np.full((b_n, r_n, c_n), _NEG_INF)
+        a = np.full((b_n, r_n, w_n), _NEG_INF)
         skip = np.zeros((b_n, r_n))  # padding rows: always skipped, factor 1
-        unused = np.zeros((b_n, c_n))
-        sel = slot[e_lab] >= 0
-        a[slot[e_lab[sel]], e_row[sel], e_col[sel]] = log_a[edge_idx[sel]]
-        # per-row and per-column factors: miss for tracks, none for detections
-        tm = slot[t_lab] >= 0
-        tb, tr = slot[t_lab[tm]], t_rank[tm]
-        rows_t = tracks_are_rows[t_lab[tm]]
-        skip[tb[rows_t], tr[rows_t]] = log_miss[tm][rows_t]
-        unused[tb[~rows_t], tr[~rows_t]] = log_miss[tm][~rows_t]
-        dm = slot[d_lab] >= 0
-        db, dr = slot[d_lab[dm]], d_rank[dm]
-        rows_d = ~tracks_are_rows[d_lab[dm]]
-        skip[db[rows_d], dr[rows_d]] = log_none
-        unused[db[~rows_d], dr[~rows_d]] = log_none
-        pp, ps, pu, lz = (_exact_batch_log if log_domain else _exact_batch)(a, skip, unused)
+        close = np.full((b_n, r_n, w_n), np.nan)
+        sel = pos[e_lab] >= 0
+        eb = pos[e_lab[sel]]
+        a[eb, e_row[sel], e_slot[sel]] = log_a[edge_idx[sel]]
+        nodes = np.flatnonzero(pos[node_lab] >= 0)
+        nb = pos[node_lab[nodes]]
+        row_nodes = is_row[nodes]
+        rn, cn = nodes[row_nodes], nodes[~row_nodes]
+        skip[nb[row_nodes], rank[rn]] = node_factor[rn]
+        close[nb[~row_nodes], col_last[cn], slot[cn]] = node_factor[cn]
+        pp, ps, lz = _exact_net(a, skip, close, log_domain)
         log_norm[members] = lz
-        # read back
-        pb = slot[e_lab[sel]]
-        pair[edge_idx[sel]] = pp[pb, e_row[sel], e_col[sel]]
-        t_idx = np.flatnonzero(tm)
-        p_rows = ps[tb, np.minimum(tr, r_n - 1)]
-        p_cols = pu[tb, np.minimum(tr, c_n - 1)]
-        miss[t_idx] = np.where(rows_t, p_rows, p_cols)
-        d_idx = np.flatnonzero(dm)
-        p_rows = ps[db, np.minimum(dr, r_n - 1)]
-        p_cols = pu[db, np.minimum(dr, c_n - 1)]
-        none[d_idx] = np.where(rows_d, p_rows, p_cols)
+        # read back: pairs, skipped rows; an unused column is the rest of its probability
+        p_edge = pp[eb, e_row[sel], e_slot[sel]]
+        pair[edge_idx[sel]] = p_edge
+        p_node = np.empty(n_nodes)
+        p_node[rn] = ps[nb[row_nodes], rank[rn]]
+        used = np.bincount(e_col_node[sel], weights=p_edge, minlength=n_nodes)
+        p_node[cn] = np.where(np.isfinite(node_factor[cn]), np.clip(1.0 - used[cn], 0.0, 1.0), 0.0)
+        p_node[cn[~np.isfinite(lz[nb[~row_nodes]])]] = np.nan
+        t_nodes = nodes[nodes < n_tracks]
+        d_nodes = nodes[nodes >= n_tracks]
+        miss[t_nodes] = p_node[t_nodes]
+        none[d_nodes - n_tracks] = p_node[d_nodes]
 
     # clusters above the exact limit: the k best hypotheses, one cluster at a time
     for c in np.flatnonzero(~lone & ~exact_c).tolist():
@@ -565,7 +621,7 @@ def jpda_marginals(
     bad = ~np.isfinite(log_norm)
     if bad.any() and n_pairs:
         pair[bad[t_lab[t]]] = np.nan
-    return JpdaMarginals(pair, miss, none, t_lab, d_lab, log_norm, exact)
+    return JpdaMarginals(pair, miss, none, t_lab, d_lab, log_norm, exact, np.where(lone, 0, width))
 
 
 def _rank_in_group(labels: NDArray[np.intp], n_groups: int) -> NDArray[np.intp]:
