@@ -10,6 +10,9 @@ Clusters (from a seeded numpy Generator), for growing numbers of tracks n:
   gates of neighbours overlap, so the scan is one chain-like cluster, as targets in formation.
 * ``dense``: n tracks, n + 2 detections of mixed 1-D / 2-D, each pair gated with probability
   0.25, innovations of the order of S: an ambiguous cluster, the hard case for the k best.
+* ``scan``: a whole scan of n targets uniform over a square of 1e4 n m^2 (the density of the
+  standard load: 100 targets in 1 km^2), S = 55 I, P_D = 0.9, n / 5 clutter detections: many
+  small clusters, timed in one call.
 
 Every case reports the cluster's size, the median time of the exact marginals (the default
 rescaled linear-domain passes) and of the k best (``--k``) over ``--repeats`` runs after a
@@ -78,6 +81,19 @@ def kb_run(params: tuple, k: int):
     return jpda_marginals(*params, exact_max=0, k=k)
 
 
+def scan_clusters(n: int, rng: np.random.Generator):
+    """(n_t, n_d, track, det, log_lik) of a whole scan of n targets (module docstring)."""
+    half = 50.0 * np.sqrt(n)
+    pred = rng.uniform(-half, half, (n, 2))
+    seen = rng.random(n) < 0.9
+    z_true = pred[seen] + rng.normal(0.0, np.sqrt(55.0), (int(seen.sum()), 2))
+    z = np.concatenate([z_true, rng.uniform(-half, half, (n // 5, 2))])
+    d2 = np.sum((z[None, :, :] - pred[:, None, :]) ** 2, axis=-1) / 55.0
+    track, det = np.nonzero(d2 <= chi2.ppf(0.999, 2))
+    log_lik = -0.5 * (d2[track, det] + 2 * np.log(55.0) + 2 * LOG_2PI)
+    return n, len(z), track, det, log_lik
+
+
 def max_error(a, b) -> float:
     return max(
         float(np.abs(a.pair - b.pair).max(initial=0.0)),
@@ -99,10 +115,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{'case':6} {'n_t':>4} {'n_d':>4} {'pairs':>5} {'C':>3} {'W':>3} {'exact ms':>9} "
         f"{'k-best ms':>9} {'k-best err':>10} {'bound':>8}"
     )
-    sizes = {"row": (2, 4, 8, 12, 16, 24, 32, 64), "dense": (2, 4, 6, 8, 10, 12, 14, 16)}
-    for case, make in (("row", row_cluster), ("dense", dense_cluster)):
+    sizes = {
+        "row": (2, 4, 8, 12, 16, 24, 32, 64),
+        "dense": (2, 4, 6, 8, 10, 12, 14, 16),
+        "scan": (100, 1000),
+    }
+    for case, make in (("row", row_cluster), ("dense", dense_cluster), ("scan", scan_clusters)):
         for n in sizes[case]:
-            rng = np.random.default_rng([args.seed, n, 0 if case == "row" else 1])
+            rng = np.random.default_rng([args.seed, n, list(sizes).index(case)])
             n_t, n_d, track, det, ll = make(n, rng)
             params = (n_t, n_d, track, det, ll, p_d, beta_fd, beta_nt)
             exact = jpda_marginals(*params)
