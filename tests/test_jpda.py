@@ -359,9 +359,28 @@ def test_kbest_marginals_converge(seed, p_d_one):
     assert errors[-1] <= 1e-12
 
 
+def test_kbest_error_itself_is_not_monotone_in_k():
+    """Why the test above holds the error to the bound and not to its own previous value: adding
+    a hypothesis moves every renormalised marginal, and one that was already too small gets
+    smaller. On this cluster the largest error grows from k = 6 to k = 7 while the bound
+    falls."""
+    rng = np.random.default_rng([1, 303])
+    pairs, dens = random_scan(rng, 4, 6, 0.7, cover=True)
+    params = AssociationParams(beta_fd=0.01, beta_nt=0.01)
+    p_d = np.full(4, 0.85)
+    ref = brute_force(4, 6, dens, p_d, 0.02)
+    exact = jpda_marginals_from_pairs(pairs, params, p_d=p_d)
+    err, tv = [], []
+    for k in (6, 7):
+        approx = jpda_marginals_from_pairs(pairs, params, p_d=p_d, exact_max=0, k=k)
+        err.append(_max_error(approx, pairs, ref))
+        tv.append(1.0 - np.exp(np.sum(approx.log_norm) - np.sum(exact.log_norm)))
+    assert err[1] > err[0] and tv[1] < tv[0]
+
+
 def test_kbest_at_the_exact_limit():
-    """A cluster of EXACT_MAX tracks and EXACT_MAX + 2 detections: both methods agree to the
-    truncation bound, and the bound is small at the default k."""
+    """A cluster of EXACT_MAX tracks and EXACT_MAX + 2 detections: the k best (default k)
+    agree with the exact marginals to within the truncation bound."""
     rng = np.random.default_rng(404)
     n_t, n_d = EXACT_MAX, EXACT_MAX + 2
     pairs, _ = random_scan(rng, n_t, n_d, 0.25, cover=True)
