@@ -33,8 +33,8 @@ Exact method (clusters of width W <= ``exact_max``)
 ---------------------------------------------------
 Forward-backward over the larger side of the cluster (the *rows*), the state being the set of
 already-used members of the smaller side (the *columns*) that later rows can still take: the net
-of efficient hypothesis management (Maskell's EHM, as in Stone Soup's JPDA with EHM), in which
-the partial hypotheses of the first r rows are merged when they leave the same columns usable.
+of efficient hypothesis management (Maskell's EHM), in which the partial hypotheses of the first
+r rows are merged when they leave the same columns usable.
 With tracks as rows and detections as columns, ``a_rc = P_D,r N(z_c; h(x_r^-), S_rc)``, and the
 forward weight ``f_r(m)`` sums every assignment of the first r tracks whose used, still-open
 detections are ``m``:
