@@ -56,8 +56,9 @@ has left the state frees its bit for a later column: the columns are given *slot
 whose runs of rows overlap never sharing one (greedy colouring of the interval graph, with the
 rows in reverse Cuthill-McKee order of the gating graph so that every column's run is short).
 The width W is the number of slots: the largest number of columns in use at once, W <= min(N_T,
-N_D), and W = min(N_T, N_D) for clusters of up to ``SLOTS_FROM`` columns (one slot each). A
-cluster with R rows costs O(R 2^W W) time and O(R 2^W) memory: linear in the length of a chain
+N_D), and W = min(N_T, N_D) for clusters of up to ``SLOTS_FROM`` columns (one slot each); a
+wider cluster takes whichever of its two sides as columns gives fewer slots. A cluster with R
+rows costs O(R 2^W W) time and O(R 2^W) memory: linear in the length of a chain
 of targets (as in formation), against the up to sum_k C(R, k) C! / (C - k)! joint hypotheses
 of enumeration.
 
@@ -533,36 +534,50 @@ def jpda_marginals(
     log_norm[t_lab[lone_t]] = log_miss[lone_t]
     log_norm[d_lab[lone_d]] = log_none
 
-    # clusters with edges: rows the larger side, columns the smaller. Rows in reverse
-    # Cuthill-McKee order of the gating graph (a narrow band: a column is used by a short run
-    # of consecutive rows); columns in slots, shared by columns whose row runs do not overlap.
-    tracks_are_rows = nt_c >= nd_c
-    n_cols = np.where(tracks_are_rows, nd_c, nt_c)
-    n_rows = np.where(tracks_are_rows, nt_c, nd_c)
+    # clusters with edges. Rows in reverse Cuthill-McKee order of the gating graph (a narrow
+    # band: a column is used by a short run of consecutive rows), columns in slots shared by
+    # columns whose runs of rows do not overlap. Up to SLOTS_FROM columns: rows the larger
+    # side, one slot per column; wider clusters: the orientation with fewer slots.
     node_lab = lab
-    is_row = np.concatenate([tracks_are_rows[t_lab], ~tracks_are_rows[d_lab]])
-    rank = np.concatenate([t_rank, d_rank])  # columns: in index order
+    index_rank = np.concatenate([t_rank, d_rank])
+    rcm_rank = index_rank.copy()
     if et.size:
         perm = reverse_cuthill_mckee(graph.tocsr() + graph.T.tocsr(), symmetric_mode=True)
-        rows_in_order = perm[is_row[perm]]
-        rank[rows_in_order] = _rank_in_group(node_lab[rows_in_order], n_clusters)
-    node_factor = np.concatenate([log_miss, np.full(n_dets, log_none)])
+        for side in (perm[perm < n_tracks], perm[perm >= n_tracks]):
+            rcm_rank[side] = _rank_in_group(node_lab[side], n_clusters)
+    tracks_are_rows = nt_c >= nd_c
     e_lab = t_lab[et]
+    slot = index_rank.copy()  # of the column nodes
+    width = np.minimum(nt_c, nd_c)
+    for c in np.flatnonzero(~lone & (width > SLOTS_FROM)).tolist():
+        sel = np.flatnonzero(e_lab == c)
+        best: tuple | None = None
+        for rows_t in (True, False):
+            t_nodes, d_nodes = et[sel], n_tracks + ed[sel]
+            row_nodes, col_nodes = (t_nodes, d_nodes) if rows_t else (d_nodes, t_nodes)
+            cols, inv = np.unique(col_nodes, return_inverse=True)
+            first = np.full(cols.size, np.iinfo(np.intp).max)
+            last = np.full(cols.size, -1)
+            np.minimum.at(first, inv, rcm_rank[row_nodes])
+            np.maximum.at(last, inv, rcm_rank[row_nodes])
+            slots, n_slots = _interval_slots(first, last)
+            cand = (n_slots, int(nt_c[c] if rows_t else nd_c[c]), rows_t, cols, slots)
+            if best is None or cand[:2] < best[:2]:
+                best = cand
+        assert best is not None
+        width[c], _, tracks_are_rows[c], cols, slot[cols] = best
+    n_rows = np.where(tracks_are_rows, nt_c, nd_c)
+    is_row = np.concatenate([tracks_are_rows[t_lab], ~tracks_are_rows[d_lab]])
+    rank = np.where(is_row, rcm_rank, index_rank)
+    slot = np.where(is_row, -1, slot)
+    node_factor = np.concatenate([log_miss, np.full(n_dets, log_none)])
     e_rows_t = tracks_are_rows[e_lab]
     e_row_node = np.where(e_rows_t, et, n_tracks + ed)
     e_col_node = np.where(e_rows_t, n_tracks + ed, et)
     e_row = rank[e_row_node]
     edge_idx = np.flatnonzero(edge)
-    col_first = np.full(n_nodes, np.iinfo(np.intp).max)
     col_last = np.full(n_nodes, -1)
-    np.minimum.at(col_first, e_col_node, e_row)
     np.maximum.at(col_last, e_col_node, e_row)
-    slot = np.where(is_row, -1, rank)  # SLOTS_FROM columns or fewer: one slot per column
-    width = n_cols.copy()
-    wide = np.flatnonzero(~lone & (n_cols > SLOTS_FROM))
-    for c in wide.tolist():
-        nodes = np.flatnonzero((node_lab == c) & ~is_row)
-        slot[nodes], width[c] = _interval_slots(col_first[nodes], col_last[nodes])
     e_slot = slot[e_col_node]
 
     exact_c = ~lone & (width <= exact_max)
