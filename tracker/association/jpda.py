@@ -68,8 +68,8 @@ always skipped with factor 1); the loop in Python is over the rows of each batch
 pairs. The passes run in the linear domain, rescaled after every row (the scaled forward-backward
 of hidden Markov models), and fall back to the log domain (logsumexp) for a cluster whose
 normaliser underflows; ``log_domain=True`` runs them in the log domain throughout. The default
-limit ``EXACT_MAX = 12`` (4096 states per row) keeps a cluster of width 12 at about 30 ms for
-16 rows on one core (benchmarks/bench_jpda.py).
+limit ``EXACT_MAX = 12`` (4096 states per row) keeps a cluster of width 12 and 16 rows at
+30 to 70 ms (benchmarks/bench_jpda.py), about the time of its 200 best hypotheses.
 
 Approximate method (larger clusters)
 ------------------------------------
