@@ -122,12 +122,23 @@ def start_tracks(
 
 
 def update_tracks(
-    tracks: TrackSet, scan: Scan, track_det: NDArray[np.intp], backend: FilterBackend
+    tracks: TrackSet,
+    scan: Scan,
+    track_det: NDArray[np.intp],
+    backend: FilterBackend,
+    pairs: ScanPairs | None = None,
+    track_pair: NDArray[np.intp] | None = None,
 ) -> NDArray[np.float64]:
     """Kalman/EKF update of every track with its detection (``track_det[i]``, -1 = none).
 
     Works in place on ``tracks.x``, ``tracks.P``. Returns ln N(z; h(x^-), S) per track, at the
     prediction (the paper's p(z | theta, Z^{k-1})), nan for tracks without a detection.
+
+    ``pairs`` and ``track_pair`` (the index in ``pairs`` of each track's pair, -1 for none)
+    hand over what the gate computed for the pair: d2_Maha and ln|S| give the likelihood, and
+    the factor of S and the whitened innovation give the update
+    (:func:`~tracker.filters.kalman.update_factored`); S is not formed again. Without them
+    (or for a pair the gate did not keep) S is factored here.
     """
     loglik = np.full(len(tracks), np.nan)
     for g in scan.groups:
@@ -138,22 +149,26 @@ def update_tracks(
         if t.size == 0:
             continue
         j = det_pos[track_det[t]]
-        x, P = tracks.x[t], tracks.P[t]
+        x, P, R = tracks.x[t], tracks.P[t], g.R[j]
         H = g.model.jacobian(x)
-        dz = g.model.residual(g.z[j], g.model.h(x))
-        R = g.R[j]
-        S = symmetrize(H @ P @ np.swapaxes(H, -1, -2) + R)
-        L = cholesky_lower(S)
-        y = _solve_lower(L, dz)
         n = g.model.dim
-        loglik[t] = -0.5 * (np.sum(y * y, axis=-1) + log_det_from_cholesky(L) + n * LOG_2PI)
+        k = None if pairs is None or track_pair is None else track_pair[t]
+        if k is not None and pairs is not None and pairs.chol is not None and np.all(k >= 0):
+            assert pairs.white is not None
+            loglik[t] = -0.5 * (pairs.d2_maha[k] + pairs.log_det_s[k] + n * LOG_2PI)
+            L, y = pairs.chol[k, :n, :n], pairs.white[k, :n]
+        else:
+            dz = g.model.residual(g.z[j], g.model.h(x))
+            L = cholesky_lower(symmetrize(H @ P @ np.swapaxes(H, -1, -2) + R))
+            y = _solve_lower(L, dz)
+            loglik[t] = -0.5 * (np.sum(y * y, axis=-1) + log_det_from_cholesky(L) + n * LOG_2PI)
         if backend == "filterpy":
             for a, (ti, ji) in enumerate(zip(t, j, strict=True)):
                 tracks.x[ti], tracks.P[ti] = filterpy_backend.update_one(
                     x[a], P[a], g.z[ji], g.R[ji], g.model
                 )
         else:
-            tracks.x[t], tracks.P[t] = kalman.update(x, P, dz, H, R)
+            tracks.x[t], tracks.P[t] = kalman.update_factored(x, P, H, R, L, y)
     return loglik
 
 
@@ -391,8 +406,10 @@ class Tracker:
 
         # 5. update: the confirmed tracks' new pool rows and the tentative tracks, together
         det = np.concatenate([plan.det, t_det])
-        tracks = predicted.select(np.concatenate([plan.src, t_rows]))
-        loglik = update_tracks(tracks, scan, det, self.filter_backend)
+        rows = np.concatenate([plan.src, t_rows])
+        tracks = predicted.select(rows)
+        track_pair = np.where(det >= 0, pairs.index(rows, np.maximum(det, 0)), -1)
+        loglik = update_tracks(tracks, scan, det, self.filter_backend, pairs, track_pair)
         tracks.detection = det
         tracks.record_scan(det >= 0)
         born = start_tracks(self.initiation, scan, candidates, self._next_id)

@@ -49,6 +49,14 @@ class ScanPairs:
         Measurement dimension n of each pair.
     det_dim : int array (N_D,)
         Measurement dimension of every detection.
+    white : float array (M, n_max) or None
+        The whitened innovation y = L^-1 dz of each pair (its first ``dim`` entries; zero after).
+    chol : float array (M, n_max, n_max) or None
+        The lower Cholesky factor L of S = H P^- H^T + R of each pair (its leading ``dim`` x
+        ``dim`` block; the identity after). The gate computed both once; the update of a track
+        with its detection reuses them (:func:`tracker.filters.kalman.update_factored`), so S and
+        its factor are formed once per pair and scan. None when the pairs were built without
+        them (then the update factors S itself).
     """
 
     n_tracks: int
@@ -59,6 +67,8 @@ class ScanPairs:
     log_det_s: NDArray[np.float64]
     dim: NDArray[np.intp]
     det_dim: NDArray[np.intp]
+    white: NDArray[np.float64] | None = None
+    chol: NDArray[np.float64] | None = None
 
     @property
     def size(self) -> int:
@@ -86,6 +96,8 @@ class ScanPairs:
             log_det_s=self.log_det_s[keep],
             dim=self.dim[keep],
             det_dim=self.det_dim[dets],
+            white=None if self.white is None else self.white[keep],
+            chol=None if self.chol is None else self.chol[keep],
         )
 
     def gated(self, gate_probability: float) -> ScanPairs:
@@ -103,7 +115,22 @@ class ScanPairs:
             self.log_det_s[keep],
             self.dim[keep],
             self.det_dim,
+            None if self.white is None else self.white[keep],
+            None if self.chol is None else self.chol[keep],
         )
+
+    def index(self, track: NDArray[np.intp], det: NDArray[np.intp]) -> NDArray[np.intp]:
+        """The index of the pair (``track[a]``, ``det[a]``) for every a, -1 where that pair is not
+        among these pairs (binary search on the sorted keys track * N_D + det)."""
+        track, det = np.asarray(track, np.intp), np.asarray(det, np.intp)
+        keys = self.track * self.n_dets + self.det
+        order = np.argsort(keys, kind="stable")
+        want = track * self.n_dets + det
+        pos = np.minimum(np.searchsorted(keys[order], want), max(self.size - 1, 0))
+        if self.size == 0:
+            return np.full(want.shape, -1, np.intp)
+        found = order[pos]
+        return np.where(keys[found] == want, found, -1).astype(np.intp)
 
     def dense(self, values: NDArray[np.float64], fill: float = np.inf) -> NDArray[np.float64]:
         """Scatter per-pair ``values`` into an (N_T, N_D) matrix, ``fill`` elsewhere."""
@@ -119,8 +146,11 @@ def _group_pairs(
     z: NDArray[np.float64],
     R: NDArray[np.float64],
     threshold: float,
-) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
-    """Gated pairs of one detection group: (track, det-in-group, d2_Maha, ln|S|).
+) -> tuple[
+    NDArray[np.intp], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64], NDArray, NDArray
+]:
+    """Gated pairs of one detection group: (track, det-in-group, d2_Maha, ln|S|, y, L), with
+    L the Cholesky factor of S and y = L^-1 dz the whitened innovation.
 
     A conservative pre-gate removes most pairs before any factorisation: for S = H P H^T + R,
     d2 = dz^T S^-1 dz >= |dz|^2 / lambda_max(S) >= |dz|^2 / (tr(H P H^T) + tr(R)), so a pair with
@@ -144,7 +174,7 @@ def _group_pairs(
     d2 = np.sum(y * y, axis=-1)
     logdet = log_det_from_cholesky(L)
     inside = d2 <= threshold  # nan (S not PD, degenerate track) compares False: dropped
-    return ti[inside], mj[inside], d2[inside], logdet[inside]
+    return ti[inside], mj[inside], d2[inside], logdet[inside], y[inside], L[inside]
 
 
 def scan_pairs(
@@ -156,10 +186,11 @@ def scan_pairs(
     the detections of each measurement-model group.
     """
     n_tracks = int(x.shape[0])
-    tracks, dets, d2s, logdets, dims = [], [], [], [], []
+    n_max = max((g.model.dim for g in scan.groups), default=1)
+    tracks, dets, d2s, logdets, dims, whites, chols = [], [], [], [], [], [], []
     for g in scan.groups:
         n = g.model.dim
-        ti, mj, d2, logdet = _group_pairs(
+        ti, mj, d2, logdet, y, L = _group_pairs(
             x, P, g.model, g.z, g.R, float(gate_threshold(gate_probability, n))
         )
         tracks.append(ti)
@@ -167,6 +198,13 @@ def scan_pairs(
         d2s.append(d2)
         logdets.append(logdet)
         dims.append(np.full(ti.shape, n, dtype=np.intp))
+        if n < n_max:  # pad: zeros after y, the identity after L's leading block
+            y = np.concatenate([y, np.zeros((y.shape[0], n_max - n))], axis=1)
+            pad = np.broadcast_to(np.eye(n_max), (L.shape[0], n_max, n_max)).copy()
+            pad[:, :n, :n] = L
+            L = pad
+        whites.append(y)
+        chols.append(L)
 
     def cat(parts: list, dtype: type) -> NDArray:
         return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype=dtype)
@@ -180,4 +218,6 @@ def scan_pairs(
         log_det_s=cat(logdets, float),
         dim=cat(dims, np.intp),
         det_dim=scan.dims,
+        white=np.concatenate(whites) if whites else np.zeros((0, n_max)),
+        chol=np.concatenate(chols) if chols else np.zeros((0, n_max, n_max)),
     )

@@ -19,6 +19,7 @@ from tracker.linalg import (
     backward_solve_transposed,
     cholesky_lower,
     forward_solve_matrix,
+    solve_lower,
     symmetrize,
 )
 
@@ -58,8 +59,29 @@ def update(
 
     x^+ = x^- + K dz, P^+ = (I - K H) P^- (I - K H)^T + K R K^T (Joseph form, as filterpy).
     """
-    K, _ = gain(P, H, R)
-    x_new = x + np.einsum("...ij,...j->...i", K, dz)
+    S = symmetrize(H @ P @ np.swapaxes(H, -1, -2) + R)
+    L = cholesky_lower(S)
+    return update_factored(x, P, H, R, L, solve_lower(L, dz))
+
+
+def update_factored(
+    x: NDArray[np.float64],
+    P: NDArray[np.float64],
+    H: NDArray[np.float64],
+    R: NDArray[np.float64],
+    L: NDArray[np.float64],
+    y: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`update` from a factor already at hand: ``L`` the lower Cholesky factor of
+    S = H P H^T + R and ``y = L^-1 dz`` the whitened innovation (as the gate computed them,
+    :class:`~tracker.association.pairs.ScanPairs`).
+
+    With W = L^-1 H P: K^T = S^-1 H P = L^-T W and K dz = W^T L^-1 dz = W^T y, so neither S nor
+    its factor is formed again.
+    """
+    W = forward_solve_matrix(L, H @ P)  # (N, n, 4)
+    x_new = x + np.einsum("...ji,...j->...i", W, y)
+    K = np.swapaxes(backward_solve_transposed(L, W), -1, -2)
     A = np.eye(P.shape[-1]) - K @ H
     P_new = A @ P @ np.swapaxes(A, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)
     return x_new, symmetrize(P_new)
