@@ -17,15 +17,16 @@ from numpy.typing import NDArray
 
 from tracker.association.assoll import AssoLLEntries, neg2_log, no_hypothesis_error
 from tracker.association.pairs import ScanPairs, scan_pairs
+from tracker.association.plan import ScanPlan, SoftUpdate
 from tracker.association.strategy import NEW_TRACK, AssociationParams, AssociationStrategy
 from tracker.errors import DetectionError, InputError
 from tracker.filters import filterpy_backend, kalman
 from tracker.filters.motion import ConstantVelocity, MotionModel
+from tracker.filters.pda import mixture_moments
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
 from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, symmetrize
 from tracker.linalg import solve_lower as _solve_lower
-from tracker.mht.clusters import ScanPlan
 from tracker.scan import ArrayScan, Scan, make_scan
 from tracker.strategies import make_strategy
 from tracker.trackset import TrackSet
@@ -172,6 +173,40 @@ def update_tracks(
     return loglik
 
 
+def soft_update(
+    x: NDArray[np.float64], P: NDArray[np.float64], scan: Scan, soft: SoftUpdate
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The PDA update of the rows ``x, P`` (predicted) with the alternatives of ``soft``: the
+    Kalman update of every alternative from its pair's factor of S (no S formed again), then the
+    moments of each row's mixture (:func:`tracker.filters.pda.mixture_moments`)."""
+    pairs = soft.pairs
+    assert pairs.chol is not None and pairs.white is not None
+    group = np.full(scan.size, -1, np.intp)
+    pos = np.zeros(scan.size, np.intp)
+    for gi, g in enumerate(scan.groups):
+        group[g.index] = gi
+        pos[g.index] = np.arange(len(g.index))
+    parts: list[tuple[NDArray, NDArray, NDArray, NDArray]] = []
+    for gi, g in enumerate(scan.groups):
+        sel = np.flatnonzero(group[pairs.det] == gi)
+        if sel.size == 0:
+            continue
+        t, j, n = pairs.track[sel], pos[pairs.det[sel]], g.model.dim
+        xj, Pj = kalman.update_factored(
+            x[t],
+            P[t],
+            g.model.jacobian(x[t]),
+            g.R[j],
+            pairs.chol[sel, :n, :n],
+            pairs.white[sel, :n],
+        )
+        parts.append((t, soft.beta[sel], xj, Pj))
+    if not parts:
+        return x.copy(), P.copy()
+    t, beta, xj, Pj = (np.concatenate(a) for a in zip(*parts, strict=True))
+    return mixture_moments(x, P, soft.miss, t, beta, xj, Pj)
+
+
 @dataclass(frozen=True)
 class SingleHypothesis:
     """One hypothesis for all confirmed tracks: the strategy's best assignment of a scan.
@@ -201,7 +236,7 @@ class SingleHypothesis:
 class HypothesisManagement(Protocol):
     """The hypotheses of the confirmed tracks (a pool of distinct track rows) over the scans.
 
-    ``plan(pairs, params, ids)``: the scan's :class:`~tracker.mht.clusters.ScanPlan` for the
+    ``plan(pairs, params, ids)``: the scan's :class:`~tracker.association.plan.ScanPlan` for the
     gated pairs of the pool rows (``ids`` their track ids), or None when no hypothesis is
     possible; ``apply(plan, alive, n_new)`` keeps the plan's rows that survived the lifecycle
     (``alive``) and ``n_new`` tracks confirmed in the scan; ``best_rows(n_pool)`` the pool rows
@@ -386,7 +421,7 @@ class Tracker:
                 ),
                 "the confirmed tracks ({n} distinct tracks in all)",
             )
-        free = np.flatnonzero(plan.det_label < 0)
+        free = plan.free()
 
         # 4b. the tentative tracks take theirs from the detections left over
         t_rows = np.arange(n_pool, n_pool + n_tent, dtype=np.intp)
@@ -410,6 +445,11 @@ class Tracker:
         tracks = predicted.select(rows)
         track_pair = np.where(det >= 0, pairs.index(rows, np.maximum(det, 0)), -1)
         loglik = update_tracks(tracks, scan, det, self.filter_backend, pairs, track_pair)
+        if plan.soft is not None:  # jpda: every confirmed track from all its alternatives
+            n_c = len(plan.src)
+            tracks.x[:n_c], tracks.P[:n_c] = soft_update(
+                predicted.x[plan.src], predicted.P[plan.src], scan, plan.soft
+            )
         tracks.detection = det
         tracks.record_scan(det >= 0)
         born = start_tracks(self.initiation, scan, candidates, self._next_id)

@@ -17,6 +17,7 @@ from collections.abc import Callable, Mapping
 
 from tracker.association.assoll import GnnAssoLL
 from tracker.association.gnn import GnnMahalanobis
+from tracker.association.jpda_strategy import JpdaStrategy
 from tracker.association.strategy import AssociationStrategy
 from tracker.errors import InputError, OptionError
 from tracker.mht.strategy import MhtStrategy
@@ -27,6 +28,7 @@ _BUILT_IN: dict[str, StrategyFactory] = {
     "gnn-maha": GnnMahalanobis,
     "gnn-assoll": GnnAssoLL,
     "mht": MhtStrategy,
+    "jpda": JpdaStrategy,
 }
 _REGISTRY: dict[str, StrategyFactory] = dict(_BUILT_IN)
 

@@ -40,7 +40,7 @@ from tracker.errors import InputError
 from tracker.filters.kalman import update
 from tracker.linalg import symmetrize
 
-__all__ = ["PdaAlternatives", "pda_update"]
+__all__ = ["PdaAlternatives", "mixture_moments", "pda_update"]
 
 #: Largest accepted |beta_0 + sum_j beta_j - 1| of a track.
 BETA_SUM_TOL = 1e-9
@@ -152,10 +152,27 @@ def pda_update(
         Ps.append(Pj)
     xj = np.concatenate(xs) if groups else np.zeros((0, dim))
     Pj = np.concatenate(Ps) if groups else np.zeros((0, dim, dim))
-    x_new = b0[:, None] * x + _segment_sum(track, beta[:, None] * xj, n_trk)
+    return mixture_moments(x, P, b0, track, beta, xj, Pj)
+
+
+def mixture_moments(
+    x: NDArray[np.float64],
+    P: NDArray[np.float64],
+    beta_miss: NDArray[np.float64],
+    track: NDArray[np.intp],
+    beta: NDArray[np.float64],
+    xj: NDArray[np.float64],
+    Pj: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The first two moments of every track's mixture beta_0 N(x, P) + sum_j beta_j N(x_j, P_j)
+    (the module docstring), from the alternatives' posteriors already at hand: ``track (M,)``,
+    ``beta (M,)``, ``xj (M, d)``, ``Pj (M, d, d)`` in coordinate form. The probabilities are
+    not checked here (:func:`pda_update` checks them)."""
+    n_trk = x.shape[0]
+    x_new = beta_miss[:, None] * x + _segment_sum(track, beta[:, None] * xj, n_trk)
     d0 = x - x_new
     dj = xj - x_new[track]
-    P_new = b0[:, None, None] * (P + d0[:, :, None] * d0[:, None, :])
+    P_new = beta_miss[:, None, None] * (P + d0[:, :, None] * d0[:, None, :])
     P_new = P_new + _segment_sum(
         track, beta[:, None, None] * (Pj + dj[:, :, None] * dj[:, None, :]), n_trk
     )

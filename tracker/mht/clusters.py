@@ -54,6 +54,7 @@ from scipy.sparse.csgraph import connected_components
 
 from tracker.association.assoll import AssoLLEntries, neg2_log, pair_costs
 from tracker.association.pairs import ScanPairs
+from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK, AssociationParams
 from tracker.mht.children import (
     ChildQueue,
@@ -92,27 +93,6 @@ class Cluster:
     def rows(self) -> NDArray[np.intp]:
         """Every pool row that some hypothesis holds."""
         return np.unique(np.concatenate([h.rows for h in self.hypotheses]))
-
-
-@dataclass(frozen=True)
-class ScanPlan:
-    """What the confirmed tracks become in one scan.
-
-    src, det : (R,) the new pool: row ``r`` is pool row ``src[r]`` updated with detection
-        ``det[r]`` (-1: missed).
-    det_label : (N_D,) per detection the new row it updates in the best hypothesis of its
-        cluster, or ``FALSE_TRACK`` (explained by no confirmed track).
-    clusters : the clusters after the scan, their hypotheses' rows indexing the new pool.
-    best : (R,) the new rows that the best hypothesis of their cluster holds.
-    ids : (R,) the track id of every new row.
-    """
-
-    src: NDArray[np.intp]
-    det: NDArray[np.intp]
-    det_label: NDArray[np.intp]
-    clusters: list[Cluster]
-    best: NDArray[np.bool_]
-    ids: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
 
 
 #: Small components enumerate their children directly (one detection in closed form, a few by

@@ -1,0 +1,107 @@
+"""The ``jpda`` strategy: joint probabilistic data association on the paper's joint association
+probability (docs/strategies.md, "jpda").
+
+Every confirmed track is updated with all detections in its gate at once, each weighted by the
+marginal probability that it is the track's (:func:`tracker.association.jpda.jpda_marginals`,
+eq_joint_association_probability normalised over the cluster's joint hypotheses, the false- and
+new-track alternatives included), and by the probability that the track was missed: the state
+is the moments of that mixture (PDA, :func:`tracker.filters.pda.mixture_moments`). The rest of
+the scan is as for every strategy (docs/architecture.md, "One scan"):
+
+* the *best* joint hypothesis (``gnn-assoll``'s assignment) says which tracks were hit for the
+  track logic (M-of-N hits, the score's likelihood) and which detection each used in
+  ``Tracker.last_decision``;
+* a detection that the best hypothesis leaves unassigned starts or updates a tentative track
+  only if its probability of belonging to no confirmed track is at least ``none_threshold``
+  (the same no-duplicate rule as the other strategies: confirmed tracks first, then the birth
+  gate).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.association.assoll import GnnAssoLL
+from tracker.association.jpda import EXACT_MAX, K_BEST, jpda_marginals_from_pairs
+from tracker.association.options import check_int, check_number
+from tracker.association.pairs import ScanPairs
+from tracker.association.plan import ScanPlan, SoftUpdate
+from tracker.association.strategy import Assignment, AssociationParams
+from tracker.errors import OptionError
+
+#: Widest cluster the options accept for exact marginals (2^20 states per row).
+EXACT_MAX_LIMIT = 20
+
+
+@dataclass(frozen=True)
+class JpdaStrategy:
+    """JPDA with exact marginals up to a cluster width and k-best marginals beyond.
+
+    exact_max : clusters of width W <= exact_max (the number of column slots of the exact
+        method, at most min(tracks, detections)) get exact marginals, O(R 2^W W); wider ones
+        the marginals of their ``k`` best hypotheses, renormalised.
+    k : the number of hypotheses of a cluster wider than ``exact_max``.
+    none_threshold : a detection that the best hypothesis leaves unassigned is left to the
+        tentative tracks and births when P(no confirmed track) >= none_threshold.
+    """
+
+    name: ClassVar[str] = "jpda"
+    exact_max: int = EXACT_MAX
+    k: int = K_BEST
+    none_threshold: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_int(self, "exact_max", 0)
+        if self.exact_max > EXACT_MAX_LIMIT:
+            raise OptionError(
+                f"exact_max must be at most {EXACT_MAX_LIMIT} (2^exact_max states per row), "
+                f"got {self.exact_max}",
+                "exact_max",
+            )
+        check_int(self, "k", 1)
+        check_number(self, "none_threshold", 0.0, 1.0, low_open=True)
+
+    def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
+        """The k best hypotheses of a scan (``gnn-assoll``; the Tracker uses it for the
+        tentative tracks)."""
+        return GnnAssoLL().assign(pairs, params, k)
+
+    def make_hypotheses(self) -> JpdaHypotheses:
+        return JpdaHypotheses(self)
+
+
+@dataclass(frozen=True)
+class JpdaHypotheses:
+    """The confirmed tracks under JPDA: one pool, every row updated softly each scan."""
+
+    strategy: JpdaStrategy
+
+    def plan(
+        self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
+    ) -> ScanPlan | None:
+        s = self.strategy
+        best = GnnAssoLL().assign(pairs, params, k=1)[0]  # raises when nothing is possible
+        m = jpda_marginals_from_pairs(pairs, params, exact_max=s.exact_max, k=s.k)
+        m.check_possible()
+        n = pairs.n_tracks
+        claimed = (best.det_track < 0) & (m.none < s.none_threshold)
+        return ScanPlan(
+            src=np.arange(n, dtype=np.intp),
+            det=best.track_detection(n),
+            det_label=best.det_track,
+            clusters=[],
+            best=np.ones(n, bool),
+            ids=ids,
+            claimed=claimed,
+            soft=SoftUpdate(pairs, m.pair, m.miss),
+        )
+
+    def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
+        """Nothing to keep: the pool is the one (soft) state of every track."""
+
+    def best_rows(self, n_pool: int) -> NDArray[np.intp]:
+        return np.arange(n_pool, dtype=np.intp)
