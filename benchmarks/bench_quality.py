@@ -1,7 +1,8 @@
 """Tracking quality of the association strategies on the benchmark load: GOSPA and its parts.
 
-    python benchmarks/bench_quality.py [--strategies gnn-maha,gnn-assoll,mht] [--sizes 10,50,200]
-        [--seeds 3] [--frames 100] [--clutter | --no-clutter] [--quick] [--json FILE]
+    python benchmarks/bench_quality.py [--strategies gnn-maha,gnn-assoll,mht,jpda]
+        [--sizes 10,50,200] [--seeds 3] [--frames 100] [--clutter | --no-clutter] [--quick]
+        [--json FILE]
 
 The load is benchmarks/common.py ``standard_load_with_truth`` (100 frames, dt 1 s, targets
 uniform in [-1000, 1000]^2 m, speeds U(-10, 10) m/s per axis, q = 0.05 m^2/s^3,
@@ -271,7 +272,7 @@ def settings() -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--strategies", default="gnn-maha,gnn-assoll,mht")
+    ap.add_argument("--strategies", default="gnn-maha,gnn-assoll,mht,jpda")
     add_common_arguments(ap, "10,50,200")
     ap.add_argument("--quick", action="store_true", help="N = 10, 50, one seed, 40 frames")
     args = ap.parse_args()

@@ -24,7 +24,7 @@ from tracker.strategies import strategy_names
 ROOT = Path(__file__).resolve().parents[1]
 CROSSING = ROOT / "scenarios" / "crossing.yaml"
 #: The strategies of the study that are registered in this build (gnn-maha always is).
-STRATEGIES = [s for s in ("gnn-maha", "gnn-assoll", "mht") if s in strategy_names()]
+STRATEGIES = [s for s in ("gnn-maha", "gnn-assoll", "mht", "jpda") if s in strategy_names()]
 FRAMES = 60  # crossing.yaml
 T_975_2 = 4.302652729749464  # Student t quantile, 0.975, 2 degrees of freedom (tables)
 

@@ -45,7 +45,7 @@ def predicted_d2(track, z, dt: float = 1.0) -> float:
     return float(dz @ np.linalg.solve(S, dz))
 
 
-@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht"])
+@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht", "jpda"])
 def test_a_target_detection_just_outside_the_gate_starts_no_duplicate(strategy):
     tr = one_confirmed(strategy)
     (t,) = tr.tracks
@@ -62,7 +62,7 @@ def test_a_target_detection_just_outside_the_gate_starts_no_duplicate(strategy):
     assert len(tracks) == 2 and tr2.last_decision.det_kind.tolist() == [STARTED]
 
 
-@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht"])
+@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht", "jpda"])
 def test_a_tentative_track_cannot_take_a_confirmed_tracks_detection(strategy):
     """The stealing case: the detection is nearer the uncertain tentative track in Mahalanobis
     terms, yet the confirmed track, which takes its detections first, keeps it."""
@@ -315,7 +315,7 @@ def test_cluster_invariants_over_random_scans(seed):
         assert {t.id for t in tracks if t.status == TrackStatus.CONFIRMED} == best
 
 
-@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht"])
+@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht", "jpda"])
 def test_a_second_target_beside_a_detected_track_starts_a_track(strategy):
     """The birth gate excludes only for confirmed tracks without a detection: a track that took
     its own detection cannot have another, so a detection beside it (inside its birth gate,

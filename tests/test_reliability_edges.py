@@ -12,7 +12,7 @@ from tracker.core import CONFIRMED_HIT, Tracker
 from tracker.errors import DetectionError, InputError
 from tracker.types import Detection
 
-STRATEGIES = ["gnn-maha", "gnn-assoll", "mht"]
+STRATEGIES = ["gnn-maha", "gnn-assoll", "mht", "jpda"]
 PARAMS = AssociationParams(p_d=0.9, beta_fd=1e-8, beta_nt=1e-5)
 
 

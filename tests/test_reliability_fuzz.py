@@ -28,7 +28,7 @@ from tracker.types import Detection
 FUZZ = settings(
     max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
 )
-STRATEGIES = ["gnn-maha", "gnn-assoll", "mht"]
+STRATEGIES = ["gnn-maha", "gnn-assoll", "mht", "jpda"]
 RB = RangeBearing((50.0, -20.0))
 MODELS = [H1, H11, RB]
 

@@ -184,7 +184,7 @@ def test_range_bearing_negative_range_is_rejected():
         Tracker().step(0.0, dets)
 
 
-@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht"])
+@pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht", "jpda"])
 def test_range_zero_detection_and_track_at_the_sensor_stay_finite(strategy):
     rb = RangeBearing((10.0, -5.0))
     R = np.diag([4.0, 1e-4])

@@ -643,7 +643,7 @@ def _rank_in_group(labels: NDArray[np.intp], n_groups: int) -> NDArray[np.intp]:
     """Position of every element among the elements of its group, in index order."""
     order = np.argsort(labels, kind="stable")
     counts = np.bincount(labels, minlength=n_groups)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    starts = np.cumsum(counts) - counts
     rank = np.empty(labels.size, np.intp)
     rank[order] = np.arange(labels.size) - np.repeat(starts, counts)
     return rank
