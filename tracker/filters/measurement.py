@@ -1,7 +1,7 @@
 """Measurement models: linear H (the paper's H1, H2, H11, or any matrix) and range-bearing.
 
 Every detection carries its own model and its own covariance R, so one scan may mix 1-D and 2-D
-detections and linear and nonlinear sensors (DESIGN.md section 3, step 2). Models are frozen,
+detections and linear and nonlinear sensors (docs/architecture.md, "One scan"). Models are frozen,
 hashable values: detections that share a model are grouped and processed as one batch.
 
 All functions are vectorised over leading dimensions of the state ``x (..., 4)`` in the state
