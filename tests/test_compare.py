@@ -57,6 +57,7 @@ def rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow
 def test_compare_writes_complete_outputs(tmp_path):
     out = tmp_path / "out"
     runs = 2
@@ -130,7 +131,21 @@ def test_compare_writes_complete_outputs(tmp_path):
             "correct_association_rate",
             "duplicate_tracks",
         }
-        assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+        for p in pngs:
+            assert_drawn(p)
+
+
+def assert_drawn(path) -> None:
+    """The PNG decodes to an image of a readable size with a plot in it: many distinct colours
+    (lines, bands, text), not a blank canvas."""
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(path)
+    assert img.ndim == 3 and img.shape[0] >= 300 and img.shape[1] >= 400
+    colours = np.unique((img[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
+    assert len(colours) > 20
+    ink = np.mean(np.any(img[..., :3] < 0.9, axis=-1))
+    assert 0.01 < ink < 0.9
 
 
 def _have(module: str) -> bool:
@@ -141,6 +156,7 @@ def _have(module: str) -> bool:
     return True
 
 
+@pytest.mark.slow
 def test_same_metrics_for_any_worker_count(tmp_path):
     names = ",".join(STRATEGIES)
     for w in ("1", "2"):
@@ -166,6 +182,7 @@ def test_same_metrics_for_any_worker_count(tmp_path):
     ).read_text()
 
 
+@pytest.mark.slow
 def test_same_metrics_on_a_dask_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
     names = ",".join(STRATEGIES)
@@ -205,6 +222,7 @@ def test_same_metrics_on_a_dask_cluster(tmp_path):
     ).read_bytes()
 
 
+@pytest.mark.slow
 def test_resume_after_an_interruption_gives_the_uninterrupted_result(tmp_path, monkeypatch):
     names = STRATEGIES
     full = compare(CROSSING, names, 4, tmp_path / "full", plots=False, quiet=True)

@@ -100,14 +100,35 @@ def test_bearing_residual_wraps():
     assert d[1] == pytest.approx(-0.02)
 
 
-def test_covariance_stays_symmetric(rng):
+def test_fifty_cycles_stay_with_filterpy_and_positive_definite(rng):
+    """50 predict/update cycles of three tracks stay equal to filterpy's KalmanFilter run on the
+    same measurements (which neither batches nor symmetrises), and positive definite."""
+    from filterpy.kalman import KalmanFilter
+
     x = rng.normal(size=(3, 4))
     P = random_spd(rng, 4, (3,))
+    F, Q = cv_transition(1.0), cv_process_noise_continuous(1.0, 0.1)
+    refs = []
+    for i in range(3):
+        kf = KalmanFilter(dim_x=4, dim_z=2)
+        kf.x, kf.P, kf.F, kf.Q, kf.H, kf.R = (
+            x[i].copy(),
+            P[i].copy(),
+            F,
+            Q,
+            H1.jacobian(x[i]),
+            np.eye(2),
+        )
+        refs.append(kf)
     for _ in range(50):
-        x, P = kalman.predict(x, P, cv_transition(1.0), cv_process_noise_continuous(1.0, 0.1))
+        x, P = kalman.predict(x, P, F, Q)
         z = H1.h(x) + rng.normal(size=(3, 2))
         x, P = kalman.update(
             x, P, z - H1.h(x), H1.jacobian(x), np.broadcast_to(np.eye(2), (3, 2, 2))
         )
-        assert np.array_equal(P, np.swapaxes(P, 1, 2))
+        for i, kf in enumerate(refs):
+            kf.predict()
+            kf.update(z[i])
+            np.testing.assert_allclose(x[i], kf.x, rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(P[i], kf.P, rtol=1e-9, atol=1e-12)
         assert np.linalg.eigvalsh(P).min() > 0

@@ -452,7 +452,6 @@ def test_pda_equals_textbook_form(rng):
         P_ref = b0[i] * P[i] + (1.0 - b0[i]) * Pc + spread
         np.testing.assert_allclose(x_new[i], x_ref, rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(P_new[i], P_ref, rtol=1e-9, atol=1e-9 * np.abs(P_ref).max())
-    np.testing.assert_array_equal(P_new, np.swapaxes(P_new, 1, 2))
 
 
 def test_pda_mixed_sensors_equal_mixture_of_filterpy_updates(rng):

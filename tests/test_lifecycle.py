@@ -354,6 +354,7 @@ def test_wald_thresholds() -> None:
 
 # -- ids over a long run ------------------------------------------------------------------------
 @pytest.mark.parametrize("which", ["history", "score"])
+@pytest.mark.slow
 def test_ids_unique_and_never_reused_over_a_long_run(which: str) -> None:
     scans = 10_000 if which == "history" else 3_000
     rng = np.random.default_rng(99)

@@ -317,6 +317,7 @@ def test_p_d_one_drops_hypotheses_that_miss_a_track():
     assert tr.hypotheses.log_score == before and tr.time == 2.0
 
 
+@pytest.mark.slow
 def test_strategy_selectable_by_name_and_options_validated(tmp_path):
     s = make_strategy("mht", max_hypotheses=5, n_scan=2, ratio=1e-3, children=3)
     assert s.options.max_hypotheses == 5 and s.options.children_per_parent == 3

@@ -69,6 +69,7 @@ def tracker_cli(*args: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_cli_simulate_then_replay_equals_run(tmp_path):
     path = str(scenario_path("heterogeneous_sensors"))
     r = tracker_cli("simulate", path, "--out", str(tmp_path / "rec"), "--seed", "9")

@@ -120,6 +120,7 @@ def test_compare_failing_merge_keeps_previous_results_and_resumes(tmp_path, monk
     assert listing(out) == before
 
 
+@pytest.mark.slow
 def test_sigint_during_run_leaves_the_previous_files(tmp_path):
     """A real interruption: SIGINT to `tracker run` on a long scenario, mid-way."""
     text = CROSSING.read_text()

@@ -83,7 +83,7 @@ def test_p_d_one_gnn_maha_misses_the_track():
     assert sorted(tr.detection for tr in tracks) == [-1, 0]
 
 
-@pytest.mark.parametrize("strategy", ["gnn-assoll", "mht"])
+@pytest.mark.parametrize("strategy", ["gnn-assoll", "mht", "jpda"])
 def test_p_d_one_without_a_hypothesis_raises_and_changes_nothing(strategy):
     """P_D = 1 makes a missed track impossible: a scan that cannot detect every track has no
     hypothesis of positive probability. The step raises InputError naming tracker.p_d and
@@ -107,7 +107,7 @@ def test_no_clutter_beta_fd_zero(strategy):
     used_once(t)
 
 
-@pytest.mark.parametrize("strategy", ["gnn-assoll", "mht"])
+@pytest.mark.parametrize("strategy", ["gnn-assoll", "mht", "jpda"])
 def test_no_false_and_no_new_tracks_raises_when_a_detection_is_in_no_gate(strategy):
     t = two_tracks(strategy)
     before = snapshot(t)

@@ -13,6 +13,8 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_long_run.py"
 
 
@@ -25,6 +27,7 @@ def load_bench():
     return mod
 
 
+@pytest.mark.slow
 def test_memory_does_not_grow_over_5k_scans(tmp_path):
     bench = load_bench()
     out = tmp_path / "tracks.csv"
