@@ -6,7 +6,8 @@ For every scenario of the study (crossing, closely_spaced, closely_spaced_mixed_
 heterogeneous_sensors, heavy_clutter, births_deaths) it runs
 
     tracker compare scenarios/NAME.yaml --runs 100 --seed 2026 --mot \\
-        --strategies gnn-maha,gnn-assoll,mht,gnn-assoll:log_det=false,gnn-assoll:dim_term=false \\
+        --strategies gnn-maha,gnn-assoll,mht,jpda,gnn-assoll:log_det=false,\\
+                     gnn-assoll:dim_term=false \\
         --out build/comparison/NAME
 
 (the two last are gnn-assoll without ln|S| and without n ln 2pi), keeps the full outputs in
@@ -42,7 +43,7 @@ SCENARIOS = (
 )
 NO_LOGDET = "gnn-assoll:log_det=false"
 NO_DIM = "gnn-assoll:dim_term=false"
-STRATEGIES = ("gnn-maha", "gnn-assoll", "mht", NO_LOGDET, NO_DIM)
+STRATEGIES = ("gnn-maha", "gnn-assoll", "mht", "jpda", NO_LOGDET, NO_DIM)
 FIGURES = ("gospa", "correct_association_rate", "false_tracks", "missed_targets", "id_switches")
 #: Columns of the tables: run metric -> (header, digits after the point).
 TABLE = {
@@ -59,6 +60,7 @@ TABLE = {
 #: Paired differences of the tables (A - B).
 PAIRS = (
     ("mht", "gnn-assoll"),
+    ("jpda", "gnn-assoll"),
     ("gnn-assoll", "gnn-maha"),
     ("gnn-assoll", NO_LOGDET),
     ("gnn-assoll", NO_DIM),
