@@ -24,7 +24,7 @@ Clusters
 --------
 The distribution factorises over the connected components of the gating graph (tracks and
 detections as nodes, gated pairs of non-zero likelihood as edges;
-``scipy.sparse.csgraph.connected_components``), so the marginals are computed cluster by
+:func:`tracker.association.graph.component_labels`), so the marginals are computed cluster by
 cluster. Isolated tracks and isolated detections (no edge) are closed form. A probability of
 zero (P_D = 1 for a miss, beta_FD + beta_NT = 0 for an unassigned detection, a gated-out pair) is
 a log weight of ``-inf``.
@@ -94,8 +94,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from tracker.association.graph import component_labels
 from tracker.association.murty import k_best_assignments
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import AssociationParams
@@ -509,9 +510,8 @@ def jpda_marginals(
 
     # clusters: connected components of tracks 0..N_T-1 and detections N_T..N_T+N_D-1
     n_nodes = n_tracks + n_dets
-    graph = coo_matrix((np.ones(et.size), (et, n_tracks + ed)), shape=(n_nodes, n_nodes))
-    n_clusters, lab = connected_components(graph, directed=False)
-    lab = lab.astype(np.intp)
+    lab = component_labels(n_nodes, et, n_tracks + ed)
+    n_clusters = int(lab.max()) + 1 if lab.size else 0
     t_lab, d_lab = lab[:n_tracks], lab[n_tracks:]
     nt_c = np.bincount(t_lab, minlength=n_clusters)
     nd_c = np.bincount(d_lab, minlength=n_clusters)
@@ -541,7 +541,8 @@ def jpda_marginals(
     node_lab = lab
     index_rank = np.concatenate([t_rank, d_rank])
     rcm_rank = index_rank.copy()
-    if et.size:
+    if np.any(np.minimum(nt_c, nd_c) > SLOTS_FROM):  # the row order matters for slots only
+        graph = coo_matrix((np.ones(et.size), (et, n_tracks + ed)), shape=(n_nodes, n_nodes))
         perm = reverse_cuthill_mckee(graph.tocsr() + graph.T.tocsr(), symmetric_mode=True)
         for side in (perm[perm < n_tracks], perm[perm >= n_tracks]):
             rcm_rank[side] = _rank_in_group(node_lab[side], n_clusters)

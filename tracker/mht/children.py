@@ -23,10 +23,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from tracker.association.assoll import AssoLLEntries, assoll_entries, ranked_hypotheses
+from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import FALSE_TRACK, NEW_TRACK, AssociationParams
 
@@ -52,34 +51,6 @@ def scan_costs(
     """The scan's costs: :func:`~tracker.association.assoll.assoll_entries` of the pool."""
     e = assoll_entries(pairs, params, log_det, dim_term)
     return ScanCosts(e.hit, e.false, e.new, e.miss, pair_track=pairs.track, pair_det=pairs.det)
-
-
-#: Below this many edges the components are found by union-find in Python, faster than building
-#: a sparse graph for scipy.
-SMALL_GRAPH_EDGES = 32
-
-
-def component_labels(n: int, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Connected-component labels (0, 1, ... in order of first node) of the undirected graph on
-    ``n`` nodes with edges ``(u[e], v[e])``."""
-    if len(u) >= SMALL_GRAPH_EDGES:
-        graph = coo_matrix((np.ones(len(u)), (u, v)), shape=(n, n))
-        return connected_components(graph, directed=False)[1].astype(np.intp)
-    parent = list(range(n))
-
-    def root(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    for a, b in zip(u.tolist(), v.tolist(), strict=True):
-        ra, rb = root(a), root(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    roots = np.array([root(a) for a in range(n)], np.intp)
-    _, lab = np.unique(roots, return_inverse=True)
-    return lab.astype(np.intp)
 
 
 #: A cluster with at most this many joint hypotheses (before the one-track-one-detection rule)

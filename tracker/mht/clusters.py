@@ -53,6 +53,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from tracker.association.assoll import AssoLLEntries, neg2_log, pair_costs
+from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK, AssociationParams
@@ -60,7 +61,6 @@ from tracker.mht.children import (
     ChildQueue,
     FactoredChildren,
     ScanCosts,
-    component_labels,
     enumerated_hypotheses,
     factor_children,
 )
