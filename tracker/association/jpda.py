@@ -595,9 +595,9 @@ def jpda_marginals(
         a = np.full((b_n, r_n, w_n), _NEG_INF)
         skip = np.zeros((b_n, r_n))  # padding rows: always skipped, factor 1
         close = np.full((b_n, r_n, w_n), np.nan)
-        sel = pos[e_lab] >= 0
-        eb = pos[e_lab[sel]]
-        a[eb, e_row[sel], e_slot[sel]] = log_a[edge_idx[sel]]
+        in_batch = pos[e_lab] >= 0
+        eb = pos[e_lab[in_batch]]
+        a[eb, e_row[in_batch], e_slot[in_batch]] = log_a[edge_idx[in_batch]]
         nodes = np.flatnonzero(pos[node_lab] >= 0)
         nb = pos[node_lab[nodes]]
         row_nodes = is_row[nodes]
@@ -607,11 +607,11 @@ def jpda_marginals(
         pp, ps, lz = _exact_net(a, skip, close, log_domain)
         log_norm[members] = lz
         # read back: pairs, skipped rows; an unused column is the rest of its probability
-        p_edge = pp[eb, e_row[sel], e_slot[sel]]
-        pair[edge_idx[sel]] = p_edge
+        p_edge = pp[eb, e_row[in_batch], e_slot[in_batch]]
+        pair[edge_idx[in_batch]] = p_edge
         p_node = np.empty(n_nodes)
         p_node[rn] = ps[nb[row_nodes], rank[rn]]
-        used = np.bincount(e_col_node[sel], weights=p_edge, minlength=n_nodes)
+        used = np.bincount(e_col_node[in_batch], weights=p_edge, minlength=n_nodes)
         p_node[cn] = np.where(np.isfinite(node_factor[cn]), np.clip(1.0 - used[cn], 0.0, 1.0), 0.0)
         p_node[cn[~np.isfinite(lz[nb[~row_nodes]])]] = np.nan
         t_nodes = nodes[nodes < n_tracks]
