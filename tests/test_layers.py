@@ -18,7 +18,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "tracker"
 #: Parts of the package from the bottom up; a part may import its own modules and any part of a
 #: lower rank. The package root (the public API) re-exports from the library below the CLI.
 LAYERS: list[set[str]] = [
-    {"errors"},
+    {"errors", "version"},
     {"linalg", "io", "yamlio"},
     {"nodes", "filters", "metrics"},
     {"types"},

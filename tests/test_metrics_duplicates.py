@@ -267,13 +267,22 @@ def test_run_summary_counts_per_frame():
     assert set(s) == {
         "scenario",
         "strategy",
+        "strategy_options",
+        "seed",
+        "version",
+        "settings",
         "frames",
+        "truth",
         "truth_objects",
         "confirmed_tracks",
+        "tracks_confirmed",
+        "tentative_tracks_started",
+        "id_switches",
         "position_rmse",
         "matched_track_frames",
         "mean_gospa",
-        "tracks_started",
+        "gospa_c",
+        "gospa_p",
         "false_tracks_per_frame",
         "missed_targets_per_frame",
         "duplicate_tracks_per_frame",
@@ -285,7 +294,8 @@ def test_run_summary_counts_per_frame():
     assert s["matched_track_frames"] == 3
     assert s["position_rmse"] == pytest.approx(math.sqrt(5 / 3))
     assert s["confirmed_tracks"] == 0
-    assert s["tracks_started"] == 10
+    assert s["tentative_tracks_started"] == 10 and s["id_switches"] == 0
+    assert s["tracks_confirmed"] == 4  # ids 0-3 confirmed; 9 stays tentative
 
 
 def test_run_summary_without_frames():
@@ -298,3 +308,35 @@ def test_run_summary_without_frames():
     assert s["duplicate_tracks_per_frame"] is None
     assert s["false_tracks_per_frame"] is None
     assert s["missed_targets_per_frame"] is None
+
+
+def test_run_summary_id_switches_and_a_run_without_truth():
+    """Two targets held by tracks 0 and 1, then by 1 and 0 (a swap: two switches, worked by
+    hand), then by 1 and 0 again (none); without truth every score is None."""
+    frames = _frames()
+    held = [[(0, 0), (1, 50)], [(1, 0), (0, 50)], [(1, 0), (0, 50)]]
+    tracks = [[_track(i, (x, 0)) for i, x in frame] for frame in held]
+    scen = SimpleNamespace(name="swap", gospa_c=C, gospa_p=P)
+    s = RunResult(scenario=scen, strategy="none", frames=frames, tracks=tracks).summary()  # type: ignore[arg-type]
+    assert s["id_switches"] == 2 and s["tracks_confirmed"] == 2
+    assert s["false_tracks_per_frame"] == 0.0 and s["missed_targets_per_frame"] == 0.0
+    blind = RunResult(
+        scenario=scen,  # type: ignore[arg-type]
+        strategy="none",
+        frames=frames,
+        tracks=tracks,
+        gospa=[1.0, 2.0, 3.0],
+        has_truth=False,
+    ).summary()
+    assert blind["truth"] is False
+    for key in (
+        "id_switches",
+        "position_rmse",
+        "mean_gospa",
+        "truth_objects",
+        "false_tracks_per_frame",
+        "missed_targets_per_frame",
+        "duplicate_tracks_per_frame",
+    ):
+        assert blind[key] is None, key
+    assert blind["confirmed_tracks"] == 2

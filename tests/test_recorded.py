@@ -33,7 +33,10 @@ def test_replay_gives_exactly_the_tracks_of_the_direct_run(tmp_path, name):
     direct = run_scenario(s, seed=seed)
     replay = run_recorded(s, tmp_path / "detections.jsonl")
     assert replay.tracks_csv() == direct.tracks_csv()
-    assert replay.summary() == direct.summary()
+    # the same summary, but for the seed: a replay has none (its detections are given)
+    a, b = replay.summary(), direct.summary()
+    assert a.pop("seed") is None and b.pop("seed") == seed
+    assert a == b
     assert len(replay.tracks_csv().splitlines()) > 1
 
 
@@ -81,8 +84,26 @@ def test_cli_simulate_then_replay_equals_run(tmp_path):
     r1 = tracker_cli("run", path, "--seed", "9", "--out", str(tmp_path / "direct"))
     r2 = tracker_cli("run", path, "--detections", det, "--out", str(tmp_path / "replay"))
     assert r1.returncode == 0 and r2.returncode == 0, r1.stderr + r2.stderr
-    for f in ("tracks.csv", "summary.json"):
-        assert (tmp_path / "direct" / f).read_bytes() == (tmp_path / "replay" / f).read_bytes()
+    assert (tmp_path / "direct" / "tracks.csv").read_bytes() == (
+        tmp_path / "replay" / "tracks.csv"
+    ).read_bytes()
+    a, b = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("replay", "direct"))
+    assert a.pop("seed") is None and b.pop("seed") == 9
+    assert a == b
+
+
+def test_cli_replay_without_truth_says_so(tmp_path):
+    path = str(scenario_path("crossing"))
+    assert tracker_cli("simulate", path, "--out", str(tmp_path / "rec")).returncode == 0
+    (tmp_path / "rec" / "truth.jsonl").unlink()
+    det = str(tmp_path / "rec" / "detections.jsonl")
+    r = tracker_cli("run", path, "--detections", det, "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    assert "last frame: no truth, 4 confirmed tracks" in r.stdout
+    assert "position RMSE n/a; mean GOSPA n/a" in r.stdout
+    assert "ID switches n/a" in r.stdout and "per frame:" not in r.stdout
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["truth"] is False and summary["mean_gospa"] is None
 
 
 # -- reader errors ----------------------------------------------------------------------------

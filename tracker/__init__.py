@@ -41,8 +41,7 @@ from tracker.metrics import GospaResult, gospa, ospa
 from tracker.mht.strategy import MhtStrategy
 from tracker.strategies import make_strategy, register_strategy, strategy_names
 from tracker.types import CLUTTER, Detection, Track, TrackStatus
-
-__version__ = "0.1.0"
+from tracker.version import __version__ as __version__
 
 __all__ = [
     "CLUTTER",

@@ -11,9 +11,9 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from tracker import __version__
 from tracker.commands import COMMAND_MODULES
 from tracker.errors import TrackerError
+from tracker.version import __version__
 
 
 def build_parser() -> argparse.ArgumentParser:

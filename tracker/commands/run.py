@@ -32,15 +32,33 @@ def run(args: argparse.Namespace) -> int:
         result = run_scenario(
             scenario, strategy=args.strategy, seed=args.seed, filter_backend=args.filter_backend
         )
-    s = result.summary()
-    rmse = "n/a" if s["position_rmse"] is None else f"{s['position_rmse']:.2f} m"
-    gospa = "n/a" if s["mean_gospa"] is None else f"{s['mean_gospa']:.2f} m"
-    print(f"{s['scenario']}: {s['frames']} frames, strategy {s['strategy']}")
-    print(f"  last frame: {s['truth_objects']} truth objects,", end=" ")
-    print(f"{s['confirmed_tracks']} confirmed tracks")
+    print_summary(result.summary())
+    if args.out:
+        result.write(args.out)
+        print(f"  wrote {args.out}/tracks.csv and {args.out}/summary.json")
+    return 0
+
+
+def _na(value: float | None, fmt: str, unit: str = "") -> str:
+    return "n/a" if value is None else f"{value:{fmt}}{unit}"
+
+
+def print_summary(s: dict) -> None:
+    """The run's summary in a few lines: what was tracked, what it cost, against the truth."""
+    seed = "" if s["seed"] is None else f", seed {s['seed']}"
+    print(f"{s['scenario']}: {s['frames']} frames, strategy {s['strategy']}{seed}")
+    print(f"  tracker {s['version']}; settings in summary.json")
+    truth = "no truth" if not s["truth"] else f"{s['truth_objects']} truth objects"
+    print(f"  last frame: {truth}, {s['confirmed_tracks']} confirmed tracks")
+    switches = "n/a" if s["id_switches"] is None else str(s["id_switches"])
     print(
-        f"  position RMSE {rmse} over {s['matched_track_frames']} matched track-frames;"
-        f" mean GOSPA {gospa}; {s['tracks_started']} tracks started"
+        f"  over the run: {s['tracks_confirmed']} tracks confirmed, ID switches {switches}"
+        f" ({s['tentative_tracks_started']} tentative tracks started: one per detection that no track explained)"
+    )
+    print(
+        f"  position RMSE {_na(s['position_rmse'], '.2f', ' m')};"
+        f" mean GOSPA {_na(s['mean_gospa'], '.2f', ' m')}"
+        f" (c = {s['gospa_c']:g} m, p = {s['gospa_p']:g})"
     )
     if s["false_tracks_per_frame"] is not None:
         print(
@@ -48,10 +66,6 @@ def run(args: argparse.Namespace) -> int:
             f" ({s['duplicate_tracks_per_frame']:.2f} duplicates),"
             f" {s['missed_targets_per_frame']:.2f} missed targets"
         )
-    if args.out:
-        result.write(args.out)
-        print(f"  wrote {args.out}/tracks.csv and {args.out}/summary.json")
-    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -14,30 +14,41 @@ from typing import Any
 import numpy as np
 
 from tracker.io import atomic_open_all
-from tracker.metrics import duplicate_tracks, gospa_assignment
+from tracker.metrics import duplicate_tracks, gospa_assignment, identity_events
 from tracker.simulation.frames import Frame
 from tracker.simulation.scenario import Scenario
 from tracker.types import Track
+from tracker.version import __version__
 
 
 @dataclass
 class RunResult:
-    """Tracks of every frame (``tracks[k]`` after frame k) and per-frame scores."""
+    """Tracks of every frame (``tracks[k]`` after frame k) and per-frame scores.
+
+    ``has_truth``: whether the frames carry the truth (a replay without a truth file does not;
+    the scores against the truth are then "n/a", None in summary.json). ``seed``: the
+    simulation seed (None for a replay). ``options``: the strategy's options.
+    """
 
     scenario: Scenario
     strategy: str
     frames: list[Frame]
     tracks: list[list[Track]]
     gospa: list[float] = field(default_factory=list)
+    has_truth: bool = True
+    seed: int | None = None
+    options: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
-        """Counts of the last frame and scores over all frames (means over frames: None
-        without frames).
+        """What the run did (summary.json; docs/scenarios.md, "tracker run").
 
-        Per frame, on the confirmed tracks with the scenario's GOSPA ``c`` and ``p``: false
-        tracks and missed targets are those the GOSPA assignment leaves unassigned; duplicate
-        tracks are the false tracks within ``c`` (``< c``) of a target the assignment gave to
-        another track (:func:`tracker.metrics.duplicate_tracks`).
+        Counts of the last frame, of the whole run, and scores over all frames (means over
+        frames; None without frames or without truth). Per frame, on the confirmed tracks with
+        the scenario's GOSPA ``c`` and ``p``: false tracks and missed targets are those the
+        GOSPA assignment leaves unassigned; duplicate tracks are the false tracks within ``c``
+        (``< c``) of a target the assignment gave to another track
+        (:func:`tracker.metrics.duplicate_tracks`); ID switches are counted on the GOSPA
+        holders of the targets (:func:`tracker.metrics.identity_events`).
         """
         last = self.frames[-1] if self.frames else None
         confirmed_last = [t for t in self.tracks[-1] if t.confirmed] if self.tracks else []
@@ -46,8 +57,10 @@ class RunResult:
         false_n: list[int] = []
         missed_n: list[int] = []
         duplicate_n: list[int] = []
+        holder_ids: list[np.ndarray] = []
         for frame, tracks in zip(self.frames, self.tracks, strict=True):
-            est = np.array([t.position for t in tracks if t.confirmed]).reshape(-1, 2)
+            conf = [t for t in tracks if t.confirmed]
+            est = np.array([t.position for t in conf]).reshape(-1, 2)
             truth = frame.truth_states[:, :2]
             pairs = gospa_assignment(truth, est, c=c, p=p)
             if len(pairs):
@@ -57,20 +70,44 @@ class RunResult:
             false_n.append(len(est) - len(pairs))
             missed_n.append(len(truth) - len(pairs))
             duplicate_n.append(duplicate_tracks(truth, est, c, p))
+            ids = np.array([t.id for t in conf], np.int64)
+            hold = np.full(len(truth), -1, np.int64)
+            if len(pairs):
+                hold[pairs[:, 0]] = ids[pairs[:, 1]]
+            holder_ids.append(hold)
+        scored = self.has_truth and bool(self.frames)
 
         def per_frame(counts: list[int]) -> float | None:
-            return float(np.mean(counts)) if counts else None
+            return float(np.mean(counts)) if scored else None
 
+        switches = None
+        if scored:
+            events = identity_events(
+                [f.time for f in self.frames], [f.truth_ids for f in self.frames], holder_ids
+            )
+            switches = int(events.id_switches.sum())
+        ever_confirmed = {t.id for ts in self.tracks for t in ts if t.confirmed}
+        started = max((t.id for ts in self.tracks for t in ts), default=-1) + 1
+        spec = getattr(self.scenario, "tracker", None)
         return {
             "scenario": self.scenario.name,
             "strategy": self.strategy,
+            "strategy_options": dict(self.options),
+            "seed": self.seed,
+            "version": __version__,
+            "settings": _settings(self.scenario) if spec is not None else {},
             "frames": len(self.frames),
-            "truth_objects": int(len(last.truth_ids)) if last is not None else 0,
+            "truth": self.has_truth,
+            "truth_objects": int(len(last.truth_ids)) if last is not None and scored else None,
             "confirmed_tracks": len(confirmed_last),
-            "position_rmse": math.sqrt(sq_err / n_err) if n_err else None,
-            "matched_track_frames": n_err,
-            "mean_gospa": float(np.mean(self.gospa)) if self.gospa else None,
-            "tracks_started": int(max((t.id for ts in self.tracks for t in ts), default=-1) + 1),
+            "tracks_confirmed": len(ever_confirmed),
+            "tentative_tracks_started": int(started),
+            "id_switches": switches,
+            "position_rmse": math.sqrt(sq_err / n_err) if scored and n_err else None,
+            "matched_track_frames": n_err if scored else None,
+            "mean_gospa": float(np.mean(self.gospa)) if scored and self.gospa else None,
+            "gospa_c": c,
+            "gospa_p": p,
             "false_tracks_per_frame": per_frame(false_n),
             "missed_targets_per_frame": per_frame(missed_n),
             "duplicate_tracks_per_frame": per_frame(duplicate_n),
@@ -144,3 +181,20 @@ def track_rows(frame: int, time: float, tracks: list[Track]) -> list[list[Any]]:
             ]
         )
     return rows
+
+
+def _settings(scenario: Scenario) -> dict[str, Any]:
+    """The tracker's settings of a run, per sensor where they differ (summary.json)."""
+    spec = scenario.tracker
+    per_sensor = {s.name: scenario.association_params(s.name) for s in scenario.sensors}
+    return {
+        "gate": spec.gate,
+        "birth_gate": spec.birth_gate,
+        "start_tracks": spec.start_tracks,
+        "p_d": {k: v.p_d for k, v in per_sensor.items()},
+        "beta_fd": {k: v.beta_fd for k, v in per_sensor.items()},
+        "beta_nt": {k: v.beta_nt for k, v in per_sensor.items()},
+        "motion": repr(spec.motion),
+        "lifecycle": repr(spec.lifecycle),
+        "initiation": repr(spec.initiation),
+    }

@@ -9,6 +9,7 @@ the detections (and truth) of a recording written by ``tracker simulate``.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -19,19 +20,34 @@ from tracker.runner.build import build_tracker
 from tracker.runner.loop import track_frames
 from tracker.runner.result import RunResult
 from tracker.simulation.frames import Frame
-from tracker.simulation.recorded import read_recording
+from tracker.simulation.recorded import TRUTH_FILE, read_recording
 from tracker.simulation.scenario import Scenario
 from tracker.simulation.simulate import simulate
 from tracker.types import TrackStatus
 
 
 def run_frames(
-    scenario: Scenario, frames: list[Frame], strategy: str | None = None, **kwargs: Any
+    scenario: Scenario,
+    frames: list[Frame],
+    strategy: str | None = None,
+    *,
+    has_truth: bool = True,
+    seed: int | None = None,
+    **kwargs: Any,
 ) -> RunResult:
     """Step a tracker built from ``scenario`` (``strategy``: a name or a variant label, see
-    :func:`~tracker.runner.build.build_tracker`) through ``frames``, one step per sensor scan."""
+    :func:`~tracker.runner.build.build_tracker`) through ``frames``, one step per sensor scan.
+    ``has_truth`` and ``seed`` are recorded in the result (its summary)."""
     tracker = build_tracker(scenario, strategy, **kwargs)
-    result = RunResult(scenario, tracker.strategy.name, frames, [])
+    result = RunResult(
+        scenario,
+        tracker.strategy.name,
+        frames,
+        [],
+        has_truth=has_truth,
+        seed=seed,
+        options=strategy_options(tracker.strategy),
+    )
     c, p = scenario.gospa_c, scenario.gospa_p
     for step in track_frames(tracker, scenario, frames):
         result.tracks.append(step.tracks)
@@ -44,7 +60,8 @@ def run_scenario(
     scenario: Scenario, strategy: str | None = None, seed: int | None = None, **kwargs: Any
 ) -> RunResult:
     """Simulate ``scenario`` (its seed unless given) and track it."""
-    return run_frames(scenario, simulate(scenario, seed), strategy, **kwargs)
+    seed = scenario.seed if seed is None else seed
+    return run_frames(scenario, simulate(scenario, seed), strategy, seed=seed, **kwargs)
 
 
 def run_recorded(
@@ -60,4 +77,13 @@ def run_recorded(
     without truth the frames have no truth objects (metrics count every track as false).
     """
     frames = read_recording(scenario, detections, truth)
-    return run_frames(scenario, frames, strategy, **kwargs)
+    beside = Path(detections).with_name(TRUTH_FILE)
+    has_truth = truth is not None or (beside.exists() and beside != Path(detections))
+    return run_frames(scenario, frames, strategy, has_truth=has_truth, **kwargs)
+
+
+def strategy_options(strategy: object) -> dict[str, Any]:
+    """The options of a strategy object (the fields of its dataclass), for summary.json."""
+    if dataclasses.is_dataclass(strategy) and not isinstance(strategy, type):
+        return {f.name: getattr(strategy, f.name) for f in dataclasses.fields(strategy) if f.init}
+    return {}
