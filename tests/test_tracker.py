@@ -104,3 +104,24 @@ def test_ids_are_never_reused():
         assert not (new & seen)
         seen |= ids
         alive_before = ids
+
+
+def test_status_equals_its_printed_name_and_a_track_prints_its_uncertainty():
+    """``status == "confirmed"`` holds as it prints; a track fed only x (H11) detections prints
+    y with the std of its prior (sqrt of P_yy), so y shows as unknown."""
+    import math
+
+    assert TrackStatus.CONFIRMED == "confirmed" and TrackStatus.CONFIRMED != "tentative"
+    assert TrackStatus.CONFIRMED == TrackStatus.CONFIRMED and TrackStatus.CONFIRMED == 1
+    assert len({TrackStatus.CONFIRMED, TrackStatus(1)}) == 1
+    mot = Tracker(motion=ConstantVelocity(q=0.05))
+    for k in range(6):
+        (track,) = mot.step(float(k), [Detection.make([8.0 * k], [[4.0]], H11)])
+    assert track.status == "confirmed" and str(track.status) == "confirmed"
+    sx, sy = math.sqrt(track.covariance[0, 0]), math.sqrt(track.covariance[1, 1])
+    assert sy > 100 * sx  # y was never observed
+    np.testing.assert_allclose(track.position_std, [sx, sy])
+    text = str(track)
+    assert text.startswith(f"track {track.id} (confirmed) at t = 5 s: ")
+    assert f"x = {track.state[0]:.1f} ± {sx:.1f} m" in text
+    assert f"y = {track.state[1]:.1f} ± {sy:.1f} m" in text

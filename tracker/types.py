@@ -27,6 +27,14 @@ class TrackStatus(enum.IntEnum):
     def __str__(self) -> str:
         return self.name.lower()
 
+    def __eq__(self, other: object) -> bool:
+        """Equal to its member, its integer, and its printed name: ``status == "confirmed"``."""
+        if isinstance(other, str):
+            return self.name.lower() == other.lower()
+        return int.__eq__(self, other)  # type: ignore[return-value]
+
+    __hash__ = enum.IntEnum.__hash__
+
 
 @dataclass(frozen=True, eq=False)
 class Detection:
@@ -72,6 +80,11 @@ class Detection:
         sensor: str = "",
         origin: int | None = None,
     ) -> Detection:
+        """A detection from array-likes: ``Detection.make([x, y], 25 * np.eye(2))`` is a 2-D
+        position (H1) with R = 25 m^2 per axis; ``Detection.make([x], [[25.0]], H11)`` a 1-D x
+        measurement; ``RangeBearing(position=(px, py))`` a range-bearing sensor. The tracker
+        validates z and R (finite, R symmetric positive definite of the model's dimension) when
+        the detection is stepped, naming its index."""
         return cls(np.asarray(z, float), np.asarray(R, float), model, time, sensor, origin)
 
 
@@ -101,11 +114,28 @@ class Track:
 
     @property
     def position(self) -> NDArray[np.float64]:
+        """(x, y) [m] of the posterior state; see ``position_std`` for how well each is known."""
         return self.state[:2]
 
     @property
     def velocity(self) -> NDArray[np.float64]:
+        """(vx, vy) [m/s] of the posterior state."""
         return self.state[2:]
+
+    @property
+    def position_std(self) -> NDArray[np.float64]:
+        """Standard deviations of x and y [m]: a coordinate that no detection observed (a track
+        fed only 1-D x detections) keeps the large std of its prior."""
+        return np.sqrt(np.diagonal(self.covariance)[:2])
+
+    def __str__(self) -> str:
+        (x, y), (sx, sy) = self.position, self.position_std
+        vx, vy = self.velocity
+        return (
+            f"track {self.id} ({self.status}) at t = {self.time:g} s: "
+            f"x = {x:.1f} ± {sx:.1f} m, y = {y:.1f} ± {sy:.1f} m, "
+            f"v = ({vx:.1f}, {vy:.1f}) m/s, {self.hits} hits, {self.misses} misses"
+        )
 
     @property
     def confirmed(self) -> bool:

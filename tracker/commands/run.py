@@ -53,7 +53,8 @@ def print_summary(s: dict) -> None:
     switches = "n/a" if s["id_switches"] is None else str(s["id_switches"])
     print(
         f"  over the run: {s['tracks_confirmed']} tracks confirmed, ID switches {switches}"
-        f" ({s['tentative_tracks_started']} tentative tracks started: one per detection that no track explained)"
+        f" ({s['tentative_tracks_started']} tentative tracks started,"
+        " one per detection that no track explained)"
     )
     print(
         f"  position RMSE {_na(s['position_rmse'], '.2f', ' m')};"

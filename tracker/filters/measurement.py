@@ -44,10 +44,22 @@ class MeasurementModel(Protocol):
 
 @dataclass(frozen=True, eq=False)
 class LinearMeasurement:
-    """h(x) = H x for a fixed (n, 4) matrix H."""
+    """h(x) = H x for a fixed (n, 4) matrix H (state [x, y, vx, vy]).
+
+    The named models (``tracker.H1``, ``H2``, ``H11``; by name in scenario files and
+    recordings):
+
+    * ``H1``: 2-D position, z = (x, y);
+    * ``H2``: sheared 2-D position, z = (x - y, y) (the paper's second model);
+    * ``H11``: 1-D, z = x only: y is not observed (a track started from it knows y only through
+      its prior, shown by its y variance).
+
+    ``LinearMeasurement([[1, 0, 0, 0]], name="x-only")`` is any other linear model.
+    """
 
     H: NDArray[np.float64]
     name: str = "linear"
+    description: str = ""
 
     def __post_init__(self) -> None:
         H = np.array(self.H, dtype=float)
@@ -172,11 +184,19 @@ class RangeBearing:
 
 
 #: The paper's 2-D position measurement (eq_measurement_models).
-H1 = LinearMeasurement(np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]]), name="H1")
+H1 = LinearMeasurement(
+    np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]]), name="H1", description="2-D position: z = (x, y)"
+)
 #: The paper's sheared 2-D position measurement (eq_measurement_models).
-H2 = LinearMeasurement(np.array([[1.0, -1.0, 0, 0], [0, 1.0, 0, 0]]), name="H2")
+H2 = LinearMeasurement(
+    np.array([[1.0, -1.0, 0, 0], [0, 1.0, 0, 0]]),
+    name="H2",
+    description="sheared 2-D position: z = (x - y, y)",
+)
 #: The paper's 1-D measurement: the first row of H1 (tables 3 and 4 of the paper).
-H11 = LinearMeasurement(np.array([[1.0, 0, 0, 0]]), name="H11")
+H11 = LinearMeasurement(
+    np.array([[1.0, 0, 0, 0]]), name="H11", description="1-D: z = x, y not observed"
+)
 
 NAMED_MODELS: dict[str, LinearMeasurement] = {"H1": H1, "H2": H2, "H11": H11}
 
