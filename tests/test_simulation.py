@@ -16,6 +16,7 @@ import pytest
 import yaml
 from scipy import stats
 
+from tracker.simulation.covariance import RandomFrameCovariance, rotated_diagonal
 from tracker.simulation.recorded import detection_lines, truth_lines
 from tracker.simulation.scenario import scenario_from_text
 from tracker.simulation.simulate import simulate
@@ -343,3 +344,44 @@ def test_group_ids_are_unique_and_never_reused():
         seen_dead |= alive_prev - set(ids)
         alive_prev = set(ids)
     assert min(i for f in simulate(s) for i in f.truth_ids.tolist() if i > 2) == 3
+
+
+def test_rotated_diagonal_equals_the_matrix_product():
+    rng = np.random.default_rng(21)
+    d, theta = rng.uniform(0.1, 5.0, (3, 4, 2)), rng.uniform(0, 2 * math.pi, (3, 4))
+    C, L = rotated_diagonal(d, theta)
+    c, s = np.cos(theta), np.sin(theta)
+    U = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    D = np.zeros((3, 4, 2, 2))
+    D[..., 0, 0], D[..., 1, 1] = d[..., 0], d[..., 1]
+    np.testing.assert_allclose(C, U @ D @ np.swapaxes(U, -1, -2), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(L @ np.swapaxes(L, -1, -2), C, rtol=1e-12, atol=1e-14)
+
+
+def test_random_frame_covariance_rotates_every_block_by_one_angle():
+    ranges = np.array([[[1.0, 4.0], [9.0, 16.0]], [[0.1, 0.2], [30.0, 40.0]]])
+    C, L = RandomFrameCovariance(ranges).sample(np.random.default_rng(5), 3000)
+    assert C.shape == L.shape == (3000, 4, 4)
+    np.testing.assert_allclose(L @ np.swapaxes(L, 1, 2), C, rtol=1e-12, atol=1e-12)
+    assert np.all(C[:, :2, 2:] == 0.0) and np.all(C[:, 2:, :2] == 0.0)
+    for blk, (lo, hi) in zip((slice(0, 2), slice(2, 4)), ((1, 16), (0.1, 40)), strict=True):
+        w = np.linalg.eigvalsh(C[:, blk, blk])
+        assert np.all((w >= lo - 1e-12) & (w <= hi + 1e-12))
+    # both blocks share the angle: the eigenvector of block 2 for its first diagonal entry
+    # (the small variance) is the eigenvector of block 1 for its first entry (the small one)
+    _, U1 = np.linalg.eigh(C[:, :2, :2])
+    _, U2 = np.linalg.eigh(C[:, 2:, 2:])
+    np.testing.assert_allclose(np.abs(np.sum(U1[:, :, 0] * U2[:, :, 0], axis=1)), 1.0, atol=1e-9)
+    # the draw order: block variances (m, 2) one block after the other, then the angles
+    C2, _ = RandomFrameCovariance(ranges).sample(np.random.default_rng(6), 5)
+    ref = np.random.default_rng(6)
+    d1 = ref.uniform([1.0, 9.0], [4.0, 16.0], (5, 2))
+    d2 = ref.uniform([0.1, 30.0], [0.2, 40.0], (5, 2))
+    theta = ref.uniform(0.0, 2 * math.pi, 5)
+    c, s = np.cos(theta), np.sin(theta)
+    U = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    for d, blk in ((d1, slice(0, 2)), (d2, slice(2, 4))):
+        D = np.zeros((5, 2, 2))
+        D[:, 0, 0], D[:, 1, 1] = d[:, 0], d[:, 1]
+        want = U @ D @ np.swapaxes(U, 1, 2)
+        np.testing.assert_allclose(C2[:, blk, blk], want, rtol=1e-12, atol=1e-12)

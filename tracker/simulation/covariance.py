@@ -11,6 +11,9 @@ drawn uniformly from given ranges, rotated by an angle uniform in [0, 2 pi). In 
 A random covariance is drawn once per use (per detection for measurement noise, per target for
 process noise). Dimensions 1 and 2 are supported (1-D: just a uniform variance); ``rotate: false``
 keeps the diagonal (for coordinates of different units, e.g. range and bearing).
+
+:class:`RandomFrameCovariance` (no YAML form) draws a block-diagonal covariance of several 2-D
+blocks turned by one frame rotation: the paper's arbitrary-shape 4x4 P^-.
 """
 
 from __future__ import annotations
@@ -71,8 +74,8 @@ class RandomRotatedDiagonal:
         n = self.dim
         lo, hi = self.ranges[:, 0], self.ranges[:, 1]
         d = lo + (hi - lo) * rng.random((m, n))
-        sd = np.sqrt(d)
         if n == 1 or not self.rotate:
+            sd = np.sqrt(d)
             L = np.zeros((m, n, n))
             idx = np.arange(n)
             L[:, idx, idx] = sd
@@ -80,17 +83,71 @@ class RandomRotatedDiagonal:
             C[:, idx, idx] = d
             return C, L
         theta = 2.0 * math.pi * rng.random(m)
-        c, s = np.cos(theta), np.sin(theta)
-        # L = Rot(theta) diag(sqrt d); C = L L^T
-        L = np.empty((m, 2, 2))
-        L[:, 0, 0] = c * sd[:, 0]
-        L[:, 0, 1] = -s * sd[:, 1]
-        L[:, 1, 0] = s * sd[:, 0]
-        L[:, 1, 1] = c * sd[:, 1]
-        C = np.empty((m, 2, 2))
-        C[:, 0, 0] = c * c * d[:, 0] + s * s * d[:, 1]
-        C[:, 1, 1] = s * s * d[:, 0] + c * c * d[:, 1]
-        C[:, 0, 1] = C[:, 1, 0] = c * s * (d[:, 0] - d[:, 1])
+        return rotated_diagonal(d, theta)
+
+
+def rotated_diagonal(
+    d: NDArray[np.float64], theta: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Rot(theta) diag(d) Rot(theta)^T and its square root, for stacks.
+
+    ``d (..., 2)`` positive variances, ``theta (...)`` angles [rad]. Returns (C (..., 2, 2),
+    L (..., 2, 2)) with L = Rot(theta) diag(sqrt d), L L^T = C.
+    """
+    d = np.asarray(d, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    shape = np.broadcast_shapes(d.shape[:-1], theta.shape)
+    sd = np.sqrt(d)
+    c, s = np.cos(theta), np.sin(theta)
+    L = np.empty(shape + (2, 2))
+    L[..., 0, 0] = c * sd[..., 0]
+    L[..., 0, 1] = -s * sd[..., 1]
+    L[..., 1, 0] = s * sd[..., 0]
+    L[..., 1, 1] = c * sd[..., 1]
+    C = np.empty(shape + (2, 2))
+    C[..., 0, 0] = c * c * d[..., 0] + s * s * d[..., 1]
+    C[..., 1, 1] = s * s * d[..., 0] + c * c * d[..., 1]
+    C[..., 0, 1] = C[..., 1, 0] = c * s * (d[..., 0] - d[..., 1])
+    return C, L
+
+
+@dataclass(frozen=True, eq=False)
+class RandomFrameCovariance:
+    """blkdiag(C_1, ..., C_k), C_b = Rot(theta) diag(d_b) Rot(theta)^T, one theta ~ U(0, 2 pi).
+
+    The covariance of a state made of k 2-D blocks (position, velocity, ...) in one rotated
+    frame: every block's diagonal entries are uniform in their own ranges, the same frame
+    rotation blkdiag(Rot(theta), ..., Rot(theta)) turns every block, and different blocks are
+    uncorrelated. The paper's arbitrary-shape 4x4 P^- ("Comparison of distances") is the case
+    k = 2 in the state order [x, y, vx, vy] (eq_state_vector).
+
+    ``block_ranges (k, 2, 2)``: block b, diagonal entry i, [low, high] (0 < low <= high).
+    """
+
+    block_ranges: NDArray[np.float64]
+
+    @property
+    def dim(self) -> int:
+        return 2 * int(self.block_ranges.shape[0])
+
+    def sample(
+        self, rng: np.random.Generator, m: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``m`` draws: (C (m, 2k, 2k), L (m, 2k, 2k)) with L L^T = C, L block-diagonal.
+
+        Draw order: the variances (m, 2) of block 1, ..., of block k, then the angles (m,).
+        """
+        k = self.block_ranges.shape[0]
+        ds = []
+        for b in range(k):
+            lo, hi = self.block_ranges[b, :, 0], self.block_ranges[b, :, 1]
+            ds.append(lo + (hi - lo) * rng.random((m, 2)))
+        theta = 2.0 * math.pi * rng.random(m)
+        C = np.zeros((m, 2 * k, 2 * k))
+        L = np.zeros((m, 2 * k, 2 * k))
+        for b, d in enumerate(ds):
+            blk = slice(2 * b, 2 * b + 2)
+            C[:, blk, blk], L[:, blk, blk] = rotated_diagonal(d, theta)
         return C, L
 
 
