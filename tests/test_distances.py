@@ -7,7 +7,12 @@ import pytest
 from conftest import random_spd
 from scipy import stats
 
-from tracker.association.distances import asso_ll_sq, gate_threshold, mahalanobis_sq
+from tracker.association.distances import (
+    asso_ll_sq,
+    gate_threshold,
+    mahalanobis_sq,
+    pair_distances,
+)
 from tracker.linalg import cholesky_lower
 
 
@@ -70,3 +75,30 @@ def test_gate_threshold_rejects_bad_probability():
     with pytest.raises(ValueError):
         gate_threshold(0.0, 2)
     assert gate_threshold(1.0, 2) == math.inf
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_pair_distances_equal_the_per_pair_distances_and_scipy_logpdf(rng, n):
+    """Every (track i, measurement j) pair of pair_distances: dz = z_j - z_pred_i,
+    S = HPHt_i + R_j; against mahalanobis_sq / asso_ll_sq and scipy's logpdf."""
+    B, N, M = 2, 4, 3
+    z_pred, z = rng.normal(size=(B, N, n)), 3.0 * rng.normal(size=(B, M, n))
+    HPHt, R = random_spd(rng, n, (B, N)), random_spd(rng, n, (B, M))
+    maha, asso = pair_distances(z_pred, HPHt, z, R)
+    assert maha.shape == asso.shape == (B, N, M)
+    for b in range(B):
+        for i in range(N):
+            for j in range(M):
+                dz, S = z[b, j] - z_pred[b, i], HPHt[b, i] + R[b, j]
+                ll = stats.multivariate_normal(mean=z_pred[b, i], cov=S).logpdf(z[b, j])
+                assert asso[b, i, j] == pytest.approx(-2.0 * ll, rel=1e-10, abs=1e-10)
+                assert asso[b, i, j] == pytest.approx(asso_ll_sq(dz, S), rel=1e-12, abs=1e-12)
+                direct = dz @ np.linalg.solve(S, dz)
+                assert maha[b, i, j] == pytest.approx(direct, rel=1e-10, abs=1e-12)
+    # into given arrays, with scratch arrays for n = 2
+    out = (np.empty((B, N, M)), np.empty((B, N, M)))
+    work = [np.empty((B, N, M)) for _ in range(6)]
+    got = pair_distances(z_pred, HPHt, z, R, out=out, work=work)
+    assert got[0] is out[0] and got[1] is out[1]
+    np.testing.assert_allclose(out[0], maha, rtol=1e-13)
+    np.testing.assert_allclose(out[1], asso, rtol=1e-13)

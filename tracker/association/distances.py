@@ -3,13 +3,15 @@ the chi-square gate.
 
 All functions broadcast over leading dimensions: ``dz`` has shape ``(..., n)`` and ``S`` has shape
 ``(..., n, n)``. They work from a Cholesky factor of ``S`` and triangular solves
-(:mod:`tracker.linalg`), never from an explicit inverse.
+(:mod:`tracker.linalg`), never from an explicit inverse; :func:`pair_distances` gives both
+distances of every track x measurement pair of a grid (closed form for n <= 2).
 """
 
 from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,6 +50,74 @@ def asso_ll_sq(dz: ArrayLike, S: ArrayLike, p_d: ArrayLike = 1.0) -> NDArray[np.
     with np.errstate(divide="ignore"):
         log_pd = np.log(np.asarray(p_d, dtype=float))
     return np.sum(y * y, axis=-1) + log_det_from_cholesky(L) + n * LOG_2PI - 2.0 * log_pd
+
+
+def pair_distances(
+    z_pred: NDArray[np.float64],
+    HPHt: NDArray[np.float64],
+    z: NDArray[np.float64],
+    R: NDArray[np.float64],
+    out: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    work: Sequence[NDArray[np.float64]] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """d2_Maha and d2_AssoLL (P_D = 1) of every (track i, measurement j) pair of a grid.
+
+    ``z_pred (..., N, n)`` = H xhat_i, ``HPHt (..., N, n, n)``, ``z (..., M, n)``,
+    ``R (..., M, n, n)``: dz_ij = z_j - H xhat_i, S_ij = H P_i H^T + R_j. Returns two arrays
+    (..., N, M), equal to :func:`mahalanobis_sq` and :func:`asso_ll_sq` of the pair arrays
+    (eq_d_Asso_LL with P_D = 1), with one factorisation of each S_ij for both.
+
+    For n = 1 and n = 2 the pair covariances are never stored as (..., N, M, n, n): with
+    S = [[s00, s01], [s01, s11]], d2_Maha = (s11 dz0^2 - 2 s01 dz0 dz1 + s00 dz1^2) / |S| and
+    ln|S| = ln(s00 s11 - s01^2) (n = 1: dz^2 / s and ln s), computed plane by plane, several
+    times faster than a Cholesky of every pair. Other n use :func:`whitened_innovation`.
+    ``out`` = (maha, asso) arrays (..., N, M) to write into; ``work``: six scratch arrays of
+    that shape for n = 2 (then no temporaries are allocated).
+    """
+    n = z_pred.shape[-1]
+    shape = np.broadcast_shapes(z_pred.shape[:-2], z.shape[:-2]) + (
+        z_pred.shape[-2],
+        z.shape[-2],
+    )
+    maha, asso = out if out is not None else (np.empty(shape), np.empty(shape))
+    if n == 1:
+        s = HPHt[..., :, None, 0, 0] + R[..., None, :, 0, 0]
+        d = np.subtract(z[..., None, :, 0], z_pred[..., :, None, 0], out=maha)
+        d *= d
+        d /= s
+        np.log(s, out=asso)
+        asso += d
+        asso += LOG_2PI
+        return maha, asso
+    if n != 2:
+        dz = z[..., None, :, :] - z_pred[..., :, None, :]
+        y, L = whitened_innovation(dz, HPHt[..., :, None, :, :] + R[..., None, :, :, :])
+        np.sum(y * y, axis=-1, out=maha)
+        np.add(maha, log_det_from_cholesky(L) + n * LOG_2PI, out=asso)
+        return maha, asso
+    s00, s01, s11, d0, d1, t = work if work is not None else (None,) * 6
+    s00 = np.add(HPHt[..., :, None, 0, 0], R[..., None, :, 0, 0], out=s00)
+    s01 = np.add(HPHt[..., :, None, 0, 1], R[..., None, :, 0, 1], out=s01)
+    s11 = np.add(HPHt[..., :, None, 1, 1], R[..., None, :, 1, 1], out=s11)
+    d0 = np.subtract(z[..., None, :, 0], z_pred[..., :, None, 0], out=d0)
+    d1 = np.subtract(z[..., None, :, 1], z_pred[..., :, None, 1], out=d1)
+    det = np.multiply(s00, s11, out=asso)
+    t = np.multiply(s01, s01, out=t)
+    det -= t
+    np.multiply(d0, d0, out=maha)
+    maha *= s11
+    np.multiply(d0, d1, out=t)
+    t *= s01
+    t *= 2.0
+    maha -= t
+    np.multiply(d1, d1, out=t)
+    t *= s00
+    maha += t
+    maha /= det
+    np.log(det, out=asso)
+    asso += maha
+    asso += 2.0 * LOG_2PI
+    return maha, asso
 
 
 def gate_threshold(gate_probability: float, dim: int | ArrayLike) -> NDArray[np.float64] | float:
