@@ -27,15 +27,23 @@ import numpy as np
 from common import write_json
 
 from tracker.association.batch_assignment import HAVE_NUMBA, resolve_solver
-from tracker.experiments import paper
 from tracker.experiments.paper import PaperSettings, run_experiment, table_cells
+from tracker.experiments.paper.counting import count_correct
+from tracker.experiments.paper.draws import draw_scenarios
+from tracker.experiments.paper.inputs import block_inputs
+from tracker.experiments.paper.matrices import (
+    PAIR_CHUNK_SCENARIOS,
+    block_cost_matrices,
+    chunk_matrices,
+    matrix_keys,
+)
 
 
 def _blocks(settings: PaperSettings, blocks: int = 3):
     for block in range(blocks):
         rng = np.random.default_rng(np.random.SeedSequence(settings.seed, spawn_key=(99, block)))
-        draw = paper.draw_scenarios(rng, settings, settings.rng_block, max(settings.n_tracks))
-        yield paper.block_cost_matrices(settings, draw)
+        draw = draw_scenarios(rng, settings, settings.rng_block, max(settings.n_tracks))
+        yield block_cost_matrices(settings, draw)
 
 
 def per_problem_times(
@@ -49,11 +57,11 @@ def per_problem_times(
             [np.ascontiguousarray(m[:, :n, :n]) for costs in mats for m in costs.values()]
         )
         for solver in solvers:
-            paper._count_correct(problems[:2], n, solver)  # compile / warm up
+            count_correct(problems[:2], n, solver)  # compile / warm up
             times = []
             for _ in range(repeats):
                 t0 = time.perf_counter()
-                paper._count_correct(problems, n, solver)
+                count_correct(problems, n, solver)
                 times.append(time.perf_counter() - t0)
             out[solver][n] = 1e6 * statistics.median(times) / len(problems)
     return out
@@ -68,9 +76,7 @@ def solve_share(settings: PaperSettings, solver: str) -> tuple[float, float]:
     for costs in _blocks(settings):
         t1 = time.perf_counter()
         for c in cells:
-            paper._count_correct(
-                costs[(c.covariance, c.measurement, c.distance)], c.n_tracks, solver
-            )
+            count_correct(costs[(c.covariance, c.measurement, c.distance)], c.n_tracks, solver)
         solve += time.perf_counter() - t1
         n_scenarios += settings.rng_block
     return solve / n_scenarios, (time.perf_counter() - t0) / n_scenarios
@@ -82,25 +88,25 @@ def stage_times(settings: PaperSettings, solver: str, blocks: int = 5) -> dict[s
     cells = table_cells(settings.n_tracks)
     keys = [(c.covariance, c.measurement, c.distance) for c in cells]
     wanted = sorted({(c.covariance, c.measurement) for c in cells})
-    n_max, chunk = max(settings.n_tracks), paper.PAIR_CHUNK_SCENARIOS
+    n_max, chunk = max(settings.n_tracks), PAIR_CHUNK_SCENARIOS
     t = dict.fromkeys(("draw", "inputs", "matrices", "solve"), 0.0)
     for block in range(blocks):
         t0 = time.perf_counter()
         rng = np.random.default_rng(np.random.SeedSequence(settings.seed, spawn_key=(98, block)))
-        draw = paper.draw_scenarios(rng, settings, settings.rng_block, n_max)
+        draw = draw_scenarios(rng, settings, settings.rng_block, n_max)
         t1 = time.perf_counter()
-        inputs = paper._block_inputs(settings, draw, wanted)
+        inputs = block_inputs(settings, draw, wanted)
         t2 = time.perf_counter()
         t["draw"] += t1 - t0
         t["inputs"] += t2 - t1
-        bufs = {key: np.empty((chunk, n_max, n_max)) for key in paper._matrix_keys(inputs)}
+        bufs = {key: np.empty((chunk, n_max, n_max)) for key in matrix_keys(inputs)}
         work = [np.empty((chunk, n_max, n_max)) for _ in range(6)]
         for first in range(0, settings.rng_block, chunk):
             t3 = time.perf_counter()
-            paper._chunk_matrices(inputs, slice(first, first + chunk), bufs, "fast", work)
+            chunk_matrices(inputs, slice(first, first + chunk), bufs, work)
             t4 = time.perf_counter()
             for c, key in zip(cells, keys, strict=True):
-                paper._count_correct(bufs[key], c.n_tracks, solver)
+                count_correct(bufs[key], c.n_tracks, solver)
             t["matrices"] += t4 - t3
             t["solve"] += time.perf_counter() - t4
     return {k: 1e3 * v / (blocks * settings.rng_block) for k, v in t.items()}

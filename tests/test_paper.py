@@ -1,4 +1,9 @@
-"""Tests of the paper reproduction (tracker.experiments.paper, paper_cli, paper_plots)."""
+"""Tests of the paper reproduction (tracker.experiments.paper and the ``tracker paper``
+sub-command, tracker.commands.paper).
+
+The steady-state covariance, the covariance samplers and the pair distances are library pieces
+with their own tests (test_steady_state.py, test_simulation.py, test_distances.py).
+"""
 
 from __future__ import annotations
 
@@ -13,23 +18,14 @@ from scipy.linalg import solve_discrete_are
 from scipy.stats import multivariate_normal
 
 from tracker.association import batch_assignment
+from tracker.commands.paper import register, run, usable_cpus
 from tracker.errors import InputError
-from tracker.experiments import paper
-from tracker.experiments.paper import (
-    PaperSettings,
-    block_cost_matrices,
-    correct_rate,
-    draw_scenarios,
-    odd_pair_mask,
-    pair_distances,
-    pair_distances_fast,
-    rotated_diagonal,
-    run_experiment,
-    steady_state_prediction_cov,
-    table_cells,
-)
-from tracker.experiments.paper_cli import add_paper_parser, run_paper, usable_cpus
-from tracker.filters.measurement import H1, H2
+from tracker.experiments.paper import PAPER_VALUES, PaperSettings, run_experiment, table_cells
+from tracker.experiments.paper.counting import count_correct
+from tracker.experiments.paper.draws import draw_scenarios
+from tracker.experiments.paper.matrices import block_cost_matrices
+from tracker.experiments.paper.run import block_rng, run_block
+from tracker.filters.measurement import H1
 from tracker.filters.motion import cv_noise_gain, cv_transition
 
 SOLVER_PARAMS = [
@@ -38,48 +34,6 @@ SOLVER_PARAMS = [
         "jv", marks=pytest.mark.skipif(not batch_assignment.HAVE_NUMBA, reason="needs numba")
     ),
 ]
-
-# --------------------------------------------------------------------------------------------
-# Steady state
-# --------------------------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("model", [H1, H2], ids=["H1", "H2"])
-def test_steady_state_equals_scipy_dare(model):
-    rng = np.random.default_rng(3)
-    n = 40
-    dts = rng.uniform(0.02, 3.0, n)
-    V = rotated_diagonal(10.0 ** rng.uniform(-3, 2, (n, 2)), rng.uniform(0, 2 * math.pi, n))
-    R = rotated_diagonal(10.0 ** rng.uniform(-2, 2, (n, 2)), rng.uniform(0, 2 * math.pi, n))
-    H = model.H
-    for k in range(n):
-        F, G = cv_transition(dts[k]), cv_noise_gain(dts[k])
-        ref = solve_discrete_are(F.T, H.T, G @ V[k] @ G.T, R[k])
-        got = steady_state_prediction_cov(dts[k], V[k], R[k], H)
-        np.testing.assert_allclose(got, ref, rtol=1e-8, atol=1e-10 * np.abs(ref).max())
-
-
-def test_steady_state_batched_equals_per_track_and_is_a_fixed_point():
-    rng = np.random.default_rng(4)
-    dt = 1.0
-    V = rotated_diagonal(rng.uniform(0.001, 4, (3, 5, 2)), rng.uniform(0, 6.3, (3, 5)))
-    R = rotated_diagonal(rng.uniform(0.01, 12, (3, 5, 2)), rng.uniform(0, 6.3, (3, 5)))
-    P = steady_state_prediction_cov(dt, V, R, H2.H)
-    assert P.shape == (3, 5, 4, 4)
-    F, G, H = cv_transition(dt), cv_noise_gain(dt), H2.H
-    for a in range(3):
-        for b in range(5):
-            p = P[a, b]
-            S = H @ p @ H.T + R[a, b]
-            nxt = F @ p @ F.T - F @ p @ H.T @ np.linalg.solve(S, H @ p @ F.T) + G @ V[a, b] @ G.T
-            np.testing.assert_allclose(nxt, p, rtol=1e-9, atol=1e-12)
-            np.testing.assert_allclose(p, steady_state_prediction_cov(dt, V[a, b], R[a, b], H))
-
-
-def test_steady_state_rejects_velocity_measurement():
-    with pytest.raises(InputError):
-        steady_state_prediction_cov(1.0, np.eye(2), np.eye(2), np.eye(2, 4, 2))
-
 
 # --------------------------------------------------------------------------------------------
 # Distance matrices
@@ -95,26 +49,6 @@ def _reference_pair(z, zp, S):
     return maha, asso
 
 
-def test_pair_distances_equal_logpdf_values():
-    s = PaperSettings()
-    rng = np.random.default_rng(11)
-    draw = draw_scenarios(rng, s, 2, 4)
-    H = H1.H
-    P = draw.P_arbitrary
-    zp = (draw.truth + rng.normal(size=draw.truth.shape)) @ H.T
-    A = H @ P @ H.T
-    z = draw.truth @ H.T + rng.normal(size=(2, 4, 2))
-    for fn in (pair_distances, pair_distances_fast):
-        maha, asso = fn(zp, A, z, draw.R)
-        assert maha.shape == asso.shape == (2, 4, 4)
-        for b in range(2):
-            for i in range(4):
-                for j in range(4):
-                    m, a = _reference_pair(z[b, j], zp[b, i], A[b, i] + draw.R[b, j])
-                    assert maha[b, i, j] == pytest.approx(m, rel=1e-9, abs=1e-9)
-                    assert asso[b, i, j] == pytest.approx(a, rel=1e-9, abs=1e-9)
-
-
 def test_block_matrices_mixed_rule_against_logpdf():
     """Odd/odd pairs (1-based) use H11 on z_j[0] with R_j[0, 0]; every other pair is 2-D H1."""
     s = PaperSettings()
@@ -126,7 +60,8 @@ def test_block_matrices_mixed_rule_against_logpdf():
     x_pred = truth + np.einsum("nij,nj->ni", np.linalg.cholesky(P), draw.e_state[0])
     R = draw.R[0]
     z = truth[:, :2] + np.einsum("nij,nj->ni", np.linalg.cholesky(R), draw.e_meas[0])
-    mask = odd_pair_mask(4)
+    odd = np.arange(1, 5) % 2 == 1  # the paper's 1-based numbering
+    mask = odd[:, None] & odd[None, :]
     assert mask[0, 0] and mask[0, 2] and mask[2, 2] and not mask[1, 1] and not mask[0, 1]
     for i in range(4):
         for j in range(4):
@@ -141,20 +76,11 @@ def test_block_matrices_mixed_rule_against_logpdf():
             no2pi = costs[("arbitrary", "H1+H11", "asso-ll-no-2pi")][0, i, j]
             assert no2pi == pytest.approx(a - n * math.log(2 * math.pi), rel=1e-9)
     # the steady-state H1 matrices use the DARE covariance
-    Pss = steady_state_prediction_cov(s.dt, draw.V[0], R, H1.H)
+    F, G, H = cv_transition(s.dt), cv_noise_gain(s.dt), H1.H
+    Pss = np.stack([solve_discrete_are(F.T, H.T, G @ draw.V[0, i] @ G.T, R[i]) for i in range(4)])
     xs = truth + np.einsum("nij,nj->ni", np.linalg.cholesky(Pss), draw.e_state[0])
     m, a = _reference_pair(z[1], xs[0, :2], Pss[0, :2, :2] + R[1])
     assert costs[("steady-state", "H1", "asso-ll")][0, 0, 1] == pytest.approx(a, rel=1e-9)
-
-
-def test_fast_and_library_distances_agree_on_a_block():
-    s = PaperSettings()
-    draw = draw_scenarios(np.random.default_rng(8), s, 12, 10)
-    fast = block_cost_matrices(s, draw, method="fast")
-    lib = block_cost_matrices(s, draw, method="library")
-    assert fast.keys() == lib.keys() and len(fast) == 14
-    for key in fast:
-        np.testing.assert_allclose(fast[key], lib[key], rtol=1e-10, atol=1e-9)
 
 
 # --------------------------------------------------------------------------------------------
@@ -162,19 +88,21 @@ def test_fast_and_library_distances_agree_on_a_block():
 # --------------------------------------------------------------------------------------------
 
 
-def test_correct_rate_hand_made_3x3():
+@pytest.mark.parametrize("solver", ["scipy", "auto"])
+def test_count_correct_hand_made_3x3(solver):
     # rows 0 and 1 are cheaper swapped (0 + 0 < 1 + 1), row 2 keeps its own column
     swapped = np.array([[1.0, 0.0, 5.0], [0.0, 1.0, 5.0], [5.0, 5.0, 0.0]])
-    assert correct_rate(swapped) == pytest.approx(1 / 3)
+    assert count_correct(swapped[None], 3, solver) == 1
     # row 0's minimum is column 1, but taking it forces a 9 on row 1: the identity (3) is optimal
     tempting = np.array([[1.0, 0.5, 9.0], [9.0, 1.0, 9.0], [9.0, 9.0, 1.0]])
-    assert correct_rate(tempting) == 1.0
+    assert count_correct(tempting[None], 3, solver) == 3
     # the 3-cycle 0->1->2->0 costs 1.5 < 3: nobody gets its own measurement
     cycle = np.array([[1.0, 0.5, 9.0], [9.0, 1.0, 0.5], [0.5, 9.0, 1.0]])
-    assert correct_rate(cycle) == 0.0
+    assert count_correct(cycle[None], 3, solver) == 0
     own = np.array([[0.1, 3.0, 3.0], [3.0, 0.1, 3.0], [3.0, 3.0, 0.1]])
-    assert correct_rate(own) == 1.0
-    assert correct_rate(np.stack([swapped, own])) == pytest.approx((1 + 3) / 6)
+    assert count_correct(np.stack([swapped, own, cycle]), 3, solver) == 1 + 3 + 0
+    # the leading 2 x 2 problem of the swapped matrix: the swap costs 0 < 2
+    assert count_correct(swapped[None], 2, solver) == 0
 
 
 def test_table_cells_are_the_42_cells_with_paper_values():
@@ -182,8 +110,8 @@ def test_table_cells_are_the_42_cells_with_paper_values():
     assert len(cells) == 42 and len(set(cells)) == 42
     assert [sum(c.table == t for c in cells) for t in (1, 2, 3, 4)] == [12, 12, 9, 9]
     assert all(c.paper_percent is not None for c in cells)
-    assert paper.PAPER_VALUES[(1, 10, "H1", "maha")] == 79.3
-    assert paper.PAPER_VALUES[(4, 50, "H1+H11", "asso-ll-no-2pi")] == 28.2
+    assert PAPER_VALUES[(1, 10, "H1", "maha")] == 79.3
+    assert PAPER_VALUES[(4, 50, "H1+H11", "asso-ll-no-2pi")] == 28.2
 
 
 # --------------------------------------------------------------------------------------------
@@ -205,7 +133,7 @@ def test_same_seed_same_results_and_worker_count_does_not_matter():
 
 def _args(*argv):
     parser = argparse.ArgumentParser(prog="tracker")
-    add_paper_parser(parser.add_subparsers(dest="command"))
+    register(parser.add_subparsers(dest="command"))
     return parser.parse_args(["paper", *argv])
 
 
@@ -213,7 +141,7 @@ def test_cli_json_schema(tmp_path, capsys):
     out = tmp_path / "paper.json"
     small = ("--batches", "2", "--scenarios-per-batch", "60", "--workers", "1", "--quiet")
     args = _args(*small, "--json", str(out))
-    assert run_paper(args) == 0
+    assert run(args) == 0
     printed = capsys.readouterr().out
     assert "Table 1" in printed and "Table 4" in printed and "79.3" in printed
     data = json.loads(out.read_text())
@@ -254,25 +182,51 @@ def test_cli_json_schema(tmp_path, capsys):
 )
 def test_cli_bad_options_raise_input_error(argv, where):
     with pytest.raises(InputError) as info:
-        run_paper(_args(*argv, "--quiet"))
+        run(_args(*argv, "--quiet"))
     assert where in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("batches", 0),
+        ("scenarios_per_batch", 1.5),
+        ("seed", -1),
+        ("n_tracks", (1, 10)),
+        ("dt", math.inf),
+        ("r_var", (2.0, 1.0)),
+        ("p_vel_var", (0.0, 1.0)),
+        ("pos_half_width", 0.0),
+        ("rng_block", 0),
+    ],
+)
+def test_settings_errors_name_the_field_not_a_flag(field, value):
+    with pytest.raises(InputError) as info:
+        PaperSettings(**{field: value}).validate()
+    assert info.value.where == field
+
+
+def test_run_experiment_names_the_workers_parameter():
+    with pytest.raises(InputError) as info:
+        run_experiment(PaperSettings(batches=1, scenarios_per_batch=5), workers=0)
+    assert info.value.where == "workers"
 
 
 def test_cli_solver_option(capsys, monkeypatch):
     small = ("--batches", "2", "--scenarios-per-batch", "20", "--n-tracks", "3", "--quiet")
-    assert run_paper(_args(*small, "--solver", "scipy", "--workers", "1")) == 0
+    assert run(_args(*small, "--solver", "scipy", "--workers", "1")) == 0
     assert "1 worker(s), scipy solver" in capsys.readouterr().out
     monkeypatch.setattr(batch_assignment, "HAVE_NUMBA", False)
     with pytest.raises(InputError, match="needs numba") as info:
-        run_paper(_args(*small, "--solver", "jv"))
+        run(_args(*small, "--solver", "jv"))
     assert "--solver" in str(info.value)
-    assert run_paper(_args(*small)) == 0  # auto falls back to scipy; all usable CPUs
+    assert run(_args(*small)) == 0  # auto falls back to scipy; all usable CPUs
     assert f"{usable_cpus()} worker(s), scipy solver" in capsys.readouterr().out
 
 
 def test_plots(tmp_path):
     pytest.importorskip("matplotlib")
-    from tracker.experiments.paper_plots import draw_all
+    from tracker.experiments.paper.plots import draw_all
 
     paths = draw_all(str(tmp_path / "figs"))
     assert [os.path.basename(p) for p in paths] == [
@@ -387,10 +341,10 @@ def test_count_correct_equals_plain_scipy_and_brute_force(solver):
             if n == 5:
                 best = perms[np.argmin(m[np.arange(5), perms].sum(axis=1))]
                 assert (best == cols).all()
-        assert paper._count_correct(mats, n, solver) == expected
+        assert count_correct(mats, n, solver) == expected
     # a planted optimum that is not the identity
     swapped = np.array([[[1.0, 0.0, 5.0], [0.0, 1.0, 5.0], [5.0, 5.0, 0.0]]])
-    assert paper._count_correct(swapped, 3, solver) == 1
+    assert count_correct(swapped, 3, solver) == 1
 
 
 @pytest.mark.parametrize("solver", SOLVER_PARAMS)
@@ -400,7 +354,9 @@ def test_run_block_equals_full_block_matrices(solver):
 
     s = PaperSettings(batches=1, scenarios_per_batch=25, seed=2, rng_block=25, n_tracks=(4, 8))
     cells = table_cells(s.n_tracks)
-    got = paper.run_block(s, 0, 0, cells, solver=solver)
+    got = run_block(s, 0, 0, cells, solver=solver)
+    rng = np.random.default_rng(np.random.SeedSequence(2, spawn_key=(0, 0)))
+    assert block_rng(s, 0, 0).random() == rng.random()
     rng = np.random.default_rng(np.random.SeedSequence(2, spawn_key=(0, 0)))
     costs = block_cost_matrices(s, draw_scenarios(rng, s, 25, 8))
     want = []

@@ -7,7 +7,8 @@
 * ``fig_Maha_and_innovation``: 1-D d2_Maha and d2_AssoLL as functions of the sum of variances
   at dz = 0.7 m.
 
-matplotlib is imported lazily, with the Agg canvas (no display, no global backend change).
+matplotlib is imported lazily, with the Agg canvas (no display, no global backend change);
+without it :func:`draw_all` raises :class:`InputError`.
 """
 
 from __future__ import annotations
@@ -21,17 +22,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from tracker.association.distances import asso_ll_sq, mahalanobis_sq
+from tracker.association.distances import asso_ll_sq, mahalanobis_sq, pair_distances
 from tracker.errors import InputError
-from tracker.experiments.paper import (
-    PaperSettings,
-    draw_scenarios,
-    pair_distances,
-    rotated_diagonal,
-    steady_state_prediction_cov,
-)
+from tracker.experiments.paper.draws import draw_scenarios
+from tracker.experiments.paper.settings import PaperSettings
 from tracker.filters.measurement import H1
+from tracker.filters.steady_state import steady_state_prediction_cov
 from tracker.linalg import LOG_2PI
+from tracker.simulation.covariance import rotated_diagonal
 
 #: Error ellipses are drawn at this Mahalanobis radius (1 sigma).
 ELLIPSE_SIGMA = 1.0
@@ -44,8 +42,7 @@ def _matplotlib() -> tuple[Any, Any, Any, Any]:
         from matplotlib.patches import Ellipse, Rectangle
     except ImportError:
         raise InputError(
-            "matplotlib is not installed; install the plot extra: pip install 'tracker[plot]'",
-            where="--plots",
+            "matplotlib is not installed; install the plot extra: pip install 'tracker[plot]'"
         ) from None
     return Figure, FigureCanvasAgg, Ellipse, Rectangle
 
@@ -71,7 +68,7 @@ def plot_stealing(path: str) -> str:
     P = np.array([[1.0, 0.0], [0.0, 1.0]])
     z1, R1 = np.array([1.6, 0.6]), np.array([[0.3, 0.0], [0.0, 0.3]])
     z2 = np.array([5.0, 3.0])
-    R2 = rotated_diagonal(np.array([40.0, 12.0]), np.array(math.radians(30.0)))
+    R2, _ = rotated_diagonal(np.array([40.0, 12.0]), np.array(math.radians(30.0)))
     fig = Figure(figsize=(7.0, 5.2))
     ax = fig.add_subplot(1, 1, 1)
     ax.add_patch(_ellipse(Ellipse, track, P, fc="tab:blue", alpha=0.25, ec="tab:blue", lw=1.5))
@@ -213,7 +210,7 @@ def draw_all(directory: str, settings: PaperSettings | None = None) -> list[str]
     """Draw the three figures as PNGs into ``directory`` (created if missing)."""
     _matplotlib()
     if os.path.exists(directory) and not os.path.isdir(directory):
-        raise InputError(f"not a directory: {directory}", where="--plots")
+        raise InputError(f"not a directory: {directory}", where="directory")
     os.makedirs(directory, exist_ok=True)
     return [
         plot_stealing(os.path.join(directory, "fig_Stealing_Measurements.png")),

@@ -1,0 +1,29 @@
+"""Correct assignments: how many tracks the optimal assignment gives their own measurement.
+
+The N x N matrix of a distance goes to an exact solver of the linear assignment problem (the
+paper uses Munkres' algorithm; every exact solver returns the same optimum).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.association.batch_assignment import count_diagonal_assignments, resolve_solver
+
+
+def count_correct(mat: NDArray[np.float64], n: int, solver: str = "auto") -> int:
+    """Correct assignments of the leading n x n problems of ``mat (B, N, N)``: the number of
+    rows assigned their own column, summed over the B problems.
+
+    ``solver`` "jv": the compiled batch solver (:mod:`tracker.association.batch_assignment`),
+    one call for the whole batch; "scipy": ``linear_sum_assignment`` per problem, each
+    column-reduced first (c_ij - min_i c_ij: the optimal assignment is the same and the
+    shortest augmenting path search needs about 20 % less time); "auto": jv if numba is
+    installed. Every solver returns the optimal assignment, so the counts are the same.
+    """
+    if resolve_solver(solver) == "jv":
+        return count_diagonal_assignments(mat, n, solver="jv")
+    sub = mat[:, :n, :n]
+    red = sub - sub.min(axis=1, keepdims=True)
+    return count_diagonal_assignments(red, n, solver="scipy")

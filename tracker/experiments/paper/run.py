@@ -1,0 +1,143 @@
+"""The Monte-Carlo driver: random blocks, batches, worker processes.
+
+Reproducibility: block b of batch k draws from ``default_rng(SeedSequence(seed,
+spawn_key=(k, b)))``, so results depend on the settings only, never on the worker count.
+
+Common random numbers: one scenario draw (ground truth, R, V, arbitrary P^-, noise) serves all
+tables and distances, and the N = 10 and N = 30 scenarios are the first N tracks of the N = 50
+scenario; every cell is still an unbiased estimate, and differences between cells are paired.
+
+Speed: about half of the run time is the assignment (42 problems per scenario, 4.2 million at
+paper scale), solved one chunk of scenarios per call by the compiled batch solver;
+:func:`run_block` computes and solves the matrices chunk by chunk into reused buffers.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.association.batch_assignment import resolve_solver
+from tracker.errors import InputError
+from tracker.experiments.paper.cells import Cell, table_cells
+from tracker.experiments.paper.counting import count_correct
+from tracker.experiments.paper.draws import draw_scenarios
+from tracker.experiments.paper.inputs import block_inputs
+from tracker.experiments.paper.matrices import PAIR_CHUNK_SCENARIOS, chunk_matrices, matrix_keys
+from tracker.experiments.paper.results import PaperResults, summarise
+from tracker.experiments.paper.settings import PaperSettings
+
+
+def block_rng(settings: PaperSettings, batch: int, block: int) -> np.random.Generator:
+    """The random stream of block ``block`` of batch ``batch``."""
+    return np.random.default_rng(np.random.SeedSequence(settings.seed, spawn_key=(batch, block)))
+
+
+def run_block(
+    settings: PaperSettings,
+    batch: int,
+    block: int,
+    cells: Sequence[Cell] | None = None,
+    solver: str = "auto",
+) -> NDArray[np.int64]:
+    """Correct-assignment counts of every cell for one random block of a batch.
+
+    The distance matrices are computed and solved chunk by chunk (``PAIR_CHUNK_SCENARIOS``
+    scenarios), so that they stay in the cache and no large array is allocated per block.
+    ``solver``: see :func:`tracker.experiments.paper.counting.count_correct`; the counts do
+    not depend on it.
+    """
+    solver = resolve_solver(solver)
+    cells = table_cells(settings.n_tracks) if cells is None else cells
+    start = block * settings.rng_block
+    count = min(settings.rng_block, settings.scenarios_per_batch - start)
+    n_max = max(settings.n_tracks)
+    draw = draw_scenarios(block_rng(settings, batch, block), settings, count, n_max)
+    wanted = sorted({(c.covariance, c.measurement) for c in cells})
+    inputs = block_inputs(settings, draw, wanted)
+    chunk = PAIR_CHUNK_SCENARIOS
+    bufs = {key: np.empty((chunk, n_max, n_max)) for key in matrix_keys(inputs)}
+    work = [np.empty((chunk, n_max, n_max)) for _ in range(6)]
+    totals = np.zeros(len(cells), dtype=np.int64)
+    for first in range(0, count, chunk):
+        sl = slice(first, min(first + chunk, count))
+        chunk_matrices(inputs, sl, bufs, work)
+        m = sl.stop - sl.start
+        for k, cell in enumerate(cells):
+            totals[k] += count_correct(bufs[cell.key][:m], cell.n_tracks, solver)
+    return totals
+
+
+def _run_task(
+    settings: PaperSettings, batch: int, blocks: range, solver: str
+) -> tuple[int, NDArray[np.int64]]:
+    cells = table_cells(settings.n_tracks)
+    total = np.zeros(len(cells), dtype=np.int64)
+    for block in blocks:
+        total += run_block(settings, batch, block, cells, solver=solver)
+    return batch, total
+
+
+def _tasks(settings: PaperSettings, blocks_per_task: int) -> list[tuple[int, range]]:
+    n_blocks = -(-settings.scenarios_per_batch // settings.rng_block)
+    tasks = []
+    for batch in range(settings.batches):
+        for first in range(0, n_blocks, blocks_per_task):
+            tasks.append((batch, range(first, min(first + blocks_per_task, n_blocks))))
+    return tasks
+
+
+ProgressFn = Callable[[int, int, float], None]
+
+
+def run_experiment(
+    settings: PaperSettings,
+    workers: int = 1,
+    progress: ProgressFn | None = None,
+    blocks_per_task: int = 5,
+    solver: str = "auto",
+) -> PaperResults:
+    """Run all batches; ``progress(batches_done, batches_total, elapsed_s)`` after each batch.
+
+    ``workers > 1`` runs tasks (a few random blocks each) in a process pool. The result depends
+    on ``settings`` only, not on ``workers``, ``blocks_per_task`` or ``solver`` ("auto", "jv"
+    or "scipy"). Bad arguments raise :class:`InputError` naming the parameter.
+    """
+    settings.validate()
+    solver = resolve_solver(solver)
+    if workers < 1:
+        raise InputError(f"must be >= 1, got {workers}", where="workers")
+    if blocks_per_task < 1:
+        raise InputError(f"must be >= 1, got {blocks_per_task}", where="blocks_per_task")
+    cells = table_cells(settings.n_tracks)
+    t0 = time.perf_counter()
+    tasks = _tasks(settings, blocks_per_task)
+    remaining = {b: 0 for b in range(settings.batches)}
+    for batch, _ in tasks:
+        remaining[batch] += 1
+    counts = np.zeros((settings.batches, len(cells)), dtype=np.int64)
+    done = 0
+
+    def finish(batch: int, total: NDArray[np.int64]) -> None:
+        nonlocal done
+        counts[batch] += total
+        remaining[batch] -= 1
+        if remaining[batch] == 0:
+            done += 1
+            if progress is not None:
+                progress(done, settings.batches, time.perf_counter() - t0)
+
+    if workers == 1:
+        for batch, blocks in tasks:
+            finish(*_run_task(settings, batch, blocks, solver))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(_run_task, settings, b, blk, solver) for b, blk in tasks]
+            for fut in as_completed(futures):
+                finish(*fut.result())
+    elapsed = time.perf_counter() - t0
+    return summarise(settings, cells, counts, elapsed, workers, solver)

@@ -1,0 +1,66 @@
+"""The experiment's parameters (:class:`PaperSettings`); docs/paper.md gives the reasoning
+behind the defaults."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from tracker.errors import InputError
+
+
+@dataclass(frozen=True)
+class PaperSettings:
+    """Parameters of the experiment. Ranges are closed intervals ``(low, high)`` of variances.
+
+    ``dt`` [s] and ``v_var`` [(m/s^2)^2] enter the steady state only through V dt^4 (the
+    position block of P^- depends on the maneuvering index sigma_v dt^2 / sigma_r), so they
+    trade off. ``p_vel_var`` [(m/s)^2] does not affect any table (all measurement models see
+    position only); it shapes the velocity part of the arbitrary P^- for completeness.
+    """
+
+    batches: int = 10
+    scenarios_per_batch: int = 10_000
+    seed: int = 0
+    n_tracks: tuple[int, ...] = (10, 30, 50)
+    dt: float = 1.0
+    r_var: tuple[float, float] = (0.01, 12.0)
+    v_var: tuple[float, float] = (0.001, 4.0)
+    p_pos_var: tuple[float, float] = (0.01, 43.0)
+    p_vel_var: tuple[float, float] = (0.01, 25.0)
+    pos_half_width: float = 20.0
+    vel_half_width: float = 40.0
+    #: Scenarios drawn from one random stream (a fixed unit: results do not depend on workers).
+    rng_block: int = 100
+
+    def validate(self) -> None:
+        """Raise :class:`InputError` naming the first bad field (``where`` = the field name)."""
+        for name in ("batches", "scenarios_per_batch", "rng_block"):
+            value = getattr(self, name)
+            if not _is_int(value) or value < 1:
+                raise InputError(f"must be an integer >= 1, got {value!r}", where=name)
+        if not _is_int(self.seed) or self.seed < 0:
+            raise InputError(f"must be an integer >= 0, got {self.seed!r}", where="seed")
+        if not self.n_tracks or any(not _is_int(n) or n < 2 for n in self.n_tracks):
+            raise InputError(f"every N must be >= 2, got {self.n_tracks}", where="n_tracks")
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise InputError(f"must be a finite number > 0, got {self.dt}", where="dt")
+        for name in ("r_var", "v_var", "p_pos_var", "p_vel_var"):
+            lo, hi = getattr(self, name)
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
+                raise InputError(f"need 0 < LOW <= HIGH (finite), got {lo} {hi}", where=name)
+        for name in ("pos_half_width", "vel_half_width"):
+            w = getattr(self, name)
+            if not (math.isfinite(w) and w > 0):
+                raise InputError(f"must be a finite number > 0, got {w}", where=name)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        for key in ("n_tracks", "r_var", "v_var", "p_pos_var", "p_vel_var"):
+            d[key] = list(d[key])
+        return d
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
