@@ -40,6 +40,27 @@ SOLVER_PARAMS = [
 # --------------------------------------------------------------------------------------------
 
 
+def test_draws_follow_the_settings():
+    """Truth in the state volume, R and V eigenvalues in their ranges, the arbitrary P^- a
+    frame rotation of independent position and velocity variances."""
+    s = PaperSettings(r_var=(1.0, 2.0), v_var=(3.0, 4.0), p_pos_var=(5.0, 6.0), p_vel_var=(7, 8))
+    d = draw_scenarios(np.random.default_rng(9), s, 50, 10)
+    assert d.truth.shape == (50, 10, 4) and d.e_state.shape == (50, 10, 4)
+    assert np.all(np.abs(d.truth[..., :2]) <= 20.0) and np.all(np.abs(d.truth[..., 2:]) <= 40.0)
+    for C, (lo, hi) in ((d.R, s.r_var), (d.V, s.v_var)):
+        w = np.linalg.eigvalsh(C)
+        assert np.all((w > lo - 1e-9) & (w < hi + 1e-9))
+    P = d.P_arbitrary
+    assert np.all(P[..., :2, 2:] == 0.0)
+    wp, Up = np.linalg.eigh(P[..., :2, :2])
+    wv, Uv = np.linalg.eigh(P[..., 2:, 2:])
+    assert np.all((wp > 5.0 - 1e-9) & (wp < 6.0 + 1e-9))
+    assert np.all((wv > 7.0 - 1e-9) & (wv < 8.0 + 1e-9))
+    # one angle for both blocks: the principal axes of the two blocks are parallel or orthogonal
+    cos = np.abs(np.sum(Up[..., :, 0] * Uv[..., :, 0], axis=-1))
+    assert np.all((np.abs(cos - 1.0) < 1e-6) | (cos < 1e-6))
+
+
 def _reference_pair(z, zp, S):
     """(d2_Maha, d2_AssoLL) from scipy.stats.multivariate_normal.logpdf (independent path)."""
     S = np.atleast_2d(S)
