@@ -1,7 +1,7 @@
 """Long run: a tracker over 100,000 scans of a births/deaths load, tracks streamed to disk.
 
     python benchmarks/bench_long_run.py                       # 100,000 scans, gnn-maha
-    python benchmarks/bench_long_run.py --scans 20000 --strategy mht --out /tmp/long.csv
+    python benchmarks/bench_long_run.py --scans 20000 --strategy mht --out long.csv
 
 The load is generated scan by scan (never held in memory): targets are born at ``--birth-rate``
 per scan uniformly in [-1000, 1000]^2 m with speeds uniform in [-10, 10] m/s per axis, survive
