@@ -143,3 +143,33 @@ def test_version_and_python_m_tracker():
     )
     assert m.returncode == 0 and "%%" not in m.stdout
     assert re.search(r"95\s+%\s+intervals", m.stdout)
+
+
+def test_run_plot_draws_tracks_over_truth_and_detections(tmp_path):
+    pytest.importorskip("matplotlib")
+    from test_compare import assert_drawn
+
+    out = tmp_path / "pic" / "crossing.png"
+    r = tracker("run", str(CROSSING), "--plot", str(out))
+    assert r.returncode == 0, r.stderr
+    assert f"drew {out}" in r.stdout
+    assert_drawn(out)
+    # a name that is not a PNG is refused before any work, nothing written
+    bad = tmp_path / "pic.jpg"
+    r = tracker("run", str(CROSSING), "--plot", str(bad), "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "--plot: the picture is a PNG file" in r.stderr
+    assert not bad.exists() and not (tmp_path / "o").exists()
+
+
+def test_plot_run_is_a_library_function(tmp_path):
+    pytest.importorskip("matplotlib")
+    from test_compare import assert_drawn
+
+    from tracker.runner import run_scenario
+    from tracker.runner.picture import plot_run
+    from tracker.simulation.scenario import load_scenario
+
+    result = run_scenario(load_scenario(CROSSING))
+    path = plot_run(result, tmp_path / "x.png", title="crossing")
+    assert path == tmp_path / "x.png"
+    assert_drawn(path)

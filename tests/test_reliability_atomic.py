@@ -146,3 +146,29 @@ def test_sigint_during_run_leaves_the_previous_files(tmp_path):
     assert err.strip().splitlines()[-1] == "tracker: interrupted"
     assert listing(out) == before
     no_temp_files(tmp_path)
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o077, 0o002])
+def test_result_files_honour_the_umask(tmp_path, mask):
+    """Every atomically written file gets the mode open() would give it: 0666 less the umask
+    (mkstemp's own 0600 would hide results from colleagues on a shared machine)."""
+    import os
+    import stat
+
+    from tracker.io import atomic_open_all, atomic_write_bytes, atomic_write_text
+
+    old = os.umask(mask)
+    try:
+        atomic_write_text(tmp_path / "a.txt", "x")
+        atomic_write_bytes(tmp_path / "b.png", b"y")
+        with atomic_open_all(tmp_path / "c.csv", tmp_path / "d.json") as (fc, fd):
+            fc.write("c")
+            fd.write("d")
+        with open(tmp_path / "reference", "w") as f:
+            f.write("r")
+    finally:
+        os.umask(old)
+    expected = stat.S_IMODE((tmp_path / "reference").stat().st_mode)
+    assert expected == 0o666 & ~mask
+    for name in ("a.txt", "b.png", "c.csv", "d.json"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == expected, name

@@ -16,6 +16,22 @@ from pathlib import Path
 from typing import IO
 
 
+def _umask() -> int:
+    """The process's file-mode creation mask (read by setting it and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _temporary(path: Path) -> tuple[int, str]:
+    """A temporary file beside ``path`` with the mode ``open()`` would give a new file
+    (0666 less the umask), not mkstemp's 0600: result files stay readable by whoever the
+    user's umask lets read them."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.fchmod(fd, 0o666 & ~_umask())
+    return fd, tmp
+
+
 @contextlib.contextmanager
 def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
     """Stream a file to ``path`` atomically: ``with atomic_open(p) as f: f.write(...)``.
@@ -28,7 +44,7 @@ def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
     if mode not in ("w", "wb"):
         raise ValueError(f"mode must be 'w' or 'wb', got {mode!r}")
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = _temporary(path)
     try:
         f: IO = (
             os.fdopen(fd, "w", encoding="utf-8", newline="") if mode == "w" else os.fdopen(fd, "wb")
@@ -56,7 +72,7 @@ def atomic_open_all(*paths: str | Path) -> Iterator[list[IO]]:
     temps: list[str] = []
     try:
         for p in map(Path, paths):
-            fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+            fd, tmp = _temporary(p)
             temps.append(tmp)
             files.append(os.fdopen(fd, "w", encoding="utf-8", newline=""))
         yield files
@@ -80,3 +96,9 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` so that readers see the old file or the whole new one."""
     with atomic_open(path) as f:
         f.write(text)
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
+    with atomic_open(path, "wb") as f:
+        f.write(data)

@@ -19,6 +19,18 @@ def run(args: argparse.Namespace) -> int:
 
     if args.truth and not args.detections:
         raise InputError("--truth needs --detections", "tracker run")
+    if args.plot:
+        import importlib.util
+
+        if importlib.util.find_spec("matplotlib") is None:  # before any work is done
+            raise InputError(
+                "drawing needs matplotlib: pip install matplotlib (or the [plot] extra)", "--plot"
+            )
+        if not args.plot.lower().endswith(".png"):
+            raise InputError(
+                f"the picture is a PNG file: give a name ending in .png, got {args.plot!r}",
+                "--plot",
+            )
     scenario = load_scenario(args.scenario)
     if args.detections:
         result = run_recorded(
@@ -36,6 +48,10 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         result.write(args.out)
         print(f"  wrote {args.out}/tracks.csv and {args.out}/summary.json")
+    if args.plot:
+        from tracker.runner.picture import plot_run
+
+        print(f"  drew {plot_run(result, args.plot)}")
     return 0
 
 
@@ -86,6 +102,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--truth", metavar="FILE", help="recorded truth (default: truth.jsonl beside --detections)"
     )
     p.add_argument("--out", help="directory for tracks.csv and summary.json")
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="draw the tracks over the truth and the detections (needs matplotlib)",
+    )
     p.add_argument(
         "--filter-backend",
         choices=("batched", "filterpy"),

@@ -3,8 +3,7 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +11,7 @@ import numpy as np
 
 from tracker.errors import InputError
 from tracker.experiments.compare.stats import interval_bands
+from tracker.io import atomic_write_bytes
 
 #: Plotted frame columns: name -> (y label, cumulative over the run).
 PLOTS: dict[str, tuple[str, bool]] = {
@@ -52,14 +52,10 @@ def _pyplot():
 
 
 def _save(fig: Any, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=100, format="png", metadata={"Software": None})
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """The figure as a PNG at ``path``, atomically and with the user's umask (tracker.io)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=100, format="png", metadata={"Software": None})
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def curves(results: list[dict[str, Any]], strategy: str, column: str, cumulative: bool):
