@@ -60,7 +60,6 @@ def test_filterpy_backend_gives_the_same_tracks():
         ([1.0, np.nan], np.eye(2), "not finite"),
         ([1.0, 2.0], [[1.0, 2.0], [2.0, 1.0]], "not positive definite"),
         ([1.0, 2.0], [[1.0, 0.5], [0.0, 1.0]], "not symmetric"),
-        ([1.0, 2.0, 3.0], np.eye(3), "shape"),
         ([1.0, 2.0], [[np.inf, 0], [0, 1.0]], "not finite"),
     ],
 )
@@ -69,6 +68,42 @@ def test_bad_detection_is_rejected_with_its_index(z, R, message):
     good = Detection.make([0.0, 0.0], np.eye(2))
     with pytest.raises(DetectionError, match=rf"detection 1: .*{message}"):
         tr.step(0.0, [good, Detection.make(z, R)])
+
+
+@pytest.mark.parametrize(
+    ("make", "where", "message"),
+    [
+        (
+            lambda: Detection.make([1.0, 2.0, 3.0], np.eye(3)),
+            "detection.z",
+            "2 entries of model H1",
+        ),
+        (lambda: Detection.make([1.0, 2.0], np.eye(3)), "detection.R", "2 x 2 for model H1"),
+        (lambda: Detection.make([1.0, 2.0], [[1.0, 0.0], [0.0]]), "detection", "arrays of numbers"),
+        (lambda: Detection.make([1.0, 2.0], np.eye(2), "H111"), "model", "did you mean 'H11'"),
+        (lambda: Detection.make([1.0, 2.0], np.eye(2), 42), "detection.model", "measurement model"),
+        (lambda: Tracker(motion="cv"), "motion", "a motion model"),
+        (lambda: Tracker(strategy=None), "strategy", "a strategy name or object"),
+        (lambda: Tracker(params={"p_d": 0.9}), "params", "AssociationParams"),
+        (lambda: Tracker(lifecycle="history"), "lifecycle", "a track logic"),
+        (lambda: Tracker(strategy_options=[("k", 1)]), "strategy_options", "a dict"),
+        (lambda: ConstantVelocity(q=-1), "q", "finite and >= 0"),
+        (lambda: ConstantVelocity(V=[[1.0, 0.0]]), "V", "2x2"),
+    ],
+)
+def test_mistakes_are_caught_where_they_are_made(make, where, message):
+    """The library checks its arguments when they are given, with InputError naming the
+    argument, not scans later with an AttributeError or a numpy error."""
+    from tracker.errors import InputError
+
+    with pytest.raises(InputError, match=message) as exc:
+        make()
+    assert exc.value.where == where
+
+
+def test_a_model_given_by_name_is_the_named_model():
+    d = Detection.make([1.0], [[4.0]], "H11")
+    assert d.model is H11
 
 
 def test_scan_times_must_not_go_back_and_dt_zero_is_allowed():

@@ -277,6 +277,12 @@ class ScanDecision:
 UNUSED, CONFIRMED_HIT, TENTATIVE_HIT, STARTED = 0, 1, 2, 3
 
 
+def _require(obj: object, methods: tuple[str, ...], where: str, what: str) -> None:
+    """InputError naming ``where`` unless ``obj`` has the callable ``methods`` of its part."""
+    if not all(callable(getattr(obj, m, None)) for m in methods):
+        raise InputError(f"must be {what}, got {obj!r}", where)
+
+
 class Tracker:
     """Multi-object tracker, one target per track.
 
@@ -285,9 +291,17 @@ class Tracker:
     motion : MotionModel
         Motion model of every track (default: constant velocity, q = 1 m^2/s^3).
     strategy : str or AssociationStrategy
-        Association strategy, by name (``"gnn-maha"``, ...) or as an object.
+        Association strategy, by name (``"gnn-maha"``, ``"gnn-assoll"``, ``"mht"``,
+        ``"jpda"``; :func:`tracker.strategies.strategy_names`) or as an object.
+    strategy_options : dict
+        Options of a strategy given by name, e.g. ``{"max_hypotheses": 100}`` for ``mht``
+        (docs/strategies.md lists each strategy's; :func:`tracker.strategies.option_names`). A
+        bad or unknown option raises OptionError naming it.
     params : AssociationParams
-        P_D, beta_FD, beta_NT and the gate probability.
+        P_D, beta_FD, beta_NT and the gate probability; ``AssociationParams.from_rates(volume,
+        false_per_scan, births_per_scan)`` derives the densities from the clutter and birth
+        rates of a surveillance region (the defaults, 1e-6 each, suit about one false detection
+        and one new target per scan per km^2 of a 2-D position sensor).
     lifecycle : TrackLogic
         Confirmation and deletion (default: 2-of-3 history logic, 5 misses to delete).
     initiation : Initiation
@@ -330,13 +344,36 @@ class Tracker:
         birth_gate: float = 0.9999,
     ) -> None:
         self.motion: MotionModel = motion if motion is not None else ConstantVelocity(q=1.0)
+        _require(
+            self.motion, ("F", "Q"), "motion", "a motion model such as ConstantVelocity(q=...)"
+        )
         if isinstance(strategy, str):
+            if strategy_options is not None and not isinstance(strategy_options, dict):
+                raise InputError(
+                    f"must be a dict of option names to values, got {strategy_options!r}",
+                    "strategy_options",
+                )
             self.strategy = make_strategy(strategy, **(strategy_options or {}))
         else:
+            _require(strategy, ("assign",), "strategy", "a strategy name or object")
+            if strategy_options:
+                raise InputError(
+                    "options go with a strategy given by name; a strategy object has its own",
+                    "strategy_options",
+                )
             self.strategy = strategy
         self.params = params if params is not None else AssociationParams()
+        if not isinstance(self.params, AssociationParams):
+            raise InputError(f"must be an AssociationParams, got {params!r}", "params")
         self.lifecycle: TrackLogic = lifecycle if lifecycle is not None else HistoryLogic()
+        _require(self.lifecycle, ("update",), "lifecycle", "a track logic such as HistoryLogic()")
         self.initiation: Initiation = initiation if initiation is not None else OnePointInitiation()
+        _require(
+            self.initiation,
+            ("initiate",),
+            "initiation",
+            "an initiation such as OnePointInitiation()",
+        )
         if filter_backend not in ("batched", "filterpy"):
             raise InputError(
                 f"unknown filter backend {filter_backend!r} (known: batched, filterpy)",

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tracker.filters.measurement import H1, MeasurementModel
+from tracker.errors import InputError
+from tracker.filters.measurement import H1, MeasurementModel, measurement_model
 
 #: Origin label of a clutter (false) detection; target-originated detections carry the truth id.
 CLUTTER = -1
@@ -65,8 +66,33 @@ class Detection:
     origin: int | None = None
 
     def __post_init__(self) -> None:
-        z = np.atleast_1d(np.asarray(self.z, dtype=float))
-        R = np.atleast_2d(np.asarray(self.R, dtype=float))
+        """Shapes and the model are checked here, where a mistake is made (values, finiteness
+        and positive definiteness when the detection is stepped, naming its index)."""
+        model = self.model
+        if isinstance(model, str):  # a named model: "H1", "H2", "H11"
+            model = measurement_model(model)
+            object.__setattr__(self, "model", model)
+        elif not isinstance(model, MeasurementModel):
+            raise InputError(
+                f"model must be a measurement model (H1, H2, H11, LinearMeasurement, "
+                f"RangeBearing) or one's name, got {model!r}",
+                "detection.model",
+            )
+        try:
+            z = np.atleast_1d(np.asarray(self.z, dtype=float))
+            R = np.atleast_2d(np.asarray(self.R, dtype=float))
+        except (TypeError, ValueError) as exc:  # ragged lists, strings
+            raise InputError(f"z and R must be arrays of numbers: {exc}", "detection") from None
+        n = model.dim
+        if z.shape != (n,):
+            raise InputError(
+                f"z must have the {n} entries of model {model.name}, got shape {z.shape}",
+                "detection.z",
+            )
+        if R.shape != (n, n):
+            raise InputError(
+                f"R must be {n} x {n} for model {model.name}, got shape {R.shape}", "detection.R"
+            )
         object.__setattr__(self, "z", z)
         object.__setattr__(self, "R", R)
 
@@ -75,17 +101,17 @@ class Detection:
         cls,
         z: ArrayLike,
         R: ArrayLike,
-        model: MeasurementModel = H1,
+        model: MeasurementModel | str = H1,
         time: float = float("nan"),
         sensor: str = "",
         origin: int | None = None,
     ) -> Detection:
         """A detection from array-likes: ``Detection.make([x, y], 25 * np.eye(2))`` is a 2-D
-        position (H1) with R = 25 m^2 per axis; ``Detection.make([x], [[25.0]], H11)`` a 1-D x
-        measurement; ``RangeBearing(position=(px, py))`` a range-bearing sensor. The tracker
-        validates z and R (finite, R symmetric positive definite of the model's dimension) when
-        the detection is stepped, naming its index."""
-        return cls(np.asarray(z, float), np.asarray(R, float), model, time, sensor, origin)
+        position (H1) with R = 25 m^2 per axis; ``Detection.make([x], [[25.0]], H11)`` (or
+        ``"H11"``) a 1-D x measurement; ``RangeBearing(position=(px, py))`` as the model a
+        range-bearing sensor. Shapes are checked here; the tracker checks the values (finite, R
+        symmetric positive definite) when the detection is stepped, naming its index."""
+        return cls(z, R, model, time, sensor, origin)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True, eq=False)

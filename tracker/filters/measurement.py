@@ -10,6 +10,7 @@ order ``[x, y, vx, vy]``.
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -17,6 +18,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from tracker.errors import InputError
 from tracker.filters.motion import STATE_DIM
 
 
@@ -66,9 +68,9 @@ class LinearMeasurement:
         if H.ndim == 1:
             H = H[None, :]
         if H.ndim != 2 or H.shape[1] != STATE_DIM or H.shape[0] < 1:
-            raise ValueError(f"H must have shape (n, {STATE_DIM}), got {np.shape(self.H)}")
+            raise InputError(f"H must have shape (n, {STATE_DIM}), got {np.shape(self.H)}", "H")
         if not np.all(np.isfinite(H)):
-            raise ValueError("H must be finite")
+            raise InputError("H must be finite", "H")
         H.setflags(write=False)
         object.__setattr__(self, "H", H)
         object.__setattr__(self, "_key", (H.shape, H.tobytes()))
@@ -132,7 +134,9 @@ class RangeBearing:
     def __post_init__(self) -> None:
         pos = tuple(float(v) for v in np.asarray(self.position, dtype=float).ravel())
         if len(pos) != 2 or not all(math.isfinite(v) for v in pos):
-            raise ValueError(f"sensor position must be 2 finite numbers, got {self.position}")
+            raise InputError(
+                f"sensor position must be 2 finite numbers, got {self.position}", "position"
+            )
         object.__setattr__(self, "position", pos)
 
     @property
@@ -207,7 +211,10 @@ def measurement_model(spec: str | ArrayLike) -> LinearMeasurement:
         try:
             return NAMED_MODELS[spec]
         except KeyError:
-            raise ValueError(
-                f"unknown measurement model {spec!r}; known: {', '.join(NAMED_MODELS)}"
+            close = difflib.get_close_matches(spec, list(NAMED_MODELS), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise InputError(
+                f"unknown measurement model {spec!r} (known: {', '.join(NAMED_MODELS)}){hint}",
+                "model",
             ) from None
     return LinearMeasurement(np.asarray(spec, dtype=float))

@@ -15,6 +15,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from tracker.errors import InputError
+
 STATE_DIM = 4
 
 
@@ -76,13 +78,21 @@ class ConstantVelocity:
 
     def __post_init__(self) -> None:
         if (self.q is None) == (self.V is None):
-            raise ValueError("ConstantVelocity needs exactly one of q or V")
-        if self.q is not None and not (np.isfinite(self.q) and self.q >= 0):
-            raise ValueError(f"spectral density q must be finite and >= 0, got {self.q}")
+            raise InputError("ConstantVelocity needs exactly one of q or V", "motion")
+        if self.q is not None and not (
+            isinstance(self.q, int | float)
+            and not isinstance(self.q, bool)
+            and np.isfinite(self.q)
+            and self.q >= 0
+        ):
+            raise InputError(f"spectral density q must be finite and >= 0, got {self.q!r}", "q")
         if self.V is not None:
-            V = np.asarray(self.V, dtype=float)
+            try:
+                V = np.asarray(self.V, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f"V must be a finite 2x2 matrix, got {self.V!r}", "V") from None
             if V.shape != (2, 2) or not np.all(np.isfinite(V)):
-                raise ValueError(f"V must be a finite 2x2 matrix, got shape {V.shape}")
+                raise InputError(f"V must be a finite 2x2 matrix, got shape {V.shape}", "V")
             object.__setattr__(self, "V", 0.5 * (V + V.T))
 
     def F(self, dt: float) -> NDArray[np.float64]:
