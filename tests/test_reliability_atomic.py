@@ -138,6 +138,9 @@ def test_sigint_during_run_leaves_the_previous_files(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # the default SIGINT disposition, whatever the test runner inherited (a shell's
+        # background job ignores SIGINT, and an ignored signal stays ignored across exec)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     time.sleep(4.0)
     proc.send_signal(signal.SIGINT)
