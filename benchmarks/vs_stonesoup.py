@@ -1,8 +1,8 @@
-"""Our strategies and Stone Soup's GNN tracker on the same detections, scored identically.
+"""Our strategies and Stone Soup's GNN and JPDA trackers on the same detections, scored identically.
 
     BENCH_VENV/bin/python benchmarks/vs_stonesoup.py [--sizes 10,50,200] [--seeds 3]
         [--frames 100] [--frames-200 30] [--clutter | --no-clutter]
-        [--strategies gnn-maha,gnn-assoll,mht] [--json FILE]
+        [--strategies gnn-maha,gnn-assoll,mht,jpda] [--stonesoup gnn,jpda] [--json FILE]
 
 Needs Stone Soup (``pip install stonesoup``, 1.9.x) in the environment that runs it, next to the
 tracker (``pip install -e .``). Stone Soup is a benchmark-only tool: it is not a dependency of
@@ -12,29 +12,50 @@ The loads, the tracker settings of our strategies and the scoring are those of
 bench_quality.py (imported from it): the same seed gives the same detections to every tracker,
 and every tracker's confirmed tracks after each frame are scored by the same function over the
 second half of the frames. N = 200 runs ``--frames-200`` frames (default 30, scored over frames
-15-29) because Stone Soup takes over a second per frame there.
+15-29) because Stone Soup takes over a second per frame there (its JPDA about two).
 
-Stone Soup's tracker (its own components, configured here):
+``--stonesoup`` selects Stone Soup's trackers (rows ``stonesoup-gnn``, ``stonesoup-jpda``). Both
+are built from Stone Soup's own components, configured here:
 
 * ``CombinedLinearGaussianTransitionModel`` of two ``ConstantVelocity(0.05)`` (Stone Soup's state
   order is [x, vx, y, vy]; positions are read from components 0 and 2);
 * ``LinearGaussian`` measurement model, mapping (0, 2), R = diag(25, 25);
 * ``KalmanPredictor`` / ``KalmanUpdater``;
+* ``UpdateTimeStepsDeleter(5)``: a track without an update in its last 5 steps is deleted (5
+  consecutive misses);
+* ``MultiMeasurementInitiator(min_points=3)`` with its own ``GNNWith2DAssignment`` over a
+  ``DistanceHypothesiser`` (``Mahalanobis``, ``missed_distance=3``) and
+  ``UpdateTimeStepsDeleter(2)`` for the tracks it holds: a track is released (confirmed) at its
+  third update, and a held track is dropped after two consecutive misses (the nearest to our
+  3-of-4 confirmation: one miss allowed before confirmation). The prior state has zero velocity
+  with std 10 / sqrt(3) m/s; the position and its covariance come from the detection
+  (``SimpleMeasurementInitiator``). The held tracks see only the detections that the confirmed
+  tracks left unassociated;
+* the released tracks are the confirmed tracks.
+
+``stonesoup-gnn``, ``MultiTargetTracker`` with
+
 * ``DistanceHypothesiser`` with the ``Mahalanobis`` measure and ``missed_distance=3`` (a detection
   is a hypothesis when its Mahalanobis distance is below 3: the gate chi2.cdf(9, 2) of ours);
 * data association ``GNNWith2DAssignment`` (Stone Soup's GNN solved as one 2-D assignment).
   Stone Soup's ``GlobalNearestNeighbour`` enumerates every joint hypothesis (the product of all
   tracks' hypotheses), which cannot finish at 50 or 200 targets; both compute the same global
-  nearest neighbour (minimum total distance, missed distance 3);
-* ``UpdateTimeStepsDeleter(5)``: a track without an update in its last 5 steps is deleted (5
-  consecutive misses);
-* ``MultiMeasurementInitiator(min_points=3)`` with its own ``GNNWith2DAssignment`` over the same
-  hypothesiser and ``UpdateTimeStepsDeleter(2)`` for the tracks it holds: a track is released
-  (confirmed) at its third update, and a held track is dropped after two consecutive misses
-  (the nearest to our 3-of-4 confirmation: one miss allowed before confirmation). The prior
-  state has zero velocity with std 10 / sqrt(3) m/s; the position and its covariance come from
-  the detection (``SimpleMeasurementInitiator``);
-* ``MultiTargetTracker``; its tracks (the released ones) are the confirmed tracks.
+  nearest neighbour (minimum total distance, missed distance 3).
+
+``stonesoup-jpda``, ``MultiTargetMixtureTracker`` with
+
+* ``PDAHypothesiser`` with ``prob_gate`` = our gate chi2.cdf(9, 2) and the tracker settings of
+  our strategies (bench_quality.py ``tracker_params``): on the clutter load
+  ``clutter_spatial_density`` = clutter mean / area (20 / 4e6 m^-2) and ``prob_detect`` 0.9; on
+  the no-clutter load 1e-9 m^-2 and 0.99 (the density cannot be 0: it divides the likelihoods);
+* data association ``JPDAwithEHM`` (exact JPDA marginals by efficient hypothesis management,
+  over the independent clusters of tracks);
+* every track's state is the Gaussian-mixture reduction (``gm_reduce_single``) of its
+  hypotheses (the missed detection and every gated detection) weighted by their marginals. The
+  tracker records it as an update (which the deleter counts) when some detection's marginal
+  exceeds the track's missed-detection marginal, and as a prediction otherwise; a detection
+  whose marginal exceeds the missed-detection one for some track is associated and is not
+  offered to the initiator.
 
 ms per frame is the time of one ``next()`` of the tracker (association, update, deletion,
 initiation); building Stone Soup's Detection objects is not included.
@@ -47,8 +68,10 @@ import datetime
 import math
 import time
 
+import bench_quality
 import numpy as np
 from bench_quality import (
+    GATE,
     Load,
     Run,
     Runner,
@@ -63,8 +86,10 @@ from bench_quality import (
 from common import write_json
 from stonesoup.base import Property
 from stonesoup.dataassociator.neighbour import GNNWith2DAssignment
+from stonesoup.dataassociator.probability import JPDAwithEHM
 from stonesoup.deleter.time import UpdateTimeStepsDeleter
 from stonesoup.hypothesiser.distance import DistanceHypothesiser
+from stonesoup.hypothesiser.probability import PDAHypothesiser
 from stonesoup.initiator.simple import MultiMeasurementInitiator
 from stonesoup.measures import Mahalanobis
 from stonesoup.models.measurement.linear import LinearGaussian
@@ -74,7 +99,7 @@ from stonesoup.models.transition.linear import (
 )
 from stonesoup.predictor.kalman import KalmanPredictor
 from stonesoup.reader.base import DetectionReader
-from stonesoup.tracker.simple import MultiTargetTracker
+from stonesoup.tracker.simple import MultiTargetMixtureTracker, MultiTargetTracker
 from stonesoup.types.detection import Detection as SsDetection
 from stonesoup.types.state import GaussianState, StateVector
 from stonesoup.updater.kalman import KalmanUpdater
@@ -122,46 +147,86 @@ def measurement_model() -> LinearGaussian:
     return LinearGaussian(ndim_state=4, mapping=(0, 2), noise_covar=np.diag([R_VAR] * 2))
 
 
-def stone_soup_tracker(frames: list, measurement: LinearGaussian) -> MultiTargetTracker:
+def kalman(measurement: LinearGaussian) -> tuple[KalmanPredictor, KalmanUpdater]:
     transition = CombinedLinearGaussianTransitionModel([ConstantVelocity(Q), ConstantVelocity(Q)])
-    predictor = KalmanPredictor(transition)
-    updater = KalmanUpdater(measurement)
-    hypothesiser = DistanceHypothesiser(
+    return KalmanPredictor(transition), KalmanUpdater(measurement)
+
+
+def distance_hypothesiser(
+    predictor: KalmanPredictor, updater: KalmanUpdater
+) -> DistanceHypothesiser:
+    return DistanceHypothesiser(
         predictor, updater, measure=Mahalanobis(), missed_distance=MISSED_DISTANCE
     )
+
+
+def initiator(
+    predictor: KalmanPredictor, updater: KalmanUpdater, measurement: LinearGaussian
+) -> MultiMeasurementInitiator:
+    """The initiator of both Stone Soup trackers (module docstring)."""
     prior = GaussianState(
         StateVector([0.0, 0.0, 0.0, 0.0]),
         np.diag([0.0, VELOCITY_STD**2, 0.0, VELOCITY_STD**2]),
         timestamp=EPOCH,
     )
-    initiator = MultiMeasurementInitiator(
+    return MultiMeasurementInitiator(
         prior_state=prior,
         measurement_model=measurement,
         deleter=UpdateTimeStepsDeleter(2),
-        data_associator=GNNWith2DAssignment(hypothesiser),
+        data_associator=GNNWith2DAssignment(distance_hypothesiser(predictor, updater)),
         updater=updater,
         min_points=3,
     )
-    tracker = MultiTargetTracker(
-        initiator=initiator,
+
+
+def stone_soup_tracker(frames: list, measurement: LinearGaussian) -> MultiTargetTracker:
+    """Stone Soup's GNN tracker over prepared ``frames``."""
+    predictor, updater = kalman(measurement)
+    return MultiTargetTracker(
+        initiator=initiator(predictor, updater, measurement),
         deleter=UpdateTimeStepsDeleter(5),
         detector=FrameReader(frames=frames),
-        data_associator=GNNWith2DAssignment(hypothesiser),
+        data_associator=GNNWith2DAssignment(distance_hypothesiser(predictor, updater)),
         updater=updater,
     )
-    return tracker
 
 
-def stone_soup(load: Load, clutter: bool) -> Run:
-    """Stone Soup's GNN tracker over ``load`` (``clutter`` is not used: it has no P_D or
-    clutter density)."""
-    measurement = measurement_model()
-    frames = stone_soup_frames(load, measurement)
-    tracker = stone_soup_tracker(frames, measurement)
+def jpda_settings(clutter: bool) -> tuple[float, float]:
+    """(clutter_spatial_density, prob_detect) of Stone Soup's PDAHypothesiser: those of our
+    strategies on the same load (bench_quality.tracker_params)."""
+    params = bench_quality.tracker_params(clutter)
+    return params.beta_fd, params.p_d
+
+
+def stone_soup_jpda_tracker(
+    frames: list, measurement: LinearGaussian, clutter: bool
+) -> MultiTargetMixtureTracker:
+    """Stone Soup's JPDA (EHM) tracker over prepared ``frames``."""
+    predictor, updater = kalman(measurement)
+    density, p_d = jpda_settings(clutter)
+    hypothesiser = PDAHypothesiser(
+        predictor=predictor,
+        updater=updater,
+        clutter_spatial_density=density,
+        prob_detect=p_d,
+        prob_gate=GATE,
+    )
+    return MultiTargetMixtureTracker(
+        initiator=initiator(predictor, updater, measurement),
+        deleter=UpdateTimeStepsDeleter(5),
+        detector=FrameReader(frames=frames),
+        data_associator=JPDAwithEHM(hypothesiser),
+        updater=updater,
+    )
+
+
+def run_stone_soup(tracker, n_frames: int) -> Run:
+    """The confirmed tracks of a Stone Soup tracker after each of its ``n_frames`` frames, and
+    the time of its ``next()`` calls."""
     ids: dict[str, int] = {}
     positions, id_lists, seconds = [], [], 0.0
     it = iter(tracker)
-    for _ in frames:
+    for _ in range(n_frames):
         t0 = time.perf_counter()
         _, tracks = next(it)
         seconds += time.perf_counter() - t0
@@ -175,16 +240,53 @@ def stone_soup(load: Load, clutter: bool) -> Run:
     return Run(positions, id_lists, seconds)
 
 
+def stone_soup(load: Load, clutter: bool) -> Run:
+    """Stone Soup's GNN tracker over ``load`` (``clutter`` is not used: it has no P_D or
+    clutter density)."""
+    measurement = measurement_model()
+    frames = stone_soup_frames(load, measurement)
+    return run_stone_soup(stone_soup_tracker(frames, measurement), len(frames))
+
+
+def stone_soup_jpda(load: Load, clutter: bool) -> Run:
+    """Stone Soup's JPDA tracker over ``load``, with the clutter density and P_D of our
+    strategies on the same load."""
+    measurement = measurement_model()
+    frames = stone_soup_frames(load, measurement)
+    return run_stone_soup(stone_soup_jpda_tracker(frames, measurement, clutter), len(frames))
+
+
+#: Stone Soup's trackers by their ``--stonesoup`` name
+STONE_SOUP: dict[str, Runner] = {"gnn": stone_soup, "jpda": stone_soup_jpda}
+
+
+def stone_soup_names(text: str) -> list[str]:
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    unknown = [s for s in names if s not in STONE_SOUP]
+    if unknown:
+        raise argparse.ArgumentTypeError(
+            f"unknown Stone Soup tracker(s) {', '.join(unknown)}; choose from "
+            f"{', '.join(STONE_SOUP)}"
+        )
+    return names
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--strategies", default="gnn-maha,gnn-assoll,mht", help="our strategies")
+    ap.add_argument("--strategies", default="gnn-maha,gnn-assoll,mht,jpda", help="our strategies")
+    ap.add_argument(
+        "--stonesoup",
+        type=stone_soup_names,
+        default=list(STONE_SOUP),
+        help="Stone Soup's trackers: gnn, jpda (default gnn,jpda)",
+    )
     add_common_arguments(ap, "10,50,200")
     ap.add_argument("--frames-200", type=int, default=30, help="frames for N = 200 (default 30)")
     args = ap.parse_args()
     trackers: list[tuple[str, Runner]] = [
         (v.label, ours(v)) for v in parse_variants(args.strategies)
     ]
-    trackers.append(("stonesoup-gnn", stone_soup))
+    trackers += [(f"stonesoup-{name}", STONE_SOUP[name]) for name in args.stonesoup]
     seeds = load_options(args)
 
     def frames_of(n: int) -> int:
@@ -207,9 +309,16 @@ def main() -> None:
         {
             "settings": {
                 **settings(),
-                "stonesoup": "GNNWith2DAssignment, DistanceHypothesiser(Mahalanobis, "
-                "missed_distance=3), UpdateTimeStepsDeleter(5), MultiMeasurementInitiator("
-                "min_points=3, deleter=UpdateTimeStepsDeleter(2))",
+                "stonesoup": args.stonesoup,
+                "stonesoup-gnn": "MultiTargetTracker, GNNWith2DAssignment, "
+                "DistanceHypothesiser(Mahalanobis, missed_distance=3), UpdateTimeStepsDeleter(5), "
+                "MultiMeasurementInitiator(min_points=3, deleter=UpdateTimeStepsDeleter(2))",
+                "stonesoup-jpda": "MultiTargetMixtureTracker (gm_reduce_single), JPDAwithEHM, "
+                f"PDAHypothesiser(clutter_spatial_density={jpda_settings(True)[0]} "
+                f"(no clutter: {jpda_settings(False)[0]}), prob_detect={jpda_settings(True)[1]} "
+                f"(no clutter: {jpda_settings(False)[1]}), prob_gate={GATE}), "
+                "UpdateTimeStepsDeleter(5), MultiMeasurementInitiator(min_points=3, "
+                "deleter=UpdateTimeStepsDeleter(2))",
                 "frames_200": args.frames_200,
             },
             "rows": rows,
