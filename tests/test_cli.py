@@ -173,3 +173,60 @@ def test_plot_run_is_a_library_function(tmp_path):
     path = plot_run(result, tmp_path / "x.png", title="crossing")
     assert path == tmp_path / "x.png"
     assert_drawn(path)
+
+
+@pytest.mark.parametrize(
+    ("args", "expect"),
+    [
+        (["run", str(CROSSING), "--seed", "-5"], "--seed: must be >= 0, got -5"),
+        (["simulate", str(CROSSING), "--seed", "x", "--out", "OUT"], "--seed: expected a whole"),
+        (["run", str(CROSSING), "--seed", str(2**128)], "--seed: must be <= "),
+        (
+            [
+                "compare",
+                str(CROSSING),
+                "--strategies",
+                "gnn-maha",
+                "--runs",
+                "10**12",
+                "--out",
+                "OUT",
+            ],
+            "--runs: expected a whole number",
+        ),
+        (
+            [
+                "compare",
+                str(CROSSING),
+                "--strategies",
+                "gnn-maha",
+                "--runs",
+                "1000000000000",
+                "--out",
+                "OUT",
+            ],
+            "--runs: must be <= 1,000,000",
+        ),
+        (
+            [
+                "compare",
+                str(CROSSING),
+                "--strategies",
+                "gnn-maha",
+                "--runs",
+                "2",
+                "--workers",
+                "100000",
+                "--out",
+                "OUT",
+            ],
+            "--workers: must be <= 256",
+        ),
+    ],
+)
+def test_command_line_values_are_checked_before_any_work(tmp_path, args, expect):
+    out = tmp_path / "out"
+    r = tracker(*[str(out) if a == "OUT" else a for a in args])
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1 and expect in r.stderr
+    assert not out.exists()

@@ -259,6 +259,19 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_result(tmp_path, m
     assert (part / "metrics.csv").read_bytes() == (tmp_path / "full" / "metrics.csv").read_bytes()
 
 
+def test_resume_with_more_runs_adds_runs_to_a_finished_study(tmp_path):
+    """Run r is seeded from (seed, r), so a study of 2 runs resumed with 4 computes runs 2 and 3
+    only and merges to the files of a study of 4 runs made at once."""
+    four = compare(CROSSING, ["gnn-maha"], 4, tmp_path / "four", plots=False, quiet=True)
+    assert four.computed_runs == 4
+    grown = tmp_path / "grown"
+    compare(CROSSING, ["gnn-maha"], 2, grown, plots=False, quiet=True)
+    more = compare(CROSSING, ["gnn-maha"], 4, grown, resume=True, plots=False, quiet=True)
+    assert (more.resumed_runs, more.computed_runs) == (2, 2)
+    for name in ("metrics.csv", "runs.csv", "settings.json"):
+        assert (grown / name).read_bytes() == (tmp_path / "four" / name).read_bytes(), name
+
+
 def test_resume_with_other_settings_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     assert (

@@ -6,20 +6,15 @@ from __future__ import annotations
 import argparse
 import sys
 
+from tracker.commands.values import seed as seed_value
+from tracker.commands.values import whole
 from tracker.errors import InputError
 
-
-def _whole(text: str | None, option: str, low: int) -> int | None:
-    """``text`` as a whole number >= ``low`` (None stays None); InputError naming ``option``."""
-    if text is None:
-        return None
-    try:
-        v = int(text)
-    except ValueError:
-        raise InputError(f"expected a whole number, got {text!r}", option) from None
-    if v < low:
-        raise InputError(f"must be >= {low}, got {v}", option)
-    return v
+#: Most runs of one comparison (one file per run; a million runs of a small scenario is about
+#: a day on two cores).
+MAX_RUNS = 1_000_000
+#: Most local worker processes.
+MAX_WORKERS = 256
 
 
 def _seconds(text: str) -> float:
@@ -32,11 +27,11 @@ def _seconds(text: str) -> float:
 def run(args: argparse.Namespace) -> int:
     from tracker.experiments.compare import compare
 
-    runs = _whole(args.runs, "--runs", 1)
+    runs = whole(args.runs, "--runs", 1, MAX_RUNS)
     if runs is None:
         raise InputError("the number of runs is required", "--runs")
-    seed = _whole(args.seed, "--seed", 0)
-    workers = _whole(args.workers, "--workers", 1)
+    seed = seed_value(args.seed)
+    workers = whole(args.workers, "--workers", 1, MAX_WORKERS)
     if args.dask and workers is not None:
         raise InputError("give --workers (local processes) or --dask (a cluster), not both")
     try:
@@ -112,7 +107,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="how long to wait for the Dask scheduler (default 30)",
     )
     p.add_argument(
-        "--resume", action="store_true", help="continue an interrupted comparison in --out"
+        "--resume",
+        action="store_true",
+        help="continue an interrupted comparison in --out, or add runs to it (a larger --runs)",
     )
     p.add_argument("--mot", action="store_true", help="also MOTA, MOTP and IDF1 (needs motmetrics)")
     p.add_argument(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 
+from tracker.commands.values import seed as seed_value
 from tracker.strategies import strategy_names
 
 
@@ -17,6 +18,7 @@ def run(args: argparse.Namespace) -> int:
     from tracker.runner import run_recorded, run_scenario
     from tracker.simulation.scenario import load_scenario
 
+    seed = seed_value(args.seed)
     if args.truth and not args.detections:
         raise InputError("--truth needs --detections", "tracker run")
     if args.plot:
@@ -42,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         result = run_scenario(
-            scenario, strategy=args.strategy, seed=args.seed, filter_backend=args.filter_backend
+            scenario, strategy=args.strategy, seed=seed, filter_backend=args.filter_backend
         )
     print_summary(result.summary())
     if args.out:
@@ -92,7 +94,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--strategy", choices=strategy_names(), help="association strategy (default: the file's)"
     )
     source = p.add_mutually_exclusive_group()
-    source.add_argument("--seed", type=int, help="simulation seed (default: the file's)")
+    source.add_argument("--seed", help="simulation seed, 0 to 2^128 - 1 (default: the file's)")
     source.add_argument(
         "--detections",
         metavar="FILE",

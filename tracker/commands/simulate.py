@@ -8,14 +8,17 @@ from __future__ import annotations
 
 import argparse
 
+from tracker.commands.values import seed as seed_value
+
 
 def simulate_command(args: argparse.Namespace) -> int:
     from tracker.simulation.recorded import write_recording
     from tracker.simulation.scenario import load_scenario
     from tracker.simulation.simulate import simulate
 
+    given = seed_value(args.seed)
     scenario = load_scenario(args.scenario)
-    seed = scenario.seed if args.seed is None else args.seed
+    seed = scenario.seed if given is None else given
     frames = simulate(scenario, seed)
     truth_path, det_path = write_recording(frames, args.out)
     n_det = sum(f.n_detections for f in frames)
@@ -31,5 +34,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="simulate a scenario file and record truth and detections")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="directory for truth.jsonl and detections.jsonl")
-    p.add_argument("--seed", type=int, help="simulation seed (default: the file's)")
+    p.add_argument("--seed", help="simulation seed, 0 to 2^128 - 1 (default: the file's)")
     p.set_defaults(func=simulate_command)

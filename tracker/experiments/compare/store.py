@@ -8,7 +8,8 @@ Layout of ``DIR``::
     runs.csv             every run value, sorted by (strategy, run)
 
 Run files survive an interruption; ``--resume`` reads ``settings.json``, checks that the new
-settings equal it, and computes only the runs whose files are missing or unreadable.
+settings equal it but for the number of runs, and computes only the runs whose files are missing
+or unreadable: a larger ``--runs`` adds runs to a finished study.
 """
 
 from __future__ import annotations
@@ -72,7 +73,9 @@ def prepare(out: Path, settings: CompareSettings, resume: bool) -> None:
         except (OSError, ValueError) as exc:
             raise InputError(f"cannot read it: {exc}", str(path)) from None
         new = json.loads(settings.to_json())
-        for key in ("format", "scenario_sha256", "strategies", "runs", "seed", "mot"):
+        # runs may differ: run r is seeded from (seed, r) whatever the number of runs, so
+        # --resume with more runs adds runs to a finished study (and with fewer merges fewer)
+        for key in ("format", "scenario_sha256", "strategies", "seed", "mot"):
             if old.get(key) != new[key]:
                 what = "scenario file content" if key == "scenario_sha256" else key
                 raise InputError(
@@ -82,7 +85,10 @@ def prepare(out: Path, settings: CompareSettings, resume: bool) -> None:
     elif resume and out.exists() and any(out.iterdir()):
         raise InputError("--resume: no settings.json here, nothing to resume", str(out))
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    if not path.exists():
+    if (
+        not path.exists()
+        or json.loads(path.read_text(encoding="utf-8")).get("runs") != settings.runs
+    ):
         atomic_write_text(path, settings.to_json())
 
 
