@@ -269,3 +269,41 @@ def test_100k_batched_updates_keep_covariances_positive_definite_and_consistent(
     # m, docs/reliability.md), so those tracks are overconfident by construction
     nees = np.stack(nees)[:, qs > 0]
     assert 3.6 < nees.mean() < 4.4, nees.mean()  # E[chi2_4] = 4
+
+
+def test_entries_whose_products_overflow_are_rejected_with_the_detection_index():
+    """R near the float maximum passes every other check, but H P H^T + R and the Joseph form
+    would overflow to inf and NaN: the scan is refused, naming the detection."""
+    from tracker import Detection, Tracker
+    from tracker.errors import DetectionError
+    from tracker.scan import MAX_MAGNITUDE
+
+    t = Tracker()
+    ok = Detection.make([0.0, 0.0], np.eye(2))
+    for R in (np.eye(2) * 1e300, np.eye(2) * MAX_MAGNITUDE * 2):
+        with pytest.raises(DetectionError, match=r"^detection 1: z or R has an entry beyond"):
+            t.step(0.0, [ok, Detection.make([0.0, 0.0], R)])
+    with pytest.raises(DetectionError, match=r"^detection 0: "):
+        t.step(0.0, [Detection.make([1e200, 0.0], np.eye(2))])
+    assert t.time is None and t.tracks == []
+    t.step(0.0, [Detection.make([0.0, 0.0], np.eye(2) * MAX_MAGNITUDE)])  # at the limit: accepted
+
+
+def test_a_non_finite_update_is_never_kept_or_returned():
+    """A motion model whose process noise overflows over a long gap (q dt^3 / 3 beyond the float
+    maximum): the step that would make a track's covariance inf or NaN raises, and the tracker
+    keeps its last finite state."""
+    from tracker import ConstantVelocity, Detection, Tracker
+    from tracker.errors import InputError
+
+    t = Tracker(motion=ConstantVelocity(q=1e300))
+    scan = [Detection.make([0.0, 0.0], np.eye(2))]
+    last = t.step(0.0, scan)
+    with (
+        np.errstate(over="ignore", invalid="ignore"),  # Q(dt) itself overflows
+        pytest.raises(InputError, match=r"^scan: the prediction of track \d+ is not finite"),
+    ):
+        t.step(1e4, scan)
+    assert t.time == 0.0 and [u.id for u in t.tracks] == [u.id for u in last]
+    for tr in t.tracks:
+        assert np.isfinite(tr.state).all() and np.isfinite(tr.covariance).all()

@@ -106,7 +106,20 @@ def prepare_scan(
     predicted = tracks.copy()
     if previous_time is not None:
         predict_tracks(predicted, motion, time - previous_time, backend)
+        check_finite(predicted, "prediction")
     return scan, predicted
+
+
+def check_finite(tracks: TrackSet, what: str) -> None:
+    """InputError naming the first track whose state or covariance is not finite: none is ever
+    kept or returned (an overflow of a huge motion noise or dt, or of R)."""
+    bad = ~(np.isfinite(tracks.x).all(axis=1) & np.isfinite(tracks.P).all(axis=(1, 2)))
+    if bad.any():
+        raise InputError(
+            f"the {what} of track {int(tracks.id[np.argmax(bad)])} is not finite (its covariance"
+            " overflowed: check the magnitudes of the motion model, dt and R)",
+            "scan",
+        )
 
 
 def start_tracks(
@@ -492,6 +505,8 @@ class Tracker:
         born = start_tracks(self.initiation, scan, candidates, self._next_id)
         tracks = tracks.concat(born)
         loglik = np.concatenate([loglik, np.full(len(born), np.nan)])
+
+        check_finite(tracks, "update")  # a final guard: no inf or NaN is kept or returned
 
         # 6. lifecycle: confirm and delete, on every track at once
         self.lifecycle.update(tracks, loglik, params)

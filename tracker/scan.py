@@ -60,6 +60,13 @@ class ArrayScan(Protocol):
     def R(self) -> NDArray[np.float64]: ...
 
 
+#: Largest magnitude of an entry of z or R (in the measurement's units). The Kalman equations
+#: multiply covariances (H P H^T, K R K^T, the squares of the Joseph form), so entries near the
+#: float maximum (1.8e308) overflow; 1e100 leaves every product of a few of them finite while
+#: no physical measurement comes near it.
+MAX_MAGNITUDE = 1e100
+
+
 def _symmetric(R: NDArray[np.float64]) -> NDArray[np.bool_]:
     scale = np.maximum(np.max(np.abs(R), axis=(-1, -2)), np.finfo(float).tiny)
     return np.max(np.abs(R - np.swapaxes(R, -1, -2)), axis=(-1, -2)) <= 1e-9 * scale
@@ -74,6 +81,14 @@ def _validated_group(
     if not finite.all():
         j = int(idx[np.argmin(finite)])
         raise DetectionError("z or R is not finite (NaN or inf)", f"detection {j}")
+    big = (np.abs(z) > MAX_MAGNITUDE).any(axis=1) | (np.abs(R) > MAX_MAGNITUDE).any(axis=(1, 2))
+    if big.any():
+        j = int(idx[np.argmax(big)])
+        raise DetectionError(
+            f"z or R has an entry beyond +-{MAX_MAGNITUDE:g}: the filter's products of such values "
+            "overflow to inf and NaN",
+            f"detection {j}",
+        )
     sym = _symmetric(R)
     if not sym.all():
         j = int(idx[np.argmin(sym)])
@@ -117,10 +132,10 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
     """Validate ``detections`` and group them by measurement model.
 
     Raises :class:`DetectionError` naming the detection index when a detection has a non-finite
-    z or R, a shape that does not match its model's dimension, an R that is not symmetric
-    positive definite (:func:`~tracker.linalg.is_positive_definite`: a singular
-    R, e.g. perfectly correlated, is rejected), or a z outside its model's domain (a negative
-    range).
+    z or R, an entry beyond :data:`MAX_MAGNITUDE`, a shape that does not match its model's
+    dimension, an R that is not symmetric positive definite
+    (:func:`~tracker.linalg.is_positive_definite`: a singular R, e.g. perfectly correlated, is
+    rejected), or a z outside its model's domain (a negative range).
     """
     if isinstance(detections, ArrayScan):
         return make_array_scan(time, detections)
