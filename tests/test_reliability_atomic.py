@@ -175,3 +175,37 @@ def test_result_files_honour_the_umask(tmp_path, mask):
     assert expected == 0o666 & ~mask
     for name in ("a.txt", "b.png", "c.csv", "d.json"):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == expected, name
+
+
+def _children(pid: int) -> list[int]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(c) for c in path.read_text().split()] if path.exists() else []
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="reads /proc for the workers")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_or_sighup_to_compare_stops_its_workers(tmp_path, sig):
+    """The signal reaches the main process only (as from kill or a closed terminal): its two
+    workers end too, the pipe of a `| tee` closes, and the finished runs resume."""
+    out = tmp_path / "study"
+    cmd = [sys.executable, "-m", "tracker.cli", "compare", str(CROSSING), "--strategies"]
+    cmd += ["gnn-maha,mht", "--runs", "400", "--workers", "2", "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (
+        len(_children(proc.pid)) >= 2 and len(list((out / "runs").glob("*.json"))) >= 2
+    ):
+        time.sleep(0.2)
+    workers = _children(proc.pid)
+    assert len(workers) >= 2, "the workers did not start"
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)  # returns once every holder of the pipes is gone
+    assert proc.returncode == 128 + sig, err
+    assert f"interrupted ({signal.Signals(sig).name})" in err and "--resume" in err
+    time.sleep(0.5)
+    for w in workers:
+        assert not Path(f"/proc/{w}").exists() or "zombie" in Path(f"/proc/{w}/status").read_text()
+    done = len(list((out / "runs").glob("*.json")))
+    assert 0 < done < 400
+    assert not list((out / "runs").glob(".*.tmp"))  # no half-written run file

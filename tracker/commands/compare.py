@@ -4,7 +4,9 @@ association strategies on the same detections (see :mod:`tracker.experiments.com
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+from typing import Any
 
 from tracker.commands.values import seed as seed_value
 from tracker.commands.values import whole
@@ -15,6 +17,27 @@ from tracker.errors import InputError
 MAX_RUNS = 1_000_000
 #: Most local worker processes.
 MAX_WORKERS = 256
+
+
+_HANGUP = (signal.SIGHUP,) if hasattr(signal, "SIGHUP") else ()
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM or SIGHUP to ``tracker compare``: handled as Ctrl-C is (the workers stop, the
+    finished runs stay resumable), with the signal's exit status 128 + signum."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_interrupted(signum: int, frame: object) -> None:
+    raise Interrupted(signum)
+
+
+def _interrupt_on(*signums: int) -> dict[int, Any]:
+    """Turn ``signums`` into :class:`Interrupted`; returns the handlers to restore."""
+    return {s: signal.signal(s, _raise_interrupted) for s in signums}
 
 
 def _seconds(text: str) -> float:
@@ -34,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     workers = whole(args.workers, "--workers", 1, MAX_WORKERS)
     if args.dask and workers is not None:
         raise InputError("give --workers (local processes) or --dask (a cluster), not both")
+    previous = _interrupt_on(signal.SIGTERM, *_HANGUP)
     try:
         outcome = compare(
             args.scenario,
@@ -49,13 +73,17 @@ def run(args: argparse.Namespace) -> int:
             plots=args.plots,
             quiet=args.quiet,
         )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        name = signal.Signals(exc.signum).name if isinstance(exc, Interrupted) else "SIGINT"
         print(
-            f"tracker: interrupted; finished runs are kept in {args.out}/runs,"
+            f"tracker: interrupted ({name}); finished runs are kept in {args.out}/runs,"
             " run again with --resume to continue",
             file=sys.stderr,
         )
-        return 130
+        return 128 + (exc.signum if isinstance(exc, Interrupted) else signal.SIGINT)
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     if not args.quiet:
         s = outcome.settings
         print(

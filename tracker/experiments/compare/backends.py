@@ -4,6 +4,7 @@ themselves do not depend on the backend (see :mod:`tracker.experiments.compare.j
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
@@ -26,7 +27,7 @@ def run_local(
         for r in todo:
             yield run_job(scenario, strategies, seed, r, mot)
         return
-    pool = ProcessPoolExecutor(max_workers=workers)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_signals)
     try:
         # At most 2 * workers runs in flight: an interruption loses little queued work.
         pending: set = set()
@@ -37,8 +38,34 @@ def run_local(
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
                 yield f.result()
+    except BaseException:
+        # interrupted (SIGINT, SIGTERM, SIGHUP: see tracker.commands.compare) or failed: the
+        # workers stop now, not after their current runs; finished runs are already on disk
+        _stop_workers(pool)
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _worker_signals() -> None:
+    """In a worker: the main process alone handles interruptions (it stops the workers), so a
+    Ctrl-C reaching the whole process group does not end runs half-way with tracebacks, and
+    SIGTERM ends a worker at once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "SIGHUP"):
+        signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes and wait for them (ProcessPoolExecutor has no
+    public terminate; its processes are in ``_processes``)."""
+    procs = list(getattr(pool, "_processes", {}).values())
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(timeout=10)
 
 
 def run_dask(
