@@ -246,3 +246,32 @@ def test_cli_replay_error_is_one_line_exit_2(recording, tmp_path):
     assert f"{p}:4: detection" in line and "R is not positive definite" in line
     r = tracker_cli("run", str(scenario_path("crossing")), "--detections", str(tmp_path / "no"))
     assert r.returncode == 2 and "no such file" in r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("field", ["model", "sensor", "huge-key"])
+def test_a_huge_string_in_a_recording_is_rejected_in_bounded_memory(tmp_path, field):
+    """A 64 MiB string where a short name belongs: a one-line error, no did-you-mean search over
+    it (that took about 3 GiB), the message cut to a readable length, and the process's peak
+    memory (ru_maxrss of the child) well below a gigabyte."""
+    import resource
+
+    path = str(scenario_path("crossing"))
+    assert tracker_cli("simulate", path, "--out", str(tmp_path / "rec")).returncode == 0
+    det = tmp_path / "rec" / "detections.jsonl"
+    lines = det.read_text().splitlines(keepends=True)
+    rec = json.loads(lines[0])
+    huge = "H" * (64 * 2**20)
+    if field == "huge-key":
+        rec[huge] = 1
+    else:
+        rec[field] = huge
+    lines[0] = json.dumps(rec) + "\n"
+    det.write_text("".join(lines))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    r = tracker_cli("run", path, "--detections", str(det))
+    peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1 and len(r.stderr) < 400, r.stderr[:400]
+    assert "detections.jsonl:1" in r.stderr
+    assert max(peak_kib, before) < 1024 * 1024  # KiB: below 1 GiB

@@ -8,6 +8,9 @@ line and exits with status 2.
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
 
 class TrackerError(Exception):
     """Base class of every error the project raises on purpose."""
@@ -37,3 +40,26 @@ class OptionError(InputError):
     def __init__(self, message: str, key: str) -> None:
         self.key = key
         super().__init__(message, f"options.{key}")
+
+
+#: Longest value for which an error suggests a close match: the search is quadratic in the
+#: length, so a huge string in a file (64 MiB in one field) must not drive it.
+MAX_HINT_LENGTH = 64
+
+
+def shown(value: object, limit: int = 60) -> str:
+    """``repr(value)`` for a message, cut to about ``limit`` characters with the full length."""
+    text = value if isinstance(value, str) else repr(value)
+    if len(text) <= limit:
+        return repr(value)
+    return f"{text[:limit]!r}... ({len(text):,} characters)"
+
+
+def did_you_mean(value: object, choices: Iterable[str]) -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``choices`` to a short ``value``, else
+    ``""``."""
+    text = str(value)
+    if len(text) > MAX_HINT_LENGTH:
+        return ""
+    close = difflib.get_close_matches(text, list(choices), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Iterable
 from typing import Any
@@ -10,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.errors import ScenarioError
+from tracker.errors import ScenarioError, did_you_mean, shown
 from tracker.linalg import PD_RTOL, is_positive_definite
 from tracker.yamlio import KeyPath, format_path
 
@@ -47,9 +46,10 @@ class Node:
         allowed = list(allowed)
         for key in self.value:
             if key not in allowed:
-                close = difflib.get_close_matches(str(key), allowed, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
-                raise self.error(f"unknown key {key!r}{hint} (allowed: {', '.join(allowed)})", key)
+                hint = did_you_mean(str(key), allowed)
+                raise self.error(
+                    f"unknown key {shown(key)}{hint} (allowed: {', '.join(allowed)})", key
+                )
         return self
 
     def has(self, key: str) -> bool:
@@ -74,10 +74,9 @@ class Node:
         if choices is not None:
             choices = list(choices)
             if self.value not in choices:
-                close = difflib.get_close_matches(self.value, choices, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
+                hint = did_you_mean(self.value, choices)
                 raise self.error(
-                    f"unknown value {self.value!r}{hint} (known: {', '.join(choices)})"
+                    f"unknown value {shown(self.value)}{hint} (known: {', '.join(choices)})"
                 )
         return self.value
 

@@ -11,7 +11,6 @@ way, or any callable returning an :class:`~tracker.association.strategy.Associat
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import inspect
 from collections.abc import Callable, Mapping
 
@@ -19,7 +18,7 @@ from tracker.association.assoll import GnnAssoLL
 from tracker.association.gnn import GnnMahalanobis
 from tracker.association.jpda_strategy import JpdaStrategy
 from tracker.association.strategy import AssociationStrategy
-from tracker.errors import InputError, OptionError
+from tracker.errors import InputError, OptionError, did_you_mean, shown
 from tracker.mht.strategy import MhtStrategy
 
 StrategyFactory = Callable[..., AssociationStrategy]
@@ -50,10 +49,9 @@ def _factory(name: str, where: str) -> StrategyFactory:
     try:
         return _REGISTRY[name]
     except (KeyError, TypeError):
-        close = difflib.get_close_matches(str(name), list(_REGISTRY), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(str(name), list(_REGISTRY))
         raise InputError(
-            f"unknown strategy {name!r} (known: {', '.join(strategy_names())}){hint}", where
+            f"unknown strategy {shown(name)} (known: {', '.join(strategy_names())}){hint}", where
         ) from None
 
 
@@ -83,10 +81,9 @@ def make_strategy(
     if known is not None:
         for key in opts:
             if key not in known:
-                close = difflib.get_close_matches(str(key), known, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
+                hint = did_you_mean(str(key), known)
                 raise OptionError(
-                    f"unknown option {key!r} for strategy {name!r} "
+                    f"unknown option {shown(key)} for strategy {name!r} "
                     f"(known: {', '.join(known) or 'none'}){hint}",
                     str(key),
                 )

@@ -10,7 +10,6 @@ order ``[x, y, vx, vy]``.
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -18,7 +17,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tracker.errors import InputError
+from tracker.errors import InputError, did_you_mean, shown
 from tracker.filters.motion import STATE_DIM
 
 
@@ -211,10 +210,9 @@ def measurement_model(spec: str | ArrayLike) -> LinearMeasurement:
         try:
             return NAMED_MODELS[spec]
         except KeyError:
-            close = difflib.get_close_matches(spec, list(NAMED_MODELS), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
+            hint = did_you_mean(spec, list(NAMED_MODELS))
             raise InputError(
-                f"unknown measurement model {spec!r} (known: {', '.join(NAMED_MODELS)}){hint}",
+                f"unknown measurement model {shown(spec)} (known: {', '.join(NAMED_MODELS)}){hint}",
                 "model",
             ) from None
     return LinearMeasurement(np.asarray(spec, dtype=float))

@@ -24,7 +24,6 @@ time of that frame, a sensor the scenario does not have or that does not scan at
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 from collections.abc import Iterator
@@ -34,7 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.errors import DetectionError
+from tracker.errors import DetectionError, did_you_mean, shown
 from tracker.filters.measurement import (
     NAMED_MODELS,
     LinearMeasurement,
@@ -157,9 +156,8 @@ def _records(path: Path, fields: tuple[str, ...], required: tuple[str, ...]) -> 
             raise DetectionError(f"expected a JSON object, got {type(rec).__name__}", where)
         for key in rec:
             if key not in fields:
-                close = difflib.get_close_matches(key, fields, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
-                raise DetectionError(f"unknown field {key!r}{hint}", where)
+                hint = did_you_mean(key, fields)
+                raise DetectionError(f"unknown field {shown(key)}{hint}", where)
         for key in required:
             if key not in rec:
                 raise DetectionError(f"missing field {key!r}", where)
@@ -221,9 +219,8 @@ def _covariance(v: Any, n: int, where: str) -> list[list[float]]:
 def _model(v: Any, where: str) -> MeasurementModel:
     if isinstance(v, str):
         if v not in NAMED_MODELS:
-            close = difflib.get_close_matches(v, list(NAMED_MODELS), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise DetectionError(f"unknown model {v!r}{hint}", where)
+            hint = did_you_mean(v, list(NAMED_MODELS))
+            raise DetectionError(f"unknown model {shown(v)}{hint}", where)
         return NAMED_MODELS[v]
     if isinstance(v, dict) and set(v) == {"matrix"}:
         H = v["matrix"]
@@ -287,8 +284,7 @@ def read_detections(
         frame, _ = order.check(rec, where)
         name = rec["sensor"]
         if not isinstance(name, str) or name not in sensors:
-            close = difflib.get_close_matches(str(name), list(sensors), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
+            hint = did_you_mean(str(name), list(sensors))
             raise DetectionError(
                 f"sensor {json.dumps(name)[:40]} is not a sensor of the scenario{hint}", where
             )
