@@ -230,3 +230,17 @@ def test_command_line_values_are_checked_before_any_work(tmp_path, args, expect)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.count("\n") == 1 and expect in r.stderr
     assert not out.exists()
+
+
+def test_out_of_memory_is_one_line_and_exit_2(monkeypatch, capsys):
+    """A MemoryError (a dense scan under mht) ends the command with one line, not a traceback."""
+    import tracker.runner
+    from tracker.cli import main
+
+    def exhausted(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(tracker.runner, "run_scenario", exhausted)
+    assert main(["run", str(CROSSING)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("tracker: error: out of memory")

@@ -49,6 +49,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tracker: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print(
+            "tracker: error: out of memory (a scan too dense for the strategy's settings, e.g."
+            " mht with a large max_hypotheses: try smaller options or gnn-assoll)",
+            file=sys.stderr,
+        )
+        return 2
 
 
 if __name__ == "__main__":
