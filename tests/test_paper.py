@@ -255,9 +255,10 @@ def test_plots(tmp_path):
         "fig_Association_simulation.png",
         "fig_Maha_and_innovation.png",
     ]
+    from test_compare import assert_drawn
+
     for p in paths:
-        with open(p, "rb") as fh:
-            assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+        assert_drawn(p)  # decodes, readable size, a drawn plot (not only the PNG magic bytes)
 
 
 # --------------------------------------------------------------------------------------------
