@@ -397,3 +397,22 @@ def test_solver_does_not_change_results():
     b = run_experiment(s, workers=1, solver="scipy")
     assert [r.batch_rates for r in a.cells] == [r.batch_rates for r in b.cells]
     assert (a.solver, b.solver) == ("jv", "scipy")
+
+
+@pytest.mark.parametrize(
+    ("flags", "expect"),
+    [
+        (["--scenarios-per-batch", "10000000000000"], "--scenarios-per-batch: must be at most"),
+        (
+            ["--batches", "100000", "--scenarios-per-batch", "10000"],
+            "batches x scenarios_per_batch",
+        ),
+        (["--batches", "0"], "--batches: must be an integer >= 1"),
+    ],
+)
+def test_absurd_sizes_fail_at_once(flags, expect, capsys):
+    from tracker.cli import main
+
+    assert main(["paper", *flags, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and expect in err

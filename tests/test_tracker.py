@@ -5,7 +5,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tracker import Detection, DetectionError, Tracker, TrackStatus
+from tracker import (
+    AssociationParams,
+    Detection,
+    DetectionError,
+    OnePointInitiation,
+    Tracker,
+    TrackStatus,
+)
 from tracker.filters.measurement import H11, RangeBearing
 from tracker.filters.motion import ConstantVelocity
 from tracker.runner import run_scenario
@@ -89,6 +96,8 @@ def test_bad_detection_is_rejected_with_its_index(z, R, message):
         (lambda: Tracker(strategy_options=[("k", 1)]), "strategy_options", "a dict"),
         (lambda: ConstantVelocity(q=-1), "q", "finite and >= 0"),
         (lambda: ConstantVelocity(V=[[1.0, 0.0]]), "V", "2x2"),
+        (lambda: AssociationParams(p_d="x"), "tracker.p_d", "must be a number"),
+        (lambda: OnePointInitiation(velocity_std="a"), "tracker.initiation.velocity_std", "> 0"),
     ],
 )
 def test_mistakes_are_caught_where_they_are_made(make, where, message):

@@ -72,6 +72,10 @@ class AssociationParams:
     gate_probability: float = 0.999
 
     def __post_init__(self) -> None:
+        for key in ("p_d", "beta_fd", "beta_nt", "gate_probability"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
+                raise InputError(f"{key} must be a number, got {v!r}", f"tracker.{key}")
         if not 0.0 < self.p_d <= 1.0:
             raise InputError(f"p_d must be in (0, 1], got {self.p_d}", "tracker.p_d")
         for key in ("beta_fd", "beta_nt"):

@@ -30,7 +30,10 @@ from tracker.scan import Scan
 
 
 def _positive(value: float, key: str) -> None:
-    if not (np.isfinite(value) and value > 0):
+    number = isinstance(value, int | float | np.floating | np.integer) and not isinstance(
+        value, bool
+    )
+    if not (number and np.isfinite(value) and value > 0):
         raise InputError(f"{key} must be finite and > 0, got {value}", f"tracker.initiation.{key}")
 
 

@@ -40,10 +40,18 @@ class PaperSettings:
             value = getattr(self, name)
             if not _is_int(value) or value < 1:
                 raise InputError(f"must be an integer >= 1, got {value!r}", where=name)
-        if not _is_int(self.seed) or self.seed < 0:
-            raise InputError(f"must be an integer >= 0, got {self.seed!r}", where="seed")
-        if not self.n_tracks or any(not _is_int(n) or n < 2 for n in self.n_tracks):
-            raise InputError(f"every N must be >= 2, got {self.n_tracks}", where="n_tracks")
+            if value > LIMITS[name]:
+                raise InputError(f"must be at most {LIMITS[name]:,}, got {value:,}", where=name)
+        if self.batches * self.scenarios_per_batch > MAX_SCENARIOS:
+            raise InputError(
+                f"batches x scenarios_per_batch must be at most {MAX_SCENARIOS:,} (the paper's "
+                f"scale is 100,000), got {self.batches * self.scenarios_per_batch:,}",
+                where="scenarios_per_batch",
+            )
+        if not _is_int(self.seed) or self.seed < 0 or self.seed >= 2**128:
+            raise InputError(f"must be an integer in [0, 2^128), got {self.seed!r}", where="seed")
+        if not self.n_tracks or any(not _is_int(n) or n < 2 or n > 1000 for n in self.n_tracks):
+            raise InputError(f"every N must be in [2, 1000], got {self.n_tracks}", where="n_tracks")
         if not (math.isfinite(self.dt) and self.dt > 0):
             raise InputError(f"must be a finite number > 0, got {self.dt}", where="dt")
         for name in ("r_var", "v_var", "p_pos_var", "p_vel_var"):
@@ -60,6 +68,12 @@ class PaperSettings:
         for key in ("n_tracks", "r_var", "v_var", "p_pos_var", "p_vel_var"):
             d[key] = list(d[key])
         return d
+
+
+#: Upper bounds of the run's size, so that a mistyped number fails at once instead of running
+#: for days or exhausting memory: 100 times the paper's scale at most.
+LIMITS = {"batches": 100_000, "scenarios_per_batch": 10_000_000, "rng_block": 1_000_000}
+MAX_SCENARIOS = 10_000_000
 
 
 def _is_int(value: object) -> bool:
