@@ -38,6 +38,13 @@ def have_matplotlib() -> bool:
     return True
 
 
+#: Dash patterns and markers of the strategies' curves, in the order the strategies are given.
+LINE_STYLES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (3, 1, 1, 1, 1, 1)))
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+#: Plotted columns that are rates in [0, 1].
+RATES = frozenset({"correct_association_rate"})
+
+
 def _pyplot():
     try:
         import matplotlib
@@ -76,12 +83,30 @@ def write_plots(
     paths = []
     for column, (label, cumulative) in PLOTS.items():
         fig, ax = plt.subplots(figsize=(7, 4))
-        for i, s in enumerate(strategies):
+        for i, s in enumerate(strategies):  # in the order given, which the legend keeps
             t, v = curves(results, s, column, cumulative)
             mean, lo, hi = interval_bands(v)
-            color = f"C{i}"
-            ax.plot(t, mean, color=color, label=s, lw=1.5)
-            ax.fill_between(t, lo, hi, color=color, alpha=0.2, lw=0)
+            color = f"C{i % 10}"
+            # equal curves must stay visible: each strategy its own dash pattern and markers
+            # at staggered frames, drawn thinner the later it comes
+            style = LINE_STYLES[i % len(LINE_STYLES)]
+            every = max(len(t) // 12, 1)
+            ax.plot(
+                t,
+                mean,
+                color=color,
+                label=s,
+                lw=max(2.4 - 0.35 * i, 0.9),
+                ls=style,
+                marker=MARKERS[i % len(MARKERS)],
+                markersize=4,
+                markevery=(i * every // max(len(strategies), 1), every),
+            )
+            # the band within the possible range (every plotted metric is >= 0, a rate <= 1)
+            top = 1.0 if column in RATES else np.inf
+            ax.fill_between(
+                t, np.clip(lo, 0.0, top), np.clip(hi, 0.0, top), color=color, alpha=0.15, lw=0
+            )
         if column == "confirmed_tracks":
             t, v = curves(results, strategies[0], "truth_objects", False)
             ax.plot(t, v[0], "k--", lw=1, label="truth objects")
