@@ -416,3 +416,25 @@ def test_absurd_sizes_fail_at_once(flags, expect, capsys):
     assert main(["paper", *flags, "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and expect in err
+
+
+def test_standard_error_and_narrow_tables(reduced):
+    """A cell's standard error: the binomial sqrt(p (1 - p) / (N x scenarios x batches)) worked
+    by hand, or the batches' std / sqrt(batches) when larger; the tables fit 100 columns and
+    say how many cells are beyond 3 standard errors."""
+    import math
+
+    from tracker.experiments.paper.results import CellResult, PaperResults
+    from tracker.experiments.paper.tables import format_tables, standard_error
+
+    s, by = reduced
+    c = by[(1, 10, "H1", "maha")]
+    binomial = math.sqrt(c.correct_rate * (1 - c.correct_rate) / (10 * 1500 * 2))
+    assert standard_error(c, s) == pytest.approx(max(c.batch_std / math.sqrt(2), binomial))
+    wide = CellResult(c.cell, 0.8, 0.5, (0.3, 1.3))
+    assert standard_error(wide, s) == pytest.approx(0.5 / math.sqrt(2))
+    narrow = CellResult(c.cell, 0.8, 0.0, (0.8, 0.8))
+    assert standard_error(narrow, s) == pytest.approx(math.sqrt(0.16 / 30000))
+    text = format_tables(PaperResults(s, tuple(by.values())))
+    assert max(len(line) for line in text.splitlines()) <= 100
+    assert "cells off by more than 3 standard errors:" in text

@@ -191,7 +191,11 @@ def run(args: argparse.Namespace) -> int:
                 print(f"wrote {path}", file=sys.stderr)
 
     def progress(done: int, total: int, elapsed: float) -> None:
-        print(f"paper: batch {done}/{total} done, {elapsed:.1f} s", file=sys.stderr, flush=True)
+        eta = elapsed / done * (total - done) if done else float("nan")
+        left = f", about {eta:.0f} s left" if done < total else ""
+        print(
+            f"paper: batch {done}/{total} done, {elapsed:.1f} s{left}", file=sys.stderr, flush=True
+        )
 
     results = _with_flags(
         lambda: run_experiment(
