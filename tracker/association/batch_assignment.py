@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 from tracker.errors import InputError
+from tracker.lazy import linear_sum_assignment
 
 try:
     from numba import njit

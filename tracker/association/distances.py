@@ -15,8 +15,8 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import special
 
+from tracker.lazy import gammaincinv
 from tracker.linalg import LOG_2PI, log_det_from_cholesky, whitened_innovation
 
 
@@ -143,4 +143,4 @@ def _chi2_ppf(p: float, dof: float) -> float:
     """chi2.ppf(p, dof) = 2 P^-1(dof / 2, p) (the regularised lower incomplete gamma function's
     inverse, as scipy.stats computes it), once per (p, dof): the gates of a scan ask for a
     handful. scipy.special rather than scipy.stats keeps ``import tracker`` light."""
-    return float(2.0 * special.gammaincinv(0.5 * dof, p))
+    return float(2.0 * gammaincinv(0.5 * dof, p))

@@ -15,12 +15,12 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from tracker.association.distances import gate_threshold
 from tracker.association.options import check_number
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import NEW_TRACK, Assignment, AssociationParams
+from tracker.lazy import linear_sum_assignment
 
 #: Non-assignment cost when the gate is infinite (gate probability 1): the solver needs a finite
 #: diagonal to keep the problem feasible; any pair with d2 above it stays unassigned.

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+
+from tracker.lazy import connected_components, coo_matrix
 
 #: Below this many edges the components are found by union-find in Python, faster than building
 #: a sparse graph for scipy.

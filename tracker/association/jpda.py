@@ -93,14 +93,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from tracker.association.graph import component_labels
 from tracker.association.murty import k_best_assignments
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import AssociationParams
 from tracker.errors import InputError
+from tracker.lazy import coo_matrix, reverse_cuthill_mckee
 
 __all__ = [
     "EXACT_MAX",

@@ -56,9 +56,9 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import linear_sum_assignment
 
 from tracker.errors import InputError
+from tracker.lazy import linear_sum_assignment
 
 __all__ = ["k_best_assignments"]
 

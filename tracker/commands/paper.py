@@ -20,11 +20,13 @@ import sys
 from collections.abc import Callable
 from typing import TypeVar
 
-from tracker.association.batch_assignment import SOLVERS, resolve_solver
 from tracker.errors import InputError
-from tracker.experiments.paper import PaperSettings, format_tables, run_experiment
-from tracker.experiments.paper.plots import draw_all
+from tracker.experiments.paper.settings import PaperSettings
 from tracker.io import atomic_write_text
+
+#: The solvers of :mod:`tracker.association.batch_assignment` (its SOLVERS; that module, with
+#: numba, is imported when the command runs, not when ``tracker --help`` builds the parser).
+SOLVERS = ("auto", "jv", "scipy")
 
 _DEFAULTS = PaperSettings()
 
@@ -184,6 +186,12 @@ def run(args: argparse.Namespace) -> int:
     if args.plots:
         _check_output_dir(args.plots, "--plots", create=True)
     settings = settings_from_args(args)
+    from tracker.association.batch_assignment import SOLVERS as KNOWN
+    from tracker.association.batch_assignment import resolve_solver
+    from tracker.experiments.paper import format_tables, run_experiment
+    from tracker.experiments.paper.plots import draw_all
+
+    assert KNOWN == SOLVERS
     solver = resolve_solver(args.solver, where="--solver")
     if args.plots:
         for path in _with_flags(lambda: draw_all(args.plots, settings)):

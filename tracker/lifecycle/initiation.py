@@ -20,12 +20,12 @@ from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 from tracker.errors import InputError
 from tracker.filters import kalman
 from tracker.filters.measurement import MeasurementModel
 from tracker.filters.motion import STATE_DIM
+from tracker.lazy import linear_sum_assignment
 from tracker.scan import Scan
 
 

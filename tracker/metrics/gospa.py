@@ -35,10 +35,9 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import linear_sum_assignment
-from scipy.spatial.distance import cdist
 
 from tracker.errors import InputError
+from tracker.lazy import cdist, linear_sum_assignment
 
 __all__ = ["GospaResult", "gospa", "gospa_assignment"]
 

@@ -19,9 +19,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.spatial.distance import cdist
 
 from tracker.errors import InputError
+from tracker.lazy import cdist
 
 __all__ = ["MotResult", "clear_mot", "require_motmetrics"]
 

@@ -49,14 +49,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from tracker.association.assoll import AssoLLEntries, neg2_log, pair_costs
 from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK, AssociationParams
+from tracker.lazy import connected_components, coo_matrix
 from tracker.mht.children import (
     ChildQueue,
     FactoredChildren,

@@ -30,20 +30,27 @@ run (10 batches x 10,000 scenarios, all 42 cells)::
     python benchmarks/bench_paper.py --workers 2
 """
 
-from tracker.experiments.paper.cells import PAPER_VALUES, Cell, table_cells
-from tracker.experiments.paper.results import CellResult, PaperResults
-from tracker.experiments.paper.run import run_block, run_experiment
-from tracker.experiments.paper.settings import PaperSettings
-from tracker.experiments.paper.tables import format_tables
+import importlib
+from typing import Any
 
-__all__ = [
-    "PAPER_VALUES",
-    "Cell",
-    "CellResult",
-    "PaperResults",
-    "PaperSettings",
-    "format_tables",
-    "run_block",
-    "run_experiment",
-    "table_cells",
-]
+#: The package's names and the module of each, imported on first use (``import
+#: tracker.experiments.paper.settings``, as ``tracker --help`` does, then costs nothing more).
+_EXPORTS = {
+    "PAPER_VALUES": "cells",
+    "Cell": "cells",
+    "table_cells": "cells",
+    "CellResult": "results",
+    "PaperResults": "results",
+    "run_block": "run",
+    "run_experiment": "run",
+    "PaperSettings": "settings",
+    "format_tables": "tables",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)

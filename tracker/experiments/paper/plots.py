@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 from tracker.association.distances import asso_ll_sq, mahalanobis_sq, pair_distances
 from tracker.errors import InputError
@@ -28,6 +27,7 @@ from tracker.experiments.paper.draws import draw_scenarios
 from tracker.experiments.paper.settings import PaperSettings
 from tracker.filters.measurement import H1
 from tracker.filters.steady_state import steady_state_prediction_cov
+from tracker.lazy import linear_sum_assignment
 from tracker.linalg import LOG_2PI
 from tracker.simulation.covariance import rotated_diagonal
 
