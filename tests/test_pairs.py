@@ -1,12 +1,14 @@
 """Gated scan pairs against a direct per-pair computation (the pre-gate must be exact)."""
 
 import numpy as np
+import pytest
 from conftest import random_spd
 from scipy import stats
 
+import tracker.association.pairs as pairs_mod
 from tracker import Detection
 from tracker.association.pairs import scan_pairs
-from tracker.filters.measurement import H1, H2, H11, RangeBearing
+from tracker.filters.measurement import H1, H2, H11, LinearMeasurement, RangeBearing
 from tracker.scan import make_scan
 
 
@@ -128,3 +130,131 @@ def test_update_from_the_gate_factor_equals_a_fresh_kalman_update(rng, monkeypat
         np.testing.assert_allclose(tracks.x[i], kf.x, rtol=1e-10, atol=1e-10)
         np.testing.assert_allclose(tracks.P[i], kf.P, rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(loglik[i], ref, rtol=1e-10)
+
+
+# -- candidates from k-d trees: the same pairs as the all-pairs trace bound ----------------------
+
+_FIELDS = ("track", "det", "d2_maha", "log_det_s", "dim", "det_dim", "white", "chol")
+_H3 = LinearMeasurement(np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0], [1.0, 1.0, 0.5, 0]]), "H3")
+
+
+def _assert_same_pairs(a, b):
+    assert (a.n_tracks, a.n_dets) == (b.n_tracks, b.n_dets)
+    for f in _FIELDS:
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+
+
+def _wide_scene(rng, n_t, n_d, models, side=400.0, n_huge=3):
+    """Tracks and detections on a square of ``side``: detections of the tracks (perturbed),
+    clutter, and ``n_huge`` tracks with a covariance 1e4 to 1e6 times the others'."""
+    x = np.concatenate([rng.uniform(0, side, (n_t, 2)), rng.normal(size=(n_t, 2))], axis=1)
+    P = random_spd(rng, 4, (n_t,)) * rng.uniform(0.5, 20.0, (n_t, 1, 1))
+    P[:n_huge] *= 10.0 ** rng.uniform(4, 6, (n_huge, 1, 1))
+    dets = []
+    for j in range(n_d):
+        m = models[j % len(models)]
+        src = x[j % n_t] if j % 3 else np.array([*rng.uniform(0, side, 2), 0, 0])
+        z = m.h(src + np.array([*rng.normal(scale=4.0, size=2), 0, 0]))
+        R = random_spd(rng, m.dim) * (1e-4 if m.name == "range-bearing" else 10)
+        dets.append(Detection.make(z, R, m))
+    return x, P, dets
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("gate", [0.95, 0.9999])
+def test_tree_candidates_give_the_all_pairs_result(seed, gate, monkeypatch):
+    """Random scenes of mixed models (2-D, sheared, 1-D, 3-D linear, range-bearing) with a few
+    very uncertain tracks: the k-d tree and the all-pairs bound give the same pairs, in the same
+    order, with the same d2, ln|S|, factor and whitened innovation, and the tree was used for
+    every linear group."""
+    rng = np.random.default_rng(seed)
+    models = [H1, H2, H11, _H3, RangeBearing(position=(-100.0, 20.0))]
+    x, P, dets = _wide_scene(rng, 150, 250, models)
+    scan = make_scan(0.0, dets)
+    calls = []
+    tree = pairs_mod._tree_candidates
+    monkeypatch.setattr(
+        pairs_mod, "_tree_candidates", lambda *a: calls.append(a[0].name) or tree(*a)
+    )
+    ref = scan_pairs(x, P, scan, gate, candidates="all-pairs")
+    assert not calls
+    got = scan_pairs(x, P, scan, gate, candidates="tree")
+    assert sorted(calls) == ["H1", "H11", "H2", "H3"]
+    assert ref.size > 150 and set(ref.dim.tolist()) == {1, 2, 3}
+    assert np.isin(np.arange(3), ref.track).all()  # the huge tracks have pairs
+    _assert_same_pairs(got, ref)
+    monkeypatch.setattr(pairs_mod, "TREE_MIN_PAIRS", 0)  # auto: every linear group is above it
+    _assert_same_pairs(scan_pairs(x, P, scan, gate), ref)
+    assert len(calls) == 8
+
+
+def test_tree_pairs_equal_direct_computation(rng):
+    """The tree's pairs against d2 and ln|S| from numpy's solve and slogdet per pair."""
+    x, P, dets = _wide_scene(rng, 60, 90, [H1, H11, H2])
+    pg = 0.999
+    pairs = scan_pairs(x, P, make_scan(0.0, dets), pg, candidates="tree")
+    got = {
+        (int(t), int(d)): (v, ld)
+        for t, d, v, ld in zip(pairs.track, pairs.det, pairs.d2_maha, pairs.log_det_s, strict=True)
+    }
+    expected = {}
+    for i in range(len(x)):
+        for j, det in enumerate(dets):
+            H = det.model.H
+            S = H @ P[i] @ H.T + det.R
+            dz = det.z - H @ x[i]
+            d2 = float(dz @ np.linalg.solve(S, dz))
+            if d2 <= stats.chi2.ppf(pg, det.model.dim):
+                expected[(i, j)] = (d2, float(np.linalg.slogdet(S)[1]))
+    assert set(got) == set(expected) and len(expected) > 60
+    for key, (d2, ld) in expected.items():
+        np.testing.assert_allclose(got[key], (d2, ld), rtol=1e-9, atol=1e-9)
+
+
+def test_tree_candidates_of_one_dimensional_detections(rng):
+    """Only 1-D detections (H11): the tree runs on a line; the gate is then tr(S) itself."""
+    x, P, dets = _wide_scene(rng, 200, 220, [H11], side=2000.0)
+    scan = make_scan(0.0, dets)
+    ref = scan_pairs(x, P, scan, 0.99, candidates="all-pairs")
+    assert ref.size > 200
+    _assert_same_pairs(scan_pairs(x, P, scan, 0.99, candidates="tree"), ref)
+
+
+def test_tree_candidates_of_empty_scans_and_degenerate_tracks(rng):
+    """No tracks, no detections, a gate of probability 1 (every pair), and tracks with a nan or
+    infinite covariance or state: the tree path gives what the all-pairs path gives."""
+    x, P, dets = _wide_scene(rng, 40, 50, [H1, H11])
+    scan = make_scan(0.0, dets)
+    none = np.zeros((0, 4)), np.zeros((0, 4, 4))
+    for xs, Ps, sc in [
+        (x, P, make_scan(0.0, [])),
+        (*none, scan),
+        (*none, make_scan(0.0, [])),
+    ]:
+        ref = scan_pairs(xs, Ps, sc, 0.99, candidates="all-pairs")
+        assert ref.size == 0
+        _assert_same_pairs(scan_pairs(xs, Ps, sc, 0.99, candidates="tree"), ref)
+    ref = scan_pairs(x, P, scan, 1.0, candidates="all-pairs")
+    assert ref.size == len(x) * len(dets)
+    _assert_same_pairs(scan_pairs(x, P, scan, 1.0, candidates="tree"), ref)
+    x, P = x.copy(), P.copy()
+    P[0, 0, 0] = np.nan
+    P[1] = np.inf
+    x[2, 0] = np.inf
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ref = scan_pairs(x, P, scan, 0.999, candidates="all-pairs")
+        got = scan_pairs(x, P, scan, 0.999, candidates="tree")
+    assert ref.size > 20 and not np.isin([0, 1, 2], ref.track).any()
+    _assert_same_pairs(got, ref)
+
+
+def test_auto_keeps_all_pairs_below_the_crossover(rng, monkeypatch):
+    x, P, dets = _mixed_case(rng)
+    scan = make_scan(0.0, [d for d in dets if d.model.name != "range-bearing"])
+    assert len(x) * scan.size < pairs_mod.TREE_MIN_PAIRS
+
+    def no_tree(*a):
+        raise AssertionError("tree used below the crossover")
+
+    monkeypatch.setattr(pairs_mod, "_tree_candidates", no_tree)
+    scan_pairs(x, P, scan, 0.99)

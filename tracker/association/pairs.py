@@ -14,11 +14,14 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from tracker.association.distances import gate_threshold
+from tracker.filters.measurement import LinearMeasurement
 from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, solve_lower, symmetrize
 from tracker.scan import Scan
 
@@ -139,6 +142,88 @@ class ScanPairs:
         return out
 
 
+#: How the candidate pairs of a group are formed before the exact gate: ``"auto"`` (a k-d tree
+#: for a linear model above :data:`TREE_MIN_PAIRS` track x detection pairs, all pairs below),
+#: ``"all-pairs"`` (the trace bound over every track x detection) or ``"tree"`` (a k-d tree
+#: whenever the model allows it). Every choice gives the same pairs with the same values.
+Candidates = Literal["auto", "all-pairs", "tree"]
+
+#: Track x detection pairs of a group from which the k-d tree forms the candidates (measured with
+#: benchmarks/bench_scale.py --crossover: below, the all-pairs trace bound is as fast or faster).
+TREE_MIN_PAIRS = 10_000
+
+#: Relative widening of the k-d tree's search radius: the tree's distance is not computed as
+#: the trace bound's |dz|^2, and the tree must return every pair the bound keeps (the bound
+#: itself is applied to the tree's candidates, so the widening changes no result).
+_RADIUS_SLACK = 1e-6
+
+
+def _all_pairs_candidates(
+    model, z: NDArray, z_pred: NDArray, tr_t: NDArray, tr_d: NDArray, threshold: float
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+    """The trace bound of :func:`_group_pairs` over every track x detection: (track, det, dz)."""
+    dz_all = model.residual(z[None, :, :], z_pred[:, None, :])  # (N_T, m, n)
+    if not np.isfinite(threshold):
+        ti, mj = (a.ravel() for a in np.indices(dz_all.shape[:2]))
+        return ti, mj, dz_all[ti, mj]
+    bound = threshold * (tr_t[:, None] + tr_d[None, :])
+    ti, mj = np.nonzero(np.einsum("tmn,tmn->tm", dz_all, dz_all) <= bound)
+    return ti, mj, dz_all[ti, mj]
+
+
+def _tree_candidates(
+    model, z: NDArray, z_pred: NDArray, tr_t: NDArray, tr_d: NDArray, threshold: float
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+    """The pairs of :func:`_all_pairs_candidates`, in the same order, found with k-d trees.
+
+    For a model with dz = z - H x (a plain difference in measurement space), the trace bound
+    |dz|^2 <= threshold * (tr(H P_i H^T) + tr(R_j)) implies |dz| <= r_i with
+    r_i = sqrt(threshold * (tr(H P_i H^T) + max_j tr(R_j))): a ball around h(x_i). The tracks
+    are put in bands of radius within a factor 2 (so that a few very uncertain tracks do not
+    widen the search of the others); each band's predicted measurements form a k-d tree searched
+    against the detections' tree at the band's largest radius (slightly widened), and the
+    trace bound is applied to what it returns. Tracks with a non-finite radius or h(x) take the
+    all-pairs bound.
+    """
+    r = np.sqrt(threshold * (tr_t + tr_d.max()))
+    finite = np.isfinite(r) & np.all(np.isfinite(z_pred), axis=1)
+    ok = np.flatnonzero(finite)
+    parts_t: list[NDArray[np.intp]] = []
+    parts_d: list[NDArray[np.intp]] = []
+    if ok.size:
+        det_tree = cKDTree(z)
+        r_ok = r[ok]
+        r_ref = max(float(r_ok.min()), np.finfo(float).tiny)
+        band = np.floor(np.log2(np.maximum(r_ok / r_ref, 1.0))).astype(np.intp)
+        order = np.argsort(band, kind="stable")
+        edges = np.flatnonzero(np.diff(band[order])) + 1
+        for members in np.split(order, edges):
+            rows = ok[members]
+            found = cKDTree(z_pred[rows]).sparse_distance_matrix(
+                det_tree, float(r_ok[members].max()) * (1.0 + _RADIUS_SLACK), output_type="ndarray"
+            )
+            parts_t.append(rows[found["i"]])
+            parts_d.append(found["j"].astype(np.intp))
+    bad = np.flatnonzero(~finite)
+    if bad.size:
+        bi, bj, _ = _all_pairs_candidates(model, z, z_pred[bad], tr_t[bad], tr_d, threshold)
+        parts_t.append(bad[bi])
+        parts_d.append(bj)
+    ti = np.concatenate(parts_t) if parts_t else np.zeros(0, np.intp)
+    mj = np.concatenate(parts_d) if parts_d else np.zeros(0, np.intp)
+    dz = model.residual(z[mj], z_pred[ti])
+    keep = np.einsum("kn,kn->k", dz, dz) <= threshold * (tr_t[ti] + tr_d[mj])
+    ti, mj, dz = ti[keep], mj[keep], dz[keep]
+    order = np.argsort(ti * z.shape[0] + mj)  # the row-major order of the all-pairs bound
+    return ti[order], mj[order], dz[order]
+
+
+def _tree_applies(model, threshold: float) -> bool:
+    """The k-d tree needs dz = z - h(x) in a Euclidean measurement space (a linear model) and a
+    finite, positive gate."""
+    return isinstance(model, LinearMeasurement) and np.isfinite(threshold) and threshold > 0.0
+
+
 def _group_pairs(
     x: NDArray[np.float64],
     P: NDArray[np.float64],
@@ -146,6 +231,7 @@ def _group_pairs(
     z: NDArray[np.float64],
     R: NDArray[np.float64],
     threshold: float,
+    candidates: Candidates = "auto",
 ) -> tuple[
     NDArray[np.intp], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64], NDArray, NDArray
 ]:
@@ -155,22 +241,28 @@ def _group_pairs(
     A conservative pre-gate removes most pairs before any factorisation: for S = H P H^T + R,
     d2 = dz^T S^-1 dz >= |dz|^2 / lambda_max(S) >= |dz|^2 / (tr(H P H^T) + tr(R)), so a pair with
     |dz|^2 > threshold * (tr(H P H^T) + tr(R)) cannot be inside the gate. The exact d2 (Cholesky
-    of S, one triangular solve) is then computed for the remaining candidates only.
+    of S, one triangular solve) is then computed for the remaining candidates only. The
+    candidates come from every track x detection, or, for a linear model, from k-d trees
+    (:func:`_tree_candidates`, the same pairs in the same order), whose cost grows with the
+    tracks, the detections and the candidates instead of their product.
     """
     z_pred = model.h(x)  # (N_T, n)
     H = model.jacobian(x)  # (N_T, n, 4)
     HPHt = symmetrize(H @ P @ np.swapaxes(H, -1, -2))  # (N_T, n, n)
-    dz_all = model.residual(z[None, :, :], z_pred[:, None, :])  # (N_T, m, n)
-    if np.isfinite(threshold):
-        tr_t = np.trace(HPHt, axis1=-2, axis2=-1)
-        tr_d = np.trace(R, axis1=-2, axis2=-1)
-        bound = threshold * (tr_t[:, None] + tr_d[None, :])
-        ti, mj = np.nonzero(np.einsum("tmn,tmn->tm", dz_all, dz_all) <= bound)
-    else:
-        ti, mj = (a.ravel() for a in np.indices(dz_all.shape[:2]))
+    tr_t = np.trace(HPHt, axis1=-2, axis2=-1)
+    tr_d = np.trace(R, axis1=-2, axis2=-1)
+    use_tree = (
+        candidates != "all-pairs"
+        and _tree_applies(model, threshold)
+        and (candidates == "tree" or x.shape[0] * z.shape[0] >= TREE_MIN_PAIRS)
+        and x.shape[0] > 0
+        and z.shape[0] > 0
+    )
+    find = _tree_candidates if use_tree else _all_pairs_candidates
+    ti, mj, dz = find(model, z, z_pred, tr_t, tr_d, threshold)
     S = HPHt[ti] + R[mj]
     L = cholesky_lower(S)
-    y = solve_lower(L, dz_all[ti, mj])
+    y = solve_lower(L, dz)
     d2 = np.sum(y * y, axis=-1)
     logdet = log_det_from_cholesky(L)
     inside = d2 <= threshold  # nan (S not PD, degenerate track) compares False: dropped
@@ -178,12 +270,17 @@ def _group_pairs(
 
 
 def scan_pairs(
-    x: NDArray[np.float64], P: NDArray[np.float64], scan: Scan, gate_probability: float
+    x: NDArray[np.float64],
+    P: NDArray[np.float64],
+    scan: Scan,
+    gate_probability: float,
+    candidates: Candidates = "auto",
 ) -> ScanPairs:
     """All gated pairs of a scan: d2_Maha <= chi2.ppf(gate_probability, n).
 
     ``x (N_T, 4)`` and ``P (N_T, 4, 4)`` are the predicted tracks. Vectorised over the tracks and
-    the detections of each measurement-model group.
+    the detections of each measurement-model group. ``candidates`` chooses how the pairs are
+    found before the exact gate (:data:`Candidates`; the result does not depend on it).
     """
     n_tracks = int(x.shape[0])
     n_max = max((g.model.dim for g in scan.groups), default=1)
@@ -191,7 +288,7 @@ def scan_pairs(
     for g in scan.groups:
         n = g.model.dim
         ti, mj, d2, logdet, y, L = _group_pairs(
-            x, P, g.model, g.z, g.R, float(gate_threshold(gate_probability, n))
+            x, P, g.model, g.z, g.R, float(gate_threshold(gate_probability, n)), candidates
         )
         tracks.append(ti)
         dets.append(g.index[mj])
