@@ -1,0 +1,306 @@
+"""Scale benchmark: ms per scan by stage and peak memory at 1,000 to 100,000 targets.
+
+    cd benchmarks && python bench_scale.py [--sizes 1000 10000] [--strategies gnn-maha gnn-assoll]
+        [--scans 10] [--seed 0] [--json FILE]
+    cd benchmarks && python bench_scale.py --crossover [--repeats 7]
+
+The load of the scale issue, N targets: positions uniform on a square of side
+2000 sqrt(N / 200) m, speeds uniform in [-10, 10] m/s per axis, constant velocity with q = 0.05,
+position detections (H1) with R = diag(25, 25) m^2, P_D 0.9, Poisson clutter of mean 20 N / 200
+per scan uniform on the square (the same densities at every N as the 200-target standard load),
+dt 1 s, drawn from one seeded numpy Generator; the scans are handed to the tracker as arrays.
+Tracker settings of bench_quality.py (gate P_G = chi2.cdf(9, 2), birth gate 0.9999,
+HistoryLogic(3, 4, 5), one-point initiation with velocity std 10 / sqrt(3) m/s,
+beta_FD = clutter density, beta_NT = 1e-8, P_D 0.9).
+
+Each (strategy, N) runs in its own process (so that ru_maxrss is its own peak) over ``--scans``
+scans; the figures are medians over the scans after the first two (the first starts every
+track, the second holds only tentative ones). The stages are timed by wrapping the engine's
+functions in that process (nothing in the package is changed):
+
+    pairs      tracker.core.scan_pairs: candidates, trace bound, Cholesky, exact gate
+    assign     the hypotheses' plan (the confirmed tracks) and the strategy's assign (the
+               tentative tracks)
+    update     tracker.core.update_tracks and soft_update (Kalman / PDA updates)
+    births     tracker.core.start_tracks (one-point initiation)
+    lifecycle  the track logic's update (confirmation, deletion)
+    other      the rest of Tracker.step: validation, prediction, selections, pair index
+
+Also: the number of tracks and gated pairs, the largest cluster of the last scan (tracks and
+detections connected by pairs inside the assignment gate), and the peak RSS of the process and
+its RSS once the load was drawn (MiB). The package is the one on the import path: run the same
+command with PYTHONPATH pointing at another export of the package to compare.
+
+``--crossover`` times scan_pairs alone with the all-pairs and the k-d tree candidates for
+N_T = N_D from 10 to 1,000 on the same load (one scan of held tracks), the measurement behind
+tracker.association.pairs.TREE_MIN_PAIRS.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+from tracker import AssociationParams, ConstantVelocity, HistoryLogic, OnePointInitiation, Tracker
+from tracker.filters.measurement import H1
+from tracker.simulation.frames import SensorScan
+
+GATE = float(chi2.cdf(9.0, 2))
+Q = 0.05
+R_VAR = 25.0
+P_D = 0.9
+BETA_NT = 1e-8
+CLUTTER_DENSITY = 20.0 / 2000.0**2  # per m^2, the 200-target load's
+VELOCITY_STD = 10.0 / math.sqrt(3.0)
+STAGES = ("pairs", "assign", "update", "births", "lifecycle", "other")
+
+
+def scale_load(n_targets: int, scans: int, seed: int = 0) -> list[SensorScan]:
+    """The scale load: ``scans`` array scans of ``n_targets`` targets (see the module's text)."""
+    rng = np.random.default_rng(seed)
+    side = 2000.0 * math.sqrt(n_targets / 200.0)
+    clutter_mean = CLUTTER_DENSITY * side * side
+    x = np.concatenate(
+        [rng.uniform(0.0, side, (n_targets, 2)), rng.uniform(-10.0, 10.0, (n_targets, 2))],
+        axis=1,
+    )
+    motion = ConstantVelocity(q=Q)
+    F, LQ = motion.F(1.0), np.linalg.cholesky(motion.Q(1.0))
+    out = []
+    for k in range(scans):
+        if k:
+            x = x @ F.T + rng.standard_normal(x.shape) @ LQ.T
+        seen = np.flatnonzero(rng.random(n_targets) < P_D)
+        z_t = x[seen, :2] + rng.normal(scale=math.sqrt(R_VAR), size=(seen.size, 2))
+        z_c = rng.uniform(0.0, side, (int(rng.poisson(clutter_mean)), 2))
+        origin = np.concatenate([seen, np.full(len(z_c), -1)]).astype(np.int64)
+        z = np.concatenate([z_t, z_c])
+        order = rng.permutation(len(z))
+        R = np.broadcast_to(R_VAR * np.eye(2), (len(z), 2, 2)).copy()
+        out.append(SensorScan("radar", float(k), H1, z[order], R, origin[order]))
+    return out
+
+
+def make_tracker(strategy: str) -> Tracker:
+    return Tracker(
+        motion=ConstantVelocity(q=Q),
+        strategy=strategy,
+        params=AssociationParams(
+            p_d=P_D, beta_fd=CLUTTER_DENSITY, beta_nt=BETA_NT, gate_probability=GATE
+        ),
+        lifecycle=HistoryLogic(confirm_m=3, confirm_n=4, delete_misses=5),
+        initiation=OnePointInitiation(velocity_std=VELOCITY_STD),
+    )
+
+
+@dataclass
+class StageClock:
+    """Seconds per stage of the current scan; a stage entered inside itself counts once."""
+
+    seconds: dict[str, float]
+    active: set[str]
+
+    def wrap(self, stage: str, fn):
+        def timed(*args, **kwargs):
+            if stage in self.active:
+                return fn(*args, **kwargs)
+            self.active.add(stage)
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.seconds[stage] += time.perf_counter() - t0
+                self.active.discard(stage)
+
+        return timed
+
+
+@contextlib.contextmanager
+def patched(obj, name: str, value):
+    old = getattr(obj, name)
+    setattr(obj, name, value)
+    try:
+        yield
+    finally:
+        setattr(obj, name, old)
+
+
+def largest_cluster(tr: Tracker) -> int:
+    """Tracks + detections of the largest connected component of the last scan's pairs inside
+    the assignment gate."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    pairs = tr.last_pairs
+    if pairs is None or pairs.size == 0:
+        return 1
+    in_gate = pairs.gated(tr.params.gate_probability)
+    n = in_gate.n_tracks + in_gate.n_dets
+    u, v = in_gate.track, in_gate.n_tracks + in_gate.det
+    graph = coo_matrix((np.ones(u.size), (u, v)), shape=(n, n))
+    labels = connected_components(graph, directed=False)[1]
+    return int(np.bincount(labels).max())
+
+
+def rss_mib() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def run_case(strategy: str, n_targets: int, scans: int, seed: int) -> dict:
+    """One (strategy, N) in this process: per-scan stage times, counts, memory."""
+    import tracker.core as core
+
+    load = scale_load(n_targets, scans, seed)
+    rss_load = rss_mib()
+    tr = make_tracker(strategy)
+    clock = StageClock(defaultdict(float), set())
+    hyp_cls, strat_cls, life_cls = type(tr.hypotheses), type(tr.strategy), type(tr.lifecycle)
+    per_scan: list[dict] = []
+    with contextlib.ExitStack() as stack:
+        for obj, name, stage in (
+            (core, "scan_pairs", "pairs"),
+            (core, "update_tracks", "update"),
+            (core, "soft_update", "update"),
+            (core, "start_tracks", "births"),
+            (hyp_cls, "plan", "assign"),
+            (strat_cls, "assign", "assign"),
+            (life_cls, "update", "lifecycle"),
+        ):
+            stack.enter_context(patched(obj, name, clock.wrap(stage, getattr(obj, name))))
+        for scan in load:
+            clock.seconds.clear()
+            n_tracks = len(tr.pool) + len(tr.tentative)
+            t0 = time.perf_counter()
+            tr.step(scan.time, scan)
+            total = time.perf_counter() - t0
+            row = {s: 1e3 * clock.seconds.get(s, 0.0) for s in STAGES[:-1]}
+            row["other"] = 1e3 * total - sum(row.values())
+            row["total"] = 1e3 * total
+            row["tracks"] = n_tracks
+            row["dets"] = scan.size
+            row["n_pairs"] = 0 if tr.last_pairs is None else tr.last_pairs.size
+            per_scan.append(row)
+    timed = per_scan[2:] if len(per_scan) > 2 else per_scan
+    med = {k: statistics.median(r[k] for r in timed) for k in (*STAGES, "total")}
+    return {
+        "strategy": strategy,
+        "n_targets": n_targets,
+        "scans": scans,
+        "median_ms": med,
+        "tracks": timed[-1]["tracks"],
+        "dets": timed[-1]["dets"],
+        "gated_pairs": per_scan[-1]["n_pairs"],
+        "largest_cluster": largest_cluster(tr),
+        "rss_after_load_mib": rss_load,
+        "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "per_scan_ms": [r["total"] for r in per_scan],
+    }
+
+
+def crossover(repeats: int) -> list[dict]:
+    """scan_pairs with the all-pairs and the tree candidates on one scan of held tracks."""
+    from tracker.association.pairs import scan_pairs
+    from tracker.scan import make_array_scan
+
+    out = []
+    for n in (10, 30, 50, 100, 150, 200, 300, 500, 1000):
+        load = scale_load(n, 6, seed=1)
+        tr = make_tracker("gnn-maha")
+        for scan in load[:-1]:
+            tr.step(scan.time, scan)
+        scan = make_array_scan(load[-1].time, load[-1])
+        x, P = tr.pool.x, tr.pool.P
+        row: dict = {"n_tracks": int(x.shape[0]), "n_dets": scan.size}
+        for how in ("all-pairs", "tree"):
+            ts = []
+            for _ in range(repeats + 1):
+                t0 = time.perf_counter()
+                scan_pairs(x, P, scan, 0.9999, candidates=how)
+                ts.append(time.perf_counter() - t0)
+            row[how] = 1e3 * statistics.median(ts[1:])
+        out.append(row)
+    return out
+
+
+def table(results: list[dict]) -> str:
+    head = (
+        "| strategy | N | tracks | dets | " + " | ".join(STAGES) + " | total ms | gated pairs "
+        "| largest cluster | RSS after load MiB | peak RSS MiB |"
+    )
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in results:
+        m = r["median_ms"]
+        lines.append(
+            f"| {r['strategy']} | {r['n_targets']:,} | {r['tracks']:,} | {r['dets']:,} | "
+            + " | ".join(f"{m[s]:.1f}" for s in STAGES)
+            + f" | {m['total']:.1f} | {r['gated_pairs']:,} | {r['largest_cluster']} | "
+            f"{r['rss_after_load_mib']:.0f} | {r['peak_rss_mib']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000])
+    ap.add_argument("--strategies", nargs="+", default=["gnn-maha", "gnn-assoll"])
+    ap.add_argument("--scans", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json")
+    ap.add_argument("--crossover", action="store_true")
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--case", nargs=2, metavar=("STRATEGY", "N"), help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.case:
+        print(json.dumps(run_case(args.case[0], int(args.case[1]), args.scans, args.seed)))
+        return
+    if args.crossover:
+        rows = crossover(args.repeats)
+        print(f"scan_pairs ms (median of {args.repeats}), one scan of held tracks:")
+        print("| tracks | dets | all-pairs ms | tree ms | tree / all-pairs |")
+        print("|---|---|---|---|---|")
+        for r in rows:
+            print(
+                f"| {r['n_tracks']} | {r['n_dets']} | {r['all-pairs']:.3f} | {r['tree']:.3f} | "
+                f"{r['tree'] / r['all-pairs']:.2f} |"
+            )
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(rows, f, indent=2)
+        return
+    results = []
+    for n in args.sizes:
+        for s in args.strategies:
+            t0 = time.time()
+            cmd = [sys.executable, __file__, "--case", s, str(n), "--scans", str(args.scans)]
+            cmd += ["--seed", str(args.seed)]
+            done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            if done.returncode:
+                print(f"{s} N={n}: failed\n{done.stderr[-2000:]}", file=sys.stderr)
+                continue
+            results.append(json.loads(done.stdout.splitlines()[-1]))
+            print(f"  {s} N={n}: {time.time() - t0:.0f} s", file=sys.stderr)
+    print(f"ms per scan, median over scans 3-{args.scans}:")
+    print(table(results))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(results, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()
