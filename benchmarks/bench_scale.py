@@ -31,6 +31,11 @@ detections connected by pairs inside the assignment gate), and the peak RSS of t
 its RSS once the load was drawn (MiB). The package is the one on the import path: run the same
 command with PYTHONPATH pointing at another export of the package to compare.
 
+``--pairs-only`` times scan_pairs alone (``--sizes``, up to 100,000 and beyond) on one scan of
+the load against tracks at the targets' positions (plus noise of the steady-state spread) with
+random covariances of the held tracks' size: the stage whose cost the k-d tree makes grow with
+N, where the rest of the engine cannot run yet.
+
 ``--crossover`` times scan_pairs alone with the all-pairs and the k-d tree candidates for
 N_T = N_D from 10 to 1,000 on the same load (one scan of held tracks), the measurement behind
 tracker.association.pairs.TREE_MIN_PAIRS.
@@ -238,6 +243,43 @@ def crossover(repeats: int) -> list[dict]:
     return out
 
 
+def pairs_only(sizes: list[int], repeats: int) -> list[dict]:
+    """scan_pairs on one scan of the load, tracks at the targets (see the module's text)."""
+    from tracker.association.pairs import scan_pairs
+    from tracker.scan import make_array_scan
+
+    out = []
+    for n in sizes:
+        rng = np.random.default_rng(n)
+        side = 2000.0 * math.sqrt(n / 200.0)
+        truth = np.concatenate(
+            [rng.uniform(0.0, side, (n, 2)), rng.uniform(-10.0, 10.0, (n, 2))], axis=1
+        )
+        x = truth + rng.normal(size=(n, 4)) * np.array([3.0, 3.0, 1.0, 1.0])
+        A = rng.normal(size=(n, 4, 4))
+        P = A @ np.swapaxes(A, 1, 2) + np.diag([10.0, 10.0, 2.0, 2.0])
+        seen = np.flatnonzero(rng.random(n) < P_D)
+        z_t = truth[seen, :2] + rng.normal(scale=math.sqrt(R_VAR), size=(seen.size, 2))
+        z_c = rng.uniform(0.0, side, (int(rng.poisson(CLUTTER_DENSITY * side * side)), 2))
+        z = np.concatenate([z_t, z_c])
+        R = np.broadcast_to(R_VAR * np.eye(2), (len(z), 2, 2)).copy()
+        scan = make_array_scan(0.0, SensorScan("radar", 0.0, H1, z, R, np.zeros(len(z), np.int64)))
+        ts = []
+        for _ in range(repeats + 1):
+            t0 = time.perf_counter()
+            pairs = scan_pairs(x, P, scan, 0.9999)
+            ts.append(time.perf_counter() - t0)
+        out.append(
+            {
+                "n_tracks": n,
+                "n_dets": scan.size,
+                "pairs": pairs.size,
+                "ms": 1e3 * statistics.median(ts[1:]),
+            }
+        )
+    return out
+
+
 def table(results: list[dict]) -> str:
     head = (
         "| strategy | N | tracks | dets | " + " | ".join(STAGES) + " | total ms | gated pairs "
@@ -263,11 +305,23 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json")
     ap.add_argument("--crossover", action="store_true")
+    ap.add_argument("--pairs-only", action="store_true")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--case", nargs=2, metavar=("STRATEGY", "N"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case:
         print(json.dumps(run_case(args.case[0], int(args.case[1]), args.scans, args.seed)))
+        return
+    if args.pairs_only:
+        rows = pairs_only(args.sizes, args.repeats)
+        print(f"scan_pairs ms (median of {args.repeats}), gate 0.9999:")
+        print("| tracks | dets | gated pairs | ms | us per track |")
+        print("|---|---|---|---|---|")
+        for r in rows:
+            print(
+                f"| {r['n_tracks']:,} | {r['n_dets']:,} | {r['pairs']:,} | {r['ms']:.1f} | "
+                f"{1e3 * r['ms'] / r['n_tracks']:.2f} |"
+            )
         return
     if args.crossover:
         rows = crossover(args.repeats)
