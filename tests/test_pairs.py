@@ -146,7 +146,8 @@ def _assert_same_pairs(a, b):
 
 def _wide_scene(rng, n_t, n_d, models, side=400.0, n_huge=3):
     """Tracks and detections on a square of ``side``: detections of the tracks (perturbed),
-    clutter, and ``n_huge`` tracks with a covariance 1e4 to 1e6 times the others'."""
+    clutter, ``n_huge`` tracks with a covariance 1e4 to 1e6 times the others' and ``n_huge``
+    detections with an R 1e3 to 1e5 times the others'."""
     x = np.concatenate([rng.uniform(0, side, (n_t, 2)), rng.normal(size=(n_t, 2))], axis=1)
     P = random_spd(rng, 4, (n_t,)) * rng.uniform(0.5, 20.0, (n_t, 1, 1))
     P[:n_huge] *= 10.0 ** rng.uniform(4, 6, (n_huge, 1, 1))
@@ -156,6 +157,8 @@ def _wide_scene(rng, n_t, n_d, models, side=400.0, n_huge=3):
         src = x[j % n_t] if j % 3 else np.array([*rng.uniform(0, side, 2), 0, 0])
         z = m.h(src + np.array([*rng.normal(scale=4.0, size=2), 0, 0]))
         R = random_spd(rng, m.dim) * (1e-4 if m.name == "range-bearing" else 10)
+        if n_d - j <= n_huge:
+            R *= 10.0 ** rng.uniform(3, 5)
         dets.append(Detection.make(z, R, m))
     return x, P, dets
 
@@ -182,6 +185,7 @@ def test_tree_candidates_give_the_all_pairs_result(seed, gate, monkeypatch):
     assert sorted(calls) == ["H1", "H11", "H2", "H3"]
     assert ref.size > 150 and set(ref.dim.tolist()) == {1, 2, 3}
     assert np.isin(np.arange(3), ref.track).all()  # the huge tracks have pairs
+    assert np.isin(np.arange(len(dets) - 3, len(dets)), ref.det).all()  # the huge detections
     _assert_same_pairs(got, ref)
     monkeypatch.setattr(pairs_mod, "TREE_MIN_PAIRS", 0)  # auto: every linear group is above it
     _assert_same_pairs(scan_pairs(x, P, scan, gate), ref)
@@ -241,6 +245,7 @@ def test_tree_candidates_of_empty_scans_and_degenerate_tracks(rng):
     P[0, 0, 0] = np.nan
     P[1] = np.inf
     x[2, 0] = np.inf
+    P[3, :2, :2] = -P[3, :2, :2]  # a negative tr(H P H^T)
     with np.errstate(invalid="ignore", divide="ignore"):
         ref = scan_pairs(x, P, scan, 0.999, candidates="all-pairs")
         got = scan_pairs(x, P, scan, 0.999, candidates="tree")

@@ -3,7 +3,10 @@
 docs/architecture.md, "One scan", step 3: for track i and detection j, dz_ij = z_j - h_j(x_i^-) and
 S_ij = H_j P_i^- H_j^T + R_j, with H_j the Jacobian of detection j's own model at x_i^-. The pairs
 are computed group by group (detections that share a measurement model, hence a dimension), each
-group vectorised over all tracks x detections, with one unrolled Cholesky of every S_ij.
+group vectorised, with one unrolled Cholesky of every S_ij inside a conservative trace bound. The
+candidates of that bound are every track x detection for a small group or a nonlinear model,
+and, for a linear model above TREE_MIN_PAIRS, the pairs found by k-d trees of the predicted
+measurements and of the detections (the same pairs, in the same order).
 
 The result keeps only the pairs inside the chi-square gate, as coordinate arrays (track, det,
 d2_Maha, ln|S|, n): association strategies build their cost matrices from it, and its size grows
@@ -171,39 +174,51 @@ def _all_pairs_candidates(
     return ti, mj, dz_all[ti, mj]
 
 
+def _bands(radius: NDArray[np.float64]) -> list[NDArray[np.intp]]:
+    """The indices of ``radius`` (finite, >= 0) in bands of radii within a factor 2, each band
+    in increasing index order."""
+    ref = max(float(radius.min()), np.finfo(float).tiny)
+    band = np.floor(np.log2(np.maximum(radius / ref, 1.0))).astype(np.intp)
+    order = np.argsort(band, kind="stable")
+    return np.split(order, np.flatnonzero(np.diff(band[order])) + 1)
+
+
 def _tree_candidates(
     model, z: NDArray, z_pred: NDArray, tr_t: NDArray, tr_d: NDArray, threshold: float
 ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
     """The pairs of :func:`_all_pairs_candidates`, in the same order, found with k-d trees.
 
     For a model with dz = z - H x (a plain difference in measurement space), the trace bound
-    |dz|^2 <= threshold * (tr(H P_i H^T) + tr(R_j)) implies |dz| <= r_i with
-    r_i = sqrt(threshold * (tr(H P_i H^T) + max_j tr(R_j))): a ball around h(x_i). The tracks
-    are put in bands of radius within a factor 2 (so that a few very uncertain tracks do not
-    widen the search of the others); each band's predicted measurements form a k-d tree searched
-    against the detections' tree at the band's largest radius (slightly widened), and the
-    trace bound is applied to what it returns. Tracks with a non-finite radius or h(x) take the
-    all-pairs bound.
+    |dz|^2 <= threshold * (tr(H P_i H^T) + tr(R_j)) keeps a pair only if h(x_i) and z_j are
+    within sqrt(threshold * (max_a tr(H P_a H^T) + max_b tr(R_b))) of each other, a over the
+    tracks of a set holding i and b over the detections of a set holding j. The tracks are put
+    in bands of sqrt(threshold * (tr(H P_i H^T) + min_j tr(R_j))) within a factor 2, and the
+    detections in bands of sqrt(threshold * tr(R_j)) (so that a few very uncertain tracks or
+    detections do not widen the search of the others); every (track band, detection band) is one
+    search of the two bands' k-d trees at that radius (slightly widened), and the trace bound is
+    applied to what they return. Tracks with a non-finite h(x) or a non-finite or negative
+    tr(H P H^T) (a broken covariance) take the all-pairs bound.
     """
-    r = np.sqrt(threshold * (tr_t + tr_d.max()))
-    finite = np.isfinite(r) & np.all(np.isfinite(z_pred), axis=1)
+    s_t, s_d = threshold * tr_t, threshold * tr_d
+    finite = np.isfinite(s_t) & (s_t >= 0.0) & np.all(np.isfinite(z_pred), axis=1)
     ok = np.flatnonzero(finite)
     parts_t: list[NDArray[np.intp]] = []
     parts_d: list[NDArray[np.intp]] = []
     if ok.size:
-        det_tree = cKDTree(z)
-        r_ok = r[ok]
-        r_ref = max(float(r_ok.min()), np.finfo(float).tiny)
-        band = np.floor(np.log2(np.maximum(r_ok / r_ref, 1.0))).astype(np.intp)
-        order = np.argsort(band, kind="stable")
-        edges = np.flatnonzero(np.diff(band[order])) + 1
-        for members in np.split(order, edges):
+        det_bands = [
+            (cKDTree(z[dets]), dets, float(s_d[dets].max())) for dets in _bands(np.sqrt(s_d))
+        ]
+        for members in _bands(np.sqrt(s_t[ok] + s_d.min())):
             rows = ok[members]
-            found = cKDTree(z_pred[rows]).sparse_distance_matrix(
-                det_tree, float(r_ok[members].max()) * (1.0 + _RADIUS_SLACK), output_type="ndarray"
-            )
-            parts_t.append(rows[found["i"]])
-            parts_d.append(found["j"].astype(np.intp))
+            tree, s_max = cKDTree(z_pred[rows]), float(s_t[rows].max())
+            for det_tree, dets, sd_max in det_bands:
+                found = tree.sparse_distance_matrix(
+                    det_tree,
+                    np.sqrt(s_max + sd_max) * (1.0 + _RADIUS_SLACK),
+                    output_type="ndarray",
+                )
+                parts_t.append(rows[found["i"]])
+                parts_d.append(dets[found["j"]])
     bad = np.flatnonzero(~finite)
     if bad.size:
         bi, bj, _ = _all_pairs_candidates(model, z, z_pred[bad], tr_t[bad], tr_d, threshold)
