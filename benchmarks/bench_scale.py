@@ -26,6 +26,12 @@ functions in that process (nothing in the package is changed):
     lifecycle  the track logic's update (confirmation, deletion)
     other      the rest of Tracker.step: validation, prediction, selections, pair index
 
+Each case's process may use at most 80 % of the memory available when it starts (RLIMIT_AS):
+a case that needs more fails with MemoryError instead of pressing the machine. At 100,000
+targets gnn-maha and gnn-assoll fail so today: their assignment builds dense
+N_D x (N_T + N_D) cost matrices (about 10^5 x 2 10^5 doubles, 160 GB); ``--pairs-only`` runs
+there.
+
 Also: the number of tracks and gated pairs, the largest cluster of the last scan (tracks and
 detections connected by pairs inside the assignment gate), and the peak RSS of the process and
 its RSS once the load was drawn (MiB). The package is the one on the import path: run the same
@@ -165,6 +171,14 @@ def rss_mib() -> float:
             if line.startswith("VmRSS:"):
                 return int(line.split()[1]) / 1024.0
     return float("nan")
+
+
+def limit_memory(share: float = 0.8) -> None:
+    """At most ``share`` of the memory available now for this process's address space."""
+    with open("/proc/meminfo") as f:
+        avail = next(int(line.split()[1]) for line in f if line.startswith("MemAvailable:"))
+    limit = int(share * avail * 1024)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
 
 def run_case(strategy: str, n_targets: int, scans: int, seed: int) -> dict:
@@ -310,6 +324,7 @@ def main() -> None:
     ap.add_argument("--case", nargs=2, metavar=("STRATEGY", "N"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case:
+        limit_memory()
         print(json.dumps(run_case(args.case[0], int(args.case[1]), args.scans, args.seed)))
         return
     if args.pairs_only:
@@ -345,7 +360,8 @@ def main() -> None:
             cmd += ["--seed", str(args.seed)]
             done = subprocess.run(cmd, capture_output=True, text=True, check=False)
             if done.returncode:
-                print(f"{s} N={n}: failed\n{done.stderr[-2000:]}", file=sys.stderr)
+                last = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
+                print(f"  {s} N={n}: failed: {last}", file=sys.stderr)
                 continue
             results.append(json.loads(done.stdout.splitlines()[-1]))
             print(f"  {s} N={n}: {time.time() - t0:.0f} s", file=sys.stderr)
