@@ -47,3 +47,8 @@ def reverse_cuthill_mckee(*args: Any, **kwargs: Any) -> Any:
 def gammaincinv(a: Any, y: Any) -> Any:
     """scipy.special.gammaincinv."""
     return _attr("scipy.special", "gammaincinv")(a, y)
+
+
+def cKDTree(data: Any, *args: Any, **kwargs: Any) -> Any:  # noqa: N802 (scipy's name)
+    """scipy.spatial.cKDTree."""
+    return _attr("scipy.spatial", "cKDTree")(data, *args, **kwargs)

@@ -21,10 +21,10 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from tracker.association.distances import gate_threshold
 from tracker.filters.measurement import LinearMeasurement
+from tracker.lazy import cKDTree
 from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, solve_lower, symmetrize
 from tracker.scan import Scan
 
