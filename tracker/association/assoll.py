@@ -62,6 +62,7 @@ from tracker.association.gnn import solve_rectangular
 from tracker.association.murty import k_best_assignments
 from tracker.association.options import check_bool, check_choice
 from tracker.association.pairs import ScanPairs
+from tracker.association.sparse_assignment import assign_by_component
 from tracker.association.strategy import (
     FALSE_TRACK,
     NEW_TRACK,
@@ -281,6 +282,12 @@ def ranked_hypotheses(e: AssoLLEntries, k: int = 1, form: MatrixForm = "truncate
     return out
 
 
+def _pair_index(pairs: ScanPairs, det_track: NDArray[np.intp]) -> NDArray[np.intp]:
+    """The index in ``pairs`` of every assigned (detection, track) of ``det_track``."""
+    d = np.flatnonzero(det_track >= 0)
+    return pairs.index(det_track[d], d)
+
+
 def no_hypothesis_error(e: AssoLLEntries, tracks: str = "its {n} tracks") -> InputError:
     """The error for a scan in which every joint hypothesis has probability zero.
 
@@ -325,9 +332,41 @@ class GnnAssoLL:
         check_bool(self, "dim_term")
 
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
+        miss = neg2_log(1.0 - params.p_d)
+        if k == 1 and self.form == "truncated" and math.isfinite(miss):
+            return [self._best(pairs, params, miss)]
         e = assoll_entries(pairs, params, self.log_det, self.dim_term)
         form: MatrixForm = self.form if k == 1 else "truncated"
         ranked = ranked_hypotheses(e, k, form)
         if not ranked:
             raise no_hypothesis_error(e)
         return [Assignment(labels, cost) for cost, labels in ranked]
+
+    def _best(self, pairs: ScanPairs, params: AssociationParams, miss: float) -> Assignment:
+        """The best hypothesis of the truncated matrix, solved per connected component of the
+        gated pairs (:func:`~tracker.association.sparse_assignment.assign_by_component`): track
+        entries d2_AssoLL - (-2 ln(1 - P_D)), an unassigned detection the cheaper of false and
+        new (false on a tie, as the dense solver's first column). Its cost is the full
+        matrix's -2 ln P(theta), as for the other forms."""
+        false, new = neg2_log(params.beta_fd), neg2_log(params.beta_nt)
+        either = min(false, new)
+        if not math.isfinite(either) and pairs.n_dets:
+            # a detection in no gate has no possible label: the general path says why
+            e = assoll_entries(pairs, params, self.log_det, self.dim_term)
+            ranked = ranked_hypotheses(e, 1, "truncated")
+            if not ranked:
+                raise no_hypothesis_error(e)
+            return Assignment(ranked[0][1], ranked[0][0])
+        hit = pair_costs(pairs, params.p_d, self.log_det, self.dim_term)
+        unassigned = np.full(pairs.n_dets, either)
+        det_track, _ = assign_by_component(
+            pairs.n_dets, pairs.n_tracks, pairs.det, pairs.track, hit - miss, unassigned
+        )
+        det_track[det_track < 0] = FALSE_TRACK if false <= new else NEW_TRACK
+        n_hit = int(np.count_nonzero(det_track >= 0))
+        cost = (
+            math.fsum(hit[_pair_index(pairs, det_track)].tolist())
+            + (pairs.n_dets - n_hit) * either
+            + (pairs.n_tracks - n_hit) * miss
+        )
+        return Assignment(det_track, cost)

@@ -3,8 +3,10 @@
 The cost matrix has one row per detection and N_T + N_D columns: the established tracks with
 d2_Maha for gated pairs (forbidden otherwise), then one "unassigned" column per detection,
 allowed only on its diagonal, whose cost is the cost of leaving that detection unassigned (by
-default the gate threshold of its dimension). Its minimum over complete assignments
-(``scipy.optimize.linear_sum_assignment``) is the GNN solution: every gated pair is preferred to
+default the gate threshold of its dimension). Its minimum over complete assignments is the GNN
+solution, found per connected component of the gated pairs
+(:func:`tracker.association.sparse_assignment.assign_by_component`, the same optimum without
+the dense matrix): every gated pair is preferred to
 no assignment, and a detection left unassigned starts a tentative track (the lifecycle removes
 the false ones).
 """
@@ -19,6 +21,7 @@ import numpy as np
 from tracker.association.distances import gate_threshold
 from tracker.association.options import check_number
 from tracker.association.pairs import ScanPairs
+from tracker.association.sparse_assignment import assign_by_component
 from tracker.association.strategy import NEW_TRACK, Assignment, AssociationParams
 from tracker.lazy import linear_sum_assignment
 
@@ -61,10 +64,9 @@ class GnnMahalanobis:
         else:
             miss = np.asarray(gate_threshold(params.gate_probability, pairs.det_dim), float)
             miss = np.where(np.isfinite(miss), miss, UNGATED_NON_ASSIGNMENT_COST)
-        cost = np.full((n_d, n_t + n_d), np.inf)
-        cost[pairs.det, pairs.track] = pairs.d2_maha
-        diag = np.arange(n_d)
-        cost[diag, n_t + diag] = miss
-        cols, total = solve_rectangular(cost)
-        det_track = np.where(cols < n_t, cols, NEW_TRACK).astype(np.intp)
+        # the optimum per connected component of the gated pairs (no N_D x N_T matrix)
+        det_track, total = assign_by_component(
+            n_d, n_t, pairs.det, pairs.track, pairs.d2_maha, miss
+        )
+        det_track[det_track < 0] = NEW_TRACK
         return [Assignment(det_track, total)]

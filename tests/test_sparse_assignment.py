@@ -1,0 +1,62 @@
+"""The per-component assignment against the dense solver on the whole matrix: the same optimum
+(cost to 1e-9, and the same labels where the optimum is unique), with forbidden pairs, lone
+pairs, large components and empty scans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linear_sum_assignment
+
+from tracker.association.assoll import GnnAssoLL, assoll_entries, ranked_hypotheses
+from tracker.association.sparse_assignment import assign_by_component
+from tracker.association.strategy import AssociationParams
+
+
+def dense_optimum(n_d, n_t, det, track, cost, unassigned):
+    mat = np.full((n_d, n_t + n_d), np.inf)
+    mat[det, track] = cost
+    mat[np.arange(n_d), n_t + np.arange(n_d)] = unassigned
+    if n_d == 0:
+        return np.zeros(0, np.intp), 0.0
+    rows, cols = linear_sum_assignment(mat)
+    out = np.where(cols < n_t, cols, -1)
+    return out[np.argsort(rows)], float(mat[rows, cols].sum())
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_equals_the_dense_optimum(seed):
+    rng = np.random.default_rng(seed)
+    n_d, n_t = int(rng.integers(0, 25)), int(rng.integers(0, 25))
+    density = rng.uniform(0.02, 0.4)
+    mask = rng.random((n_d, n_t)) < density
+    det, track = (a.astype(np.intp) for a in np.nonzero(mask))
+    cost = rng.uniform(0.0, 12.0, det.size)
+    cost[rng.random(det.size) < 0.05] = np.inf  # a forbidden pair among the listed ones
+    unassigned = rng.uniform(4.0, 10.0, n_d)
+    got, total = assign_by_component(n_d, n_t, det, track, cost, unassigned)
+    ref, ref_total = dense_optimum(n_d, n_t, det, track, cost, unassigned)
+    assert total == pytest.approx(ref_total, abs=1e-9)
+    # a valid assignment: allowed pairs only, each track at most once
+    hit = got >= 0
+    assert len(set(got[hit].tolist())) == int(hit.sum())
+    allowed = {(int(d), int(t)) for d, t, c in zip(det, track, cost, strict=True) if np.isfinite(c)}
+    assert all((int(d), int(got[d])) in allowed for d in np.flatnonzero(hit))
+    # with continuous random costs the optimum is unique: the same labels
+    np.testing.assert_array_equal(got, ref)
+
+
+def test_gnn_assoll_best_equals_the_dense_truncated_matrix():
+    """Larger scans than the brute-force tests of test_assoll.py (up to 12 x 14, sparse gates):
+    the per-component best hypothesis is the dense truncated matrix's, labels and -2 ln P."""
+    from test_assoll import Problem  # random innovations, covariances and gates
+
+    rng = np.random.default_rng(7)
+    for _ in range(30):
+        prob = Problem(rng, int(rng.integers(1, 13)), int(rng.integers(1, 15)), p_gate=0.25)
+        params = AssociationParams(p_d=0.8, beta_fd=1e-3, beta_nt=2e-3)
+        (best,) = GnnAssoLL().assign(prob.pairs(), params)
+        e = assoll_entries(prob.pairs(), params)
+        ((cost, labels),) = ranked_hypotheses(e, 1, "truncated")
+        assert best.cost == pytest.approx(cost, rel=1e-12, abs=1e-9)
+        np.testing.assert_array_equal(best.det_track, labels)

@@ -1,0 +1,75 @@
+"""The best assignment of a scan, solved per connected component of its gating graph.
+
+The single-hypothesis strategies minimise, over assignments that give each detection at most one
+track and each track at most one detection,
+
+    sum over assigned pairs of cost(j, i) + sum over unassigned detections of unassigned(j)
+
+(an unassigned track costs 0: the miss cost is already subtracted from the pair costs where it
+matters, as in the truncated association-LL matrix). Pairs outside the gate are forbidden, so
+the problem falls apart into the connected components of the graph whose edges are the gated
+pairs, and the optimum is the union of the components' optima. A component of one pair is
+decided in closed form (assigned when its cost is below the detection's unassigned cost),
+vectorised over all of them; each larger component is one small dense problem
+(scipy.optimize.linear_sum_assignment). No N_D x N_T array is formed: at 10,000 targets the
+scan's dense matrix had 2 x 10^8 entries, its components have a few each.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.association.graph import component_labels
+from tracker.lazy import linear_sum_assignment
+
+
+def assign_by_component(
+    n_dets: int,
+    n_tracks: int,
+    det: NDArray[np.intp],
+    track: NDArray[np.intp],
+    cost: NDArray[np.float64],
+    unassigned: NDArray[np.float64],
+) -> tuple[NDArray[np.intp], float]:
+    """The optimal assignment: for each detection its track, or -1 (unassigned), and its cost.
+
+    ``det``, ``track``, ``cost`` (M,) are the allowed pairs (an infinite cost is not allowed);
+    ``unassigned`` (N_D,) the finite cost of leaving each detection unassigned.
+    """
+    out = np.full(n_dets, -1, np.intp)
+    ok = np.isfinite(cost)
+    det, track, cost = det[ok], track[ok], cost[ok]
+    if det.size == 0:
+        return out, float(np.sum(unassigned))
+    labels = component_labels(n_dets + n_tracks, det, n_dets + track)
+    comp = labels[det]
+    n_comp = int(labels.max()) + 1
+    edges = np.bincount(comp, minlength=n_comp)
+    # one pair: assigned when it is cheaper than leaving the detection unassigned
+    single = edges[comp] == 1
+    take = single & (cost < unassigned[det])
+    out[det[take]] = track[take]
+    # larger components: one small dense problem each, edges grouped by component
+    rest = np.flatnonzero(~single)
+    if rest.size:
+        order = rest[np.argsort(comp[rest], kind="stable")]
+        bounds = np.flatnonzero(np.diff(comp[order])) + 1
+        for group in np.split(order, bounds):
+            d_u, d_loc = np.unique(det[group], return_inverse=True)
+            t_u, t_loc = np.unique(track[group], return_inverse=True)
+            nd, nt = d_u.size, t_u.size
+            mat = np.full((nd, nt + nd), np.inf)
+            mat[d_loc, t_loc] = cost[group]
+            mat[np.arange(nd), nt + np.arange(nd)] = unassigned[d_u]
+            rows, cols = linear_sum_assignment(mat)
+            hit = cols < nt
+            out[d_u[rows[hit]]] = t_u[cols[hit]]
+    assigned = np.flatnonzero(out >= 0)
+    # the total: assigned pairs' costs (looked up through a sorted key) and the unassigned ones
+    keys = det * max(n_tracks, 1) + track
+    order = np.argsort(keys, kind="stable")
+    want = assigned * max(n_tracks, 1) + out[assigned]
+    pos = order[np.searchsorted(keys[order], want)]
+    total = float(np.sum(cost[pos])) + float(np.sum(unassigned[out < 0]))
+    return out, total
