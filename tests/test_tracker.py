@@ -169,3 +169,35 @@ def test_status_equals_its_printed_name_and_a_track_prints_its_uncertainty():
     assert text.startswith(f"track {track.id} (confirmed) at t = 5 s: ")
     assert f"x = {track.state[0]:.1f} ± {sx:.1f} m" in text
     assert f"y = {track.state[1]:.1f} ± {sy:.1f} m" in text
+
+
+def test_step_returns_tracks_built_on_demand_over_arrays():
+    """Tracker.step's TrackList: Track values equal to the arrays' rows (worked field by field),
+    built only when asked for, list-like (len, index, negative index, slice, iteration, sorted,
+    +), with read-only arrays of the whole set."""
+    from tracker.trackset import TrackList
+
+    mot = Tracker(motion=ConstantVelocity(q=0.05))
+    scan = [Detection.make([10.0 * j, 0.0], np.eye(2)) for j in range(5)]
+    for k in range(4):
+        tracks = mot.step(float(k), scan)
+    assert isinstance(tracks, TrackList) and len(tracks) == 5
+    assert tracks._built == {}  # nothing built by the step itself
+    np.testing.assert_array_equal(tracks.ids, [0, 1, 2, 3, 4])
+    assert tracks.states.shape == (5, 4) and tracks.covariances.shape == (5, 4, 4)
+    with pytest.raises(ValueError):
+        tracks.states[0, 0] = 1.0  # read-only
+    t = tracks[-1]
+    assert t is tracks[4] and t.id == 4 and t.time == 3.0
+    np.testing.assert_array_equal(t.state, tracks.states[4])
+    np.testing.assert_array_equal(t.covariance, tracks.covariances[4])
+    assert t.status == TrackStatus(int(tracks.statuses[4])) and t.hits == 4
+    t.state[0] = -1.0  # a Track's arrays are its own copies
+    assert tracks.states[4, 0] != -1.0
+    assert [u.id for u in tracks[1:3]] == [1, 2]
+    assert [u.id for u in sorted(tracks, key=lambda u: -u.id)] == [4, 3, 2, 1, 0]
+    assert len(tracks + tracks) == 10 and tracks == list(tracks)
+    assert tracks.confirmed_mask.tolist() == [u.confirmed for u in tracks]
+    with pytest.raises(IndexError):
+        tracks[5]
+    assert mot.tracks is tracks

@@ -29,7 +29,7 @@ from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, symme
 from tracker.linalg import solve_lower as _solve_lower
 from tracker.scan import ArrayScan, Scan, make_scan
 from tracker.strategies import make_strategy
-from tracker.trackset import TrackSet
+from tracker.trackset import TrackList, TrackSet
 from tracker.types import Detection, Track, TrackStatus
 
 FilterBackend = Literal["batched", "filterpy"]
@@ -408,6 +408,7 @@ class Tracker:
         self.pool = TrackSet.empty()  # the confirmed tracks of every hypothesis, once each
         self.tentative = TrackSet.empty()
         self.state = TrackSet.empty()  # what ``step`` returned: the best hypothesis's tracks
+        self._snapshot = self.state.snapshot(float("nan"))
         self._next_id = 0
         self.last_pairs: ScanPairs | None = None
         self.last_decision: ScanDecision | None = None
@@ -419,7 +420,7 @@ class Tracker:
         time: float,
         detections: Sequence[Detection] | ArrayScan,
         params: AssociationParams | None = None,
-    ) -> list[Track]:
+    ) -> TrackList:
         """Process the detections of one scan at ``time``; return the live tracks.
 
         ``detections`` is a sequence of :class:`~tracker.types.Detection`, or an array scan
@@ -525,7 +526,8 @@ class Tracker:
         self.last_pairs = pairs
         self.last_decision = _decision(scan.size, tracks, plan, n_c, t_det, born)
         self.state = self._report()
-        return self.state.snapshot(time)
+        self._snapshot = self.state.snapshot(time)
+        return self._snapshot
 
     def _report(self) -> TrackSet:
         """The best hypothesis's confirmed tracks and the tentative tracks, in id order."""
@@ -534,9 +536,9 @@ class Tracker:
         return out if np.all(order == np.arange(len(order))) else out.select(order)
 
     @property
-    def tracks(self) -> list[Track]:
-        """The live tracks after the last scan."""
-        return self.state.snapshot(self.time if self.time is not None else float("nan"))
+    def tracks(self) -> TrackList:
+        """The live tracks after the last scan (a :class:`~tracker.trackset.TrackList`)."""
+        return self._snapshot
 
     @property
     def confirmed_tracks(self) -> list[Track]:

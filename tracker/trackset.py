@@ -7,7 +7,9 @@ not grow with the number of scans.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, fields
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -107,22 +109,101 @@ class TrackSet:
         self.age = self.age + 1
         self.history = (self.history << np.uint64(1)) | hit.astype(np.uint64)
 
-    def snapshot(self, time: float) -> list[Track]:
-        """The tracks as public :class:`~tracker.types.Track` values."""
-        return [
-            Track(
-                id=int(self.id[i]),
-                status=TrackStatus(int(self.status[i])),
-                time=time,
-                state=self.x[i].copy(),
-                covariance=self.P[i].copy(),
-                hits=int(self.hits[i]),
-                misses=int(self.misses[i]),
-                consecutive_misses=int(self.consecutive_misses[i]),
-                age=int(self.age[i]),
-                score=float(self.score[i]),
-                detection=int(self.detection[i]),
-                birth_time=float(self.birth_time[i]),
-            )
-            for i in range(len(self))
-        ]
+    def snapshot(self, time: float) -> TrackList:
+        """The tracks as public :class:`~tracker.types.Track` values, built on demand."""
+        return TrackList(self, time)
+
+    def track(self, i: int, time: float) -> Track:
+        """Row ``i`` as a public :class:`~tracker.types.Track` (its arrays copied)."""
+        return Track(
+            id=int(self.id[i]),
+            status=TrackStatus(int(self.status[i])),
+            time=time,
+            state=self.x[i].copy(),
+            covariance=self.P[i].copy(),
+            hits=int(self.hits[i]),
+            misses=int(self.misses[i]),
+            consecutive_misses=int(self.consecutive_misses[i]),
+            age=int(self.age[i]),
+            score=float(self.score[i]),
+            detection=int(self.detection[i]),
+            birth_time=float(self.birth_time[i]),
+        )
+
+
+class TrackList(Sequence[Track]):
+    """The live tracks after a scan, as ``Tracker.step`` returns them: a sequence of
+    :class:`~tracker.types.Track`, each built when it is first asked for, over arrays of the
+    whole set (``ids``, ``states``, ``covariances``, ``statuses``, read-only) for callers that
+    want all tracks at array speed. At 10,000 tracks a scan no longer builds 10,000 objects
+    that a caller may never look at; iterating, indexing, ``len`` and ``sorted`` work as on the
+    list it replaces."""
+
+    def __init__(self, tracks: TrackSet, time: float) -> None:
+        self._set = tracks
+        self.time = time
+        self._built: dict[int, Track] = {}
+        for a in (tracks.id, tracks.x, tracks.P, tracks.status):
+            a.flags.writeable = False
+
+    @property
+    def ids(self) -> NDArray[np.int64]:
+        return self._set.id
+
+    @property
+    def states(self) -> NDArray[np.float64]:
+        """(N, 4): x, y, vx, vy of every track."""
+        return self._set.x
+
+    @property
+    def covariances(self) -> NDArray[np.float64]:
+        """(N, 4, 4)."""
+        return self._set.P
+
+    @property
+    def statuses(self) -> NDArray[np.int8]:
+        """Every track's :class:`~tracker.types.TrackStatus` as its integer."""
+        return self._set.status
+
+    @property
+    def confirmed_mask(self) -> NDArray[np.bool_]:
+        return self._set.status == TrackStatus.CONFIRMED
+
+    def __len__(self) -> int:
+        return len(self._set)
+
+    @overload
+    def __getitem__(self, i: int) -> Track: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> list[Track]: ...
+
+    def __getitem__(self, i: int | slice) -> Track | list[Track]:
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        n = len(self)
+        k = int(i) + n if int(i) < 0 else int(i)
+        if not 0 <= k < n:
+            raise IndexError(f"track index {i} out of range for {n} tracks")
+        if k not in self._built:
+            self._built[k] = self._set.track(k, self.time)
+        return self._built[k]
+
+    def __iter__(self) -> Iterator[Track]:
+        return (self[k] for k in range(len(self)))
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Sequence) and not isinstance(other, str):
+            return list(self) == list(other)
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __add__(self, other: Sequence[Track]) -> list[Track]:
+        return list(self) + list(other)
+
+    def __radd__(self, other: Sequence[Track]) -> list[Track]:
+        return list(other) + list(self)
+
+    def __repr__(self) -> str:
+        return f"TrackList({len(self)} tracks at t = {self.time:g} s)"

@@ -16,7 +16,7 @@ know which detection, of which origin, updated which track) and the tracks after
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 from tracker.association.strategy import AssociationParams
@@ -31,7 +31,7 @@ class TrackedScan:
     """One sensor scan and the live tracks right after its step."""
 
     scan: SensorScan
-    tracks: list[Track]
+    tracks: Sequence[Track]
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,7 @@ class TrackedFrame:
 
     frame: Frame
     scans: tuple[TrackedScan, ...]
-    tracks: list[Track]
+    tracks: Sequence[Track]
 
 
 def sensor_params(scenario: Scenario) -> dict[str, AssociationParams]:

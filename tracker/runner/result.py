@@ -7,6 +7,7 @@ import csv
 import io
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,7 +34,7 @@ class RunResult:
     scenario: Scenario
     strategy: str
     frames: list[Frame]
-    tracks: list[list[Track]]
+    tracks: list[Sequence[Track]]
     gospa: list[float] = field(default_factory=list)
     has_truth: bool = True
     seed: int | None = None
@@ -156,7 +157,7 @@ TRACK_COLUMNS = (
 )
 
 
-def track_rows(frame: int, time: float, tracks: list[Track]) -> list[list[Any]]:
+def track_rows(frame: int, time: float, tracks: Sequence[Track]) -> list[list[Any]]:
     """The ``tracks.csv`` rows (:data:`TRACK_COLUMNS`) of the tracks after one frame.
 
     Floats in repr precision. Written a frame at a time, the rows can be streamed to a file
