@@ -583,3 +583,24 @@ def test_variant_options_add_to_the_scenario_options(tmp_path):
     # another strategy's variant does not inherit the scenario's gnn-assoll options
     m = build_tracker(sc, "mht:max_hypotheses=3").strategy
     assert m.options.max_hypotheses == 3
+
+
+def test_force_replaces_a_previous_comparison_and_nothing_else(tmp_path):
+    """--force over a study of other settings: the result equals a study made in an empty
+    directory, a file of the user's in the directory is kept, and --force --resume is refused."""
+    out = tmp_path / "out"
+    compare(CROSSING, ["gnn-maha"], 3, out, seed=5, plots=False, quiet=True)
+    (out / "notes.txt").write_text("mine")
+    fresh = tmp_path / "fresh"
+    compare(CROSSING, ["gnn-assoll"], 2, fresh, seed=9, plots=False, quiet=True)
+    again = compare(CROSSING, ["gnn-assoll"], 2, out, seed=9, force=True, plots=False, quiet=True)
+    assert again.computed_runs == 2
+    for name in ("settings.json", "metrics.csv", "runs.csv"):
+        assert (out / name).read_bytes() == (fresh / name).read_bytes(), name
+    assert sorted(p.name for p in (out / "runs").glob("run-*.json")) == [
+        "run-00000.json",
+        "run-00001.json",
+    ]
+    assert (out / "notes.txt").read_text() == "mine"
+    with pytest.raises(InputError, match="not both"):
+        compare(CROSSING, ["gnn-assoll"], 2, out, force=True, resume=True, plots=False, quiet=True)

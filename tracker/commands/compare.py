@@ -69,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
             dask=args.dask,
             dask_timeout=_seconds(args.dask_timeout),
             resume=args.resume,
+            force=args.force,
             mot=args.mot,
             plots=args.plots,
             quiet=args.quiet,
@@ -138,6 +139,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--resume",
         action="store_true",
         help="continue an interrupted comparison in --out, or add runs to it (a larger --runs)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace a previous comparison in --out (its own files; others are left alone)",
     )
     p.add_argument("--mot", action="store_true", help="also MOTA, MOTP and IDF1 (needs motmetrics)")
     p.add_argument(

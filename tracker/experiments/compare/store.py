@@ -59,13 +59,33 @@ def run_path(out: Path, run: int) -> Path:
     return out / "runs" / f"run-{run:05d}.json"
 
 
-def prepare(out: Path, settings: CompareSettings, resume: bool) -> None:
-    """Create ``out`` for ``settings``; with ``resume`` check them against ``settings.json``."""
+#: The files a comparison writes into its directory (``--force`` removes these and no others).
+OWN_FILES = ("settings.json", "metrics.csv", "runs.csv", "summary.json", "summary.md")
+
+
+def clear(out: Path) -> None:
+    """Remove a previous comparison from ``out``: its settings, run files, merged files and
+    plots; any other file in the directory is left alone."""
+    for name in OWN_FILES:
+        (out / name).unlink(missing_ok=True)
+    for pattern, sub in (("run-*.json", "runs"), ("*.png", "plots")):
+        folder = out / sub
+        if folder.is_dir():
+            for f in folder.glob(pattern):
+                f.unlink()
+
+
+def prepare(out: Path, settings: CompareSettings, resume: bool, force: bool = False) -> None:
+    """Create ``out`` for ``settings``; with ``resume`` check them against ``settings.json``;
+    with ``force`` start afresh over a previous comparison (:func:`clear`)."""
     path = out / "settings.json"
+    if force and path.exists():
+        clear(out)
     if path.exists():
         if not resume:
             raise InputError(
-                "already holds a comparison; give --resume to continue it or another --out",
+                "already holds a comparison; give --resume to continue it, --force to replace it,"
+                " or another --out",
                 str(out),
             )
         try:

@@ -77,6 +77,7 @@ def compare(
     dask: str | None = None,
     dask_timeout: float = 30.0,
     resume: bool = False,
+    force: bool = False,
     mot: bool = False,
     plots: bool | None = None,
     quiet: bool = False,
@@ -86,7 +87,10 @@ def compare(
 
     ``plots``: True writes plots (matplotlib required), False writes none, None writes them when
     matplotlib is installed. ``mot`` adds MOTA, MOTP and IDF1 (motmetrics required).
+    ``force`` replaces a previous comparison in ``out`` (its own files only).
     """
+    if force and resume:
+        raise InputError("give --resume (continue) or --force (start afresh), not both", "--force")
     names = parse_strategies(strategies)
     if not isinstance(runs, int) or runs < 1:
         raise InputError(f"must be a whole number >= 1, got {runs!r}", "--runs")
@@ -112,7 +116,7 @@ def compare(
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a directory", str(out))
-    prepare(out, settings, resume)
+    prepare(out, settings, resume, force)
 
     done = finished_runs(out, settings) if resume else set()
     todo = [r for r in range(runs) if r not in done]
