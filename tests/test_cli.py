@@ -244,3 +244,68 @@ def test_out_of_memory_is_one_line_and_exit_2(monkeypatch, capsys):
     assert main(["run", str(CROSSING)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("tracker: error: out of memory")
+
+
+def test_picture_data_of_a_hand_made_scene():
+    """What the picture draws, worked by hand: 2-D detections where they are, a range-bearing
+    detection at sensor + r (cos b, sin b), a 1-D detection counted as not drawn, the truth path
+    per target, confirmed paths per id and tentative positions."""
+    import math
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from tracker import H1, H11, RangeBearing, TrackStatus
+    from tracker.runner.picture import picture_data
+    from tracker.runner.result import RunResult
+    from tracker.simulation.frames import Frame, SensorScan
+    from tracker.types import Track
+
+    rb = RangeBearing(position=(10.0, -5.0))
+    frames = [
+        Frame(
+            k,
+            float(k),
+            np.array([7]),
+            np.array([[float(k), 2.0 * k, 1.0, 2.0]]),
+            (
+                SensorScan(
+                    "a",
+                    float(k),
+                    H1,
+                    np.array([[1.0, 2.0], [3.0, 4.0 + k]]),
+                    np.ones((2, 2, 2)),
+                    np.zeros(2, np.int64),
+                ),
+                SensorScan(
+                    "b",
+                    float(k),
+                    rb,
+                    np.array([[100.0, math.pi / 2]]),
+                    np.ones((1, 2, 2)),
+                    np.zeros(1, np.int64),
+                ),
+                SensorScan(
+                    "c", float(k), H11, np.array([[5.0]]), np.ones((1, 1, 1)), np.zeros(1, np.int64)
+                ),
+            ),
+        )
+        for k in range(2)
+    ]
+
+    def track(i, status, x, y):
+        return Track(i, status, 0.0, np.array([x, y, 0.0, 0.0]), np.eye(4), 1, 0, 0, 1)
+
+    tracks = [
+        [track(3, TrackStatus.CONFIRMED, 0.5, 0.5), track(4, TrackStatus.TENTATIVE, 9.0, 9.0)],
+        [track(3, TrackStatus.CONFIRMED, 1.5, 2.5)],
+    ]
+    scen = SimpleNamespace(name="hand", gospa_c=10.0, gospa_p=2.0)
+    pic = picture_data(RunResult(scen, "none", frames, tracks))  # type: ignore[arg-type]
+    expected = [[1, 2], [3, 4], [10, 95], [1, 2], [3, 5], [10, 95]]
+    np.testing.assert_allclose(pic.detections, expected, atol=1e-9)
+    np.testing.assert_array_equal(pic.times, [0, 0, 0, 1, 1, 1])
+    assert pic.skipped == 2
+    np.testing.assert_array_equal(pic.truth[7], [[0.0, 0.0], [1.0, 2.0]])
+    np.testing.assert_array_equal(pic.confirmed[3], [[0.5, 0.5], [1.5, 2.5]])
+    np.testing.assert_array_equal(pic.tentative, [[9.0, 9.0]])

@@ -12,6 +12,7 @@ have no position in the plane and are left out (the title says how many).
 from __future__ import annotations
 
 import io
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,53 @@ def _plane_positions(scan: SensorScan) -> np.ndarray | None:
     return None
 
 
+@dataclass(frozen=True)
+class Picture:
+    """What :func:`plot_run` draws, in metres: ``detections (k, 2)`` with their ``times (k,)``,
+    ``skipped`` detections without a position in the plane, the ``truth`` path (m, 2) and the
+    ``confirmed`` path of every id, and the ``tentative`` track positions (t, 2)."""
+
+    detections: np.ndarray
+    times: np.ndarray
+    skipped: int
+    truth: dict[int, np.ndarray]
+    confirmed: dict[int, np.ndarray]
+    tentative: np.ndarray
+
+
+def picture_data(result: RunResult) -> Picture:
+    """The data of the picture of ``result`` (no matplotlib needed)."""
+    pts, times, skipped = [], [], 0
+    for f in result.frames:
+        for sc in f.scans:
+            xy = _plane_positions(sc)
+            if xy is None:
+                skipped += len(sc.z)
+            elif len(xy):
+                pts.append(np.asarray(xy, float))
+                times.append(np.full(len(xy), f.time))
+    truth: dict[int, list[np.ndarray]] = {}
+    for f in result.frames:
+        for tid, state in zip(f.truth_ids.tolist(), f.truth_states, strict=True):
+            truth.setdefault(tid, []).append(state[:2])
+    confirmed: dict[int, list[np.ndarray]] = {}
+    tentative: list[np.ndarray] = []
+    for tracks in result.tracks:
+        for tr in tracks:
+            if tr.confirmed:
+                confirmed.setdefault(tr.id, []).append(tr.position)
+            else:
+                tentative.append(tr.position)
+    return Picture(
+        detections=np.concatenate(pts) if pts else np.zeros((0, 2)),
+        times=np.concatenate(times) if times else np.zeros(0),
+        skipped=skipped,
+        truth={k: np.array(v) for k, v in sorted(truth.items())},
+        confirmed={k: np.array(v) for k, v in sorted(confirmed.items())},
+        tentative=np.array(tentative).reshape(-1, 2),
+    )
+
+
 def plot_run(result: RunResult, path: str | Path, title: str | None = None) -> Path:
     """Draw ``result`` into the PNG ``path`` (written atomically) and return the path."""
     try:
@@ -47,40 +95,16 @@ def plot_run(result: RunResult, path: str | Path, title: str | None = None) -> P
             "drawing needs matplotlib: pip install matplotlib (or the [plot] extra)", "plot"
         ) from None
     fig, ax = plt.subplots(figsize=(9, 8), dpi=110)
-    # detections, coloured by time
-    pts, times, skipped = [], [], 0
-    for f in result.frames:
-        for sc in f.scans:
-            xy = _plane_positions(sc)
-            if xy is None:
-                skipped += len(sc.z)
-            elif len(xy):
-                pts.append(xy)
-                times.append(np.full(len(xy), f.time))
-    if pts:
-        xy, t = np.concatenate(pts), np.concatenate(times)
+    pic = picture_data(result)
+    if len(pic.detections):  # detections, coloured by time
+        xy, t = pic.detections, pic.times
         dots = ax.scatter(xy[:, 0], xy[:, 1], c=t, s=9, cmap="viridis", alpha=0.8, linewidths=0)
         fig.colorbar(dots, ax=ax, shrink=0.8, label="detection time [s]")
-    # truth
-    truth: dict[int, list[np.ndarray]] = {}
-    for f in result.frames:
-        for tid, state in zip(f.truth_ids.tolist(), f.truth_states, strict=True):
-            truth.setdefault(tid, []).append(state[:2])
-    for k, (_, path_xy) in enumerate(sorted(truth.items())):
-        a = np.array(path_xy)
+    for k, a in enumerate(pic.truth.values()):
         label = "truth" if k == 0 else None
         ax.plot(a[:, 0], a[:, 1], color="black", lw=0.9, ls="--", label=label, zorder=4)
-    # tracks
-    confirmed: dict[int, list[np.ndarray]] = {}
-    tentative = []
-    for tracks in result.tracks:
-        for tr in tracks:
-            if tr.confirmed:
-                confirmed.setdefault(tr.id, []).append(tr.position)
-            else:
-                tentative.append(tr.position)
-    if tentative:
-        a = np.array(tentative)
+    if len(pic.tentative):
+        a = pic.tentative
         ax.scatter(
             a[:, 0],
             a[:, 1],
@@ -91,6 +115,7 @@ def plot_run(result: RunResult, path: str | Path, title: str | None = None) -> P
             alpha=0.6,
             label="tentative tracks",
         )
+    truth, confirmed, skipped = pic.truth, pic.confirmed, pic.skipped
     colours = plt.get_cmap("tab10")
     for k, (tid, path_xy) in enumerate(sorted(confirmed.items())):
         a = np.array(path_xy)
