@@ -194,6 +194,7 @@ def test_cli_json_schema(tmp_path, capsys):
         (["--batches", "0"], "--batches"),
         (["--scenarios-per-batch", "-1"], "--scenarios-per-batch"),
         (["--workers", "0"], "--workers"),
+        (["--workers", "100000"], "--workers"),
         (["--r-var", "2", "1"], "--r-var"),
         (["--v-var", "0", "1"], "--v-var"),
         (["--dt", "0"], "--dt"),

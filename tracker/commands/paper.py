@@ -179,8 +179,8 @@ def _check_output_dir(path: str, flag: str, create: bool) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``tracker paper``; returns the exit status (0). Raises InputError on bad options."""
     workers = usable_cpus() if args.workers is None else args.workers
-    if workers < 1:
-        raise InputError(f"must be >= 1, got {workers}", where="--workers")
+    if not 1 <= workers <= 256:
+        raise InputError(f"must be an integer in [1, 256], got {workers}", where="--workers")
     if args.json:
         _check_output_dir(args.json, "--json", create=False)
     if args.plots:

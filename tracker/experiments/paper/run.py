@@ -94,6 +94,10 @@ def _tasks(settings: PaperSettings, blocks_per_task: int) -> list[tuple[int, ran
 ProgressFn = Callable[[int, int, float], None]
 
 
+#: Most worker processes of one run (each holds a copy of the solver and its blocks).
+MAX_WORKERS = 256
+
+
 def run_experiment(
     settings: PaperSettings,
     workers: int = 1,
@@ -109,8 +113,8 @@ def run_experiment(
     """
     settings.validate()
     solver = resolve_solver(solver)
-    if workers < 1:
-        raise InputError(f"must be >= 1, got {workers}", where="workers")
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise InputError(f"must be an integer in [1, {MAX_WORKERS}], got {workers!r}", "workers")
     if blocks_per_task < 1:
         raise InputError(f"must be >= 1, got {blocks_per_task}", where="blocks_per_task")
     cells = table_cells(settings.n_tracks)
