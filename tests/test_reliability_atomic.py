@@ -120,6 +120,26 @@ def test_compare_failing_merge_keeps_previous_results_and_resumes(tmp_path, monk
     assert listing(out) == before
 
 
+def _signal_masks(pid: int) -> dict[str, int]:
+    """SigIgn and SigCgt of a process (Linux /proc; empty elsewhere)."""
+    path = Path(f"/proc/{pid}/status")
+    try:
+        lines = path.read_text().splitlines()
+    except OSError:
+        return {}
+    return {
+        k: int(v.strip(), 16)
+        for k, v in (line.split(":", 1) for line in lines if line.startswith(("SigIgn", "SigCgt")))
+    }
+
+
+def _catches_sigint(masks: dict[str, int]) -> bool:
+    if not masks:  # no /proc: wait as long as a start-up takes
+        time.sleep(4.0)
+        return True
+    return bool(masks.get("SigCgt", 0) & (1 << (signal.SIGINT - 1)))
+
+
 @pytest.mark.slow
 def test_sigint_during_run_leaves_the_previous_files(tmp_path):
     """A real interruption: SIGINT to `tracker run` on a long scenario, mid-way."""
@@ -142,10 +162,17 @@ def test_sigint_during_run_leaves_the_previous_files(tmp_path):
         # background job ignores SIGINT, and an ignored signal stays ignored across exec)
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    time.sleep(4.0)
+    # send the signal once the child's Python has its SIGINT handler (the caught-signals mask of
+    # /proc), and the run is under way: before, SIGINT would kill it outright (status -2)
+    masks = _signal_masks(proc.pid)
+    deadline = time.monotonic() + 60
+    while proc.poll() is None and time.monotonic() < deadline and not _catches_sigint(masks):
+        time.sleep(0.05)
+        masks = _signal_masks(proc.pid)
+    time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, (err, masks)
     assert err.strip().splitlines()[-1] == "tracker: interrupted"
     assert listing(out) == before
     no_temp_files(tmp_path)
