@@ -36,18 +36,6 @@ def predict(
     return x_pred, symmetrize(P_pred)
 
 
-def gain(
-    P: NDArray[np.float64], H: NDArray[np.float64], R: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Kalman gain K = P H^T S^-1 and innovation covariance S = H P H^T + R (Cholesky solves)."""
-    HP = H @ P  # (N, n, 4)
-    S = symmetrize(HP @ np.swapaxes(H, -1, -2) + R)
-    L = cholesky_lower(S)
-    # K^T = S^-1 H P  (S symmetric, P symmetric)
-    Kt = backward_solve_transposed(L, forward_solve_matrix(L, HP))
-    return np.swapaxes(Kt, -1, -2), S
-
-
 def update(
     x: NDArray[np.float64],
     P: NDArray[np.float64],
