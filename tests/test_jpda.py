@@ -191,6 +191,57 @@ def test_many_clusters_in_one_call():
         offset += m
 
 
+@pytest.mark.parametrize("beta", [0.02, 0.0])
+@pytest.mark.parametrize("seed", range(3))
+def test_star_clusters_equal_enumeration(seed, beta):
+    """Clusters of one track (and several detections) or one detection (and several tracks),
+    solved in closed form, side by side, with P_D = 1 for some tracks: each equals its own
+    enumeration (an impossible star is NaN, as its enumeration has no hypothesis)."""
+    rng = np.random.default_rng([seed, 909])
+    tracks, dets, lls, p_ds, refs = [], [], [], [], []
+    n_t = n_d = 0
+    for s in range(24):
+        a, b = (1, int(rng.integers(1, 5))) if s % 2 else (int(rng.integers(2, 5)), 1)
+        pairs, dens = random_scan(rng, a, b, 1.0, cover=False)  # every pair gated: a star
+        p_d = np.where(rng.random(a) < 0.25, 1.0, rng.uniform(0.5, 0.95, a))
+        tracks.append(pairs.track + n_t)
+        dets.append(pairs.det + n_d)
+        lls.append(-0.5 * pairs.neg_log_likelihood2())
+        p_ds.append(p_d)
+        refs.append((n_t, n_d, pairs, brute_force(a, b, dens, p_d, beta)))
+        n_t += a
+        n_d += b
+    result = jpda_marginals(
+        n_t,
+        n_d,
+        np.concatenate(tracks),
+        np.concatenate(dets),
+        np.concatenate(lls),
+        np.concatenate(p_ds),
+        beta,
+        0.0,
+    )
+    assert result.exact.all() and (result.width == 1).all()
+    offset = 0
+    for t0, d0, pairs, (pair, miss, none, weights) in refs:
+        m = pairs.size
+        got = (
+            result.pair[offset : offset + m],
+            result.miss[t0 : t0 + pairs.n_tracks],
+            result.none[d0 : d0 + pairs.n_dets],
+        )
+        if weights.size == 0:
+            assert all(np.isnan(g).all() for g in got)
+        else:
+            expected = [pair[i, j] for i, j in zip(pairs.track, pairs.det, strict=True)]
+            np.testing.assert_allclose(got[0], expected, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(got[1], miss, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(got[2], none, rtol=0, atol=1e-12)
+        offset += m
+    if beta == 0.0:  # the NaN path is taken: a track with two detections and no clutter
+        assert not result.possible.all()
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_linear_and_log_domain_passes_agree(seed):
     rng = np.random.default_rng([seed, 505])

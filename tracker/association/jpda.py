@@ -25,7 +25,9 @@ Clusters
 The distribution factorises over the connected components of the gating graph (tracks and
 detections as nodes, gated pairs of non-zero likelihood as edges;
 :func:`tracker.association.graph.component_labels`), so the marginals are computed cluster by
-cluster. Isolated tracks and isolated detections (no edge) are closed form. A probability of
+cluster. Isolated tracks and isolated detections (no edge) are closed form, and so are stars
+(one track with its detections, or one detection with its tracks: the hypotheses are "no pair"
+and one per edge), all of a scan at once. A probability of
 zero (P_D = 1 for a miss, beta_FD + beta_NT = 0 for an unassigned detection, a gated-out pair) is
 a log weight of ``-inf``.
 
@@ -498,6 +500,23 @@ def jpda_marginals(
     t, d, ll, pd = _validate(
         n_tracks, n_dets, track, det, log_lik, p_d, beta_fd, beta_nt, exact_max, k
     )
+    return _marginals(n_tracks, n_dets, t, d, ll, pd, beta_fd, beta_nt, exact_max, k, log_domain)
+
+
+def _marginals(
+    n_tracks: int,
+    n_dets: int,
+    t: NDArray[np.intp],
+    d: NDArray[np.intp],
+    ll: NDArray[np.float64],
+    pd: NDArray[np.float64],
+    beta_fd: float,
+    beta_nt: float,
+    exact_max: int,
+    k: int,
+    log_domain: bool,
+) -> JpdaMarginals:
+    """:func:`jpda_marginals` of arguments already checked (``pd`` one entry per track)."""
     n_pairs = t.size
     log_miss = _log(1.0 - pd)  # (N_T,)
     beta = beta_fd + beta_nt
@@ -581,11 +600,32 @@ def jpda_marginals(
     e_slot = slot[e_col_node]
 
     exact_c = ~lone & (width <= exact_max)
+    # stars (one track or one detection): closed form, every such cluster at once
+    star = exact_c & (np.minimum(nt_c, nd_c) == 1)
+    if star.any():
+        _star_clusters(
+            star,
+            nt_c,
+            nd_c,
+            t_lab,
+            d_lab,
+            et,
+            ed,
+            edge_idx,
+            log_a[edge_idx],
+            log_miss,
+            log_none,
+            pair,
+            miss,
+            none,
+            log_norm,
+        )
     # batches: same number of slots, rows padded to the next power of two
     row_bucket = np.left_shift(1, np.ceil(np.log2(np.maximum(n_rows, 1))).astype(np.intp))
     key = width * (1 << 20) + row_bucket
-    for kv in np.unique(key[exact_c]).tolist():
-        members = np.flatnonzero(exact_c & (key == kv))
+    batched = exact_c & ~star
+    for kv in np.unique(key[batched]).tolist():
+        members = np.flatnonzero(batched & (key == kv))
         w_n = int(width[members[0]])
         r_n = int(n_rows[members].max())
         pos = np.full(n_clusters, -1, np.intp)
@@ -639,6 +679,72 @@ def jpda_marginals(
     return JpdaMarginals(pair, miss, none, t_lab, d_lab, log_norm, exact, np.where(lone, 0, width))
 
 
+def _star_clusters(
+    star: NDArray[np.bool_],
+    nt_c: NDArray[np.intp],
+    nd_c: NDArray[np.intp],
+    t_lab: NDArray[np.intp],
+    d_lab: NDArray[np.intp],
+    et: NDArray[np.intp],
+    ed: NDArray[np.intp],
+    edge_idx: NDArray[np.intp],
+    log_a_e: NDArray[np.float64],
+    log_miss: NDArray[np.float64],
+    log_none: float,
+    pair: NDArray[np.float64],
+    miss: NDArray[np.float64],
+    none: NDArray[np.float64],
+    log_norm: NDArray[np.float64],
+) -> None:
+    """Marginals of the clusters ``star`` (one track, or one detection, with edges), in place.
+
+    A star's joint hypotheses are "no pair" and one per edge e = (i, j), so with the weights of
+    the module docstring
+
+        w_0 = sum_i ln(1 - P_D,i) + N_D ln(beta_FD + beta_NT),
+        w_e = ln a_ij + sum_{k != i} ln(1 - P_D,k) + (N_D - 1) ln(beta_FD + beta_NT),
+
+    beta_ij = exp(w_e - ln Z), ln Z = logsumexp(w_0, w_e ...); the star's centre has
+    probability exp(w_0 - ln Z) of no pair, every leaf 1 - beta of its one edge.
+    """
+    n_c = star.size
+    e_lab = t_lab[et]
+    es = np.flatnonzero(star[e_lab])
+    et, ed, e_lab, log_a_e, edge_idx = et[es], ed[es], e_lab[es], log_a_e[es], edge_idx[es]
+    fin = np.isfinite(log_miss)
+    miss_sum = np.bincount(t_lab, weights=np.where(fin, log_miss, 0.0), minlength=n_c)
+    miss_zero = np.bincount(t_lab, weights=~fin, minlength=n_c)  # tracks with P_D = 1
+    with np.errstate(invalid="ignore"):
+        w0 = np.where(miss_zero > 0, _NEG_INF, miss_sum) + nd_c * log_none
+        others_zero = miss_zero[e_lab] - ~fin[et] > 0
+        others = np.where(
+            others_zero, _NEG_INF, miss_sum[e_lab] - np.where(fin[et], log_miss[et], 0.0)
+        )
+        rest = np.where(nd_c[e_lab] > 1, (nd_c[e_lab] - 1) * log_none, 0.0)
+    w = log_a_e + others + rest
+    top = w0.copy()
+    np.maximum.at(top, e_lab, w)
+    top = np.where(np.isfinite(top), top, 0.0)
+    total = np.exp(w0 - top) + np.bincount(e_lab, weights=np.exp(w - top[e_lab]), minlength=n_c)
+    with np.errstate(divide="ignore"):
+        lz = np.log(total) + top
+    ok = np.isfinite(lz)
+    with np.errstate(invalid="ignore"):  # -inf - -inf in an impossible cluster: NaN as wanted
+        p_e = np.where(ok[e_lab], np.exp(w - lz[e_lab]), np.nan)
+        p0 = np.where(ok, np.exp(w0 - lz), np.nan)
+    pair[edge_idx] = p_e
+    used_t = np.bincount(et, weights=p_e, minlength=t_lab.size)
+    used_d = np.bincount(ed, weights=p_e, minlength=d_lab.size)
+    ts = np.flatnonzero(star[t_lab])
+    ds = np.flatnonzero(star[d_lab])
+    one_t = nt_c == 1
+    miss[ts] = np.where(one_t[t_lab[ts]], p0[t_lab[ts]], np.clip(1.0 - used_t[ts], 0.0, 1.0))
+    none[ds] = np.where(one_t[d_lab[ds]], np.clip(1.0 - used_d[ds], 0.0, 1.0), p0[d_lab[ds]])
+    miss[ts[~ok[t_lab[ts]]]] = np.nan
+    none[ds[~ok[d_lab[ds]]]] = np.nan
+    log_norm[star] = lz[star]
+
+
 def _rank_in_group(labels: NDArray[np.intp], n_groups: int) -> NDArray[np.intp]:
     """Position of every element among the elements of its group, in index order."""
     order = np.argsort(labels, kind="stable")
@@ -663,16 +769,33 @@ def jpda_marginals_from_pairs(
     The pair terms are ln N(z_j; h(x_i^-), S_ij) = -(d2_Maha + ln|S| + n ln 2pi) / 2;
     ``p_d`` (per track) overrides ``params.p_d``.
     """
-    return jpda_marginals(
+    if p_d is not None or not (isinstance(exact_max, int) and isinstance(k, int)):
+        return jpda_marginals(
+            pairs.n_tracks,
+            pairs.n_dets,
+            pairs.track,
+            pairs.det,
+            -0.5 * pairs.neg_log_likelihood2(),
+            params.p_d if p_d is None else p_d,
+            params.beta_fd,
+            params.beta_nt,
+            exact_max=exact_max,
+            k=k,
+            log_domain=log_domain,
+        )
+    # the pairs are distinct and in range, and params are checked: nothing left to validate
+    if not (0 <= exact_max <= 20 and k >= 1):
+        raise InputError(f"exact_max must be in 0 .. 20 and k >= 1, got {exact_max}, {k}", "k")
+    return _marginals(
         pairs.n_tracks,
         pairs.n_dets,
         pairs.track,
         pairs.det,
         -0.5 * pairs.neg_log_likelihood2(),
-        params.p_d if p_d is None else p_d,
+        np.full(pairs.n_tracks, float(params.p_d)),
         params.beta_fd,
         params.beta_nt,
-        exact_max=exact_max,
-        k=k,
-        log_domain=log_domain,
+        exact_max,
+        k,
+        log_domain,
     )
