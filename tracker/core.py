@@ -495,9 +495,15 @@ class Tracker:
         rows = np.concatenate([plan.src, t_rows])
         tracks = predicted.select(rows)
         track_pair = np.where(det >= 0, pairs.index(rows, np.maximum(det, 0)), -1)
-        loglik = update_tracks(tracks, scan, det, self.filter_backend, pairs, track_pair)
-        if plan.soft is not None:  # jpda: every confirmed track from all its alternatives
+        if plan.soft is None:
+            loglik = update_tracks(tracks, scan, det, self.filter_backend, pairs, track_pair)
+        else:  # jpda: every confirmed track from all its alternatives, the others as usual
             n_c = len(plan.src)
+            hard = det.copy()
+            hard[:n_c] = -1
+            loglik = update_tracks(tracks, scan, hard, self.filter_backend, pairs, track_pair)
+            hit = np.flatnonzero(det[:n_c] >= 0)  # the best hypothesis's pair: its likelihood
+            loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[track_pair[hit]]
             tracks.x[:n_c], tracks.P[:n_c] = soft_update(
                 predicted.x[plan.src], predicted.P[plan.src], scan, plan.soft
             )

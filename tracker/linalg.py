@@ -49,6 +49,8 @@ def cholesky_lower(S: ArrayLike) -> NDArray[np.float64]:
                     except np.linalg.LinAlgError:
                         pass
                 return out
+    if n == 2:  # the loop below written out for the common 2 x 2 (the same operations)
+        return _cholesky_2x2(S)
     L = np.zeros_like(S)
     with np.errstate(invalid="ignore", divide="ignore"):
         for j in range(n):
@@ -58,6 +60,19 @@ def cholesky_lower(S: ArrayLike) -> NDArray[np.float64]:
             L[..., j, j] = ljj
             for i in range(j + 1, n):
                 L[..., i, j] = (S[..., i, j] - np.sum(L[..., i, :j] * L[..., j, :j], axis=-1)) / ljj
+    return L
+
+
+def _cholesky_2x2(S: NDArray[np.float64]) -> NDArray[np.float64]:
+    L = np.zeros_like(S)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d0 = S[..., 0, 0]
+        l00 = np.sqrt(np.where(d0 > 0.0, d0, np.nan))
+        l10 = S[..., 1, 0] / l00
+        d1 = S[..., 1, 1] - l10**2
+        L[..., 0, 0] = l00
+        L[..., 1, 0] = l10
+        L[..., 1, 1] = np.sqrt(np.where(d1 > 0.0, d1, np.nan))
     return L
 
 
@@ -94,6 +109,10 @@ def solve_lower(L: NDArray[np.float64], b: ArrayLike) -> NDArray[np.float64]:
     n = L.shape[-1]
     shape = np.broadcast_shapes(L.shape[:-2], b.shape[:-1]) + (n,)
     y = np.empty(shape)
+    if n == 2:
+        y[..., 0] = b[..., 0] / L[..., 0, 0]
+        y[..., 1] = (b[..., 1] - L[..., 1, 0] * y[..., 0]) / L[..., 1, 1]
+        return y
     for i in range(n):
         acc = b[..., i] - np.sum(L[..., i, :i] * y[..., :i], axis=-1)
         y[..., i] = acc / L[..., i, i]
@@ -120,6 +139,10 @@ def forward_solve_matrix(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDAr
     """Solve L Y = B for lower-triangular L (..., n, n) and B (..., n, k)."""
     n = L.shape[-1]
     Y = np.empty(np.broadcast_shapes(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
+    if n == 2:
+        Y[..., 0, :] = B[..., 0, :] / L[..., 0, 0, None]
+        Y[..., 1, :] = (B[..., 1, :] - L[..., 1, 0, None] * Y[..., 0, :]) / L[..., 1, 1, None]
+        return Y
     for i in range(n):
         acc = B[..., i, :] - np.einsum("...j,...jk->...k", L[..., i, :i], Y[..., :i, :])
         Y[..., i, :] = acc / L[..., i, i, None]
@@ -130,6 +153,10 @@ def backward_solve_transposed(L: NDArray[np.float64], B: NDArray[np.float64]) ->
     """Solve L^T X = B for lower-triangular L (..., n, n) and B (..., n, k)."""
     n = L.shape[-1]
     X = np.empty(np.broadcast_shapes(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
+    if n == 2:
+        X[..., 1, :] = B[..., 1, :] / L[..., 1, 1, None]
+        X[..., 0, :] = (B[..., 0, :] - L[..., 1, 0, None] * X[..., 1, :]) / L[..., 0, 0, None]
+        return X
     for i in range(n - 1, -1, -1):
         acc = B[..., i, :] - np.einsum("...j,...jk->...k", L[..., i + 1 :, i], X[..., i + 1 :, :])
         X[..., i, :] = acc / L[..., i, i, None]

@@ -77,12 +77,13 @@ def _validated_group(
 ) -> DetectionGroup:
     """One model's detections, checked vectorised; errors name the scan index of the first bad
     detection."""
-    finite = np.isfinite(z).all(axis=1) & np.isfinite(R).all(axis=(1, 2))
-    if not finite.all():
-        j = int(idx[np.argmin(finite)])
-        raise DetectionError("z or R is not finite (NaN or inf)", f"detection {j}")
-    big = (np.abs(z) > MAX_MAGNITUDE).any(axis=1) | (np.abs(R) > MAX_MAGNITUDE).any(axis=(1, 2))
-    if big.any():
+    # one test for both (NaN compares False): the detailed ones only to name a failure
+    if not ((np.abs(z) <= MAX_MAGNITUDE).all() and (np.abs(R) <= MAX_MAGNITUDE).all()):
+        finite = np.isfinite(z).all(axis=1) & np.isfinite(R).all(axis=(1, 2))
+        if not finite.all():
+            j = int(idx[np.argmin(finite)])
+            raise DetectionError("z or R is not finite (NaN or inf)", f"detection {j}")
+        big = (np.abs(z) > MAX_MAGNITUDE).any(axis=1) | (np.abs(R) > MAX_MAGNITUDE).any(axis=(1, 2))
         j = int(idx[np.argmax(big)])
         raise DetectionError(
             f"z or R has an entry beyond +-{MAX_MAGNITUDE:g}: the filter's products of such values "
@@ -141,8 +142,9 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
         return make_array_scan(time, detections)
     dets = tuple(detections)
     by_model: dict[MeasurementModel, list[int]] = {}
+    last_model, last_list = None, []  # consecutive detections of one model: no hashing
     for j, d in enumerate(dets):
-        if not isinstance(d, Detection):
+        if type(d) is not Detection and not isinstance(d, Detection):
             raise DetectionError(f"expected a Detection, got {type(d).__name__}", f"detection {j}")
         n = d.model.dim
         if d.z.shape != (n,):
@@ -154,10 +156,12 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
                 f"R has shape {d.R.shape}, model {d.model.name!r} needs ({n}, {n})",
                 f"detection {j}",
             )
-        by_model.setdefault(d.model, []).append(j)
+        if d.model is not last_model:
+            last_model, last_list = d.model, by_model.setdefault(d.model, [])
+        last_list.append(j)
     groups = []
-    for model, idx_list in by_model.items():
-        z = np.stack([dets[j].z for j in idx_list])
-        R = np.stack([dets[j].R for j in idx_list])
+    for model, idx_list in by_model.items():  # one model: one shape, so np.array stacks
+        z = np.array([dets[j].z for j in idx_list], dtype=float)
+        R = np.array([dets[j].R for j in idx_list], dtype=float)
         groups.append(_validated_group(model, np.asarray(idx_list, dtype=np.intp), z, R))
     return Scan(float(time), len(dets), tuple(groups))

@@ -533,9 +533,6 @@ def _marginals(
     t_lab, d_lab = lab[:n_tracks], lab[n_tracks:]
     nt_c = np.bincount(t_lab, minlength=n_clusters)
     nd_c = np.bincount(d_lab, minlength=n_clusters)
-    # rank of every track / detection inside its cluster
-    t_rank = _rank_in_group(t_lab, n_clusters)
-    d_rank = _rank_in_group(d_lab, n_clusters)
 
     pair = np.zeros(n_pairs)
     miss = np.empty(n_tracks)
@@ -552,56 +549,9 @@ def _marginals(
     log_norm[t_lab[lone_t]] = log_miss[lone_t]
     log_norm[d_lab[lone_d]] = log_none
 
-    # clusters with edges. Rows in reverse Cuthill-McKee order of the gating graph (a narrow
-    # band: a column is used by a short run of consecutive rows), columns in slots shared by
-    # columns whose runs of rows do not overlap. Up to SLOTS_FROM columns: rows the larger
-    # side, one slot per column; wider clusters: the orientation with fewer slots.
-    node_lab = lab
-    index_rank = np.concatenate([t_rank, d_rank])
-    rcm_rank = index_rank.copy()
-    if np.any(np.minimum(nt_c, nd_c) > SLOTS_FROM):  # the row order matters for slots only
-        graph = coo_matrix((np.ones(et.size), (et, n_tracks + ed)), shape=(n_nodes, n_nodes))
-        perm = reverse_cuthill_mckee(graph.tocsr() + graph.T.tocsr(), symmetric_mode=True)
-        for side in (perm[perm < n_tracks], perm[perm >= n_tracks]):
-            rcm_rank[side] = _rank_in_group(node_lab[side], n_clusters)
-    tracks_are_rows = nt_c >= nd_c
-    e_lab = t_lab[et]
-    slot = index_rank.copy()  # of the column nodes
-    width = np.minimum(nt_c, nd_c)
-    for c in np.flatnonzero(~lone & (width > SLOTS_FROM)).tolist():
-        sel = np.flatnonzero(e_lab == c)
-        best: tuple | None = None
-        for rows_t in (True, False):
-            t_nodes, d_nodes = et[sel], n_tracks + ed[sel]
-            row_nodes, col_nodes = (t_nodes, d_nodes) if rows_t else (d_nodes, t_nodes)
-            cols, inv = np.unique(col_nodes, return_inverse=True)
-            first = np.full(cols.size, np.iinfo(np.intp).max)
-            last = np.full(cols.size, -1)
-            np.minimum.at(first, inv, rcm_rank[row_nodes])
-            np.maximum.at(last, inv, rcm_rank[row_nodes])
-            slots, n_slots = _interval_slots(first, last)
-            cand = (n_slots, int(nt_c[c] if rows_t else nd_c[c]), rows_t, cols, slots)
-            if best is None or cand[:2] < best[:2]:
-                best = cand
-        assert best is not None
-        width[c], _, tracks_are_rows[c], cols, slot[cols] = best
-    n_rows = np.where(tracks_are_rows, nt_c, nd_c)
-    is_row = np.concatenate([tracks_are_rows[t_lab], ~tracks_are_rows[d_lab]])
-    rank = np.where(is_row, rcm_rank, index_rank)
-    slot = np.where(is_row, -1, slot)
-    node_factor = np.concatenate([log_miss, np.full(n_dets, log_none)])
-    e_rows_t = tracks_are_rows[e_lab]
-    e_row_node = np.where(e_rows_t, et, n_tracks + ed)
-    e_col_node = np.where(e_rows_t, n_tracks + ed, et)
-    e_row = rank[e_row_node]
+    # stars (one track or one detection with edges, width 1): closed form, all at once
     edge_idx = np.flatnonzero(edge)
-    col_last = np.full(n_nodes, -1)
-    np.maximum.at(col_last, e_col_node, e_row)
-    e_slot = slot[e_col_node]
-
-    exact_c = ~lone & (width <= exact_max)
-    # stars (one track or one detection): closed form, every such cluster at once
-    star = exact_c & (np.minimum(nt_c, nd_c) == 1)
+    star = ~lone & (np.minimum(nt_c, nd_c) == 1) & (exact_max >= 1)
     if star.any():
         _star_clusters(
             star,
@@ -620,63 +570,120 @@ def _marginals(
             none,
             log_norm,
         )
-    # batches: same number of slots, rows padded to the next power of two
-    row_bucket = np.left_shift(1, np.ceil(np.log2(np.maximum(n_rows, 1))).astype(np.intp))
-    key = width * (1 << 20) + row_bucket
-    batched = exact_c & ~star
-    for kv in np.unique(key[batched]).tolist():
-        members = np.flatnonzero(batched & (key == kv))
-        w_n = int(width[members[0]])
-        r_n = int(n_rows[members].max())
-        pos = np.full(n_clusters, -1, np.intp)
-        pos[members] = np.arange(members.size)
-        b_n = members.size
-        a = np.full((b_n, r_n, w_n), _NEG_INF)
-        skip = np.zeros((b_n, r_n))  # padding rows: always skipped, factor 1
-        close = np.full((b_n, r_n, w_n), np.nan)
-        in_batch = pos[e_lab] >= 0
-        eb = pos[e_lab[in_batch]]
-        a[eb, e_row[in_batch], e_slot[in_batch]] = log_a[edge_idx[in_batch]]
-        nodes = np.flatnonzero(pos[node_lab] >= 0)
-        nb = pos[node_lab[nodes]]
-        row_nodes = is_row[nodes]
-        rn, cn = nodes[row_nodes], nodes[~row_nodes]
-        skip[nb[row_nodes], rank[rn]] = node_factor[rn]
-        close[nb[~row_nodes], col_last[cn], slot[cn]] = node_factor[cn]
-        pp, ps, lz = _exact_net(a, skip, close, log_domain)
-        log_norm[members] = lz
-        # read back: pairs, skipped rows; an unused column is the rest of its probability
-        p_edge = pp[eb, e_row[in_batch], e_slot[in_batch]]
-        pair[edge_idx[in_batch]] = p_edge
-        p_node = np.empty(n_nodes)
-        p_node[rn] = ps[nb[row_nodes], rank[rn]]
-        used = np.bincount(e_col_node[in_batch], weights=p_edge, minlength=n_nodes)
-        p_node[cn] = np.where(np.isfinite(node_factor[cn]), np.clip(1.0 - used[cn], 0.0, 1.0), 0.0)
-        p_node[cn[~np.isfinite(lz[nb[~row_nodes]])]] = np.nan
-        t_nodes = nodes[nodes < n_tracks]
-        d_nodes = nodes[nodes >= n_tracks]
-        miss[t_nodes] = p_node[t_nodes]
-        none[d_nodes - n_tracks] = p_node[d_nodes]
 
-    # clusters above the exact limit: the k best hypotheses, one cluster at a time
-    for c in np.flatnonzero(~lone & ~exact_c).tolist():
-        exact[c] = False
-        tc = np.flatnonzero(t_lab == c)
-        dc = np.flatnonzero(d_lab == c)
-        sel = np.flatnonzero(e_lab == c)
-        a = np.full((tc.size, dc.size), _NEG_INF)
-        a[t_rank[et[sel]], d_rank[ed[sel]]] = log_a[edge_idx[sel]]
-        p_pair, p_miss, p_none, lw = _kbest_cluster(a, log_miss[tc], log_none, k)
-        pair[edge_idx[sel]] = p_pair[t_rank[et[sel]], d_rank[ed[sel]]]
-        miss[tc] = p_miss
-        none[dc] = p_none
-        log_norm[c] = lw
+    general = bool((~lone & ~star).any())
+    if general:
+        # rank of every track / detection inside its cluster
+        t_rank = _rank_in_group(t_lab, n_clusters)
+        d_rank = _rank_in_group(d_lab, n_clusters)
+        # clusters with edges. Rows in reverse Cuthill-McKee order of the gating graph (a narrow
+        # band: a column is used by a short run of consecutive rows), columns in slots shared by
+        # columns whose runs of rows do not overlap. Up to SLOTS_FROM columns: rows the larger
+        # side, one slot per column; wider clusters: the orientation with fewer slots.
+        node_lab = lab
+        index_rank = np.concatenate([t_rank, d_rank])
+        rcm_rank = index_rank.copy()
+        if np.any(np.minimum(nt_c, nd_c) > SLOTS_FROM):  # the row order matters for slots only
+            graph = coo_matrix((np.ones(et.size), (et, n_tracks + ed)), shape=(n_nodes, n_nodes))
+            perm = reverse_cuthill_mckee(graph.tocsr() + graph.T.tocsr(), symmetric_mode=True)
+            for side in (perm[perm < n_tracks], perm[perm >= n_tracks]):
+                rcm_rank[side] = _rank_in_group(node_lab[side], n_clusters)
+        tracks_are_rows = nt_c >= nd_c
+        e_lab = t_lab[et]
+        slot = index_rank.copy()  # of the column nodes
+        width = np.minimum(nt_c, nd_c)
+        for c in np.flatnonzero(~lone & (width > SLOTS_FROM)).tolist():
+            sel = np.flatnonzero(e_lab == c)
+            best: tuple | None = None
+            for rows_t in (True, False):
+                t_nodes, d_nodes = et[sel], n_tracks + ed[sel]
+                row_nodes, col_nodes = (t_nodes, d_nodes) if rows_t else (d_nodes, t_nodes)
+                cols, inv = np.unique(col_nodes, return_inverse=True)
+                first = np.full(cols.size, np.iinfo(np.intp).max)
+                last = np.full(cols.size, -1)
+                np.minimum.at(first, inv, rcm_rank[row_nodes])
+                np.maximum.at(last, inv, rcm_rank[row_nodes])
+                slots, n_slots = _interval_slots(first, last)
+                cand = (n_slots, int(nt_c[c] if rows_t else nd_c[c]), rows_t, cols, slots)
+                if best is None or cand[:2] < best[:2]:
+                    best = cand
+            assert best is not None
+            width[c], _, tracks_are_rows[c], cols, slot[cols] = best
+        n_rows = np.where(tracks_are_rows, nt_c, nd_c)
+        is_row = np.concatenate([tracks_are_rows[t_lab], ~tracks_are_rows[d_lab]])
+        rank = np.where(is_row, rcm_rank, index_rank)
+        slot = np.where(is_row, -1, slot)
+        node_factor = np.concatenate([log_miss, np.full(n_dets, log_none)])
+        e_rows_t = tracks_are_rows[e_lab]
+        e_row_node = np.where(e_rows_t, et, n_tracks + ed)
+        e_col_node = np.where(e_rows_t, n_tracks + ed, et)
+        e_row = rank[e_row_node]
+
+        col_last = np.full(n_nodes, -1)
+        np.maximum.at(col_last, e_col_node, e_row)
+        e_slot = slot[e_col_node]
+
+        exact_c = ~lone & (width <= exact_max)
+        # batches: same number of slots, rows padded to the next power of two
+        row_bucket = np.left_shift(1, np.ceil(np.log2(np.maximum(n_rows, 1))).astype(np.intp))
+        key = width * (1 << 20) + row_bucket
+        batched = exact_c & ~star
+        for kv in np.unique(key[batched]).tolist():
+            members = np.flatnonzero(batched & (key == kv))
+            w_n = int(width[members[0]])
+            r_n = int(n_rows[members].max())
+            pos = np.full(n_clusters, -1, np.intp)
+            pos[members] = np.arange(members.size)
+            b_n = members.size
+            a = np.full((b_n, r_n, w_n), _NEG_INF)
+            skip = np.zeros((b_n, r_n))  # padding rows: always skipped, factor 1
+            close = np.full((b_n, r_n, w_n), np.nan)
+            in_batch = pos[e_lab] >= 0
+            eb = pos[e_lab[in_batch]]
+            a[eb, e_row[in_batch], e_slot[in_batch]] = log_a[edge_idx[in_batch]]
+            nodes = np.flatnonzero(pos[node_lab] >= 0)
+            nb = pos[node_lab[nodes]]
+            row_nodes = is_row[nodes]
+            rn, cn = nodes[row_nodes], nodes[~row_nodes]
+            skip[nb[row_nodes], rank[rn]] = node_factor[rn]
+            close[nb[~row_nodes], col_last[cn], slot[cn]] = node_factor[cn]
+            pp, ps, lz = _exact_net(a, skip, close, log_domain)
+            log_norm[members] = lz
+            # read back: pairs, skipped rows; an unused column is the rest of its probability
+            p_edge = pp[eb, e_row[in_batch], e_slot[in_batch]]
+            pair[edge_idx[in_batch]] = p_edge
+            p_node = np.empty(n_nodes)
+            p_node[rn] = ps[nb[row_nodes], rank[rn]]
+            used = np.bincount(e_col_node[in_batch], weights=p_edge, minlength=n_nodes)
+            p_node[cn] = np.where(
+                np.isfinite(node_factor[cn]), np.clip(1.0 - used[cn], 0.0, 1.0), 0.0
+            )
+            p_node[cn[~np.isfinite(lz[nb[~row_nodes]])]] = np.nan
+            t_nodes = nodes[nodes < n_tracks]
+            d_nodes = nodes[nodes >= n_tracks]
+            miss[t_nodes] = p_node[t_nodes]
+            none[d_nodes - n_tracks] = p_node[d_nodes]
+
+        # clusters above the exact limit: the k best hypotheses, one cluster at a time
+        for c in np.flatnonzero(~lone & ~exact_c).tolist():
+            exact[c] = False
+            tc = np.flatnonzero(t_lab == c)
+            dc = np.flatnonzero(d_lab == c)
+            sel = np.flatnonzero(e_lab == c)
+            a = np.full((tc.size, dc.size), _NEG_INF)
+            a[t_rank[et[sel]], d_rank[ed[sel]]] = log_a[edge_idx[sel]]
+            p_pair, p_miss, p_none, lw = _kbest_cluster(a, log_miss[tc], log_none, k)
+            pair[edge_idx[sel]] = p_pair[t_rank[et[sel]], d_rank[ed[sel]]]
+            miss[tc] = p_miss
+            none[dc] = p_none
+            log_norm[c] = lw
 
     # pairs of an impossible cluster carry NaN like the rest of it
     bad = ~np.isfinite(log_norm)
     if bad.any() and n_pairs:
         pair[bad[t_lab[t]]] = np.nan
-    return JpdaMarginals(pair, miss, none, t_lab, d_lab, log_norm, exact, np.where(lone, 0, width))
+    width = np.where(lone, 0, width) if general else np.where(lone, 0, 1)
+    return JpdaMarginals(pair, miss, none, t_lab, d_lab, log_norm, exact, width)
 
 
 def _star_clusters(
