@@ -103,7 +103,7 @@ def prepare_scan(
     (a bad detection, no possible hypothesis, a failing track logic) changes nothing."""
     check_scan_time(previous_time, time)
     scan = make_scan(time, detections)
-    predicted = tracks.copy()
+    predicted = tracks.copy(arrays=False)  # the prediction assigns new x and P
     if previous_time is not None:
         predict_tracks(predicted, motion, time - previous_time, backend)
         check_finite(predicted, "prediction")

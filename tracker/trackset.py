@@ -83,18 +83,22 @@ class TrackSet:
 
     def select(self, index: NDArray) -> TrackSet:
         """The tracks at ``index`` (boolean mask or integer indices), as copies."""
-        return TrackSet(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
+        return TrackSet(**{name: getattr(self, name)[index] for name in _FIELDS})
 
     def concat(self, other: TrackSet) -> TrackSet:
         return TrackSet(
             **{
-                f.name: np.concatenate([getattr(self, f.name), getattr(other, f.name)])
-                for f in fields(self)
+                name: np.concatenate([getattr(self, name), getattr(other, name)])
+                for name in _FIELDS
             }
         )
 
-    def copy(self) -> TrackSet:
-        return TrackSet(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
+    def copy(self, arrays: bool = True) -> TrackSet:
+        """A copy; ``arrays=False`` shares the arrays (for a caller that assigns new ones
+        instead of writing into them, as the prediction and :meth:`record_scan` do)."""
+        if not arrays:
+            return TrackSet(**{name: getattr(self, name) for name in _FIELDS})
+        return TrackSet(**{name: getattr(self, name).copy() for name in _FIELDS})
 
     def record_scan(self, hit: NDArray[np.bool_]) -> None:
         """Advance the hit/miss counters of existing tracks by one scan.
@@ -129,6 +133,9 @@ class TrackSet:
             detection=int(self.detection[i]),
             birth_time=float(self.birth_time[i]),
         )
+
+
+_FIELDS = tuple(f.name for f in fields(TrackSet))
 
 
 class TrackList(Sequence[Track]):

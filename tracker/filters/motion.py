@@ -75,6 +75,10 @@ class ConstantVelocity:
 
     q: float | None = None
     V: NDArray[np.float64] | None = field(default=None)
+    #: F and Q of the last few dt (a tracker steps with one or two dt), read-only arrays
+    _memo: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         if (self.q is None) == (self.V is None):
@@ -96,12 +100,26 @@ class ConstantVelocity:
             object.__setattr__(self, "V", 0.5 * (V + V.T))
 
     def F(self, dt: float) -> NDArray[np.float64]:
-        return cv_transition(dt)
+        return self._matrices(dt)[0]
 
     def Q(self, dt: float) -> NDArray[np.float64]:
-        if self.V is not None:
-            return cv_process_noise(dt, self.V)
-        return cv_process_noise_continuous(dt, float(self.q))  # type: ignore[arg-type]
+        return self._matrices(dt)[1]
+
+    def _matrices(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        dt = float(dt)
+        hit = self._memo.get(dt)
+        if hit is None:
+            F = cv_transition(dt)
+            if self.V is not None:
+                Q = cv_process_noise(dt, self.V)
+            else:
+                Q = cv_process_noise_continuous(dt, float(self.q))  # type: ignore[arg-type]
+            F.setflags(write=False)
+            Q.setflags(write=False)
+            if len(self._memo) >= 8:
+                self._memo.clear()
+            hit = self._memo[dt] = (F, Q)
+        return hit
 
     def __hash__(self) -> int:
         return hash((self.q, None if self.V is None else self.V.tobytes()))
