@@ -488,7 +488,9 @@ class Tracker:
         left = free[label == NEW_TRACK] if self.start_tracks == "new-track" else free[label < 0]
         missed = plan.src[plan.best & (plan.det < 0)]
         near = pairs.select(missed, left)
-        candidates = np.delete(left, np.unique(near.det))
+        outside = np.ones(left.size, bool)
+        outside[near.det] = False
+        candidates = left[outside]
 
         # 5. update: the confirmed tracks' new pool rows and the tentative tracks, together
         det = np.concatenate([plan.det, t_det])
@@ -537,9 +539,12 @@ class Tracker:
 
     def _report(self) -> TrackSet:
         """The best hypothesis's confirmed tracks and the tentative tracks, in id order."""
-        out = self.pool.select(self.hypotheses.best_rows(len(self.pool))).concat(self.tentative)
-        order = np.argsort(out.id, kind="stable")
-        return out if np.all(order == np.arange(len(order))) else out.select(order)
+        rows = self.hypotheses.best_rows(len(self.pool))
+        whole = rows.size == len(self.pool) and bool(np.all(rows == np.arange(rows.size)))
+        out = (self.pool if whole else self.pool.select(rows)).concat(self.tentative)
+        if out.id.size < 2 or bool(np.all(out.id[1:] > out.id[:-1])):  # ids are distinct
+            return out
+        return out.select(np.argsort(out.id, kind="stable"))
 
     @property
     def tracks(self) -> TrackList:

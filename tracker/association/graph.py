@@ -30,6 +30,7 @@ def component_labels(n: int, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArra
         ra, rb = root(a), root(b)
         if ra != rb:
             parent[max(ra, rb)] = min(ra, rb)
+    # every root is its component's smallest node (the smaller root wins each union), so the
+    # components in order of first node are the roots in increasing order
     roots = np.array([root(a) for a in range(n)], np.intp)
-    _, lab = np.unique(roots, return_inverse=True)
-    return lab.astype(np.intp)
+    return (np.cumsum(roots == np.arange(n)) - 1)[roots]

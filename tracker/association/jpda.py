@@ -744,11 +744,12 @@ def _star_clusters(
     used_d = np.bincount(ed, weights=p_e, minlength=d_lab.size)
     ts = np.flatnonzero(star[t_lab])
     ds = np.flatnonzero(star[d_lab])
+    ct, cd = t_lab[ts], d_lab[ds]
     one_t = nt_c == 1
-    miss[ts] = np.where(one_t[t_lab[ts]], p0[t_lab[ts]], np.clip(1.0 - used_t[ts], 0.0, 1.0))
-    none[ds] = np.where(one_t[d_lab[ds]], np.clip(1.0 - used_d[ds], 0.0, 1.0), p0[d_lab[ds]])
-    miss[ts[~ok[t_lab[ts]]]] = np.nan
-    none[ds[~ok[d_lab[ds]]]] = np.nan
+    rest_t = np.minimum(np.maximum(1.0 - used_t[ts], 0.0), 1.0)  # a leaf: 1 - its one edge
+    rest_d = np.minimum(np.maximum(1.0 - used_d[ds], 0.0), 1.0)
+    miss[ts] = np.where(ok[ct], np.where(one_t[ct], p0[ct], rest_t), np.nan)
+    none[ds] = np.where(ok[cd], np.where(one_t[cd], rest_d, p0[cd]), np.nan)
     log_norm[star] = lz[star]
 
 

@@ -1,0 +1,58 @@
+"""Connected components of gating graphs (tracker.association.graph), against a breadth-first
+search written here, on both paths (union-find below SMALL_GRAPH_EDGES edges, scipy above)."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import pytest
+
+from tracker.association.graph import SMALL_GRAPH_EDGES, component_labels
+
+
+def bfs_labels(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Labels 0, 1, ... in order of each component's first node, by breadth-first search."""
+    nbrs: list[list[int]] = [[] for _ in range(n)]
+    for a, b in zip(u.tolist(), v.tolist(), strict=True):
+        nbrs[a].append(b)
+        nbrs[b].append(a)
+    lab = np.full(n, -1)
+    nxt = 0
+    for start in range(n):
+        if lab[start] >= 0:
+            continue
+        lab[start] = nxt
+        queue = deque([start])
+        while queue:
+            a = queue.popleft()
+            for b in nbrs[a]:
+                if lab[b] < 0:
+                    lab[b] = nxt
+                    queue.append(b)
+        nxt += 1
+    return lab
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_components_equal_breadth_first_search(seed):
+    rng = np.random.default_rng([seed, 77])
+    n = int(rng.integers(1, 60))
+    # both paths: fewer edges than SMALL_GRAPH_EDGES (union-find) and more (scipy)
+    m = (
+        int(rng.integers(0, SMALL_GRAPH_EDGES))
+        if seed % 2
+        else int(rng.integers(SMALL_GRAPH_EDGES, 120))
+    )
+    u = rng.integers(0, n, m).astype(np.intp)
+    v = rng.integers(0, n, m).astype(np.intp)
+    got = component_labels(n, u, v)
+    assert got.dtype == np.intp
+    np.testing.assert_array_equal(got, bfs_labels(n, u, v))
+
+
+def test_stars_and_isolated_nodes_by_hand():
+    # nodes 0..6: 0-3 and 0-4 (a star on 0), 2-5, 1 and 6 alone
+    u = np.array([3, 0, 5], np.intp)
+    v = np.array([0, 4, 2], np.intp)
+    np.testing.assert_array_equal(component_labels(7, u, v), [0, 1, 2, 0, 0, 2, 3])
