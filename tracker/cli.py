@@ -17,6 +17,7 @@ from tracker.version import __version__
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``tracker`` argument parser with every sub-command (run, simulate, compare, paper)."""
     parser = argparse.ArgumentParser(
         prog="tracker",
         description="Multi-object tracking with the association log-likelihood distance.",
@@ -35,6 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``tracker`` command with ``argv`` (default: sys.argv); the exit status (2 for bad
+    input, printed in one line without a traceback)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -51,7 +51,8 @@ class TrackLogic(Protocol):
         tracks: TrackSet,
         log_likelihood: NDArray[np.float64],
         params: AssociationParams | None = None,
-    ) -> None: ...
+    ) -> None:
+        """Set ``tracks.status`` (and a score logic's ``score``) in place after the scan."""
 
 
 class Initiation(Protocol):
@@ -64,7 +65,9 @@ class Initiation(Protocol):
 
     def initiate(
         self, scan: Scan, det_index: NDArray[np.intp]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]: ...
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """The states, covariances and started mask of tracks from the detections ``det_index`` of
+        ``scan``."""
 
 
 def check_scan_time(previous: float | None, time: float) -> None:
@@ -234,6 +237,8 @@ class SingleHypothesis:
     def plan(
         self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
     ) -> ScanPlan | None:
+        """The plan of the strategy's best assignment of the scan (every pool row kept, in
+        order)."""
         best = self.strategy.assign(pairs, params, k=1)[0]
         src = np.arange(pairs.n_tracks, dtype=np.intp)
         best_mask = np.ones(pairs.n_tracks, bool)
@@ -243,6 +248,7 @@ class SingleHypothesis:
         """Nothing to keep: the pool is the one hypothesis."""
 
     def best_rows(self, n_pool: int) -> NDArray[np.intp]:
+        """Every pool row: the pool is the one hypothesis."""
         return np.arange(n_pool, dtype=np.intp)
 
 
@@ -258,11 +264,16 @@ class HypothesisManagement(Protocol):
 
     def plan(
         self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
-    ) -> ScanPlan | None: ...
+    ) -> ScanPlan | None:
+        """The scan's plan for the gated pairs of the pool rows, or None when no hypothesis is
+        possible."""
 
-    def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None: ...
+    def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
+        """Keep the plan's rows that survived the lifecycle and the ``n_new`` tracks confirmed in
+        the scan."""
 
-    def best_rows(self, n_pool: int) -> NDArray[np.intp]: ...
+    def best_rows(self, n_pool: int) -> NDArray[np.intp]:
+        """The pool rows of the best hypothesis, in pool order."""
 
 
 def make_hypotheses(strategy: AssociationStrategy) -> HypothesisManagement:
@@ -553,6 +564,7 @@ class Tracker:
 
     @property
     def confirmed_tracks(self) -> list[Track]:
+        """The confirmed tracks after the last scan, as :class:`~tracker.types.Track` values."""
         return [t for t in self.tracks if t.status == TrackStatus.CONFIRMED]
 
 

@@ -27,6 +27,8 @@ class Node:
 
     # -- locations and errors ---------------------------------------------------------------
     def where(self, key: Any = None) -> str:
+        """ "file:line: key.path" of this value (or of its child ``key``), the line of the nearest
+        key that has one."""
         path = self.path if key is None else self.path + (key,)
         probe = path
         while probe not in self.marks and probe:
@@ -36,6 +38,7 @@ class Node:
         return f"{loc}: {format_path(path)}"
 
     def error(self, message: str, key: Any = None) -> ScenarioError:
+        """A ScenarioError with ``message`` at this value (or at its child ``key``)."""
         return ScenarioError(message, self.where(key))
 
     # -- structure ----------------------------------------------------------------------------
@@ -53,9 +56,12 @@ class Node:
         return self
 
     def has(self, key: str) -> bool:
+        """Whether this value is a mapping with ``key``."""
         return isinstance(self.value, dict) and key in self.value
 
     def child(self, key: Any, default: Any = _MISSING) -> Node:
+        """The value at ``key`` as a Node; ``default`` (wrapped) when it is missing, else a
+        "missing required key" error."""
         if isinstance(self.value, dict) and key in self.value:
             return Node(self.value[key], self.path + (key,), self.marks, self.file)
         if default is _MISSING:
@@ -63,12 +69,15 @@ class Node:
         return Node(default, self.path + (key,), self.marks, self.file)
 
     def items(self) -> list[Node]:
+        """The entries of a list as Nodes; an error if the value is not a list."""
         if not isinstance(self.value, list):
             raise self.error(f"expected a list, got {_kind(self.value)}")
         return [Node(v, self.path + (i,), self.marks, self.file) for i, v in enumerate(self.value)]
 
     # -- scalars ------------------------------------------------------------------------------
     def string(self, choices: Iterable[str] | None = None) -> str:
+        """The value as a string, one of ``choices`` if given (with a did-you-mean); an error
+        otherwise."""
         if not isinstance(self.value, str):
             raise self.error(f"expected a string, got {_kind(self.value)}")
         if choices is not None:
@@ -87,6 +96,8 @@ class Node:
         low_open: bool = False,
         high_open: bool = False,
     ) -> float:
+        """The value as a finite float within [low, high] (open ends where asked); an error naming
+        the bound otherwise."""
         v = self.value
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise self.error(f"expected a number, got {_kind(v)}")
@@ -103,9 +114,11 @@ class Node:
         return v
 
     def probability(self, open_low: bool = False) -> float:
+        """The value as a number in [0, 1] ((0, 1] with ``open_low``)."""
         return self.number(0.0, 1.0, low_open=open_low)
 
     def integer(self, low: int | None = None, high: int | None = None) -> int:
+        """The value as an integer (not a bool) within [low, high]; an error otherwise."""
         v = self.value
         if isinstance(v, bool) or not isinstance(v, int):
             raise self.error(f"expected an integer, got {_kind(v)}")

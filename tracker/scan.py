@@ -51,13 +51,16 @@ class ArrayScan(Protocol):
     """A scan given as arrays, all detections with one model: ``z (m, n)``, ``R (m, n, n)``."""
 
     @property
-    def model(self) -> MeasurementModel: ...
+    def model(self) -> MeasurementModel:
+        """The measurement model of every detection of the scan."""
 
     @property
-    def z(self) -> NDArray[np.float64]: ...
+    def z(self) -> NDArray[np.float64]:
+        """The measurements, shape (m, n)."""
 
     @property
-    def R(self) -> NDArray[np.float64]: ...
+    def R(self) -> NDArray[np.float64]:
+        """Their noise covariances, shape (m, n, n), symmetric positive definite."""
 
 
 #: Largest magnitude of an entry of z or R (in the measurement's units). The Kalman equations

@@ -42,6 +42,7 @@ def register_strategy(name: str, factory: StrategyFactory) -> None:
 
 
 def strategy_names() -> list[str]:
+    """The names of every selectable strategy (built in and registered), sorted."""
     return sorted(_REGISTRY)
 
 

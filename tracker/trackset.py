@@ -86,6 +86,7 @@ class TrackSet:
         return TrackSet(**{name: getattr(self, name)[index] for name in _FIELDS})
 
     def concat(self, other: TrackSet) -> TrackSet:
+        """The tracks of ``self`` followed by those of ``other``, as new arrays."""
         return TrackSet(
             **{
                 name: np.concatenate([getattr(self, name), getattr(other, name)])
@@ -155,6 +156,7 @@ class TrackList(Sequence[Track]):
 
     @property
     def ids(self) -> NDArray[np.int64]:
+        """(N,): every track's id, in increasing order."""
         return self._set.id
 
     @property
@@ -174,6 +176,7 @@ class TrackList(Sequence[Track]):
 
     @property
     def confirmed_mask(self) -> NDArray[np.bool_]:
+        """(N,) bool: which tracks are confirmed."""
         return self._set.status == TrackStatus.CONFIRMED
 
     def __len__(self) -> int:

@@ -165,4 +165,5 @@ class Track:
 
     @property
     def confirmed(self) -> bool:
+        """Whether the track is confirmed (``status == "confirmed"``)."""
         return self.status == TrackStatus.CONFIRMED

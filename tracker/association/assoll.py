@@ -97,10 +97,12 @@ class AssoLLEntries:
 
     @property
     def n_dets(self) -> int:
+        """Rows of the matrix: the detections."""
         return int(self.hit.shape[0])
 
     @property
     def n_tracks(self) -> int:
+        """Track columns of the matrix: the tracks."""
         return int(self.hit.shape[1])
 
 
@@ -236,6 +238,8 @@ def joint_cost(e: AssoLLEntries, det_track: NDArray[np.intp]) -> float:
 
 
 def covers_all_tracks(det_track: NDArray[np.intp], n_tracks: int) -> bool:
+    """Whether the labels ``det_track`` give every one of the ``n_tracks`` tracks a detection
+    (needed when P_D = 1 makes a miss impossible)."""
     return int(np.count_nonzero(np.asarray(det_track) >= 0)) == n_tracks
 
 
@@ -332,6 +336,10 @@ class GnnAssoLL:
         check_bool(self, "dim_term")
 
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
+        """The k best joint hypotheses of the scan, best first, by -2 ln P(theta)
+        (eq_joint_association_probability); k = 1 with the truncated form is solved per
+        connected component of the gated pairs, larger k by Murty on the truncated matrix.
+        Raises InputError when no hypothesis is possible."""
         miss = neg2_log(1.0 - params.p_d)
         if k == 1 and self.form == "truncated" and math.isfinite(miss):
             return [self._best(pairs, params, miss)]

@@ -58,6 +58,9 @@ class GnnMahalanobis:
         check_number(self, "non_assignment_cost", low=0.0, low_open=True, optional=True)
 
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
+        """The best assignment of the gated pairs by summed d2_Maha (eq_maha_distance), as a
+        list of one whatever ``k``: an unassigned detection costs the gate threshold of its
+        dimension (or ``non_assignment_cost``) and is labelled a new track."""
         n_t, n_d = pairs.n_tracks, pairs.n_dets
         if self.non_assignment_cost is not None:
             miss = np.full(n_d, float(self.non_assignment_cost))

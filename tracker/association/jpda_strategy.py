@@ -71,6 +71,8 @@ class JpdaStrategy:
         return GnnAssoLL().assign(pairs, params, k)
 
     def make_hypotheses(self) -> JpdaHypotheses:
+        """The hypothesis management of the Tracker's confirmed tracks under JPDA
+        (:class:`JpdaHypotheses`)."""
         return JpdaHypotheses(self)
 
 
@@ -83,6 +85,9 @@ class JpdaHypotheses:
     def plan(
         self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
     ) -> ScanPlan | None:
+        """The scan's plan: the best hypothesis for the track logic, and the marginals (``pair``,
+        ``miss``) of every confirmed track's alternatives for its soft update; detections left
+        unassigned are claimed when P(no confirmed track) < ``none_threshold``."""
         s = self.strategy
         best = GnnAssoLL().assign(pairs, params, k=1)[0]  # raises when nothing is possible
         m = jpda_marginals_from_pairs(pairs, params, exact_max=s.exact_max, k=s.k)
@@ -104,4 +109,5 @@ class JpdaHypotheses:
         """Nothing to keep: the pool is the one (soft) state of every track."""
 
     def best_rows(self, n_pool: int) -> NDArray[np.intp]:
+        """Every pool row: under JPDA each track has one (soft) state."""
         return np.arange(n_pool, dtype=np.intp)

@@ -78,6 +78,7 @@ class ScanPairs:
 
     @property
     def size(self) -> int:
+        """The number of gated pairs M."""
         return int(self.track.shape[0])
 
     def neg_log_likelihood2(self) -> NDArray[np.float64]:

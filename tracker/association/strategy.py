@@ -114,8 +114,9 @@ class AssociationStrategy(Protocol):
     """Ranks the joint hypotheses of a scan; ``k`` asks for up to the k best."""
 
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """The name it is selected by (``tracker.strategies``)."""
 
-    def assign(
-        self, pairs: ScanPairs, params: AssociationParams, k: int = 1
-    ) -> list[Assignment]: ...
+    def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
+        """Up to ``k`` joint hypotheses of the scan's gated ``pairs``, best first (at least one, or
+        InputError when none is possible)."""

@@ -14,6 +14,8 @@ from tracker.strategies import strategy_names
 
 
 def run(args: argparse.Namespace) -> int:
+    """``tracker run``: track a scenario file (simulated) or a recording, write the results and
+    print the summary; the exit status."""
     from tracker.errors import InputError
     from tracker.runner import run_recorded, run_scenario
     from tracker.simulation.scenario import load_scenario
@@ -88,6 +90,7 @@ def print_summary(s: dict) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``run`` sub-command to the parser."""
     p = sub.add_parser("run", help="simulate a scenario file and track it")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument(

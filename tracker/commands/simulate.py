@@ -12,6 +12,8 @@ from tracker.commands.values import seed as seed_value
 
 
 def simulate_command(args: argparse.Namespace) -> int:
+    """``tracker simulate``: write a scenario's truth and detections (a recording to replay)
+    without tracking; the exit status."""
     from tracker.simulation.recorded import write_recording
     from tracker.simulation.scenario import load_scenario
     from tracker.simulation.simulate import simulate
@@ -31,6 +33,7 @@ def simulate_command(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``simulate`` sub-command to the parser."""
     p = sub.add_parser("simulate", help="simulate a scenario file and record truth and detections")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="directory for truth.jsonl and detections.jsonl")

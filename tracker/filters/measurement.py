@@ -26,21 +26,29 @@ class MeasurementModel(Protocol):
     """z = h(x) + r, r ~ N(0, R). ``jacobian`` is H = dh/dx (constant for a linear model)."""
 
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """The model's name, as scenario files and recordings give it ("H1", "range-bearing")."""
 
     @property
-    def dim(self) -> int: ...
+    def dim(self) -> int:
+        """n, the dimension of z."""
 
     @property
-    def linear(self) -> bool: ...
+    def linear(self) -> bool:
+        """Whether h is linear (H x): then the Kalman update is exact, not an EKF."""
 
-    def h(self, x: NDArray[np.float64]) -> NDArray[np.float64]: ...
+    def h(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The predicted measurement h(x), shape (..., n), for states x (..., 4)."""
 
-    def jacobian(self, x: NDArray[np.float64]) -> NDArray[np.float64]: ...
+    def jacobian(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """H = dh/dx at x, shape (..., n, 4) (the matrix itself for a linear model)."""
 
-    def residual(self, z: NDArray[np.float64], z_pred: NDArray[np.float64]) -> NDArray: ...
+    def residual(self, z: NDArray[np.float64], z_pred: NDArray[np.float64]) -> NDArray:
+        """The innovation z - z_pred in the model's space, shape (..., n) (angles wrapped where the
+        model has them)."""
 
-    def position_guess(self, z: NDArray[np.float64]) -> NDArray[np.float64]: ...
+    def position_guess(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A position (..., 2) consistent with z, where one-point initiation centres its prior."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,23 +86,30 @@ class LinearMeasurement:
 
     @property
     def dim(self) -> int:
+        """n, the number of rows of H."""
         return int(self.H.shape[0])
 
     @property
     def linear(self) -> bool:
+        """True: the Kalman update is exact."""
         return True
 
     def h(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """H x, shape (..., n)."""
         return np.asarray(x) @ self.H.T
 
     def jacobian(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """H itself, broadcast to (..., n, 4)."""
         x = np.asarray(x)
         return np.broadcast_to(self.H, x.shape[:-1] + self.H.shape)
 
     def residual(self, z: NDArray[np.float64], z_pred: NDArray[np.float64]) -> NDArray:
+        """z - z_pred."""
         return np.asarray(z) - np.asarray(z_pred)
 
     def position_guess(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The minimum-norm position p with H[:, :2] p = z (z itself for H1; x with y = 0 for
+        H11)."""
         return np.asarray(z) @ self._pos_pinv.T  # type: ignore[attr-defined]
 
     def __hash__(self) -> int:
@@ -140,19 +155,23 @@ class RangeBearing:
 
     @property
     def dim(self) -> int:
+        """2: range [m] and bearing [rad]."""
         return 2
 
     @property
     def linear(self) -> bool:
+        """False: the update is the EKF's, linearised at the prediction."""
         return False
 
     def h(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """[range, bearing] of the state's position seen from the sensor, shape (..., 2)."""
         x = np.asarray(x, dtype=float)
         dx = x[..., 0] - self.position[0]
         dy = x[..., 1] - self.position[1]
         return np.stack([np.hypot(dx, dy), np.arctan2(dy, dx)], axis=-1)
 
     def jacobian(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """d[range, bearing]/dx at x, shape (..., 2, 4); nan at the sensor position (range 0)."""
         x = np.asarray(x, dtype=float)
         dx = x[..., 0] - self.position[0]
         dy = x[..., 1] - self.position[1]
@@ -167,6 +186,7 @@ class RangeBearing:
         return J
 
     def residual(self, z: NDArray[np.float64], z_pred: NDArray[np.float64]) -> NDArray:
+        """z - z_pred with the bearing difference wrapped to [-pi, pi)."""
         d = np.asarray(z, dtype=float) - np.asarray(z_pred, dtype=float)
         d[..., 1] = _wrap_angle(d[..., 1])
         return d
@@ -176,6 +196,7 @@ class RangeBearing:
         return np.asarray(z, dtype=float)[..., 0] < 0.0, "range must be >= 0"
 
     def position_guess(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The position sensor + range (cos bearing, sin bearing)."""
         z = np.asarray(z, dtype=float)
         return np.stack(
             [

@@ -60,9 +60,11 @@ def cv_process_noise_continuous(dt: float, q: float) -> NDArray[np.float64]:
 class MotionModel(Protocol):
     """A linear-Gaussian motion model: x(t + dt) = F(dt) x(t) + w, w ~ N(0, Q(dt))."""
 
-    def F(self, dt: float) -> NDArray[np.float64]: ...
+    def F(self, dt: float) -> NDArray[np.float64]:
+        """The transition matrix F(dt), shape (4, 4)."""
 
-    def Q(self, dt: float) -> NDArray[np.float64]: ...
+    def Q(self, dt: float) -> NDArray[np.float64]:
+        """The process noise covariance Q(dt), shape (4, 4), symmetric."""
 
 
 @dataclass(frozen=True)
@@ -100,9 +102,12 @@ class ConstantVelocity:
             object.__setattr__(self, "V", 0.5 * (V + V.T))
 
     def F(self, dt: float) -> NDArray[np.float64]:
+        """F(dt) of the paper's appendix (read-only; kept for the last few dt)."""
         return self._matrices(dt)[0]
 
     def Q(self, dt: float) -> NDArray[np.float64]:
+        """Q(dt) = G V G^T, or of the continuous model with density q (read-only; kept for the last
+        few dt)."""
         return self._matrices(dt)[1]
 
     def _matrices(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -52,6 +52,8 @@ class OnePointInitiation:
             _positive(getattr(self, key), key)
 
     def prior_covariance(self) -> NDArray[np.float64]:
+        """The prior diag(sigma_p^2, sigma_p^2, sigma_v^2, sigma_v^2) that the detection's update
+        starts from."""
         sp2, sv2 = self.position_std**2, self.velocity_std**2
         return np.diag([sp2, sp2, sv2, sv2])
 

@@ -37,6 +37,7 @@ class AssociationCounts(NamedTuple):
 
     @property
     def rate(self) -> float:
+        """correct / eligible, nan when no detection was eligible."""
         return self.correct / self.eligible if self.eligible else float("nan")
 
 

@@ -115,6 +115,8 @@ class RunResult:
         }
 
     def tracks_csv(self) -> str:
+        """tracks.csv as text: one row per track per frame (columns ``TRACK_COLUMNS``), in frame
+        then id order."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(TRACK_COLUMNS)

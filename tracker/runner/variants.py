@@ -36,6 +36,8 @@ class Variant:
 
     @property
     def label(self) -> str:
+        """The variant as it is written on the command line and in results: ``NAME`` or
+        ``NAME:KEY=VALUE,...``."""
         if not self.options:
             return self.name
         return self.name + ":" + ",".join(f"{k}={_text(v)}" for k, v in self.options)
