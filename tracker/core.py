@@ -29,7 +29,7 @@ from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, symme
 from tracker.linalg import solve_lower as _solve_lower
 from tracker.scan import ArrayScan, Scan, make_scan
 from tracker.strategies import make_strategy
-from tracker.trackset import TrackList, TrackSet
+from tracker.trackset import CONFIRMED, DELETED, TENTATIVE, TrackList, TrackSet
 from tracker.types import Detection, Track, TrackStatus
 
 FilterBackend = Literal["batched", "filterpy"]
@@ -532,9 +532,9 @@ class Tracker:
         self.lifecycle.update(tracks, loglik, params)
         n_c, n_t = len(plan.src), n_tent + len(born)
         status = tracks.status
-        dead = status == TrackStatus.DELETED
-        promoted = np.flatnonzero(status[n_c:] == TrackStatus.CONFIRMED) + n_c
-        still = np.flatnonzero(status[n_c:] == TrackStatus.TENTATIVE) + n_c
+        dead = status == DELETED
+        promoted = np.flatnonzero(status[n_c:] == CONFIRMED) + n_c
+        still = np.flatnonzero(status[n_c:] == TENTATIVE) + n_c
         self.hypotheses.apply(plan, ~dead[:n_c], promoted.size)
         reported = np.concatenate([plan.best, np.ones(n_t, bool)])
         self.deleted_ids = sorted(tracks.id[dead & reported].tolist())

@@ -17,6 +17,12 @@ from numpy.typing import NDArray
 from tracker.filters.motion import STATE_DIM
 from tracker.types import Track, TrackStatus
 
+#: The codes of ``TrackSet.status`` (the TrackStatus integers as plain ints: comparing an
+#: array with these is several times faster than with the enum members)
+TENTATIVE, CONFIRMED, DELETED = (
+    int(s) for s in (TrackStatus.TENTATIVE, TrackStatus.CONFIRMED, TrackStatus.DELETED)
+)
+
 
 @dataclass
 class TrackSet:
@@ -66,7 +72,7 @@ class TrackSet:
             id=np.asarray(ids, np.int64),
             x=np.asarray(x, float),
             P=np.asarray(P, float),
-            status=np.full(n, TrackStatus.TENTATIVE, np.int8),
+            status=np.full(n, TENTATIVE, np.int8),
             hits=np.ones(n, np.int64),
             misses=np.zeros(n, np.int64),
             consecutive_misses=np.zeros(n, np.int64),
@@ -177,7 +183,7 @@ class TrackList(Sequence[Track]):
     @property
     def confirmed_mask(self) -> NDArray[np.bool_]:
         """(N,) bool: which tracks are confirmed."""
-        return self._set.status == TrackStatus.CONFIRMED
+        return self._set.status == CONFIRMED
 
     def __len__(self) -> int:
         return len(self._set)

@@ -26,27 +26,42 @@ deletes a track whose position covariance has grown beyond a limit (a coasting t
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tracker.errors import InputError
-from tracker.trackset import TrackSet
-from tracker.types import TrackStatus
+from tracker.trackset import CONFIRMED, DELETED, TENTATIVE, TrackSet
 
 #: The history bit field holds this many scans.
 HISTORY_BITS = 64
+
+
+#: numpy's population count (numpy >= 2.0); older numpy counts through a 16-bit table
+_BITWISE_COUNT = getattr(np, "bitwise_count", None)
+
+
+@functools.cache
+def _popcount_16() -> NDArray[np.int64]:
+    """Set bits of every 16-bit value (built on first use, for numpy < 2.0 only)."""
+    v = np.arange(1 << 16, dtype=np.int64)
+    count = np.zeros(v.shape, np.int64)
+    for b in range(16):
+        count += (v >> b) & 1
+    return count
 
 
 def popcount_last(history: NDArray[np.uint64], n: int) -> NDArray[np.int64]:
     """Number of set bits among the lowest ``n`` bits (the last n scans) of each history."""
     mask = np.uint64((1 << n) - 1) if n < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
     bits = history & mask
+    if _BITWISE_COUNT is not None:
+        return _BITWISE_COUNT(bits).astype(np.int64)
     count = np.zeros(history.shape, np.int64)
-    for _ in range(n):
-        count += (bits & np.uint64(1)).astype(np.int64)
-        bits = bits >> np.uint64(1)
+    for shift in range(0, n, 16):
+        count += _popcount_16()[((bits >> np.uint64(shift)) & np.uint64(0xFFFF)).astype(np.intp)]
     return count
 
 
@@ -103,8 +118,8 @@ class HistoryLogic:
         association parameters.
         """
         status = tracks.status
-        tentative = status == TrackStatus.TENTATIVE
-        confirmed = status == TrackStatus.CONFIRMED
+        tentative = status == TENTATIVE
+        confirmed = status == CONFIRMED
         hits = popcount_last(tracks.history, self.confirm_n)  # bits before birth are 0
         confirm = tentative & (hits >= self.confirm_m)
         if self.tentative_misses is None:
@@ -121,8 +136,8 @@ class HistoryLogic:
             )
         misses = misses_in_window(tracks.history, tracks.age, self.deletion_window)
         dead_confirmed = confirmed & (misses >= self.delete_misses)
-        status[confirm] = TrackStatus.CONFIRMED
-        status[dead_tentative | dead_confirmed] = TrackStatus.DELETED
+        status[confirm] = CONFIRMED
+        status[dead_tentative | dead_confirmed] = DELETED
 
 
 def largest_position_variance(P: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -166,4 +181,4 @@ class CovarianceLimit:
         """Run the wrapped logic, then the limit."""
         self.logic.update(tracks, log_likelihood, params)  # type: ignore[attr-defined]
         too_wide = largest_position_variance(tracks.P) > self.max_position_variance
-        tracks.status[too_wide & (tracks.status != TrackStatus.DELETED)] = TrackStatus.DELETED
+        tracks.status[too_wide & (tracks.status != DELETED)] = DELETED

@@ -84,13 +84,16 @@ class OnePointInitiation:
             P_prior = np.broadcast_to(P0, (len(z), STATE_DIM, STATE_DIM))
             H = np.asarray(g.model.jacobian(m0), dtype=float)
             dz = g.model.residual(z, g.model.h(m0))
-            xs, Ps = m0.copy(), np.array(P_prior)
             # where the model has no derivative at the guess (range-bearing at range 0: the
             # target at the sensor, bearing undefined) the track starts at the guess with the
             # prior covariance: no update, no nan
             lin = np.isfinite(H).all(axis=(-1, -2))
-            if lin.any():
-                xs[lin], Ps[lin] = kalman.update(m0[lin], P_prior[lin], dz[lin], H[lin], R[lin])
+            if lin.all():
+                xs, Ps = kalman.update(m0, P_prior, dz, H, R)
+            else:
+                xs, Ps = m0.copy(), np.array(P_prior)
+                if lin.any():
+                    xs[lin], Ps[lin] = kalman.update(m0[lin], P_prior[lin], dz[lin], H[lin], R[lin])
             rows = order[g.index[sel]]
             x[rows], P[rows] = xs, Ps
         return x, P, np.ones(k, bool)

@@ -30,8 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tracker.errors import InputError
-from tracker.trackset import TrackSet
-from tracker.types import TrackStatus
+from tracker.trackset import CONFIRMED, DELETED, TENTATIVE, TrackSet
 
 if TYPE_CHECKING:
     from tracker.association.strategy import AssociationParams
@@ -201,11 +200,11 @@ class ScoreLogic:
         """
         self.advance(tracks, log_likelihood, params)
         status = tracks.status
-        live = status != TrackStatus.DELETED
+        live = status != DELETED
         score, top = tracks.score, tracks.max_score
         with np.errstate(invalid="ignore"):
             drop = top - score
         dead = live & ((score == -np.inf) | (drop > self.delete_drop))
-        confirm = (status == TrackStatus.TENTATIVE) & ~dead & (score >= self.confirm_threshold)
-        status[confirm] = TrackStatus.CONFIRMED
-        status[dead] = TrackStatus.DELETED
+        confirm = (status == TENTATIVE) & ~dead & (score >= self.confirm_threshold)
+        status[confirm] = CONFIRMED
+        status[dead] = DELETED
