@@ -9,7 +9,10 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 from tracker.association.assoll import GnnAssoLL, assoll_entries, ranked_hypotheses
-from tracker.association.sparse_assignment import assign_by_component
+from tracker.association.sparse_assignment import (
+    assign_by_component,
+    assigned_pairs_by_component,
+)
 from tracker.association.strategy import AssociationParams
 
 
@@ -44,6 +47,12 @@ def test_equals_the_dense_optimum(seed):
     assert all((int(d), int(got[d])) in allowed for d in np.flatnonzero(hit))
     # with continuous random costs the optimum is unique: the same labels
     np.testing.assert_array_equal(got, ref)
+    # the assigned pairs' indices: each detection's pair is (j, its track), none elsewhere
+    labels, edge = assigned_pairs_by_component(n_d, n_t, det, track, cost, unassigned)
+    np.testing.assert_array_equal(labels, ref)
+    np.testing.assert_array_equal(edge >= 0, hit)
+    np.testing.assert_array_equal(det[edge[hit]], np.flatnonzero(hit))
+    np.testing.assert_array_equal(track[edge[hit]], got[hit])
 
 
 def test_gnn_assoll_best_equals_the_dense_truncated_matrix():

@@ -62,7 +62,7 @@ from tracker.association.gnn import solve_rectangular
 from tracker.association.murty import k_best_assignments
 from tracker.association.options import check_bool, check_choice
 from tracker.association.pairs import ScanPairs
-from tracker.association.sparse_assignment import assign_by_component
+from tracker.association.sparse_assignment import assigned_pairs_by_component
 from tracker.association.strategy import (
     FALSE_TRACK,
     NEW_TRACK,
@@ -286,12 +286,6 @@ def ranked_hypotheses(e: AssoLLEntries, k: int = 1, form: MatrixForm = "truncate
     return out
 
 
-def _pair_index(pairs: ScanPairs, det_track: NDArray[np.intp]) -> NDArray[np.intp]:
-    """The index in ``pairs`` of every assigned (detection, track) of ``det_track``."""
-    d = np.flatnonzero(det_track >= 0)
-    return pairs.index(det_track[d], d)
-
-
 def no_hypothesis_error(e: AssoLLEntries, tracks: str = "its {n} tracks") -> InputError:
     """The error for a scan in which every joint hypothesis has probability zero.
 
@@ -367,13 +361,13 @@ class GnnAssoLL:
             return Assignment(ranked[0][1], ranked[0][0])
         hit = pair_costs(pairs, params.p_d, self.log_det, self.dim_term)
         unassigned = np.full(pairs.n_dets, either)
-        det_track, _ = assign_by_component(
+        det_track, edge = assigned_pairs_by_component(
             pairs.n_dets, pairs.n_tracks, pairs.det, pairs.track, hit - miss, unassigned
         )
         det_track[det_track < 0] = FALSE_TRACK if false <= new else NEW_TRACK
         n_hit = int(np.count_nonzero(det_track >= 0))
         cost = (
-            math.fsum(hit[_pair_index(pairs, det_track)].tolist())
+            math.fsum(hit[edge[edge >= 0]].tolist())
             + (pairs.n_dets - n_hit) * either
             + (pairs.n_tracks - n_hit) * miss
         )

@@ -37,19 +37,37 @@ def assign_by_component(
     ``det``, ``track``, ``cost`` (M,) are the allowed pairs (an infinite cost is not allowed);
     ``unassigned`` (N_D,) the finite cost of leaving each detection unassigned.
     """
+    out, edge = assigned_pairs_by_component(n_dets, n_tracks, det, track, cost, unassigned)
+    hit = edge >= 0
+    total = float(np.sum(cost[edge[hit]])) + float(np.sum(unassigned[~hit]))
+    return out, total
+
+
+def assigned_pairs_by_component(
+    n_dets: int,
+    n_tracks: int,
+    det: NDArray[np.intp],
+    track: NDArray[np.intp],
+    cost: NDArray[np.float64],
+    unassigned: NDArray[np.float64],
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """:func:`assign_by_component`'s optimum as (track of each detection or -1, the index in
+    ``det``/``track``/``cost`` of each detection's assigned pair or -1)."""
     out = np.full(n_dets, -1, np.intp)
-    ok = np.isfinite(cost)
+    edge_of = np.full(n_dets, -1, np.intp)
+    ok = np.flatnonzero(np.isfinite(cost))
+    if ok.size == 0:
+        return out, edge_of
     det, track, cost = det[ok], track[ok], cost[ok]
-    if det.size == 0:
-        return out, float(np.sum(unassigned))
     labels = component_labels(n_dets + n_tracks, det, n_dets + track)
     comp = labels[det]
     n_comp = int(labels.max()) + 1
     edges = np.bincount(comp, minlength=n_comp)
     # one pair: assigned when it is cheaper than leaving the detection unassigned
     single = edges[comp] == 1
-    take = single & (cost < unassigned[det])
+    take = np.flatnonzero(single & (cost < unassigned[det]))
     out[det[take]] = track[take]
+    edge_of[det[take]] = ok[take]
     # larger components: one small dense problem each, edges grouped by component
     rest = np.flatnonzero(~single)
     if rest.size:
@@ -62,14 +80,10 @@ def assign_by_component(
             mat = np.full((nd, nt + nd), np.inf)
             mat[d_loc, t_loc] = cost[group]
             mat[np.arange(nd), nt + np.arange(nd)] = unassigned[d_u]
+            which = np.full((nd, nt), -1, np.intp)
+            which[d_loc, t_loc] = group
             rows, cols = linear_sum_assignment(mat)
             hit = cols < nt
             out[d_u[rows[hit]]] = t_u[cols[hit]]
-    assigned = np.flatnonzero(out >= 0)
-    # the total: assigned pairs' costs (looked up through a sorted key) and the unassigned ones
-    keys = det * max(n_tracks, 1) + track
-    order = np.argsort(keys, kind="stable")
-    want = assigned * max(n_tracks, 1) + out[assigned]
-    pos = order[np.searchsorted(keys[order], want)]
-    total = float(np.sum(cost[pos])) + float(np.sum(unassigned[out < 0]))
-    return out, total
+            edge_of[d_u[rows[hit]]] = ok[which[rows[hit], cols[hit]]]
+    return out, edge_of
