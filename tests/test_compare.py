@@ -18,7 +18,6 @@ from tracker.experiments.compare import backends, compare
 from tracker.experiments.compare.job import run_seed
 from tracker.experiments.compare.metrics import FRAME_COLUMNS
 from tracker.experiments.compare.progress import Progress
-from tracker.experiments.compare.stats import interval_bands, t_interval
 from tracker.strategies import strategy_names
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,7 +25,6 @@ CROSSING = ROOT / "scenarios" / "crossing.yaml"
 #: The strategies of the study that are registered in this build (gnn-maha always is).
 STRATEGIES = [s for s in ("gnn-maha", "gnn-assoll", "mht", "jpda") if s in strategy_names()]
 FRAMES = 60  # crossing.yaml
-T_975_2 = 4.302652729749464  # Student t quantile, 0.975, 2 degrees of freedom (tables)
 
 REQUIRED_COLUMNS = {
     "strategy",
@@ -87,6 +85,22 @@ def test_compare_writes_complete_outputs(tmp_path):
 
     summary = json.loads((out / "summary.json").read_text())
     assert summary["runs"] == runs
+    assert "BCa bootstrap" in summary["interval"]
+    assert summary["interval_method"]["resamples"] == 10_000
+    # every interval inside its metric's range (null: unbounded), differences in [lo-hi, hi-lo]
+    for m, (lo, hi) in summary["ranges"].items():
+        lo = -math.inf if lo is None else lo
+        hi = math.inf if hi is None else hi
+        for s in STRATEGIES:
+            e = summary["strategies"][s][m]
+            if e["low"] is not None:
+                assert lo <= e["low"] <= e["high"] <= hi, (s, m)
+        for d in summary["differences"]:
+            e = d["metrics"][m]
+            if e["low"] is not None:
+                assert lo - hi <= e["low"] <= e["high"] <= hi - lo, (d["a"], d["b"], m)
+    assert summary["ranges"]["correct_association_rate"] == [0.0, 1.0]
+    assert summary["ranges"]["id_switches"] == [0.0, None]
     for s in STRATEGIES:
         # the summary mean of GOSPA is the mean over runs of each run's mean over frames
         per_run = [
@@ -95,9 +109,8 @@ def test_compare_writes_complete_outputs(tmp_path):
         ]
         got = summary["strategies"][s]["gospa"]
         assert got["mean"] == pytest.approx(np.mean(per_run))
-        sd = np.std(per_run, ddof=1)
-        half = 12.706204736174705 * sd / math.sqrt(2)  # t_{0.975, 1}
-        assert got["high"] - got["mean"] == pytest.approx(half)
+        # two runs: the bootstrap interval spans the two run values (tests/test_compare_stats.py)
+        assert (got["low"], got["high"]) == pytest.approx((min(per_run), max(per_run)))
         # duplicate tracks: a mean over frames like the other counts, with an interval
         per_run_dup = [
             np.mean(
@@ -423,35 +436,6 @@ def test_run_seeds_follow_seed_sequence():
     assert run_seed(7, 3) != run_seed(8, 3)
 
 
-def test_t_interval_hand_computed():
-    # values 1, 2, 3: mean 2, sample sd 1, half width t_{0.975,2} / sqrt(3)
-    r = t_interval([1.0, 2.0, 3.0])
-    assert r["mean"] == 2.0 and r["n"] == 3
-    assert r["high"] - 2.0 == pytest.approx(T_975_2 / math.sqrt(3))
-    assert 2.0 - r["low"] == pytest.approx(T_975_2 / math.sqrt(3))
-    # nan runs are left out; one value has no interval
-    r = t_interval([5.0, float("nan")])
-    assert r["mean"] == 5.0 and r["n"] == 1 and math.isnan(r["low"])
-    # the per-frame bands: frame 0 has values 1, 2, 3; frame 1 has 4, nan, 6
-    mean, lo, hi = interval_bands([[1.0, 4.0], [2.0, np.nan], [3.0, 6.0]])
-    assert mean.tolist() == [2.0, 5.0]
-    assert hi[0] - 2.0 == pytest.approx(T_975_2 / math.sqrt(3))
-    # frame 1: 4 and 6, sd sqrt(2), t_{0.975,1} = 12.7062
-    assert hi[1] - 5.0 == pytest.approx(12.706204736174705 * math.sqrt(2) / math.sqrt(2))
-
-
-def test_paired_differences_hand_computed():
-    from tracker.experiments.compare.stats import summarize
-
-    values = {"a": {"m": [1.0, 2.0, 3.0]}, "b": {"m": [0.0, 2.0, 1.0]}}
-    out = summarize(values, ["a", "b"], ["m"])
-    [d] = out["differences"]
-    assert (d["a"], d["b"]) == ("a", "b")
-    # differences 1, 0, 2: mean 1, sd 1
-    assert d["metrics"]["m"]["mean"] == 1.0
-    assert d["metrics"]["m"]["high"] - 1.0 == pytest.approx(T_975_2 / math.sqrt(3))
-
-
 class FakeTTY(io.StringIO):
     def isatty(self) -> bool:
         return True
@@ -604,3 +588,19 @@ def test_force_replaces_a_previous_comparison_and_nothing_else(tmp_path):
     assert (out / "notes.txt").read_text() == "mine"
     with pytest.raises(InputError, match="not both"):
         compare(CROSSING, ["gnn-assoll"], 2, out, force=True, resume=True, plots=False, quiet=True)
+
+
+def test_printed_report_quotes_the_summary_intervals(tmp_path, capsys):
+    out = tmp_path / "out"
+    rc = cli(CROSSING, "--strategies", "gnn-maha", "--runs", 3, "--out", out, "--no-plots")
+    assert rc == 0
+    printed = capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    g = summary["strategies"]["gnn-maha"]["gospa"]
+    car = summary["strategies"]["gnn-maha"]["correct_association_rate"]
+    assert 0.0 <= car["low"] <= car["high"] <= 1.0
+    assert (
+        f"gnn-maha: mean GOSPA {g['mean']:.3f} [{g['low']:.3f}, {g['high']:.3f}] m,"
+        f" correct association rate {car['mean']:.4f} [{car['low']:.4f}, {car['high']:.4f}]"
+    ) in printed
+    assert "95 % bootstrap intervals" in printed

@@ -47,6 +47,14 @@ def _seconds(text: str) -> float:
         raise InputError(f"expected a number of seconds, got {text!r}", "--dask-timeout") from None
 
 
+def _with_interval(d: dict[str, Any], digits: int) -> str:
+    """``mean [low, high]`` of a summary entry, ``mean`` where the interval is undefined."""
+    text = f"{d['mean']:.{digits}f}"
+    if d["low"] == d["low"]:  # not nan
+        text += f" [{d['low']:.{digits}f}, {d['high']:.{digits}f}]"
+    return text
+
+
 def run(args: argparse.Namespace) -> int:
     from tracker.experiments.compare import compare
 
@@ -95,9 +103,11 @@ def run(args: argparse.Namespace) -> int:
             g = outcome.summary["strategies"][name]["gospa"]
             car = outcome.summary["strategies"][name]["correct_association_rate"]
             print(
-                f"  {name}: mean GOSPA {g['mean']:.3f} m,"
-                f" correct association rate {car['mean']:.4f}"
+                f"  {name}: mean GOSPA {_with_interval(g, 3)} m,"
+                f" correct association rate {_with_interval(car, 4)}"
             )
+        if s.runs > 1:
+            print("  [95 % bootstrap intervals over runs, inside each metric's range]")
         print(f"  wrote {args.out}/metrics.csv, runs.csv, summary.json, summary.md", end="")
         print(f", {len(outcome.plots)} plots in {args.out}/plots" if outcome.plots else "")
     return 0
@@ -110,7 +120,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Simulate SCENARIO once per run (seeded from --seed and the run index), track the"
             " frames with every strategy, and write per-frame metrics (metrics.csv), per-run"
-            " values (runs.csv), means with 95 % intervals and paired differences"
+            " values (runs.csv), means with 95 % bootstrap intervals inside each metric's range"
+            " and paired differences"
             " (summary.json, summary.md) and plots into --out."
         ),
     )

@@ -10,7 +10,7 @@ job             one Monte-Carlo run: simulate once, track with every strategy, s
 track           one strategy over one run's frames, recorded per scan (``FrameRecord``)
 metrics         the frame columns and run values of one (strategy, run)
 store           the output directory: settings, run files, merged CSV files
-stats           t-intervals over runs, paired differences
+stats           bootstrap intervals inside each metric's range, paired differences
 report          summary.json and summary.md
 plot            the PNG plots (matplotlib)
 progress        the progress line on stderr

@@ -22,7 +22,7 @@ id_switches                see :mod:`tracker.metrics.identity`; so are ``fragmen
 
 Run values (:data:`RUN_METRICS`) aggregate the frames of one run: means over frames, totals, or
 ratios of totals (correct association rate, time to confirm); with ``mot`` also MOTA, MOTP and
-IDF1 (motmetrics).
+IDF1 (motmetrics). Each run value has a declared range (:data:`METRIC_RANGES`).
 """
 
 from __future__ import annotations
@@ -91,6 +91,32 @@ MOT_METRICS: dict[str, tuple[str, str]] = {
     "mota": ("mot", "MOTA (motmetrics)"),
     "motp": ("mot", "MOTP [m], mean matched distance (motmetrics)"),
     "idf1": ("mot", "IDF1 (motmetrics)"),
+}
+
+INF = float("inf")
+#: The range ``(lo, hi)`` of every run value (and of the frame column of the same name): the
+#: summaries' intervals stay inside it (:mod:`~tracker.experiments.compare.stats`). Distances
+#: and GOSPA parts are >= 0 (OSPA is also <= c, which the data respect); counts and means of
+#: counts are >= 0; rates are in [0, 1]; MOTA = 1 - (misses + false + switches) / objects is
+#: <= 1 and unbounded below.
+METRIC_RANGES: dict[str, tuple[float, float]] = {
+    "gospa": (0.0, INF),
+    "gospa_localisation": (0.0, INF),
+    "gospa_missed": (0.0, INF),
+    "gospa_false": (0.0, INF),
+    "ospa": (0.0, INF),
+    "correct_association_rate": (0.0, 1.0),
+    "confirmed_tracks": (0.0, INF),
+    "false_tracks": (0.0, INF),
+    "missed_targets": (0.0, INF),
+    "duplicate_tracks": (0.0, INF),
+    "id_switches": (0.0, INF),
+    "fragmentations": (0.0, INF),
+    "time_to_confirm": (0.0, INF),
+    "targets_never_confirmed": (0.0, INF),
+    "mota": (-INF, 1.0),
+    "motp": (0.0, INF),
+    "idf1": (0.0, 1.0),
 }
 
 

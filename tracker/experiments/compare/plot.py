@@ -1,5 +1,8 @@
 """PNG plots of a comparison: each main metric against time, one line per strategy with its
-95 % t-interval band over runs (matplotlib, optional extra ``[plot]``, Agg backend)."""
+95 % band over runs, per frame the interval of the summaries (expanded BCa bootstrap over the
+runs, inside the metric's range; :mod:`~tracker.experiments.compare.stats`) with
+:data:`~tracker.experiments.compare.stats.BAND_RESAMPLES` resamples (matplotlib, optional extra
+``[plot]``, Agg backend)."""
 
 from __future__ import annotations
 
@@ -10,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from tracker.errors import InputError
+from tracker.experiments.compare.metrics import METRIC_RANGES
 from tracker.experiments.compare.stats import interval_bands
 from tracker.io import atomic_write_bytes
 
@@ -41,8 +45,6 @@ def have_matplotlib() -> bool:
 #: Dash patterns and markers of the strategies' curves, in the order the strategies are given.
 LINE_STYLES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (3, 1, 1, 1, 1, 1)))
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
-#: Plotted columns that are rates in [0, 1].
-RATES = frozenset({"correct_association_rate"})
 
 
 def _pyplot():
@@ -75,9 +77,11 @@ def curves(results: list[dict[str, Any]], strategy: str, column: str, cumulative
 
 
 def write_plots(
-    out: Path, results: list[dict[str, Any]], strategies: list[str], title: str
+    out: Path, results: list[dict[str, Any]], strategies: list[str], title: str, seed: int = 0
 ) -> list[Path]:
-    """One PNG per metric of :data:`PLOTS` in ``out`` (created); returns the paths."""
+    """One PNG per metric of :data:`PLOTS` in ``out`` (created); returns the paths.
+
+    ``seed`` seeds the bands' bootstrap (the study's seed)."""
     plt = _pyplot()
     out.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -85,7 +89,8 @@ def write_plots(
         fig, ax = plt.subplots(figsize=(7, 4))
         for i, s in enumerate(strategies):  # in the order given, which the legend keeps
             t, v = curves(results, s, column, cumulative)
-            mean, lo, hi = interval_bands(v)
+            # the band inside the metric's range (a cumulative count is a count, >= 0)
+            mean, lo, hi = interval_bands(v, METRIC_RANGES[column], seed=seed)
             color = f"C{i % 10}"
             # equal curves must stay visible: each strategy its own dash pattern and markers
             # at staggered frames, drawn thinner the later it comes
@@ -102,11 +107,7 @@ def write_plots(
                 markersize=4,
                 markevery=(i * every // max(len(strategies), 1), every),
             )
-            # the band within the possible range (every plotted metric is >= 0, a rate <= 1)
-            top = 1.0 if column in RATES else np.inf
-            ax.fill_between(
-                t, np.clip(lo, 0.0, top), np.clip(hi, 0.0, top), color=color, alpha=0.15, lw=0
-            )
+            ax.fill_between(t, lo, hi, color=color, alpha=0.15, lw=0)
         if column == "confirmed_tracks":
             t, v = curves(results, strategies[0], "truth_objects", False)
             ax.plot(t, v[0], "k--", lw=1, label="truth objects")

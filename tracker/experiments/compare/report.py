@@ -1,4 +1,10 @@
-"""summary.json and summary.md of a comparison."""
+"""summary.json and summary.md of a comparison.
+
+Each metric's entry is its mean over the runs with the 95 % interval of
+:mod:`~tracker.experiments.compare.stats` (expanded BCa bootstrap over the runs, seeded by the
+study's seed, inside the metric's range); ``interval`` names the method, ``interval_method``
+gives its settings and ``ranges`` each metric's range (``null`` for an unbounded side).
+"""
 
 from __future__ import annotations
 
@@ -7,8 +13,15 @@ import math
 from pathlib import Path
 from typing import Any
 
-from tracker.experiments.compare.metrics import MOT_METRICS, RUN_METRICS
-from tracker.experiments.compare.stats import summarize
+from tracker.experiments.compare.metrics import METRIC_RANGES, MOT_METRICS, RUN_METRICS
+from tracker.experiments.compare.stats import (
+    BOOTSTRAP_STREAM,
+    INTERVAL_DESCRIPTION,
+    LEVEL,
+    MAX_BOOTSTRAP_RUNS,
+    RESAMPLES,
+    summarize,
+)
 from tracker.experiments.compare.store import CompareSettings
 from tracker.io import atomic_open_all
 
@@ -43,15 +56,26 @@ def build_summary(settings: CompareSettings, results: list[dict[str, Any]]) -> d
         s: {m: [float(r["strategies"][s]["values"][m]) for r in results] for m in metrics}
         for s in settings.strategies
     }
-    out = summarize(values, list(settings.strategies), metrics)
+    out = summarize(values, list(settings.strategies), metrics, METRIC_RANGES, seed=settings.seed)
     described = {**RUN_METRICS, **MOT_METRICS}
     return {
         "scenario": settings.scenario,
         "runs": len(results),
         "seed": settings.seed,
         "strategies_compared": list(settings.strategies),
-        "interval": "95 % t-interval over per-run values; differences paired by run",
+        "interval": INTERVAL_DESCRIPTION,
+        "interval_method": {
+            "name": "bca-expanded",
+            "level": LEVEL,
+            "resamples": RESAMPLES,
+            "generator": (
+                f"numpy default_rng(SeedSequence({settings.seed},"
+                f" spawn_key=({BOOTSTRAP_STREAM}, m))), m = defined runs"
+            ),
+            "t_interval_above_runs": MAX_BOOTSTRAP_RUNS,
+        },
         "metrics": {m: described[m][1] for m in metrics},
+        "ranges": {m: list(METRIC_RANGES[m]) for m in metrics},
         **out,
     }
 

@@ -136,5 +136,5 @@ def compare(
     summary = write_summary(out, settings, merged)
     paths: list[Path] = []
     if plots or (plots is None and have_matplotlib()):
-        paths = write_plots(out / "plots", merged, list(names), scenario.name)
+        paths = write_plots(out / "plots", merged, list(names), scenario.name, seed=settings.seed)
     return CompareOutcome(out, settings, len(done), len(todo), summary, paths)
