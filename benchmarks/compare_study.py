@@ -13,7 +13,7 @@ heterogeneous_sensors, heavy_clutter, births_deaths) it runs
 (the two last are gnn-assoll without ln|S| and without n ln 2pi), keeps the full outputs in
 ``--work/<scenario>`` (an interrupted study continues where it stopped), copies ``summary.md``
 and the main plots to ``docs/figures/comparison/<scenario>/`` and writes
-``docs/figures/comparison/tables.md``: per scenario the main metrics (mean and 95 % interval)
+``docs/figures/comparison/tables.md``: per scenario the main metrics (mean [95 % interval])
 and the paired differences that the study discusses. A scenario whose comparison fails is
 reported and skipped; the others go on. The same command with the same seed gives the same
 figures, for any worker count.
@@ -74,7 +74,7 @@ def _cell(d: dict, digits: int) -> str:
         return "n/a"
     if low is None:
         return f"{mean:.{digits}f}"
-    return f"{mean:.{digits}f} ± {(high - low) / 2:.{digits}f}"
+    return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
 
 def _diff_cell(d: dict, digits: int) -> str:
@@ -132,9 +132,10 @@ def main() -> int:
     status = 0
     parts = [
         "Tables of `python benchmarks/compare_study.py"
-        f" --runs {args.runs} --workers {args.workers} --seed {args.seed}`: mean ± half-width"
-        " of the 95 % t-interval over runs; paired differences (by run) as mean [95 % interval],"
-        " * where the interval excludes 0.",
+        f" --runs {args.runs} --workers {args.workers} --seed {args.seed}`: mean [95 % interval]"
+        " over runs, the expanded BCa bootstrap interval of `tracker compare` (inside each"
+        " metric's range); paired differences (by run) likewise, * where the interval"
+        " excludes 0.",
         "",
     ]
     for sc in wanted:
