@@ -13,6 +13,7 @@ from scipy import stats
 from tracker.experiments.compare.metrics import METRIC_RANGES, MOT_METRICS, RUN_METRICS
 from tracker.experiments.compare.stats import (
     BOOTSTRAP_STREAM,
+    MAX_BOOTSTRAP_RUNS,
     RESAMPLES,
     difference_range,
     interval,
@@ -234,3 +235,19 @@ def test_coverage_by_simulation(name, draw, truth, range_):
     out = intervals(v, range_, seed=1)
     covered = np.mean((out["low"] <= truth) & (truth <= out["high"]))
     assert 0.93 <= covered <= 0.97, f"{name}: coverage {covered:.3f}"
+
+
+def test_many_runs_use_the_t_interval_clipped_to_the_range():
+    # above MAX_BOOTSTRAP_RUNS defined runs: mean +- t_{0.975, m-1} s / sqrt(m), clipped
+    rng = np.random.default_rng(6)
+    x = rng.exponential(3.0, MAX_BOOTSTRAP_RUNS + 500)
+    m = x.size
+    half = stats.t.ppf(0.975, m - 1) * x.std(ddof=1) / math.sqrt(m)
+    r = interval(x, (0.0, INF))
+    assert (r["low"], r["high"]) == pytest.approx((x.mean() - half, x.mean() + half), rel=1e-12)
+    # one event in m runs: the t-interval's lower bound is negative, clipped to 0
+    y = np.zeros(m)
+    y[0] = 1.0
+    r = interval(y, (0.0, INF))
+    half = stats.t.ppf(0.975, m - 1) * y.std(ddof=1) / math.sqrt(m)
+    assert r["low"] == 0.0 and r["high"] == pytest.approx(1.0 / m + half, rel=1e-12)

@@ -49,7 +49,7 @@ RESAMPLES = 10_000
 #: Bootstrap resamples of a plot's per-frame bands.
 BAND_RESAMPLES = 2_000
 #: Above this many defined runs the interval is the t-interval, clipped to the range.
-MAX_BOOTSTRAP_RUNS = 2_000
+MAX_BOOTSTRAP_RUNS = 1_000
 #: The bootstrap's stream: its Generator is ``SeedSequence(seed, spawn_key=(BOOTSTRAP_STREAM,
 #: m))``, apart from every run's ``SeedSequence(seed, spawn_key=(run,))``.
 BOOTSTRAP_STREAM = 0xB007
@@ -78,8 +78,13 @@ def resample_counts(m: int, resamples: int, seed: int) -> np.ndarray:
     """
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(BOOTSTRAP_STREAM, m)))
     idx = rng.integers(0, m, size=(resamples, m))
-    flat = (np.arange(resamples)[:, None] * m + idx).reshape(-1)
-    return np.bincount(flat, minlength=resamples * m).reshape(resamples, m).astype(float)
+    counts = np.empty((resamples, m))
+    step = max(1, _CHUNK // m)
+    for i in range(0, resamples, step):  # row blocks: bounded temporary memory
+        rows = idx[i : i + step]
+        flat = (np.arange(rows.shape[0])[:, None] * m + rows).reshape(-1)
+        counts[i : i + step] = np.bincount(flat, minlength=rows.size).reshape(rows.shape)
+    return counts
 
 
 def _quantiles(sorted_boot: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -137,6 +142,9 @@ def intervals(
     if v.ndim == 1:
         v = v[:, None]
     n_runs, k = v.shape
+    if n_runs == 0:
+        nan = np.full(k, np.nan)
+        return {"mean": nan, "low": nan.copy(), "high": nan.copy(), "n": np.zeros(k, np.int64)}
     r = np.broadcast_to(np.asarray(ranges, float).reshape(-1, 2), (k, 2))
     ok = np.isfinite(v)
     count = ok.sum(axis=0)
