@@ -219,6 +219,7 @@ def test_many_columns_at_once_equal_one_at_a_time():
         assert out["high"][j] == pytest.approx(r["high"], rel=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "name, draw, truth, range_",
     [
