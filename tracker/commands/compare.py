@@ -120,7 +120,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Simulate SCENARIO once per run (seeded from --seed and the run index), track the"
             " frames with every strategy, and write per-frame metrics (metrics.csv), per-run"
-            " values (runs.csv), means with 95 % bootstrap intervals inside each metric's range"
+            " values (runs.csv), means with 95 % intervals (bootstrap, inside each metric's range)"
             " and paired differences"
             " (summary.json, summary.md) and plots into --out."
         ),
