@@ -387,3 +387,40 @@ def test_enumerated_small_clusters_equal_murty(seed):
     assert got is not None and len(got) == len(ref)
     np.testing.assert_allclose([c for c, _ in got], [c for c, _ in ref], rtol=1e-12)
     assert {tuple(lab.tolist()) for _, lab in got} == {tuple(lab.tolist()) for _, lab in ref}
+
+
+def _dense_run(n_targets: int, side: float, scans: int, seed: int):
+    """Every scan's confirmed and tentative tracks and the clusters' hypotheses (rows, log
+    scores) of mht on targets and clutter crowded on a square (clusters merge and split)."""
+    rng = np.random.default_rng(seed)
+    x = np.concatenate(
+        [rng.uniform(0, side, (n_targets, 2)), rng.uniform(-5, 5, (n_targets, 2))], axis=1
+    )
+    tr = mht(AssociationParams(p_d=0.9, beta_fd=20 / side**2, beta_nt=1e-6), n_scan=2)
+    out = []
+    for k in range(scans):
+        x[:, :2] += x[:, 2:]
+        seen = x[rng.random(n_targets) < 0.9, :2]
+        z = np.concatenate([seen + rng.normal(0, 2.0, seen.shape), rng.uniform(0, side, (20, 2))])
+        tracks = tr.step(float(k), [Detection.make(p, R) for p in z])
+        clusters = [
+            [(h.rows.tolist(), h.log_score) for h in cl.hypotheses] for cl in tr.hypotheses.clusters
+        ]
+        out.append(([(t.id, t.state.tolist()) for t in tracks], clusters, tr.hypotheses.log_score))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_batched_simple_clusters_equal_one_at_a_time(seed, monkeypatch):
+    """The batch of simple clusters (one cluster, at most one detection) and the plain-Python
+    enumeration of small components give what the one-component-at-a-time path gives: the
+    same tracks, hypotheses (rows) and log scores, to the bit, scan after scan."""
+    import tracker.mht.clusters as clusters
+
+    fast = _dense_run(60, 400.0, 10, seed)
+    monkeypatch.setattr(clusters, "BATCH_SIMPLE", False)
+    monkeypatch.setattr(clusters, "ENUMERATE_PYTHON", False)
+    slow = _dense_run(60, 400.0, 10, seed)
+    assert fast == slow
+    # the load has what the batch must match: merged components and several hypotheses
+    assert max(len(cl) for _, scan, _ in slow for cl in scan) > 1

@@ -44,8 +44,10 @@ confirmed, and the tentative tracks (:mod:`tracker.engine`) decide which over se
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,6 +59,7 @@ from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK, AssociationParams
 from tracker.lazy import connected_components, coo_matrix
 from tracker.mht.children import (
+    ENUMERATE_MAX,
     ChildQueue,
     FactoredChildren,
     ScanCosts,
@@ -66,11 +69,10 @@ from tracker.mht.children import (
 from tracker.mht.options import MhtOptions
 
 
-@dataclass(frozen=True)
-class Hypothesis:
+class Hypothesis(NamedTuple):
     """One hypothesis of a cluster: its pool rows (sorted), its log score (the sum over scans of
     ln P of its association events), and the node ids of its last N ancestors (``path[-1]`` is
-    itself) for N-scan pruning."""
+    itself) for N-scan pruning. (A named tuple: tens of thousands are made per scan at scale.)"""
 
     rows: NDArray[np.intp]
     log_score: float
@@ -99,12 +101,47 @@ class Cluster:
 #: the general ranking, which gives the same children (kept for the test that shows it).
 ENUMERATE_SMALL = True
 
+#: Clusters alone in their component with at most one detection (nearly every cluster of a
+#: sparse scan) get their children in one batch of array operations (``_batch``); False sends
+#: each through ``_component`` one at a time, which gives the same children (kept for the test
+#: that shows it).
+BATCH_SIMPLE = True
+
+#: Components of fewer than eight detections enumerate their children in plain Python
+#: (:class:`_FewDetections`), with the costs and order of :class:`_Enumerated` (False: that
+#: one, kept for the test that shows it).
+ENUMERATE_PYTHON = True
+
 Child = tuple[float, int, tuple[NDArray[np.intp], NDArray[np.intp]]]
 """A child: (log score, parent index, (pool rows hit, local indices of their detections))."""
 
 
+@dataclass(frozen=True)
+class _Batch:
+    """The kept children of a batch of simple clusters, best first per cluster.
+
+    rows, dets : the old pool rows of every child (its parent's, in order) and the detection
+        each takes (-1: missed), concatenated; lengths the rows per child.
+    scores, paths : per child. first, count : per cluster, its first child and how many.
+    links : per cluster.
+    """
+
+    rows: NDArray[np.intp]
+    dets: NDArray[np.intp]
+    lengths: NDArray[np.intp]
+    scores: list[float]
+    paths: list[tuple[int, ...]]
+    first: NDArray[np.intp]
+    count: NDArray[np.intp]
+    links: list[dict[tuple[int, int], int]]
+
+
 class _Children:
     """Children of a component's parents, in non-increasing log score."""
+
+    #: Children give the detection of each of the parent's rows (``direct``), or the rows hit
+    #: and the local indices of their detections.
+    direct = False
 
     def pop(self) -> Child | None: ...
 
@@ -210,6 +247,86 @@ class _Enumerated(_Listed):
         return cls(out)
 
 
+class _FewDetections(_Listed):
+    """The children of :class:`_Enumerated` for a component of a few detections (fewer than
+    eight, where numpy's sums are sequential: the same costs to the bit), enumerated in plain
+    Python, which is faster than array operations at that size. Each child gives the
+    detection of each of its parent's rows directly (``direct``)."""
+
+    direct = True
+
+    @classmethod
+    def of(
+        cls,
+        parents: list[Hypothesis],
+        dets: NDArray[np.intp],
+        sel: NDArray[np.intp],
+        pairs: ScanPairs,
+        hit: NDArray[np.float64],
+        costs: ScanCosts,
+        k: int,
+    ) -> _FewDetections | None:
+        """None when a parent has too many hypotheses to enumerate (as :class:`_Enumerated`)."""
+        det_list = dets.tolist()
+        local_det = {d: i for i, d in enumerate(det_list)}
+        by_row: dict[int, list[tuple[int, float]]] = {}
+        for r, d, c in zip(
+            pairs.track[sel].tolist(), pairs.det[sel].tolist(), hit[sel].tolist(), strict=True
+        ):
+            if math.isfinite(c):
+                by_row.setdefault(r, []).append((local_det[d], c))
+        n_d = len(det_list)
+        false = costs.false
+        false_ok = math.isfinite(false)
+        false_sum = [0.0] * (n_d + 1)  # the sum of n false terms, added one by one as numpy does
+        for i in range(n_d):
+            false_sum[i + 1] = false_sum[i] + false
+        miss = costs.miss
+        out: list[Child] = []
+        for p, h in enumerate(parents):
+            rows = h.rows.tolist()
+            n_t = len(rows)
+            entry: list[dict[int, float]] = [{} for _ in range(n_d)]
+            for col, r in enumerate(rows):
+                for j, c in by_row.get(r, ()):
+                    entry[j][col] = c
+            options = []
+            size = 1
+            for j in range(n_d):
+                opt = sorted(entry[j])
+                if false_ok:
+                    opt.append(FALSE_TRACK)
+                options.append(opt)
+                size *= len(opt)
+                if size > ENUMERATE_MAX:
+                    return None
+            ranked: list[tuple[float, tuple[int, ...]]] = []
+            for labels in itertools.product(*options):
+                used = [lab for lab in labels if lab >= 0]
+                if len(set(used)) < len(used):
+                    continue
+                cost = 0.0
+                n_false = 0
+                for j, lab in enumerate(labels):
+                    if lab >= 0:
+                        cost += entry[j][lab]
+                    else:
+                        n_false += 1
+                cost = cost + false_sum[n_false] + 0.0
+                misses = n_t - len(used)
+                cost = cost + (misses * miss if misses > 0 else 0.0)
+                if math.isfinite(cost):
+                    ranked.append((cost, labels))
+            ranked.sort(key=lambda t: t[0])
+            for cost, labels in ranked[:k]:
+                td = [-1] * n_t
+                for j, lab in enumerate(labels):
+                    if lab >= 0:
+                        td[lab] = det_list[j]
+                out.append((h.log_score - 0.5 * cost, p, td))  # type: ignore[arg-type]
+        return cls(out)
+
+
 class _Ranked(_Children):
     """Children of a component with several detections: the parents' factored children
     (:func:`tracker.mht.children.factor_children`) merged lazily in one queue."""
@@ -297,65 +414,257 @@ class ClusterHypotheses:
         hit = pair_costs(pairs, params.p_d, self.log_det, self.dim_term)
         n_c = len(self.clusters)
         row_cluster = np.full(n_pool, -1, np.intp)
-        for c, cl in enumerate(self.clusters):
-            row_cluster[cl.rows] = c
+        flat = [h for cl in self.clusters for h in cl.hypotheses]
+        n_hyp = [len(cl.hypotheses) for cl in self.clusters]
+        h_len = [h.rows.size for h in flat]
+        row_cluster[np.concatenate([h.rows for h in flat])] = np.repeat(
+            np.repeat(np.arange(n_c), n_hyp), h_len
+        )
         pc = row_cluster[pairs.track]
         graph = coo_matrix((np.ones(pairs.size), (pc, n_c + pairs.det)), shape=(n_c + n_d,) * 2)
-        _, comp = connected_components(graph, directed=False)
+        n_comp, comp = connected_components(graph, directed=False)
         cl_comp, det_comp = comp[:n_c], comp[n_c:]
+        dets_in = np.bincount(det_comp, minlength=n_comp)
+        clusters_in = np.bincount(cl_comp, minlength=n_comp)
 
-        children: list[tuple[list[Hypothesis], list[NDArray[np.intp]]]] = []
-        links: list[dict[tuple[int, int], int]] = []
-        # clusters with a detection in some gate: their components, one at a time
+        # one slot per component with a detection in some gate (in component order), then one
+        # per cluster with no detection in any gate (every track missed), in cluster order
+        with_dets = np.unique(cl_comp[dets_in[cl_comp] > 0])
+        quiet = np.flatnonzero(dets_in[cl_comp] == 0)
+        n_slots = with_dets.size + quiet.size
+        comp_cluster = np.full(n_comp, -1, np.intp)
+        comp_cluster[cl_comp] = np.arange(n_c)
+        comp_det = np.full(n_comp, -1, np.intp)
+        comp_det[det_comp] = np.arange(n_d)
+        # the simple slots, in one batch: one cluster and at most one detection
+        one = np.zeros(0, np.intp)
+        if BATCH_SIMPLE and ENUMERATE_SMALL:
+            one = np.flatnonzero((clusters_in[with_dets] == 1) & (dets_in[with_dets] == 1))
+        q = np.arange(quiet.size if BATCH_SIMPLE else 0)
+        batch_slot = np.concatenate([one, with_dets.size + q])
+        batch = self._batch(
+            np.concatenate([comp_cluster[with_dets[one]], quiet[q]]),
+            np.concatenate([comp_det[with_dets[one]], np.full(q.size, -1, np.intp)]),
+            pairs,
+            hit,
+            costs,
+            ids,
+        )
+        if batch is None:
+            return None
+
+        # the other slots, one component at a time
+        in_batch = np.zeros(n_slots, bool)
+        in_batch[batch_slot] = True
         order = np.argsort(comp, kind="stable")
-        starts = np.searchsorted(comp[order], np.arange(comp.max() + 2 if comp.size else 1))
+        starts = np.searchsorted(comp[order], np.arange(n_comp + 1))
         pair_comp = det_comp[pairs.det]
         pair_order = np.argsort(pair_comp, kind="stable")
-        pair_starts = np.searchsorted(pair_comp[pair_order], np.arange(int(comp.max()) + 2))
-        for k in np.unique(cl_comp[np.isin(cl_comp, det_comp)]).tolist():
-            members = order[starts[k] : starts[k + 1]]
-            cls = members[members < n_c].tolist()
-            dets = members[members >= n_c] - n_c
-            sel = pair_order[pair_starts[k] : pair_starts[k + 1]]
-            got = self._component(cls, dets, sel, pairs, hit, costs)
+        pair_starts = np.searchsorted(pair_comp[pair_order], np.arange(n_comp + 1))
+        general: dict[int, tuple[list[Hypothesis], list[NDArray[np.intp]]]] = {}
+        links: list[dict[tuple[int, int], int] | None] = [None] * n_slots
+        for s in np.flatnonzero(~in_batch).tolist():
+            if s < with_dets.size:
+                k = int(with_dets[s])
+                members = order[starts[k] : starts[k + 1]]
+                cls = members[members < n_c].tolist()
+                dets = members[members >= n_c] - n_c
+                sel = pair_order[pair_starts[k] : pair_starts[k + 1]]
+                got = self._component(cls, dets, sel, pairs, hit, costs)
+                links[s] = self._links(cls, ids[pairs.track[sel]], pairs.det[sel])
+            else:
+                c = int(quiet[s - with_dets.size])
+                no_dets = np.zeros(0, np.intp)
+                got = self._component([c], no_dets, no_dets, pairs, hit, costs)
+                links[s] = self.clusters[c].links
             if got is None:
                 return None
-            children.append(got)
-            links.append(self._links(cls, ids[pairs.track[sel]], pairs.det[sel]))
-        # clusters with no detection in any gate: every track missed
-        quiet = np.flatnonzero(~np.isin(cl_comp, det_comp)).tolist()
-        no_dets = np.zeros(0, np.intp)
-        for c in quiet:
-            got = self._component([c], no_dets, no_dets, pairs, hit, costs)
-            if got is None:
-                return None
-            children.append(got)
-            links.append(self.clusters[c].links)
+            general[s] = got
+        for s, cl_links in zip(batch_slot.tolist(), batch.links, strict=True):
+            links[s] = cl_links
+
+        # every kept child as (old pool rows, their detections), the batch's first
+        ch_rows = [batch.rows]
+        ch_dets = [batch.dets]
+        ch_len = [batch.lengths]
+        scores: list[float] = batch.scores
+        paths: list[tuple[int, ...]] = batch.paths
+        slot_first = np.zeros(n_slots + 1, np.intp)  # children of slot s, from the batch ...
+        slot_count = np.zeros(n_slots, np.intp)
+        slot_first[batch_slot] = batch.first
+        slot_count[batch_slot] = batch.count
+        n_child = len(batch.scores)
+        for s, (hyps, track_dets) in general.items():  # ... or after it
+            slot_first[s], slot_count[s] = n_child, len(hyps)
+            n_child += len(hyps)
+            for h, td in zip(hyps, track_dets, strict=True):
+                ch_rows.append(h.rows)
+                ch_dets.append(td)
+                scores.append(h.log_score)
+                paths.append(h.path)
+            ch_len.append(np.array([len(h.rows) for h in hyps], np.intp))
+        rows_flat = np.concatenate(ch_rows).astype(np.intp, copy=False)
+        dets_flat = np.concatenate(ch_dets).astype(np.intp, copy=False)
+        lengths = np.concatenate(ch_len).astype(np.intp, copy=False)
 
         # the new pool: one row per distinct (pool row, detection)
         base = n_d + 1
-        keys_per_child = []
-        for hyps, track_dets in children:
-            for h, td in zip(hyps, track_dets, strict=True):
-                keys_per_child.append(h.rows * base + td + 1)
-        keys = np.unique(np.concatenate(keys_per_child)) if keys_per_child else np.zeros(0, np.intp)
+        child_keys = rows_flat * base + dets_flat + 1
+        keys = np.unique(child_keys)
         src, det = keys // base, keys % base - 1
-        new_clusters = []
-        child_keys = iter(keys_per_child)
-        for (hyps, _), cl_links in zip(children, links, strict=True):
-            out = []
-            for h in hyps:
-                rows = np.searchsorted(keys, next(child_keys))
-                out.append(Hypothesis(np.sort(rows), h.log_score, h.path))
-            new_clusters.append(Cluster(out, cl_links))
+        new_rows = np.searchsorted(keys, child_keys)  # sorted per child, as its old rows are
+        # the best child of every slot
+        best_child = np.zeros(n_child, bool)
+        best_child[slot_first[:n_slots]] = True
+        best_rows = new_rows[np.repeat(best_child, lengths)]
         best = np.zeros(len(keys), bool)
-        for cl in new_clusters:
-            rows = cl.hypotheses[0].rows
-            best[rows] = True
-            hit_rows = rows[det[rows] >= 0]
-            det_label[det[hit_rows]] = hit_rows
+        best[best_rows] = True
+        hit_rows = best_rows[det[best_rows] >= 0]
+        det_label[det[hit_rows]] = hit_rows
+        ends = np.cumsum(lengths).tolist()
+        per_child = [new_rows[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+        new_clusters = []
+        for s in range(n_slots):
+            a = int(slot_first[s])
+            b = a + int(slot_count[s])
+            new_clusters.append(
+                Cluster(
+                    [Hypothesis(per_child[i], scores[i], paths[i]) for i in range(a, b)],
+                    links[s],  # type: ignore[arg-type]
+                )
+            )
         src = src.astype(np.intp)
         return ScanPlan(src, det.astype(np.intp), det_label, new_clusters, best, ids[src])
+
+    def _batch(
+        self,
+        slot_cl: NDArray[np.intp],
+        slot_det: NDArray[np.intp],
+        pairs: ScanPairs,
+        hit: NDArray[np.float64],
+        costs: ScanCosts,
+        ids: NDArray[np.int64],
+    ) -> _Batch | None:
+        """The kept children of the clusters ``slot_cl`` that are alone in their component with
+        at most one detection (``slot_det``, -1: none), all at once: what ``_component`` gives
+        for each of them (the children of :class:`_OneDetection` and :class:`_AllMissed`, the
+        same pruning), with array operations over every hypothesis instead of one component at
+        a time. None when one of them has no possible child."""
+        m = slot_cl.size
+        n = self.options.n_scan
+        none = np.zeros(0, np.intp)
+        if m == 0:
+            return _Batch(none, none, none, [], [], none, none, [])
+        flat = [h for c in slot_cl.tolist() for h in self.clusters[c].hypotheses]
+        n_h = np.array([len(self.clusters[c].hypotheses) for c in slot_cl.tolist()], np.intp)
+        h_score = np.array([h.log_score for h in flat], np.float64)
+        h_len = np.array([h.rows.size for h in flat], np.intp)
+        rows = np.concatenate([h.rows for h in flat]).astype(np.intp, copy=False)
+        h_start = np.cumsum(h_len) - h_len
+        h_slot = np.repeat(np.arange(m), n_h)
+        h_anc = np.array([h.path[-n] if n and len(h.path) >= n else -1 for h in flat], np.int64)
+        # the pair of each row with its component's detection (one at most: one detection)
+        det_slot = np.full(pairs.n_dets, -1, np.intp)
+        has_det = slot_det >= 0
+        det_slot[slot_det[has_det]] = np.flatnonzero(has_det)
+        pair_slot = det_slot[pairs.det]
+        mine = np.flatnonzero(pair_slot >= 0)
+        row_pair = np.full(pairs.n_tracks, -1, np.intp)
+        row_pair[pairs.track[mine]] = mine
+
+        # every child: a parent's tracks all missed (and the detection false or new), or the
+        # detection hits one of the parent's tracks in its gate (the others missed)
+        half_miss = 0.5 * costs.miss
+        with np.errstate(invalid="ignore"):
+            misses = np.where(h_len > 0, half_miss * h_len, 0.0)
+            false = np.where(has_det[h_slot], 0.5 * costs.false, 0.0)
+        miss_score = (h_score - misses) - false
+        e_h = np.repeat(np.arange(len(flat)), h_len)
+        e_pair = row_pair[rows]
+        got = e_pair >= 0
+        e_h, e_pair = e_h[got], e_pair[got]
+        e_len = h_len[e_h] - 1
+        with np.errstate(invalid="ignore"):
+            e_misses = np.where(e_len > 0, half_miss * e_len, 0.0)
+        hit_score = (h_score[e_h] - e_misses) - 0.5 * hit[e_pair]
+        c_h = np.concatenate([np.arange(len(flat)), e_h])
+        c_pair = np.concatenate([np.full(len(flat), -1, np.intp), e_pair])
+        c_score = np.concatenate([miss_score, hit_score])
+        possible = np.flatnonzero(c_score > -math.inf)  # impossible children (P_D 1, beta 0)
+        c_h, c_pair, c_score = c_h[possible], c_pair[possible], c_score[possible]
+        c_slot = h_slot[c_h]
+        # best first per slot; ties in the order the children are listed (parent, miss, pairs)
+        order = np.lexsort((c_pair, c_h, -c_score, c_slot))
+        c_h, c_pair, c_score, c_slot = c_h[order], c_pair[order], c_score[order], c_slot[order]
+        if np.unique(c_slot).size < m:
+            return None
+        # the pruning of _component: the best child; then every child no less probable than
+        # ratio times the best, of a parent with the best's ancestor N scans back, at most
+        # ``children`` per parent and K per cluster (one when N = 0)
+        first = np.flatnonzero(np.r_[True, c_slot[1:] != c_slot[:-1]])
+        group = np.cumsum(np.r_[True, c_slot[1:] != c_slot[:-1]]) - 1
+        keep = c_score >= (c_score[first] + self.options.log_ratio)[group]
+        keep &= h_anc[c_h] == h_anc[c_h[first]][group]
+        by_parent = np.lexsort((np.arange(c_h.size), c_h))
+        parent_first = np.r_[True, c_h[by_parent][1:] != c_h[by_parent][:-1]]
+        rank = np.empty(c_h.size, np.intp)
+        run = np.arange(c_h.size) - np.maximum.accumulate(
+            np.where(parent_first, np.arange(c_h.size), 0)
+        )
+        rank[by_parent] = run
+        keep &= rank < self.options.children_per_parent
+        cap = self.options.max_hypotheses if n else 1
+        kept_before = np.cumsum(keep) - keep
+        keep &= kept_before - (kept_before[first])[group] < cap
+        keep[first] = True
+        k_h, k_pair, k_score, k_slot = c_h[keep], c_pair[keep], c_score[keep], c_slot[keep]
+
+        # the kept children's rows (their parents') and the detection of each (-1: missed)
+        lengths = h_len[k_h]
+        ends = np.cumsum(lengths)
+        idx = np.repeat(h_start[k_h] - (ends - lengths), lengths) + np.arange(int(ends[-1]))
+        c_rows = rows[idx]
+        hit_row = np.full(n_kept := k_h.size, -1, np.intp)
+        hit_det = np.full(n_kept, -1, np.intp)
+        hits = np.flatnonzero(k_pair >= 0)
+        hit_row[hits], hit_det[hits] = pairs.track[k_pair[hits]], pairs.det[k_pair[hits]]
+        c_dets = np.where(c_rows == np.repeat(hit_row, lengths), np.repeat(hit_det, lengths), -1)
+        if n:
+            nodes = range(self._next_node, self._next_node + n_kept)
+            paths = [
+                (flat[h].path + (node,))[-n:] for h, node in zip(k_h.tolist(), nodes, strict=True)
+            ]
+        else:
+            paths = [()] * n_kept
+        self._next_node += n_kept
+
+        # links: the cluster's, and those of this scan when its detection gates several targets
+        several = np.zeros(m, bool)
+        if mine.size:
+            pair_ids, slot_of = ids[pairs.track[mine]], pair_slot[mine]
+            last_id = np.full(m, -1, np.int64)
+            last_id[slot_of] = pair_ids
+            several[slot_of[pair_ids != last_id[slot_of]]] = True
+        links: list[dict[tuple[int, int], int]] = []
+        for j, c in enumerate(slot_cl.tolist()):
+            cl_links = self.clusters[c].links
+            if not has_det[j]:
+                links.append(cl_links)
+            elif several[j]:
+                sel = mine[slot_of == j]
+                links.append(self._links([c], ids[pairs.track[sel]], pairs.det[sel]))
+            else:
+                links.append(dict(cl_links))
+        return _Batch(
+            c_rows,
+            c_dets.astype(np.intp),
+            lengths,
+            k_score.tolist(),
+            paths,
+            np.searchsorted(k_slot, np.arange(m)),
+            np.bincount(k_slot, minlength=m),
+            links,
+        )
 
     def _links(
         self, cls: list[int], pair_ids: NDArray[np.int64], pair_dets: NDArray[np.intp]
@@ -396,7 +705,10 @@ class ClusterHypotheses:
         elif dets.size == 1 and ENUMERATE_SMALL:
             source = _OneDetection(parents, pairs.track[sel], hit[sel], costs)
         elif ENUMERATE_SMALL:
-            source = _Enumerated.of(parents, dets, sel, pairs, hit, costs, k)
+            if ENUMERATE_PYTHON and dets.size < 8 and costs.new == math.inf:
+                source = _FewDetections.of(parents, dets, sel, pairs, hit, costs, k)
+            else:
+                source = _Enumerated.of(parents, dets, sel, pairs, hit, costs, k)
         if source is None:
             rows = np.unique(np.concatenate([h.rows for h in parents]))
             local_row = np.full(pairs.n_tracks, -1, np.intp)
@@ -431,8 +743,12 @@ class ClusterHypotheses:
             elif ancestor != best_ancestor:
                 continue  # N-scan pruning: its association N scans back is not the best's
             # the detection of each of the parent's rows (-1: missed)
-            track_det = np.full(len(parent.rows), -1, np.intp)
-            track_det[np.searchsorted(parent.rows, hit_row[0])] = dets[hit_row[1]]
+            track_det: NDArray[np.intp]
+            if source.direct:
+                track_det = hit_row  # type: ignore[assignment]
+            else:
+                track_det = np.full(len(parent.rows), -1, np.intp)
+                track_det[np.searchsorted(parent.rows, hit_row[0])] = dets[hit_row[1]]
             kept.append((score, parent, track_det))
             count[p] += 1
             if n == 0:
@@ -499,15 +815,55 @@ class ClusterHypotheses:
         row_ids = plan.ids[alive]
         self._scan += 1
         oldest = self._scan - max(self.options.n_scan, 1)
+        # clusters of one target whose hypotheses hold at most one row each (nearly all of a
+        # sparse scan): their surviving row per hypothesis (-1: none) from one array operation
+        n_hyp = [len(cl.hypotheses) for cl in plan.clusters]
+        flat = [h for cl in plan.clusters for h in cl.hypotheses]
+        h_len = np.array([h.rows.size for h in flat], np.intp)
+        h_cluster = np.repeat(np.arange(len(plan.clusters)), n_hyp)
+        rows = np.concatenate([h.rows for h in flat]) if flat else np.zeros(0, np.intp)
+        r_cluster = np.repeat(h_cluster, h_len)
+        id_min = np.full(len(plan.clusters), np.iinfo(np.int64).max, np.int64)
+        id_max = np.full(len(plan.clusters), np.iinfo(np.int64).min, np.int64)
+        np.minimum.at(id_min, r_cluster, plan.ids[rows])
+        np.maximum.at(id_max, r_cluster, plan.ids[rows])
+        long = np.zeros(len(plan.clusters), bool)
+        long[h_cluster[h_len > 1]] = True
+        one_target = (~long & (id_min == id_max)).tolist() if BATCH_SIMPLE else []
+        single = np.full(len(flat), -1, np.intp)
+        one = h_len == 1
+        got = alive[rows[np.cumsum(h_len)[one] - 1]]
+        single[np.flatnonzero(one)[got]] = new_index[rows[np.cumsum(h_len)[one] - 1][got]]
+        single_rows = single.tolist()
         clusters: list[Cluster] = []
-        for cl in plan.clusters:
-            seen: dict[bytes, Hypothesis] = {}
+        first = 0
+        for c, cl in enumerate(plan.clusters):
+            h0, first = first, first + n_hyp[c]
+            if c < len(one_target) and one_target[c]:
+                seen: dict[int, int] = {}
+                for i in range(h0, first):
+                    seen.setdefault(single_rows[i], i)
+                if len(seen) == 1:  # one row in every hypothesis (or none): settled
+                    (r, i), *_ = seen.items()
+                    if r >= 0:
+                        clusters.append(Cluster([Hypothesis(np.array([r]), 0.0, ())]))
+                    self._settled += flat[i].log_score
+                    continue
+                hyps = [
+                    Hypothesis(single[i : i + 1] if r >= 0 else single[:0], h.log_score, h.path)
+                    for r, i in seen.items()
+                    for h in (flat[i],)
+                ]
+                links = {k: v for k, v in cl.links.items() if v > oldest}
+                clusters.append(Cluster(hyps, links))
+                continue
+            by_rows: dict[bytes, Hypothesis] = {}
             for h in cl.hypotheses:
-                rows = new_index[h.rows[alive[h.rows]]]
-                key = rows.tobytes()
-                if key not in seen:  # the hypotheses are best first: keep the more probable
-                    seen[key] = Hypothesis(rows, h.log_score, h.path)
-            hyps = list(seen.values())
+                kept_rows = new_index[h.rows[alive[h.rows]]]
+                key = kept_rows.tobytes()
+                if key not in by_rows:  # the hypotheses are best first: keep the more probable
+                    by_rows[key] = Hypothesis(kept_rows, h.log_score, h.path)
+            hyps = list(by_rows.values())
             # rows held by every hypothesis are independent of the rest: clusters of their own
             all_rows = np.concatenate([h.rows for h in hyps])
             uniq, counts = np.unique(all_rows, return_counts=True)
