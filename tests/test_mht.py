@@ -321,7 +321,8 @@ def test_p_d_one_drops_hypotheses_that_miss_a_track():
 def test_strategy_selectable_by_name_and_options_validated(tmp_path):
     s = make_strategy("mht", max_hypotheses=5, n_scan=2, ratio=1e-3, children=3)
     assert s.options.max_hypotheses == 5 and s.options.children_per_parent == 3
-    for bad in ({"max_hypotheses": 0}, {"n_scan": -1}, {"ratio": 1.5}, {"children": 0}):
+    bads = ({"max_hypotheses": 0}, {"n_scan": -1}, {"ratio": 1.5}, {"children": 0})
+    for bad in (*bads, {"max_cluster": 0}, {"max_cluster": 2.5}):
         with pytest.raises(InputError, match=f"options.{next(iter(bad))}"):
             make_strategy("mht", **bad)
     text = CROSSING.read_text().replace(
@@ -424,3 +425,47 @@ def test_batched_simple_clusters_equal_one_at_a_time(seed, monkeypatch):
     assert fast == slow
     # the load has what the batch must match: merged components and several hypotheses
     assert max(len(cl) for _, scan, _ in slow for cl in scan) > 1
+
+
+def test_cluster_above_max_cluster_keeps_each_parents_best_child_and_warns():
+    """A scan whose cluster has more detections than max_cluster: a ClusterSizeWarning naming
+    the size, and each parent's one best child, whose ln P is the brute-force best."""
+    from tracker.errors import ClusterSizeWarning
+
+    params = AssociationParams(p_d=0.8, beta_fd=2e-3, beta_nt=1e-3, gate_probability=1.0)
+    tr = confirmed_pair(params, max_hypotheses=1000, ratio=0.0, n_scan=5, max_cluster=1)
+    before = [(x.copy(), P.copy()) for x, P in zip(tr.pool.x, tr.pool.P, strict=True)]
+    with pytest.warns(ClusterSizeWarning, match="cluster of 2 detections .* max_cluster = 1"):
+        tr.step(*SCANS_AB[0])
+    ref = brute_force_confirmed(before, 1.0, SCANS_AB[:1], params)
+    # one parent (the two tracks' product), one child: every row held by the one hypothesis
+    assert [len(cl.hypotheses) for cl in tr.hypotheses.clusters] == [1, 1]
+    assert tr.hypotheses.log_score == pytest.approx(ref[0], rel=1e-10)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_sparse_best_assignment_equals_the_dense_one(seed):
+    """tracker.mht.large.best_assignment (sparse Jonker-Volgenant) reaches the optimum of the
+    dense per-component solver on random problems (negative costs included)."""
+    from tracker.association.sparse_assignment import assign_by_component
+    from tracker.mht.large import best_assignment
+
+    rng = np.random.default_rng(seed)
+    n_d, n_t = int(rng.integers(0, 12)), int(rng.integers(0, 12))
+    gated = rng.random((n_d, n_t)) < rng.uniform(0.1, 0.8)
+    det, track = (a.astype(np.intp) for a in np.nonzero(gated))
+    cost = rng.normal(0.0, 10.0, det.size)
+    unassigned = rng.normal(5.0, 5.0, n_d)
+    got = best_assignment(n_d, n_t, det, track, cost, unassigned)
+    ref, ref_total = assign_by_component(n_d, n_t, det, track, cost, unassigned)
+
+    pair = dict(zip(zip(det.tolist(), track.tolist(), strict=True), cost.tolist(), strict=True))
+
+    def total(labels):
+        return sum(pair[(j, t)] if t >= 0 else unassigned[j] for j, t in enumerate(labels))
+
+    hit = got[got >= 0]
+    assert len(set(hit.tolist())) == hit.size  # a track takes at most one detection
+    assert all(gated[j, t] for j, t in enumerate(got.tolist()) if t >= 0)
+    assert total(got.tolist()) == pytest.approx(ref_total, abs=1e-9)
+    assert total(ref.tolist()) == pytest.approx(ref_total, abs=1e-9)

@@ -63,3 +63,14 @@ def did_you_mean(value: object, choices: Iterable[str]) -> str:
         return ""
     close = difflib.get_close_matches(text, list(choices), n=1)
     return f"; did you mean {close[0]!r}?" if close else ""
+
+
+class TrackerWarning(UserWarning):
+    """Base class of the warnings the project issues: the tracker went on, but did something
+    other than its options ask for (the message says what and why)."""
+
+
+class ClusterSizeWarning(TrackerWarning):
+    """An ``mht`` cluster too large for the k-best ranking (more detections than the option
+    ``max_cluster``): each of its hypotheses kept only its best child in that scan
+    (docs/strategies.md, "mht")."""

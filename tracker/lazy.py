@@ -52,3 +52,15 @@ def gammaincinv(a: Any, y: Any) -> Any:
 def cKDTree(data: Any, *args: Any, **kwargs: Any) -> Any:  # noqa: N802 (scipy's name)
     """scipy.spatial.cKDTree."""
     return _attr("scipy.spatial", "cKDTree")(data, *args, **kwargs)
+
+
+def csr_matrix(*args: Any, **kwargs: Any) -> Any:
+    """scipy.sparse.csr_matrix."""
+    return _attr("scipy.sparse", "csr_matrix")(*args, **kwargs)
+
+
+def min_weight_full_bipartite_matching(biadjacency: Any, maximize: bool = False) -> Any:
+    """scipy.sparse.csgraph.min_weight_full_bipartite_matching (sparse Jonker-Volgenant)."""
+    return _attr("scipy.sparse.csgraph", "min_weight_full_bipartite_matching")(
+        biadjacency, maximize
+    )

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -57,6 +58,7 @@ from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK, AssociationParams
+from tracker.errors import ClusterSizeWarning
 from tracker.lazy import connected_components, coo_matrix
 from tracker.mht.children import (
     ENUMERATE_MAX,
@@ -66,6 +68,7 @@ from tracker.mht.children import (
     enumerated_hypotheses,
     factor_children,
 )
+from tracker.mht.large import best_assignment
 from tracker.mht.options import MhtOptions
 
 
@@ -325,6 +328,53 @@ class _FewDetections(_Listed):
                         td[lab] = det_list[j]
                 out.append((h.log_score - 0.5 * cost, p, td))  # type: ignore[arg-type]
         return cls(out)
+
+
+class _BestOnly(_Listed):
+    """One child per parent for a cluster too large for the k-best ranking (more detections
+    than ``max_cluster``): the parent's best assignment of the scan
+    (:func:`tracker.mht.large.best_assignment` on its gated pairs, in coordinate form)."""
+
+    direct = True
+
+    def __init__(
+        self,
+        parents: list[Hypothesis],
+        dets: NDArray[np.intp],
+        sel: NDArray[np.intp],
+        pairs: ScanPairs,
+        hit: NDArray[np.float64],
+        costs: ScanCosts,
+    ) -> None:
+        pair_row, pair_det, pair_hit = pairs.track[sel], pairs.det[sel], hit[sel]
+        local_det = np.searchsorted(dets, pair_det)  # dets are sorted
+        out: list[Child] = []
+        for p, h in enumerate(parents):
+            mine = np.flatnonzero(np.isin(pair_row, h.rows))
+            col = np.searchsorted(h.rows, pair_row[mine])
+            det_track = best_assignment(
+                dets.size,
+                len(h.rows),
+                local_det[mine],
+                col,
+                pair_hit[mine] - costs.miss,
+                np.full(dets.size, costs.false),
+            )
+            assigned = np.flatnonzero(det_track >= 0)
+            # the child's cost -2 ln P: its hits, its unexplained detections, its missed tracks
+            order = np.lexsort((col, local_det[mine]))
+            keys = local_det[mine][order] * max(len(h.rows), 1) + col[order]
+            want = assigned * max(len(h.rows), 1) + det_track[assigned]
+            hits = pair_hit[mine][order][np.searchsorted(keys, want)]
+            cost = (
+                math.fsum(hits.tolist())
+                + (dets.size - assigned.size) * costs.false
+                + (len(h.rows) - assigned.size) * costs.miss
+            )
+            td = np.full(len(h.rows), -1, np.intp)
+            td[det_track[assigned]] = dets[assigned]
+            out.append((h.log_score - 0.5 * cost, p, td))  # type: ignore[arg-type]
+        super().__init__(out)
 
 
 class _Ranked(_Children):
@@ -700,7 +750,18 @@ class ClusterHypotheses:
         parents = self._merged(cls)
         k = self.options.children_per_parent
         source: _Children | None = None
-        if dets.size == 0:
+        limit = self.options.max_cluster
+        if dets.size > limit and math.isfinite(costs.miss) and math.isfinite(costs.false):
+            n_rows = sum(len(h.rows) for h in parents)
+            warnings.warn(
+                f"mht: a cluster of {dets.size} detections (and {len(parents)} hypotheses over"
+                f" {n_rows} track rows) is larger than max_cluster = {limit}: each hypothesis"
+                " keeps only its best child in this scan (no k-best ranking)",
+                ClusterSizeWarning,
+                stacklevel=4,
+            )
+            source = _BestOnly(parents, dets, sel, pairs, hit, costs)
+        elif dets.size == 0:
             source = _AllMissed(parents, costs)
         elif dets.size == 1 and ENUMERATE_SMALL:
             source = _OneDetection(parents, pairs.track[sel], hit[sel], costs)

@@ -20,6 +20,10 @@ class MhtOptions:
         (0 keeps all).
     log_det, dim_term : include ln|S| and n ln 2pi in the hit entries (default True, the
         paper's distance; False is an ablation, as for ``gnn-assoll``).
+    max_cluster : the most detections of one cluster's scan whose children are ranked (the k
+        best per hypothesis); a larger one gives each hypothesis only its best child, the
+        optimal assignment from a sparse solver (:mod:`tracker.mht.large`), and warns
+        (:class:`~tracker.errors.ClusterSizeWarning`), so that memory and work stay bounded.
     """
 
     max_hypotheses: int = 10
@@ -28,6 +32,7 @@ class MhtOptions:
     ratio: float = 1e-4
     log_det: bool = True
     dim_term: bool = True
+    max_cluster: int = 100
 
     def __post_init__(self) -> None:
         check_int(self, "max_hypotheses", 1)
@@ -36,6 +41,7 @@ class MhtOptions:
         check_number(self, "ratio", 0.0, 1.0, high_open=True)
         check_bool(self, "log_det")
         check_bool(self, "dim_term")
+        check_int(self, "max_cluster", 1)
 
     @property
     def children_per_parent(self) -> int:
