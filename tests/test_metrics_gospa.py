@@ -418,3 +418,24 @@ def test_larger_sets_agree_with_brute_force_free_bounds() -> None:
     feasible = own.sum() + 25.0 / 2 * (50 + 80)
     assert r.total**2 <= feasible + 1e-9
     assert 0.0 <= ospa(X, Y, c=5.0, p=2) <= 5.0
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_gospa_sparse_equals_the_dense_gospa(seed: int) -> None:
+    """gospa_sparse (components of the pairs closer than c) gives the dense assignment's value
+    and parts on random sets: clustered points (components of several pairs), empty sets,
+    p = 1 and 2, and points exactly c apart (not a localisation pair)."""
+    from tracker.metrics import gospa_sparse
+
+    rng = np.random.default_rng(seed)
+    n, m = int(rng.integers(0, 30)), int(rng.integers(0, 30))
+    side = float(rng.uniform(5.0, 60.0))
+    truth = rng.uniform(0.0, side, (n, 2))
+    est = rng.uniform(0.0, side, (m, 2))
+    c, p = float(rng.uniform(2.0, 10.0)), float(rng.choice([1.0, 2.0]))
+    if n and m and seed % 4 == 0:  # an estimate exactly c from a truth
+        est[0] = [truth[0][0] + c, truth[0][1]]
+    got = gospa_sparse(truth, est, c, p)
+    ref = gospa(truth, est, c, p)
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
+    assert got.missed + got.false <= 0.5 * c**p * (n + m) + 1e-9

@@ -2,7 +2,9 @@
 
 * :func:`gospa` -- generalized optimal sub-pattern assignment metric (Rahmathullah,
   García-Fernández, Svensson 2017), with its split into localisation, missed and false costs
-  (:class:`GospaResult`); :func:`gospa_assignment` gives the optimal truth-to-estimate pairs.
+  (:class:`GospaResult`); :func:`gospa_assignment` gives the optimal truth-to-estimate pairs;
+  :func:`gospa_sparse` the same value for point sets of any size (alpha = 2, Euclidean), from
+  the connected components of the pairs closer than ``c`` (:mod:`tracker.metrics.gospa_sparse`).
 * :func:`duplicate_tracks`, :func:`duplicate_mask` -- confirmed tracks the GOSPA assignment
   leaves unassigned within ``c`` of a target it gave to another track
   (:mod:`tracker.metrics.duplicates`).
@@ -24,6 +26,7 @@ from tracker.metrics.association import (
 )
 from tracker.metrics.duplicates import duplicate_mask, duplicate_tracks
 from tracker.metrics.gospa import GospaResult, gospa, gospa_assignment
+from tracker.metrics.gospa_sparse import gospa_sparse
 from tracker.metrics.identity import IdentityEvents, identity_events
 from tracker.metrics.mot import MotResult, clear_mot
 from tracker.metrics.ospa import ospa
@@ -40,6 +43,7 @@ __all__ = [
     "duplicate_tracks",
     "gospa",
     "gospa_assignment",
+    "gospa_sparse",
     "holders",
     "identity_events",
     "ospa",
