@@ -3,6 +3,7 @@
     cd benchmarks && python bench_scale.py [--sizes 1000 10000] [--strategies gnn-maha gnn-assoll]
         [--scans 10] [--seed 0] [--json FILE]
     cd benchmarks && python bench_scale.py --crossover [--repeats 7]
+    cd benchmarks && python bench_scale.py --dense [--strategies mht] [--gap 9] [--max-gib G]
 
 The load of the scale issue, N targets: positions uniform on a square of side
 2000 sqrt(N / 200) m, speeds uniform in [-10, 10] m/s per axis, constant velocity with q = 0.05,
@@ -32,6 +33,14 @@ targets gnn-maha and gnn-assoll fail so today: their assignment builds dense
 N_D x (N_T + N_D) cost matrices (about 10^5 x 2 10^5 doubles, 160 GB); ``--pairs-only`` runs
 there.
 
+Quality: after every scan, GOSPA (c = 50 m, p = 2, alpha = 2, as bench_quality.py) of the
+confirmed tracks' positions against the true positions, computed exactly from the components of
+the pairs closer than c (tracker.metrics.gospa_sparse; a dense N x N assignment would not fit).
+Reported per target, over the second half of the scans (``--scans`` // 2 onwards):
+GOSPA / sqrt(N) = sqrt(mean of GOSPA^2 / N) in metres (GOSPA^2 is a sum over targets and
+tracks: c^2 / 2 per missed target or false track, d^2 per assigned pair, so GOSPA^2 / N is
+comparable across N), and the missed targets and false tracks in % of N.
+
 Also: the number of tracks and gated pairs, the largest cluster of the last scan (tracks and
 detections connected by pairs inside the assignment gate), and the peak RSS of the process and
 its RSS once the load was drawn (MiB). The package is the one on the import path: run the same
@@ -41,6 +50,16 @@ command with PYTHONPATH pointing at another export of the package to compare.
 the load against tracks at the targets' positions (plus noise of the steady-state spread) with
 random covariances of the held tracks' size: the stage whose cost the k-d tree makes grow with
 N, where the rest of the engine cannot run yet.
+
+``--dense``: the scan that stresses mht's clusters and k-best ranking. 5,000 targets on the
+2 km square of the 200-target load (25 times its density; otherwise the same load and
+settings) for 5 scans, dt 1 s, then one scan of 5,000 detections uniform on the square 9 s
+(``--gap``) later: the tracks' gates have grown so that they and the detections form one
+cluster of thousands. Per strategy (its own process, the same memory limit, or ``--max-gib``
+GiB if lower): ms, tracks, the
+largest cluster and the peak RSS after every scan, and the ClusterSizeWarnings mht issued (a
+cluster with more detections than its max_cluster option gets each hypothesis's best child
+only; docs/strategies.md, "mht").
 
 ``--crossover`` times scan_pairs alone with the all-pairs and the k-d tree candidates for
 N_T = N_D from 10 to 1,000 on the same load (one scan of held tracks), the measurement behind
@@ -64,7 +83,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from tracker import AssociationParams, ConstantVelocity, HistoryLogic, OnePointInitiation, Tracker
+from tracker import (
+    AssociationParams,
+    ConstantVelocity,
+    HistoryLogic,
+    OnePointInitiation,
+    Tracker,
+    TrackStatus,
+)
 from tracker.filters.measurement import H1
 from tracker.simulation.frames import SensorScan
 
@@ -75,13 +101,23 @@ P_D = 0.9
 BETA_NT = 1e-8
 CLUTTER_DENSITY = 20.0 / 2000.0**2  # per m^2, the 200-target load's
 VELOCITY_STD = 10.0 / math.sqrt(3.0)
+GOSPA_C, GOSPA_P = 50.0, 2.0  # bench_quality's
+DENSE_TARGETS, DENSE_HELD_SCANS, DENSE_DETECTIONS, DENSE_GAP = 5000, 5, 5000, 9.0
 STAGES = ("pairs", "assign", "update", "births", "lifecycle", "other")
 
 
 def scale_load(n_targets: int, scans: int, seed: int = 0) -> list[SensorScan]:
     """The scale load: ``scans`` array scans of ``n_targets`` targets (see the module's text)."""
+    return scale_load_with_truth(n_targets, scans, seed)[0]
+
+
+def scale_load_with_truth(
+    n_targets: int, scans: int, seed: int = 0, side: float | None = None
+) -> tuple[list[SensorScan], list[np.ndarray]]:
+    """The scale load and the true positions (n_targets, 2) at every scan; ``side`` of the
+    square (default 2000 sqrt(N / 200) m, the 200-target density)."""
     rng = np.random.default_rng(seed)
-    side = 2000.0 * math.sqrt(n_targets / 200.0)
+    side = 2000.0 * math.sqrt(n_targets / 200.0) if side is None else side
     clutter_mean = CLUTTER_DENSITY * side * side
     x = np.concatenate(
         [rng.uniform(0.0, side, (n_targets, 2)), rng.uniform(-10.0, 10.0, (n_targets, 2))],
@@ -89,10 +125,11 @@ def scale_load(n_targets: int, scans: int, seed: int = 0) -> list[SensorScan]:
     )
     motion = ConstantVelocity(q=Q)
     F, LQ = motion.F(1.0), np.linalg.cholesky(motion.Q(1.0))
-    out = []
+    out, truth = [], []
     for k in range(scans):
         if k:
             x = x @ F.T + rng.standard_normal(x.shape) @ LQ.T
+        truth.append(x[:, :2].copy())
         seen = np.flatnonzero(rng.random(n_targets) < P_D)
         z_t = x[seen, :2] + rng.normal(scale=math.sqrt(R_VAR), size=(seen.size, 2))
         z_c = rng.uniform(0.0, side, (int(rng.poisson(clutter_mean)), 2))
@@ -101,7 +138,7 @@ def scale_load(n_targets: int, scans: int, seed: int = 0) -> list[SensorScan]:
         order = rng.permutation(len(z))
         R = np.broadcast_to(R_VAR * np.eye(2), (len(z), 2, 2)).copy()
         out.append(SensorScan("radar", float(k), H1, z[order], R, origin[order]))
-    return out
+    return out, truth
 
 
 def make_tracker(strategy: str) -> Tracker:
@@ -173,11 +210,14 @@ def rss_mib() -> float:
     return float("nan")
 
 
-def limit_memory(share: float = 0.8) -> None:
-    """At most ``share`` of the memory available now for this process's address space."""
+def limit_memory(share: float = 0.8, most_gib: float | None = None) -> None:
+    """At most ``share`` of the memory available now for this process's address space (and at
+    most ``most_gib`` GiB)."""
     with open("/proc/meminfo") as f:
         avail = next(int(line.split()[1]) for line in f if line.startswith("MemAvailable:"))
     limit = int(share * avail * 1024)
+    if most_gib is not None:
+        limit = min(limit, int(most_gib * 2**30))
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
 
@@ -185,7 +225,7 @@ def run_case(strategy: str, n_targets: int, scans: int, seed: int) -> dict:
     """One (strategy, N) in this process: per-scan stage times, counts, memory."""
     import tracker.core as core
 
-    load = scale_load(n_targets, scans, seed)
+    load, truth = scale_load_with_truth(n_targets, scans, seed)
     rss_load = rss_mib()
     tr = make_tracker(strategy)
     clock = StageClock(defaultdict(float), set())
@@ -202,21 +242,32 @@ def run_case(strategy: str, n_targets: int, scans: int, seed: int) -> dict:
             (life_cls, "update", "lifecycle"),
         ):
             stack.enter_context(patched(obj, name, clock.wrap(stage, getattr(obj, name))))
-        for scan in load:
+        for scan, true_xy in zip(load, truth, strict=True):
             clock.seconds.clear()
             n_tracks = len(tr.pool) + len(tr.tentative)
             t0 = time.perf_counter()
             tr.step(scan.time, scan)
             total = time.perf_counter() - t0
+            g = scan_gospa(tr, true_xy)
             row = {s: 1e3 * clock.seconds.get(s, 0.0) for s in STAGES[:-1]}
             row["other"] = 1e3 * total - sum(row.values())
             row["total"] = 1e3 * total
             row["tracks"] = n_tracks
             row["dets"] = scan.size
             row["n_pairs"] = 0 if tr.last_pairs is None else tr.last_pairs.size
+            row.update(g)
             per_scan.append(row)
     timed = per_scan[2:] if len(per_scan) > 2 else per_scan
     med = {k: statistics.median(r[k] for r in timed) for k in (*STAGES, "total")}
+    scored = per_scan[scans // 2 :]  # the second half of the scans, as bench_quality
+    gospa2 = statistics.fmean(r["gospa"] ** 2 / n_targets for r in scored)
+    quality = {
+        "gospa2_per_target": gospa2,
+        "gospa_per_target": math.sqrt(gospa2),
+        "missed_per_target": statistics.fmean(r["missed"] / n_targets for r in scored),
+        "false_per_target": statistics.fmean(r["false"] / n_targets for r in scored),
+        "localisation_per_target": statistics.fmean(r["loc"] / n_targets for r in scored),
+    }
     return {
         "strategy": strategy,
         "n_targets": n_targets,
@@ -229,6 +280,27 @@ def run_case(strategy: str, n_targets: int, scans: int, seed: int) -> dict:
         "rss_after_load_mib": rss_load,
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "per_scan_ms": [r["total"] for r in per_scan],
+        "quality": quality,
+    }
+
+
+def scan_gospa(tr: Tracker, true_xy: np.ndarray) -> dict:
+    """GOSPA (c = 50 m, p = 2, alpha = 2) of the confirmed tracks' positions after a scan:
+    its value, missed and false counts, the localisation part (m^2); from the sparse exact
+    computation (tracker.metrics.gospa_sparse), not timed with the step."""
+    try:
+        from tracker.metrics import gospa_sparse
+    except ImportError:  # an older export of the package (PYTHONPATH): no quality figures
+        return {"gospa": math.nan, "missed": math.nan, "false": math.nan, "loc": math.nan}
+    state = tr.state
+    est = state.x[state.status == TrackStatus.CONFIRMED, :2]
+    r = gospa_sparse(true_xy, est, GOSPA_C, GOSPA_P)
+    half = 0.5 * GOSPA_C**GOSPA_P
+    return {
+        "gospa": r.total,
+        "missed": r.missed / half,
+        "false": r.false / half,
+        "loc": r.localisation,
     }
 
 
@@ -294,10 +366,50 @@ def pairs_only(sizes: list[int], repeats: int) -> list[dict]:
     return out
 
 
+def dense_case(strategy: str, n_targets: int, gap: float, seed: int) -> dict:
+    """The dense scan (see the module's text) in this process: ms and peak RSS per scan,
+    the largest cluster, the ClusterSizeWarnings."""
+    import warnings
+
+    try:
+        from tracker.errors import ClusterSizeWarning
+    except ImportError:  # an older export of the package
+        ClusterSizeWarning = UserWarning  # noqa: N806
+
+    load, _ = scale_load_with_truth(n_targets, DENSE_HELD_SCANS, seed, side=2000.0)
+    rng = np.random.default_rng(seed + 1)
+    z = rng.uniform(0.0, 2000.0, (DENSE_DETECTIONS, 2))
+    R = np.broadcast_to(R_VAR * np.eye(2), (len(z), 2, 2)).copy()
+    t_last = load[-1].time + gap
+    load.append(SensorScan("radar", t_last, H1, z, R, np.full(len(z), -1, np.int64)))
+    tr = make_tracker(strategy)
+    rows = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ClusterSizeWarning)
+        for scan in load:
+            before = len(caught)
+            t0 = time.perf_counter()
+            tr.step(scan.time, scan)
+            ms = 1e3 * (time.perf_counter() - t0)
+            rows.append(
+                {
+                    "time": scan.time,
+                    "dets": scan.size,
+                    "tracks": len(tr.pool) + len(tr.tentative),
+                    "ms": ms,
+                    "largest_cluster": largest_cluster(tr),
+                    "warnings": [str(w.message) for w in caught[before:]],
+                    "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+                }
+            )
+    return {"strategy": strategy, "n_targets": n_targets, "gap": gap, "scans": rows}
+
+
 def table(results: list[dict]) -> str:
     head = (
         "| strategy | N | tracks | dets | " + " | ".join(STAGES) + " | total ms | gated pairs "
-        "| largest cluster | RSS after load MiB | peak RSS MiB |"
+        "| largest cluster | RSS after load MiB | peak RSS MiB | GOSPA/sqrt(N) m | missed % "
+        "| false % |"
     )
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in results:
@@ -306,7 +418,10 @@ def table(results: list[dict]) -> str:
             f"| {r['strategy']} | {r['n_targets']:,} | {r['tracks']:,} | {r['dets']:,} | "
             + " | ".join(f"{m[s]:.1f}" for s in STAGES)
             + f" | {m['total']:.1f} | {r['gated_pairs']:,} | {r['largest_cluster']} | "
-            f"{r['rss_after_load_mib']:.0f} | {r['peak_rss_mib']:.0f} |"
+            f"{r['rss_after_load_mib']:.0f} | {r['peak_rss_mib']:.0f} | "
+            f"{r['quality']['gospa_per_target']:.2f} | "
+            f"{100 * r['quality']['missed_per_target']:.2f} | "
+            f"{100 * r['quality']['false_per_target']:.2f} |"
         )
     return "\n".join(lines)
 
@@ -321,11 +436,56 @@ def main() -> None:
     ap.add_argument("--crossover", action="store_true")
     ap.add_argument("--pairs-only", action="store_true")
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--dense", action="store_true")
+    ap.add_argument("--gap", type=float, default=DENSE_GAP)
+    ap.add_argument("--max-gib", type=float, help="address-space limit of a --dense case")
     ap.add_argument("--case", nargs=2, metavar=("STRATEGY", "N"), help=argparse.SUPPRESS)
+    ap.add_argument("--dense-case", nargs=2, metavar=("STRATEGY", "N"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case:
         limit_memory()
         print(json.dumps(run_case(args.case[0], int(args.case[1]), args.scans, args.seed)))
+        return
+    if args.dense_case:
+        limit_memory(most_gib=args.max_gib)
+        got = dense_case(args.dense_case[0], int(args.dense_case[1]), args.gap, args.seed)
+        print(json.dumps(got))
+        return
+    if args.dense:
+        dense_rows = []
+        for s in args.strategies:
+            cmd = [sys.executable, __file__, "--dense-case", s, str(DENSE_TARGETS)]
+            cmd += ["--gap", str(args.gap), "--seed", str(args.seed)]
+            if args.max_gib:
+                cmd += ["--max-gib", str(args.max_gib)]
+            done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            if done.returncode:
+                last = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
+                print(f"  {s} dense: failed: {last}", file=sys.stderr)
+                continue
+            dense_rows.append(json.loads(done.stdout.splitlines()[-1]))
+        print(
+            f"{DENSE_TARGETS:,} targets on the 2 km square, then {DENSE_DETECTIONS:,} uniform "
+            f"detections {args.gap:g} s later:"
+        )
+        print(
+            "| strategy | scan | time s | dets | tracks | ms | largest cluster | peak RSS MiB "
+            "| ClusterSizeWarnings |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|")
+        for r in dense_rows:
+            for k, row in enumerate(r["scans"]):
+                print(
+                    f"| {r['strategy']} | {k} | {row['time']:g} | {row['dets']:,} | "
+                    f"{row['tracks']:,} | {row['ms']:.0f} | {row['largest_cluster']:,} | "
+                    f"{row['peak_rss_mib']:.0f} | {len(row['warnings'])} |"
+                )
+            for row in r["scans"]:
+                for w in row["warnings"]:
+                    print(f"  {r['strategy']} t={row['time']:g}: {w}")
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(dense_rows, f, indent=2)
         return
     if args.pairs_only:
         rows = pairs_only(args.sizes, args.repeats)
