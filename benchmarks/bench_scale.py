@@ -1,7 +1,7 @@
 """Scale benchmark: ms per scan by stage and peak memory at 1,000 to 100,000 targets.
 
     cd benchmarks && python bench_scale.py [--sizes 1000 10000] [--strategies gnn-maha gnn-assoll]
-        [--scans 10] [--seed 0] [--json FILE]
+        [--scans 10] [--seed 0] [--seeds 1] [--json FILE]
     cd benchmarks && python bench_scale.py --crossover [--repeats 7]
     cd benchmarks && python bench_scale.py --dense [--strategies mht] [--gap 9] [--max-gib G]
 
@@ -39,7 +39,9 @@ the pairs closer than c (tracker.metrics.gospa_sparse; a dense N x N assignment 
 Reported per target, over the second half of the scans (``--scans`` // 2 onwards):
 GOSPA / sqrt(N) = sqrt(mean of GOSPA^2 / N) in metres (GOSPA^2 is a sum over targets and
 tracks: c^2 / 2 per missed target or false track, d^2 per assigned pair, so GOSPA^2 / N is
-comparable across N), and the missed targets and false tracks in % of N.
+comparable across N, with the standard error over the seeds), and the missed targets and false
+tracks in % of N. ``--seeds K`` averages them over the seeds seed .. seed + K - 1 (one process
+each; the times are the first seed's): a run of 200 targets has too few for one run to say.
 
 Also: the number of tracks and gated pairs, the largest cluster of the last scan (tracks and
 detections connected by pairs inside the assignment gate), and the peak RSS of the process and
@@ -405,21 +407,38 @@ def dense_case(strategy: str, n_targets: int, gap: float, seed: int) -> dict:
     return {"strategy": strategy, "n_targets": n_targets, "gap": gap, "scans": rows}
 
 
+def merge_seeds(runs: list[dict]) -> dict:
+    """The first seed's run with the quality averaged over every seed's (and the standard error
+    of GOSPA^2 / N over the seeds)."""
+    out = dict(runs[0])
+    keys = runs[0]["quality"].keys()
+    quality = {k: statistics.fmean(r["quality"][k] for r in runs) for k in keys}
+    quality["gospa_per_target"] = math.sqrt(quality["gospa2_per_target"])
+    values = [r["quality"]["gospa2_per_target"] for r in runs]
+    quality["gospa2_se"] = (
+        statistics.stdev(values) / math.sqrt(len(values)) if len(runs) > 1 else 0.0
+    )
+    quality["seeds"] = len(runs)
+    out["quality"] = quality
+    return out
+
+
 def table(results: list[dict]) -> str:
     head = (
         "| strategy | N | tracks | dets | " + " | ".join(STAGES) + " | total ms | gated pairs "
-        "| largest cluster | RSS after load MiB | peak RSS MiB | GOSPA/sqrt(N) m | missed % "
-        "| false % |"
+        "| largest cluster | RSS after load MiB | peak RSS MiB | GOSPA/sqrt(N) m "
+        "| GOSPA^2/N m^2 (+- s.e.) | missed % | false % |"
     )
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in results:
-        m = r["median_ms"]
+        m, q = r["median_ms"], r["quality"]
         lines.append(
             f"| {r['strategy']} | {r['n_targets']:,} | {r['tracks']:,} | {r['dets']:,} | "
             + " | ".join(f"{m[s]:.1f}" for s in STAGES)
             + f" | {m['total']:.1f} | {r['gated_pairs']:,} | {r['largest_cluster']} | "
             f"{r['rss_after_load_mib']:.0f} | {r['peak_rss_mib']:.0f} | "
             f"{r['quality']['gospa_per_target']:.2f} | "
+            f"{q['gospa2_per_target']:.1f} +- {q.get('gospa2_se', 0.0):.1f} | "
             f"{100 * r['quality']['missed_per_target']:.2f} | "
             f"{100 * r['quality']['false_per_target']:.2f} |"
         )
@@ -432,6 +451,7 @@ def main() -> None:
     ap.add_argument("--strategies", nargs="+", default=["gnn-maha", "gnn-assoll"])
     ap.add_argument("--scans", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", type=int, default=1, help="quality averaged over this many seeds")
     ap.add_argument("--json")
     ap.add_argument("--crossover", action="store_true")
     ap.add_argument("--pairs-only", action="store_true")
@@ -516,16 +536,23 @@ def main() -> None:
     for n in args.sizes:
         for s in args.strategies:
             t0 = time.time()
-            cmd = [sys.executable, __file__, "--case", s, str(n), "--scans", str(args.scans)]
-            cmd += ["--seed", str(args.seed)]
-            done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-            if done.returncode:
-                last = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
-                print(f"  {s} N={n}: failed: {last}", file=sys.stderr)
+            runs = []
+            for seed in range(args.seed, args.seed + args.seeds):
+                cmd = [sys.executable, __file__, "--case", s, str(n), "--scans", str(args.scans)]
+                cmd += ["--seed", str(seed)]
+                done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+                if done.returncode:
+                    last = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
+                    print(f"  {s} N={n} seed {seed}: failed: {last}", file=sys.stderr)
+                    break
+                runs.append(json.loads(done.stdout.splitlines()[-1]))
+            if len(runs) < args.seeds:
                 continue
-            results.append(json.loads(done.stdout.splitlines()[-1]))
+            results.append(merge_seeds(runs))
             print(f"  {s} N={n}: {time.time() - t0:.0f} s", file=sys.stderr)
-    print(f"ms per scan, median over scans 3-{args.scans}:")
+    print(f"ms per scan, median over scans 3-{args.scans} (seed {args.seed}); quality: mean over")
+    last_seed = args.seed + args.seeds - 1
+    print(f"scans {args.scans // 2 + 1}-{args.scans} and seeds {args.seed}-{last_seed}:")
     print(table(results))
     if args.json:
         with open(args.json, "w") as f:

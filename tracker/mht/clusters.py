@@ -21,6 +21,14 @@ One scan (:meth:`ClusterHypotheses.plan`):
    the best hypothesis).
 3. A cluster without a detection in any gate has one child per hypothesis: every track missed.
 
+The clusters alone in their component with at most one detection, nearly all of a sparse scan,
+take steps 2-3 together in one batch of array operations (``_batch``), and a component of a few
+detections enumerates its children in plain Python (:class:`_FewDetections`); both give what
+the one-component-at-a-time path gives, to the bit (tests/test_mht.py). A component with more
+detections than ``max_cluster`` is not ranked: each parent gets its best child only
+(:class:`_BestOnly`, :mod:`tracker.mht.large`), with a
+:class:`~tracker.errors.ClusterSizeWarning`.
+
 After the tracks are updated and the lifecycle has run (:meth:`ClusterHypotheses.apply`):
 deleted rows leave every hypothesis, hypotheses that became equal are merged (the more probable
 kept), and clusters split:
@@ -572,7 +580,11 @@ class ClusterHypotheses:
         hit_rows = best_rows[det[best_rows] >= 0]
         det_label[det[hit_rows]] = hit_rows
         ends = np.cumsum(lengths).tolist()
-        per_child = [new_rows[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+        views = list(new_rows.reshape(-1, 1))  # one-element row arrays, made in one call
+        per_child = [
+            views[a] if b - a == 1 else new_rows[a:b]
+            for a, b in zip([0, *ends[:-1]], ends, strict=True)
+        ]
         new_clusters = []
         for s in range(n_slots):
             a = int(slot_first[s])
@@ -895,27 +907,35 @@ class ClusterHypotheses:
         one = h_len == 1
         got = alive[rows[np.cumsum(h_len)[one] - 1]]
         single[np.flatnonzero(one)[got]] = new_index[rows[np.cumsum(h_len)[one] - 1][got]]
+        # the first hypothesis of every distinct surviving row, per cluster (the more
+        # probable: hypotheses are best first), in hypothesis order
+        key = h_cluster * (n_alive + 2) + single + 1
+        _, first_of = np.unique(key, return_index=True)
+        distinct = np.sort(first_of)
+        n_distinct = np.bincount(h_cluster[distinct], minlength=len(plan.clusters)).tolist()
+        distinct_list = distinct.tolist()
         single_rows = single.tolist()
+        empty = np.zeros(0, np.intp)
+        views = list(single.reshape(-1, 1))  # one-element row arrays, made in one call
         clusters: list[Cluster] = []
-        first = 0
+        d0 = 0
         for c, cl in enumerate(plan.clusters):
-            h0, first = first, first + n_hyp[c]
+            d, d0 = d0, d0 + n_distinct[c]
             if c < len(one_target) and one_target[c]:
-                seen: dict[int, int] = {}
-                for i in range(h0, first):
-                    seen.setdefault(single_rows[i], i)
-                if len(seen) == 1:  # one row in every hypothesis (or none): settled
-                    (r, i), *_ = seen.items()
+                if n_distinct[c] == 1:  # one row in every hypothesis (or none): settled
+                    i = distinct_list[d]
+                    r = single_rows[i]
                     if r >= 0:
                         clusters.append(Cluster([Hypothesis(np.array([r]), 0.0, ())]))
                     self._settled += flat[i].log_score
                     continue
-                hyps = [
-                    Hypothesis(single[i : i + 1] if r >= 0 else single[:0], h.log_score, h.path)
-                    for r, i in seen.items()
-                    for h in (flat[i],)
-                ]
-                links = {k: v for k, v in cl.links.items() if v > oldest}
+                hyps = []
+                for i in distinct_list[d:d0]:
+                    h = flat[i]
+                    hyps.append(
+                        Hypothesis(views[i] if single_rows[i] >= 0 else empty, h.log_score, h.path)
+                    )
+                links = {k: v for k, v in cl.links.items() if v > oldest} if cl.links else {}
                 clusters.append(Cluster(hyps, links))
                 continue
             by_rows: dict[bytes, Hypothesis] = {}
