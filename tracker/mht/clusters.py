@@ -301,37 +301,39 @@ class _FewDetections(_Listed):
             for col, r in enumerate(rows):
                 for j, c in by_row.get(r, ()):
                     entry[j][col] = c
-            options = []
+            # each detection's options in enumeration order: its gated columns, then false
+            options: list[list[tuple[int, float]]] = []
             size = 1
             for j in range(n_d):
-                opt = sorted(entry[j])
+                opt = sorted(entry[j].items())
                 if false_ok:
-                    opt.append(FALSE_TRACK)
+                    opt.append((FALSE_TRACK, 0.0))
                 options.append(opt)
                 size *= len(opt)
                 if size > ENUMERATE_MAX:
                     return None
-            ranked: list[tuple[float, tuple[int, ...]]] = []
+            ranked: list[tuple[float, tuple[tuple[int, float], ...]]] = []
             for labels in itertools.product(*options):
-                used = [lab for lab in labels if lab >= 0]
-                if len(set(used)) < len(used):
-                    continue
                 cost = 0.0
-                n_false = 0
-                for j, lab in enumerate(labels):
+                used = 0  # the columns hit, as bits: a column hit twice is no hypothesis
+                n_hit = 0
+                for lab, c in labels:
                     if lab >= 0:
-                        cost += entry[j][lab]
-                    else:
-                        n_false += 1
-                cost = cost + false_sum[n_false] + 0.0
-                misses = n_t - len(used)
-                cost = cost + (misses * miss if misses > 0 else 0.0)
-                if math.isfinite(cost):
-                    ranked.append((cost, labels))
+                        if used >> lab & 1:
+                            break
+                        used |= 1 << lab
+                        n_hit += 1
+                        cost += c
+                else:
+                    cost = cost + false_sum[n_d - n_hit] + 0.0
+                    misses = n_t - n_hit
+                    cost = cost + (misses * miss if misses > 0 else 0.0)
+                    if math.isfinite(cost):
+                        ranked.append((cost, labels))
             ranked.sort(key=lambda t: t[0])
             for cost, labels in ranked[:k]:
                 td = [-1] * n_t
-                for j, lab in enumerate(labels):
+                for j, (lab, _) in enumerate(labels):
                     if lab >= 0:
                         td[lab] = det_list[j]
                 out.append((h.log_score - 0.5 * cost, p, td))  # type: ignore[arg-type]
@@ -915,6 +917,9 @@ class ClusterHypotheses:
         n_distinct = np.bincount(h_cluster[distinct], minlength=len(plan.clusters)).tolist()
         distinct_list = distinct.tolist()
         single_rows = single.tolist()
+        new_rows = np.where(alive[rows], new_index[rows], -1).tolist()
+        r_first = [0, *np.cumsum(h_len).tolist()]
+        h_first = [0, *np.cumsum(n_hyp).tolist()]
         empty = np.zeros(0, np.intp)
         views = list(single.reshape(-1, 1))  # one-element row arrays, made in one call
         clusters: list[Cluster] = []
@@ -938,20 +943,26 @@ class ClusterHypotheses:
                 links = {k: v for k, v in cl.links.items() if v > oldest} if cl.links else {}
                 clusters.append(Cluster(hyps, links))
                 continue
-            by_rows: dict[bytes, Hypothesis] = {}
-            for h in cl.hypotheses:
-                kept_rows = new_index[h.rows[alive[h.rows]]]
-                key = kept_rows.tobytes()
-                if key not in by_rows:  # the hypotheses are best first: keep the more probable
-                    by_rows[key] = Hypothesis(kept_rows, h.log_score, h.path)
-            hyps = list(by_rows.values())
+            # the surviving rows of each hypothesis (sorted, as new_index is increasing), as
+            # tuples of the rows' new indices from one array operation
+            by_rows: dict[tuple[int, ...], Hypothesis] = {}
+            for i in range(h_first[c], h_first[c] + n_hyp[c]):
+                kept_rows = tuple(x for x in new_rows[r_first[i] : r_first[i + 1]] if x >= 0)
+                if kept_rows not in by_rows:  # hypotheses are best first: keep the more probable
+                    by_rows[kept_rows] = flat[i]
             # rows held by every hypothesis are independent of the rest: clusters of their own
-            all_rows = np.concatenate([h.rows for h in hyps])
-            uniq, counts = np.unique(all_rows, return_counts=True)
-            common = uniq[counts == len(hyps)]
-            if common.size:
+            held = [set(r) for r in by_rows]
+            common = sorted(held[0].intersection(*held[1:]))
+            if common:
                 clusters.extend(Cluster([Hypothesis(np.array([r]), 0.0, ())]) for r in common)
-                hyps = [Hypothesis(np.setdiff1d(h.rows, common), h.log_score, h.path) for h in hyps]
+            hyps = [
+                Hypothesis(
+                    np.array([x for x in r if x not in common], np.intp), h.log_score, h.path
+                )
+                if common
+                else Hypothesis(np.array(r, np.intp), h.log_score, h.path)
+                for r, h in by_rows.items()
+            ]
             if all(len(h.rows) == 0 for h in hyps):
                 self._settled += hyps[0].log_score
                 continue
@@ -990,11 +1001,13 @@ class ClusterHypotheses:
         best = hyps[0].log_score
         self._settled += best
         out = []
+        # the group of every row of every hypothesis, once
+        row_group = [group[np.searchsorted(ids, row_ids[h.rows])] for h in hyps]
         for g in range(n_groups):
             members = ids[group == g]
             proj: dict[bytes, Hypothesis] = {}
-            for h in hyps:
-                rows = h.rows[np.isin(row_ids[h.rows], members)]
+            for h, h_group in zip(hyps, row_group, strict=True):
+                rows = h.rows[h_group == g]
                 key = rows.tobytes()
                 if key not in proj:
                     proj[key] = Hypothesis(rows, h.log_score - best, h.path)
