@@ -9,6 +9,7 @@ Examples::
     tracker paper                                   # paper scale: 10 batches x 10,000, all CPUs
     tracker paper --batches 2 --scenarios-per-batch 2000 --workers 2 --json out.json
     tracker paper --plots docs/figures --batches 2 --scenarios-per-batch 500
+    tracker paper --breakdown --mixed-reading both  # which assignments go wrong, both readings
 """
 
 from __future__ import annotations
@@ -44,6 +45,8 @@ FLAGS = {
     "workers": "--workers",
     "solver": "--solver",
     "directory": "--plots",
+    "mixed_reading": "--mixed-reading",
+    "breakdown": "--breakdown",
 }
 
 T = TypeVar("T")
@@ -136,7 +139,23 @@ def register(sub: argparse._SubParsersAction) -> None:
             metavar=("LOW", "HIGH"),
             help=f"variance range [{unit}] (default {lo:g} {hi:g})",
         )
-    p.add_argument("--json", metavar="FILE", help="write settings and the 42 cell records")
+    p.add_argument(
+        "--mixed-reading",
+        default=d.mixed_reading,
+        metavar="READING",
+        help="which pairs of the mixed tables 3 and 4 are 1-D: per-pair (the paper's text: "
+        "track and measurement both odd), per-measurement (every odd measurement, for every "
+        "track) or both (the mixed tables of each, on the same draws) (default %(default)s)",
+    )
+    p.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="also break the wrong assignments of every cell down by pair dimension, parity "
+        "and rank of the true measurement, and compare the distances track by track",
+    )
+    p.add_argument(
+        "--json", metavar="FILE", help="write settings, the cell records and the breakdown"
+    )
     p.add_argument("--plots", metavar="DIR", help="draw the paper's three figures into DIR")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=run)
@@ -154,6 +173,7 @@ def settings_from_args(args: argparse.Namespace) -> PaperSettings:
         v_var=(float(args.v_var[0]), float(args.v_var[1])),
         p_pos_var=(float(args.p_pos_var[0]), float(args.p_pos_var[1])),
         p_vel_var=(float(args.p_vel_var[0]), float(args.p_vel_var[1])),
+        mixed_reading=args.mixed_reading,
     )
     _with_flags(s.validate)
     return s
@@ -190,6 +210,7 @@ def run(args: argparse.Namespace) -> int:
     from tracker.association.batch_assignment import resolve_solver
     from tracker.experiments.paper import format_tables, run_experiment
     from tracker.experiments.paper.plots import draw_all
+    from tracker.experiments.paper.tables import format_breakdown
 
     assert KNOWN == SOLVERS
     solver = resolve_solver(args.solver, where="--solver")
@@ -207,10 +228,17 @@ def run(args: argparse.Namespace) -> int:
 
     results = _with_flags(
         lambda: run_experiment(
-            settings, workers=workers, progress=None if args.quiet else progress, solver=solver
+            settings,
+            workers=workers,
+            progress=None if args.quiet else progress,
+            solver=solver,
+            breakdown=args.breakdown,
         )
     )
     print(format_tables(results))
+    if args.breakdown:
+        print()
+        print(format_breakdown(results))
     print(
         f"\n{settings.batches} batches x {settings.scenarios_per_batch} scenarios, "
         f"{workers} worker(s), {solver} solver, {results.elapsed_s:.1f} s"

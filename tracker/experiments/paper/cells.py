@@ -12,6 +12,11 @@ table covariance    measurement  distances
 The published values are those of the paper's tables tab_results_steady_state_H1H2,
 tab_results_arbitrary_H1H2, tab_results_steady_state_different_dimensions and
 tab_results_arbitrary_shape_different_dimensions.
+
+Two readings of the mixed tables (docs/paper.md, "The mixed tables"): ``per-pair``, the paper's
+text and the default (a pair (track i, measurement j) is 1-D when i and j are both odd), and
+``per-measurement`` (every odd measurement is 1-D, for every track). The 2-D tables do not
+depend on the reading.
 """
 
 from __future__ import annotations
@@ -22,6 +27,15 @@ from dataclasses import dataclass
 COVARIANCES = ("steady-state", "arbitrary")
 DISTANCES = ("maha", "asso-ll", "asso-ll-no-2pi")
 MEASUREMENTS = ("H1", "H2", "H1+H11")
+
+#: Readings of the mixed tables: which (track, measurement) pairs are scored with the 1-D H11.
+PER_PAIR = "per-pair"
+PER_MEASUREMENT = "per-measurement"
+READINGS = (PER_PAIR, PER_MEASUREMENT)
+MIXED = "H1+H11"
+#: The measurement part of the key of a mixed matrix, per reading (the paper's reading keeps
+#: the plain "H1+H11").
+MIXED_KEYS = {PER_PAIR: MIXED, PER_MEASUREMENT: f"{MIXED} {PER_MEASUREMENT}"}
 
 #: (table, n_tracks, measurement, distance) -> published correct assignment rate [%].
 PAPER_VALUES: dict[tuple[int, int, str, str], float] = {}
@@ -75,37 +89,50 @@ TABLE_TITLES = {
 
 @dataclass(frozen=True, order=True)
 class Cell:
-    """One cell of the paper's tables."""
+    """One cell of the paper's tables; ``reading`` (one of :data:`READINGS`) matters for the
+    mixed tables 3 and 4 only and is :data:`PER_PAIR` in the 2-D tables."""
 
     table: int
     n_tracks: int
     measurement: str
     distance: str
+    reading: str = PER_PAIR
 
     @property
     def covariance(self) -> str:
         return TABLE_COVARIANCE[self.table]
 
     @property
+    def mixed(self) -> bool:
+        return self.measurement == MIXED
+
+    @property
     def key(self) -> tuple[str, str, str]:
-        """(covariance, measurement, distance): the distance matrix this cell is solved on."""
-        return (self.covariance, self.measurement, self.distance)
+        """(covariance, measurement, distance): the distance matrix this cell is solved on (a
+        mixed matrix of the other reading has the measurement ``"H1+H11 per-measurement"``)."""
+        meas = MIXED_KEYS[self.reading] if self.mixed else self.measurement
+        return (self.covariance, meas, self.distance)
 
     @property
     def paper_percent(self) -> float | None:
+        """The published value of this table position (whatever the reading)."""
         return PAPER_VALUES.get((self.table, self.n_tracks, self.measurement, self.distance))
 
 
-def table_cells(n_tracks: Sequence[int] = (10, 30, 50)) -> tuple[Cell, ...]:
-    """The cells of the four tables in print order (42 cells for N in {10, 30, 50})."""
+def table_cells(
+    n_tracks: Sequence[int] = (10, 30, 50), readings: Sequence[str] = (PER_PAIR,)
+) -> tuple[Cell, ...]:
+    """The cells of the four tables in print order (42 cells for N in {10, 30, 50}); with
+    several ``readings``, the mixed tables of each reading in turn (18 cells more each)."""
     cells: list[Cell] = []
     for table in (1, 2):
         for distance in ("maha", "asso-ll"):
             for n in n_tracks:
                 for meas in ("H1", "H2"):
                     cells.append(Cell(table, n, meas, distance))
-    for table in (3, 4):
-        for distance in DISTANCES:
-            for n in n_tracks:
-                cells.append(Cell(table, n, "H1+H11", distance))
+    for reading in readings:
+        for table in (3, 4):
+            for distance in DISTANCES:
+                for n in n_tracks:
+                    cells.append(Cell(table, n, MIXED, distance, reading))
     return tuple(cells)

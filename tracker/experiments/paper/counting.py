@@ -9,7 +9,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.batch_assignment import count_diagonal_assignments, resolve_solver
+from tracker.association.batch_assignment import (
+    assign_batch,
+    count_diagonal_assignments,
+    resolve_solver,
+)
 
 
 def count_correct(mat: NDArray[np.float64], n: int, solver: str = "auto") -> int:
@@ -27,3 +31,15 @@ def count_correct(mat: NDArray[np.float64], n: int, solver: str = "auto") -> int
     sub = mat[:, :n, :n]
     red = sub - sub.min(axis=1, keepdims=True)
     return count_diagonal_assignments(red, n, solver="scipy")
+
+
+def assign(mat: NDArray[np.float64], n: int, solver: str = "auto") -> NDArray[np.int64]:
+    """The optimal assignments of the leading n x n problems of ``mat (B, N, N)``: ``cols (B,
+    n)``, row i of problem b takes column ``cols[b, i]``. The same solver calls as
+    :func:`count_correct` (the scipy path on the column-reduced matrices), so that
+    ``count_nonzero(cols == arange(n))`` is its count, also where costs tie."""
+    if resolve_solver(solver) == "jv":
+        return assign_batch(mat, n, solver="jv")
+    sub = mat[:, :n, :n]
+    red = sub - sub.min(axis=1, keepdims=True)
+    return assign_batch(red, n, solver="scipy")

@@ -4,8 +4,10 @@ d2_Maha and d2_AssoLL with P_D = 1 (eq_d_Asso_LL) of every pair come from
 :func:`tracker.association.distances.pair_distances`. The mixed matrices ("H1+H11") are the H1
 matrices with the odd/odd pairs (1-based) replaced by the 1-D H11 distances
 (:mod:`tracker.experiments.paper.inputs`); for d2_AssoLL - n ln 2pi, n is 1 on those pairs and
-2 elsewhere. Matrices are computed in chunks of ``PAIR_CHUNK_SCENARIOS`` scenarios into reused
-buffers (cache-resident, no page faults from large temporaries).
+2 elsewhere. The mixed matrices of the other reading ("H1+H11 per-measurement") replace the
+odd columns (every track against an odd measurement) instead. Matrices are computed in chunks
+of ``PAIR_CHUNK_SCENARIOS`` scenarios into reused buffers (cache-resident, no page faults from
+large temporaries).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.distances import pair_distances
-from tracker.experiments.paper.cells import DISTANCES
+from tracker.experiments.paper.cells import DISTANCES, MIXED_KEYS, PER_MEASUREMENT, PER_PAIR
 from tracker.experiments.paper.draws import ScenarioDraw
 from tracker.experiments.paper.inputs import ModelInputs, block_inputs
 from tracker.experiments.paper.settings import PaperSettings
@@ -34,7 +36,9 @@ def matrix_keys(inputs: Sequence[ModelInputs]) -> list[MatrixKey]:
     for inp in inputs:
         keys += [(inp.covariance, inp.measurement, d) for d in ("maha", "asso-ll")]
         if inp.odd is not None:
-            keys += [(inp.covariance, "H1+H11", d) for d in DISTANCES]
+            keys += [(inp.covariance, MIXED_KEYS[PER_PAIR], d) for d in DISTANCES]
+        if inp.odd_measurements is not None:
+            keys += [(inp.covariance, MIXED_KEYS[PER_MEASUREMENT], d) for d in DISTANCES]
     return keys
 
 
@@ -56,19 +60,30 @@ def chunk_matrices(
         asso = out[(inp.covariance, inp.measurement, "asso-ll")][:B]
         w = None if work is None else [a[:B] for a in work]
         pair_distances(z_pred, HPHt, z, R, out=(maha, asso), work=w)
-        if inp.odd is None:
-            continue
-        oz_pred, oHPHt, oz, oR = (a[sl] for a in inp.odd)
-        odd_maha, odd_asso = pair_distances(oz_pred, oHPHt, oz, oR)
-        m_mix = out[(inp.covariance, "H1+H11", "maha")][:B]
-        a_mix = out[(inp.covariance, "H1+H11", "asso-ll")][:B]
-        no2pi = out[(inp.covariance, "H1+H11", "asso-ll-no-2pi")][:B]
-        m_mix[...] = maha
-        m_mix[:, ::2, ::2] = odd_maha
-        a_mix[...] = asso
-        a_mix[:, ::2, ::2] = odd_asso
-        np.subtract(asso, 2.0 * LOG_2PI, out=no2pi)
-        np.subtract(odd_asso, LOG_2PI, out=no2pi[:, ::2, ::2])
+        if inp.odd is not None:
+            oz_pred, oHPHt, oz, oR = (a[sl] for a in inp.odd)
+            odd_maha, odd_asso = pair_distances(oz_pred, oHPHt, oz, oR)
+            m_mix = out[(inp.covariance, MIXED_KEYS[PER_PAIR], "maha")][:B]
+            a_mix = out[(inp.covariance, MIXED_KEYS[PER_PAIR], "asso-ll")][:B]
+            no2pi = out[(inp.covariance, MIXED_KEYS[PER_PAIR], "asso-ll-no-2pi")][:B]
+            m_mix[...] = maha
+            m_mix[:, ::2, ::2] = odd_maha
+            a_mix[...] = asso
+            a_mix[:, ::2, ::2] = odd_asso
+            np.subtract(asso, 2.0 * LOG_2PI, out=no2pi)
+            np.subtract(odd_asso, LOG_2PI, out=no2pi[:, ::2, ::2])
+        if inp.odd_measurements is not None:
+            oz_pred, oHPHt, oz, oR = (a[sl] for a in inp.odd_measurements)
+            odd_maha, odd_asso = pair_distances(oz_pred, oHPHt, oz, oR)
+            m_mix = out[(inp.covariance, MIXED_KEYS[PER_MEASUREMENT], "maha")][:B]
+            a_mix = out[(inp.covariance, MIXED_KEYS[PER_MEASUREMENT], "asso-ll")][:B]
+            no2pi = out[(inp.covariance, MIXED_KEYS[PER_MEASUREMENT], "asso-ll-no-2pi")][:B]
+            m_mix[...] = maha
+            m_mix[:, :, ::2] = odd_maha
+            a_mix[...] = asso
+            a_mix[:, :, ::2] = odd_asso
+            np.subtract(asso, 2.0 * LOG_2PI, out=no2pi)
+            np.subtract(odd_asso, LOG_2PI, out=no2pi[:, :, ::2])
 
 
 def block_cost_matrices(
@@ -78,7 +93,8 @@ def block_cost_matrices(
 ) -> dict[MatrixKey, NDArray[np.float64]]:
     """Distance matrices of one block: (covariance, measurement, distance) -> (B, N, N).
 
-    ``wanted`` lists the (covariance, measurement) pairs to compute (default: all six). The
+    ``wanted`` lists the (covariance, measurement) pairs to compute (default: the six of the
+    paper's reading; see :func:`tracker.experiments.paper.inputs.block_inputs`). The
     pairs are computed in chunks of ``PAIR_CHUNK_SCENARIOS`` scenarios, as the run does.
     """
     inputs = block_inputs(settings, draw, wanted)

@@ -7,7 +7,12 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from tracker.errors import InputError
+from tracker.errors import InputError, did_you_mean
+from tracker.experiments.paper.cells import PER_MEASUREMENT, PER_PAIR, READINGS
+
+#: Values of ``PaperSettings.mixed_reading``: one reading, or both (in one run, on the same
+#: draws).
+MIXED_READINGS = (*READINGS, "both")
 
 
 @dataclass(frozen=True)
@@ -18,6 +23,10 @@ class PaperSettings:
     position block of P^- depends on the maneuvering index sigma_v dt^2 / sigma_r), so they
     trade off. ``p_vel_var`` [(m/s)^2] does not affect any table (all measurement models see
     position only); it shapes the velocity part of the arbitrary P^- for completeness.
+
+    ``mixed_reading`` says which pairs of the mixed tables are 1-D: ``"per-pair"`` (the
+    paper's text: track and measurement both odd), ``"per-measurement"`` (every odd
+    measurement, for every track) or ``"both"`` (the mixed tables of each, on the same draws).
     """
 
     batches: int = 10
@@ -33,6 +42,14 @@ class PaperSettings:
     vel_half_width: float = 40.0
     #: Scenarios drawn from one random stream (a fixed unit: results do not depend on workers).
     rng_block: int = 100
+    mixed_reading: str = PER_PAIR
+
+    @property
+    def readings(self) -> tuple[str, ...]:
+        """The readings of the mixed tables this run computes, the paper's first."""
+        if self.mixed_reading == "both":
+            return (PER_PAIR, PER_MEASUREMENT)
+        return (self.mixed_reading,)
 
     def validate(self) -> None:
         """Raise :class:`InputError` naming the first bad field (``where`` = the field name)."""
@@ -58,6 +75,12 @@ class PaperSettings:
             lo, hi = getattr(self, name)
             if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
                 raise InputError(f"need 0 < LOW <= HIGH (finite), got {lo} {hi}", where=name)
+        if not isinstance(self.mixed_reading, str) or self.mixed_reading not in MIXED_READINGS:
+            raise InputError(
+                f"unknown reading {self.mixed_reading!r}; known: {', '.join(MIXED_READINGS)}"
+                + did_you_mean(self.mixed_reading, MIXED_READINGS),
+                where="mixed_reading",
+            )
         for name in ("pos_half_width", "vel_half_width"):
             w = getattr(self, name)
             if not (math.isfinite(w) and w > 0):
