@@ -16,9 +16,12 @@ One job per module, each built on the library (docs/architecture.md, "Layers"):
 * :mod:`~tracker.experiments.paper.inputs` -- predicted states and measurements per model (the
   steady state of :mod:`tracker.filters.steady_state`);
 * :mod:`~tracker.experiments.paper.matrices` -- distance matrices
-  (:func:`tracker.association.distances.pair_distances`), the mixed H1 + H11 rule;
+  (:func:`tracker.association.distances.pair_distances`), the mixed H1 + H11 rule of either
+  reading;
 * :mod:`~tracker.experiments.paper.counting` -- correct assignments
   (:mod:`tracker.association.batch_assignment`);
+* :mod:`~tracker.experiments.paper.breakdown` -- the wrong assignments by class (pair
+  dimension, parity, rank of the true pair) and the confusion of two distances;
 * :mod:`~tracker.experiments.paper.run` -- blocks, batches, worker processes;
 * :mod:`~tracker.experiments.paper.results` and :mod:`~tracker.experiments.paper.tables` --
   per-cell rates, JSON records, the printed tables;
