@@ -445,10 +445,9 @@ def test_cluster_above_max_cluster_keeps_each_parents_best_child_and_warns():
 
 @pytest.mark.parametrize("seed", range(30))
 def test_sparse_best_assignment_equals_the_dense_one(seed):
-    """tracker.mht.large.best_assignment (sparse Jonker-Volgenant) reaches the optimum of the
-    dense per-component solver on random problems (negative costs included)."""
-    from tracker.association.sparse_assignment import assign_by_component
-    from tracker.mht.large import best_assignment
+    """sparse_best_assignment (sparse Jonker-Volgenant) reaches the optimum of the dense
+    per-component solver on random problems (negative costs included)."""
+    from tracker.association.sparse_assignment import assign_by_component, sparse_best_assignment
 
     rng = np.random.default_rng(seed)
     n_d, n_t = int(rng.integers(0, 12)), int(rng.integers(0, 12))
@@ -456,7 +455,7 @@ def test_sparse_best_assignment_equals_the_dense_one(seed):
     det, track = (a.astype(np.intp) for a in np.nonzero(gated))
     cost = rng.normal(0.0, 10.0, det.size)
     unassigned = rng.normal(5.0, 5.0, n_d)
-    got = best_assignment(n_d, n_t, det, track, cost, unassigned)
+    got = sparse_best_assignment(n_d, n_t, det, track, cost, unassigned)
     ref, ref_total = assign_by_component(n_d, n_t, det, track, cost, unassigned)
 
     pair = dict(zip(zip(det.tolist(), track.tolist(), strict=True), cost.tolist(), strict=True))

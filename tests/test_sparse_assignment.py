@@ -69,3 +69,37 @@ def test_gnn_assoll_best_equals_the_dense_truncated_matrix():
         ((cost, labels),) = ranked_hypotheses(e, 1, "truncated")
         assert best.cost == pytest.approx(cost, rel=1e-12, abs=1e-9)
         np.testing.assert_array_equal(best.det_track, labels)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_component_above_the_dense_limit_is_solved_sparsely_to_the_same_optimum(
+    seed, monkeypatch
+):
+    """One connected component of more than DENSE_COMPONENT_MAX detections (a band of gates
+    along a row of targets) goes to the sparse solver: the dense optimum, labels and pairs."""
+    from tracker.association import sparse_assignment
+
+    rng = np.random.default_rng([seed, 31])
+    n_d = n_t = sparse_assignment.DENSE_COMPONENT_MAX + 50
+    det = np.repeat(np.arange(n_d), 3)
+    track = np.clip(det + np.tile([-1, 0, 1], n_d), 0, n_t - 1)
+    det, track = (a.astype(np.intp) for a in np.unique(np.stack([det, track]), axis=1))
+    cost = rng.uniform(-3.0, 12.0, det.size)
+    unassigned = rng.uniform(4.0, 10.0, n_d)
+    calls = []
+    real = sparse_assignment.sparse_best_assignment
+
+    def spy(*args):
+        calls.append(args[0])
+        return real(*args)
+
+    monkeypatch.setattr(sparse_assignment, "sparse_best_assignment", spy)
+    got, total = assign_by_component(n_d, n_t, det, track, cost, unassigned)
+    labels, edge = assigned_pairs_by_component(n_d, n_t, det, track, cost, unassigned)
+    assert calls == [n_d, n_d]  # the component was solved sparsely, once per call
+    ref, ref_total = dense_optimum(n_d, n_t, det, track, cost, unassigned)
+    np.testing.assert_array_equal(got, ref)
+    assert total == pytest.approx(ref_total, abs=1e-9)
+    hit = labels >= 0
+    np.testing.assert_array_equal(det[edge[hit]], np.flatnonzero(hit))
+    np.testing.assert_array_equal(track[edge[hit]], labels[hit])

@@ -11,8 +11,10 @@ the problem falls apart into the connected components of the graph whose edges a
 pairs, and the optimum is the union of the components' optima. A component of one pair is
 decided in closed form (assigned when its cost is below the detection's unassigned cost),
 vectorised over all of them; each larger component is one small dense problem
-(scipy.optimize.linear_sum_assignment). No N_D x N_T array is formed: at 10,000 targets the
-scan's dense matrix had 2 x 10^8 entries, its components have a few each.
+(scipy.optimize.linear_sum_assignment), and a component of more than ``DENSE_COMPONENT_MAX``
+detections a sparse one (scipy's min_weight_full_bipartite_matching on its pairs). No N_D x N_T
+array is formed: at 10,000 targets the scan's dense matrix had 2 x 10^8 entries, its components
+have a few each.
 """
 
 from __future__ import annotations
@@ -21,7 +23,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.graph import component_labels
-from tracker.lazy import linear_sum_assignment
+from tracker.lazy import (
+    csr_matrix,
+    linear_sum_assignment,
+    min_weight_full_bipartite_matching,
+)
+
+#: Components with more detections than this are solved by the sparse solver
+#: (:func:`sparse_best_assignment`) instead of a dense nd x (nt + nd) matrix: a scan of 5,000
+#: detections against 5,000 tracks whose gates overlap is one component of 25 million entries.
+DENSE_COMPONENT_MAX = 200
 
 
 def assign_by_component(
@@ -77,6 +88,23 @@ def assigned_pairs_by_component(
             d_u, d_loc = np.unique(det[group], return_inverse=True)
             t_u, t_loc = np.unique(track[group], return_inverse=True)
             nd, nt = d_u.size, t_u.size
+            if nd > DENSE_COMPONENT_MAX:  # a sparse solve: no nd x (nt + nd) matrix
+                lab = sparse_best_assignment(
+                    nd,
+                    nt,
+                    d_loc.astype(np.intp),
+                    t_loc.astype(np.intp),
+                    cost[group],
+                    unassigned[d_u],
+                )
+                rows = np.flatnonzero(lab >= 0)
+                # the pair of each assigned (row, column): sorted keys of the group's pairs
+                keys = d_loc * nt + t_loc
+                by_key = np.argsort(keys)
+                at = by_key[np.searchsorted(keys[by_key], rows * nt + lab[rows])]
+                out[d_u[rows]] = t_u[lab[rows]]
+                edge_of[d_u[rows]] = ok[group[at]]
+                continue
             mat = np.full((nd, nt + nd), np.inf)
             mat[d_loc, t_loc] = cost[group]
             mat[np.arange(nd), nt + np.arange(nd)] = unassigned[d_u]
@@ -87,3 +115,39 @@ def assigned_pairs_by_component(
             out[d_u[rows[hit]]] = t_u[cols[hit]]
             edge_of[d_u[rows[hit]]] = ok[which[rows[hit], cols[hit]]]
     return out, edge_of
+
+
+def sparse_best_assignment(
+    n_dets: int,
+    n_tracks: int,
+    det: NDArray[np.intp],
+    track: NDArray[np.intp],
+    cost: NDArray[np.float64],
+    unassigned: NDArray[np.float64],
+) -> NDArray[np.intp]:
+    """The assignment that minimises the sum of its pairs' ``cost`` and of ``unassigned`` over
+    the detections it leaves unassigned (as :func:`assign_by_component`): per detection its
+    track, or -1, from the sparse Jonker-Volgenant solver on the pairs in coordinate form (for a
+    component too large for a dense matrix, and the mht's clusters beyond ``max_cluster``).
+
+    ``det``, ``track``, ``cost`` (M,) are the allowed pairs (an infinite cost is not allowed),
+    ``unassigned`` (N_D,) finite. A full matching of the detections to the tracks and one
+    private column each (its unassigned cost) on a sparse N_D x (N_T + N_D) matrix; every entry
+    is shifted by one constant to be positive (the solver drops zeros), which shifts every full
+    matching by the same amount and so keeps the optimum.
+    """
+    out = np.full(n_dets, -1, np.intp)
+    ok = np.isfinite(cost)
+    det, track, cost = det[ok], track[ok], cost[ok]
+    if n_dets == 0 or det.size == 0:
+        return out
+    lowest = min(float(cost.min()), float(unassigned.min()))
+    shift = 1.0 - lowest + 1e-9 * max(abs(lowest), 1.0)
+    rows = np.concatenate([det, np.arange(n_dets)])
+    cols = np.concatenate([track, n_tracks + np.arange(n_dets)])
+    vals = np.concatenate([cost, unassigned]) + shift
+    graph = csr_matrix((vals, (rows, cols)), shape=(n_dets, n_tracks + n_dets))
+    r, c = min_weight_full_bipartite_matching(graph)
+    hit = c < n_tracks
+    out[r[hit]] = c[hit]
+    return out

@@ -26,7 +26,7 @@ take steps 2-3 together in one batch of array operations (``_batch``), and a com
 detections enumerates its children in plain Python (:class:`_FewDetections`); both give what
 the one-component-at-a-time path gives, to the bit (tests/test_mht.py). A component with more
 detections than ``max_cluster`` is not ranked: each parent gets its best child only
-(:class:`_BestOnly`, :mod:`tracker.mht.large`), with a
+(:class:`_BestOnly`, :func:`tracker.association.sparse_assignment.sparse_best_assignment`), with a
 :class:`~tracker.errors.ClusterSizeWarning`.
 
 After the tracks are updated and the lifecycle has run (:meth:`ClusterHypotheses.apply`):
@@ -65,6 +65,7 @@ from tracker.association.assoll import AssoLLEntries, neg2_log, pair_costs
 from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import ScanPlan
+from tracker.association.sparse_assignment import sparse_best_assignment
 from tracker.association.strategy import FALSE_TRACK, AssociationParams
 from tracker.errors import ClusterSizeWarning
 from tracker.lazy import connected_components, coo_matrix
@@ -76,7 +77,6 @@ from tracker.mht.children import (
     enumerated_hypotheses,
     factor_children,
 )
-from tracker.mht.large import best_assignment
 from tracker.mht.options import MhtOptions
 
 
@@ -343,7 +343,8 @@ class _FewDetections(_Listed):
 class _BestOnly(_Listed):
     """One child per parent for a cluster too large for the k-best ranking (more detections
     than ``max_cluster``): the parent's best assignment of the scan
-    (:func:`tracker.mht.large.best_assignment` on its gated pairs, in coordinate form)."""
+    (:func:`~tracker.association.sparse_assignment.sparse_best_assignment` on its gated pairs,
+    in coordinate form)."""
 
     direct = True
 
@@ -362,7 +363,7 @@ class _BestOnly(_Listed):
         for p, h in enumerate(parents):
             mine = np.flatnonzero(np.isin(pair_row, h.rows))
             col = np.searchsorted(h.rows, pair_row[mine])
-            det_track = best_assignment(
+            det_track = sparse_best_assignment(
                 dets.size,
                 len(h.rows),
                 local_det[mine],

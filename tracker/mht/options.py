@@ -22,7 +22,8 @@ class MhtOptions:
         paper's distance; False is an ablation, as for ``gnn-assoll``).
     max_cluster : the most detections of one cluster's scan whose children are ranked (the k
         best per hypothesis); a larger one gives each hypothesis only its best child, the
-        optimal assignment from a sparse solver (:mod:`tracker.mht.large`), and warns
+        optimal assignment from a sparse solver
+        (:func:`tracker.association.sparse_assignment.sparse_best_assignment`), and warns
         (:class:`~tracker.errors.ClusterSizeWarning`), so that memory and work stay bounded.
     """
 
