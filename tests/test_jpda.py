@@ -620,3 +620,43 @@ def test_log_lik_convention():
     r = jpda_marginals_from_pairs(pairs, AssociationParams(p_d=0.7, beta_fd=0.02, beta_nt=0.03))
     w = 0.7 * math.exp(-0.5 * (1.5 + 0.3 + 2 * LOG_2PI))
     np.testing.assert_allclose(r.pair, [w / (w + 0.3 * 0.05)], rtol=1e-14)
+
+
+def best_hypothesis(n_t: int, n_d: int, dens: dict, p_d: np.ndarray, beta: float):
+    """The most probable joint hypothesis by enumeration: (track -> detection or None, weight)."""
+    options = [[None] + [j for j in range(n_d) if (i, j) in dens] for i in range(n_t)]
+    best, best_w = None, -1.0
+    for choice in itertools.product(*options):
+        used = [j for j in choice if j is not None]
+        if len(set(used)) != len(used):
+            continue
+        w = beta ** (n_d - len(used))
+        for i, j in enumerate(choice):
+            w *= (1.0 - p_d[i]) if j is None else p_d[i] * dens[i, j]
+        if w > best_w:
+            best, best_w = choice, w
+    return best, best_w
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_cluster_above_max_cluster_takes_its_best_hypothesis(seed):
+    """A cluster above the exact limit with more detections than max_cluster: marginals 0 / 1
+    of the enumerated best hypothesis, its log weight, and a ClusterSizeWarning."""
+    from tracker.errors import ClusterSizeWarning
+
+    rng = np.random.default_rng([seed, 313])
+    n_t, n_d = 4, 6
+    pairs, dens = random_scan(rng, n_t, n_d, 1.0, cover=False)  # every pair gated: one cluster
+    p_d = rng.uniform(0.5, 0.95, n_t)
+    params = AssociationParams(p_d=0.9, beta_fd=rng.uniform(0.001, 0.05), beta_nt=0.01)
+    beta = params.beta_fd + params.beta_nt
+    choice, weight = best_hypothesis(n_t, n_d, dens, p_d, beta)
+    with pytest.warns(ClusterSizeWarning, match="larger than max_cluster = 2"):
+        r = jpda_marginals_from_pairs(pairs, params, p_d=p_d, exact_max=0, max_cluster=2)
+    assert r.log_norm.shape == (1,) and not r.exact[0]
+    expected = [1.0 if choice[i] == j else 0.0 for i, j in zip(pairs.track, pairs.det, strict=True)]
+    np.testing.assert_array_equal(r.pair, expected)
+    np.testing.assert_array_equal(r.miss, [1.0 if c is None else 0.0 for c in choice])
+    used = {j for j in choice if j is not None}
+    np.testing.assert_array_equal(r.none, [0.0 if j in used else 1.0 for j in range(n_d)])
+    assert r.log_norm[0] == pytest.approx(math.log(weight), rel=1e-12)

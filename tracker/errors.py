@@ -71,6 +71,7 @@ class TrackerWarning(UserWarning):
 
 
 class ClusterSizeWarning(TrackerWarning):
-    """An ``mht`` cluster too large for the k-best ranking (more detections than the option
-    ``max_cluster``): each of its hypotheses kept only its best child in that scan
-    (docs/strategies.md, "mht")."""
+    """A cluster too large for the k-best ranking (more detections than the strategy's option
+    ``max_cluster``): under ``mht`` each of its hypotheses kept only its best child in that
+    scan, under ``jpda`` its marginals are those of its best hypothesis alone
+    (docs/strategies.md, "mht" and "jpda")."""

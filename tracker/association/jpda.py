@@ -90,6 +90,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -99,13 +100,15 @@ from numpy.typing import ArrayLike, NDArray
 from tracker.association.graph import component_labels
 from tracker.association.murty import k_best_assignments
 from tracker.association.pairs import ScanPairs
+from tracker.association.sparse_assignment import sparse_best_assignment
 from tracker.association.strategy import AssociationParams
-from tracker.errors import InputError
+from tracker.errors import ClusterSizeWarning, InputError
 from tracker.lazy import coo_matrix, reverse_cuthill_mckee
 
 __all__ = [
     "EXACT_MAX",
     "K_BEST",
+    "MAX_CLUSTER",
     "JpdaMarginals",
     "jpda_marginals",
     "jpda_marginals_from_pairs",
@@ -116,6 +119,9 @@ __all__ = [
 EXACT_MAX = 12
 #: Number of hypotheses behind the marginals of a cluster above the exact limit.
 K_BEST = 200
+#: Most detections of a cluster whose marginals come from its k best hypotheses; a larger one
+#: takes its best hypothesis alone (bounded memory and work on a dense scan).
+MAX_CLUSTER = 100
 #: Clusters with more columns than this share slots between columns (above it the width, the
 #: largest number of columns in use at once, is usually smaller than the number of columns).
 SLOTS_FROM = 6
@@ -465,6 +471,7 @@ def jpda_marginals(
     exact_max: int = EXACT_MAX,
     k: int = K_BEST,
     log_domain: bool = False,
+    max_cluster: int = MAX_CLUSTER,
 ) -> JpdaMarginals:
     """The JPDA marginals of a scan (eq_joint_association_probability; module docstring).
 
@@ -491,6 +498,11 @@ def jpda_marginals(
     log_domain : bool
         Run the exact passes in the log domain (logsumexp) instead of the rescaled linear
         domain; slower, the same marginals to rounding (a cross-check).
+    max_cluster : int
+        A cluster above the exact limit with more than ``max_cluster`` detections takes the
+        marginals of its best hypothesis alone (0 or 1; from the sparse assignment on its pairs)
+        with a :class:`~tracker.errors.ClusterSizeWarning`, so that a dense scan stays in bounded
+        memory; with P_D = 1 or beta_FD + beta_NT = 0 it keeps the k best.
 
     Returns
     -------
@@ -500,7 +512,13 @@ def jpda_marginals(
     t, d, ll, pd = _validate(
         n_tracks, n_dets, track, det, log_lik, p_d, beta_fd, beta_nt, exact_max, k
     )
-    return _marginals(n_tracks, n_dets, t, d, ll, pd, beta_fd, beta_nt, exact_max, k, log_domain)
+    if isinstance(max_cluster, bool) or not isinstance(max_cluster, int | np.integer):
+        raise InputError(f"max_cluster must be an integer, got {max_cluster!r}", "max_cluster")
+    if max_cluster < 1:
+        raise InputError(f"max_cluster must be >= 1, got {max_cluster}", "max_cluster")
+    return _marginals(
+        n_tracks, n_dets, t, d, ll, pd, beta_fd, beta_nt, exact_max, k, log_domain, max_cluster
+    )
 
 
 def _marginals(
@@ -515,6 +533,7 @@ def _marginals(
     exact_max: int,
     k: int,
     log_domain: bool,
+    max_cluster: int = MAX_CLUSTER,
 ) -> JpdaMarginals:
     """:func:`jpda_marginals` of arguments already checked (``pd`` one entry per track)."""
     n_pairs = t.size
@@ -670,6 +689,26 @@ def _marginals(
             tc = np.flatnonzero(t_lab == c)
             dc = np.flatnonzero(d_lab == c)
             sel = np.flatnonzero(e_lab == c)
+            if (
+                dc.size > max_cluster
+                and math.isfinite(log_none)
+                and np.isfinite(log_miss[tc]).all()
+            ):
+                log_norm[c] = _best_only_cluster(
+                    t_rank[et[sel]],
+                    d_rank[ed[sel]],
+                    log_a[edge_idx[sel]],
+                    log_miss[tc],
+                    log_none,
+                    edge_idx[sel],
+                    tc,
+                    dc,
+                    pair,
+                    miss,
+                    none,
+                    max_cluster,
+                )
+                continue
             a = np.full((tc.size, dc.size), _NEG_INF)
             a[t_rank[et[sel]], d_rank[ed[sel]]] = log_a[edge_idx[sel]]
             p_pair, p_miss, p_none, lw = _kbest_cluster(a, log_miss[tc], log_none, k)
@@ -753,6 +792,45 @@ def _star_clusters(
     log_norm[star] = lz[star]
 
 
+def _best_only_cluster(
+    t_loc: NDArray[np.intp],
+    d_loc: NDArray[np.intp],
+    log_a_e: NDArray[np.float64],
+    log_miss_c: NDArray[np.float64],
+    log_none: float,
+    pair_idx: NDArray[np.intp],
+    tc: NDArray[np.intp],
+    dc: NDArray[np.intp],
+    pair: NDArray[np.float64],
+    miss: NDArray[np.float64],
+    none: NDArray[np.float64],
+    max_cluster: int,
+) -> float:
+    """Marginals of a cluster of more than ``max_cluster`` detections from its best hypothesis
+    alone (probability 1), found by the sparse assignment on its pairs in coordinate form (no
+    dense matrix, no k best), in place; returns that hypothesis's log weight. Warns with
+    :class:`~tracker.errors.ClusterSizeWarning`. Needs P_D < 1 and beta_FD + beta_NT > 0."""
+    n_t, n_d = tc.size, dc.size
+    cost = -2.0 * (log_a_e - log_miss_c[t_loc])  # the truncated matrix's track entries
+    lab = sparse_best_assignment(n_d, n_t, d_loc, t_loc, cost, np.full(n_d, -2.0 * log_none))
+    taken = lab[d_loc] == t_loc
+    pair[pair_idx] = taken.astype(float)
+    covered = np.zeros(n_t, bool)
+    covered[lab[lab >= 0]] = True
+    miss[tc] = (~covered).astype(float)
+    none[dc] = (lab < 0).astype(float)
+    warnings.warn(
+        f"jpda: a cluster of {n_d} detections and {n_t} tracks is larger than max_cluster = "
+        f"{max_cluster}: its marginals are those of its best hypothesis alone in this scan "
+        "(no k-best ranking)",
+        ClusterSizeWarning,
+        stacklevel=5,
+    )
+    return float(
+        np.sum(log_a_e[taken]) + np.sum(log_miss_c[~covered]) + np.count_nonzero(lab < 0) * log_none
+    )
+
+
 def _rank_in_group(labels: NDArray[np.intp], n_groups: int) -> NDArray[np.intp]:
     """Position of every element among the elements of its group, in index order."""
     order = np.argsort(labels, kind="stable")
@@ -771,13 +849,15 @@ def jpda_marginals_from_pairs(
     exact_max: int = EXACT_MAX,
     k: int = K_BEST,
     log_domain: bool = False,
+    max_cluster: int = MAX_CLUSTER,
 ) -> JpdaMarginals:
     """:func:`jpda_marginals` of a scan's gated pairs with ``params``' densities.
 
     The pair terms are ln N(z_j; h(x_i^-), S_ij) = -(d2_Maha + ln|S| + n ln 2pi) / 2;
     ``p_d`` (per track) overrides ``params.p_d``.
     """
-    if p_d is not None or not (isinstance(exact_max, int) and isinstance(k, int)):
+    checked = all(isinstance(v, int) for v in (exact_max, k, max_cluster))
+    if p_d is not None or not checked:
         return jpda_marginals(
             pairs.n_tracks,
             pairs.n_dets,
@@ -790,10 +870,15 @@ def jpda_marginals_from_pairs(
             exact_max=exact_max,
             k=k,
             log_domain=log_domain,
+            max_cluster=max_cluster,
         )
     # the pairs are distinct and in range, and params are checked: nothing left to validate
-    if not (0 <= exact_max <= 20 and k >= 1):
-        raise InputError(f"exact_max must be in 0 .. 20 and k >= 1, got {exact_max}, {k}", "k")
+    if not (0 <= exact_max <= 20 and k >= 1 and max_cluster >= 1):
+        raise InputError(
+            f"exact_max must be in 0 .. 20, k and max_cluster >= 1, got {exact_max}, {k}, "
+            f"{max_cluster}",
+            "k",
+        )
     return _marginals(
         pairs.n_tracks,
         pairs.n_dets,
@@ -806,4 +891,5 @@ def jpda_marginals_from_pairs(
         exact_max,
         k,
         log_domain,
+        max_cluster,
     )

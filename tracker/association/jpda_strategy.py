@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.assoll import GnnAssoLL
-from tracker.association.jpda import EXACT_MAX, K_BEST, jpda_marginals_from_pairs
+from tracker.association.jpda import EXACT_MAX, K_BEST, MAX_CLUSTER, jpda_marginals_from_pairs
 from tracker.association.options import check_int, check_number
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import ScanPlan, SoftUpdate
@@ -47,12 +47,16 @@ class JpdaStrategy:
     k : the number of hypotheses of a cluster wider than ``exact_max``.
     none_threshold : a detection that the best hypothesis leaves unassigned is left to the
         tentative tracks and births when P(no confirmed track) >= none_threshold.
+    max_cluster : a cluster wider than ``exact_max`` with more detections than this takes the
+        marginals of its best hypothesis alone, with a ClusterSizeWarning (bounded memory on a
+        dense scan).
     """
 
     name: ClassVar[str] = "jpda"
     exact_max: int = EXACT_MAX
     k: int = K_BEST
     none_threshold: float = 0.5
+    max_cluster: int = MAX_CLUSTER
 
     def __post_init__(self) -> None:
         check_int(self, "exact_max", 0)
@@ -64,6 +68,7 @@ class JpdaStrategy:
             )
         check_int(self, "k", 1)
         check_number(self, "none_threshold", 0.0, 1.0, low_open=True)
+        check_int(self, "max_cluster", 1)
 
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
         """The k best hypotheses of a scan (``gnn-assoll``; the Tracker uses it for the
@@ -90,7 +95,9 @@ class JpdaHypotheses:
         unassigned are claimed when P(no confirmed track) < ``none_threshold``."""
         s = self.strategy
         best = GnnAssoLL().assign(pairs, params, k=1)[0]  # raises when nothing is possible
-        m = jpda_marginals_from_pairs(pairs, params, exact_max=s.exact_max, k=s.k)
+        m = jpda_marginals_from_pairs(
+            pairs, params, exact_max=s.exact_max, k=s.k, max_cluster=s.max_cluster
+        )
         m.check_possible()
         n = pairs.n_tracks
         claimed = (best.det_track < 0) & (m.none < s.none_threshold)
