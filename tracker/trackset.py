@@ -47,6 +47,7 @@ class TrackSet:
 
     @classmethod
     def empty(cls) -> TrackSet:
+        """A set of no tracks."""
         return cls.new(
             np.zeros(0, np.int64),
             np.zeros((0, STATE_DIM)),

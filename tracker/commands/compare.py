@@ -56,6 +56,8 @@ def _with_interval(d: dict[str, Any], digits: int) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """``tracker compare``: check the arguments, run (or resume) the study and print its summary;
+    the exit status (2 for bad input, 128 + signal number when interrupted)."""
     from tracker.experiments.compare import compare
 
     runs = whole(args.runs, "--runs", 1, MAX_RUNS)
@@ -114,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``compare`` sub-command to the parser."""
     p = sub.add_parser(
         "compare",
         help="compare association strategies over Monte-Carlo runs on the same detections",

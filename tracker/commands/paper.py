@@ -80,6 +80,7 @@ def usable_cpus() -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``paper`` sub-command to the parser."""
     p = sub.add_parser(
         "paper",
         help="reproduce the paper's four correct-assignment-rate tables (single-scan Monte Carlo)",

@@ -42,6 +42,7 @@ class ScanCosts(AssoLLEntries):
 
     @property
     def n_pool(self) -> int:
+        """The number of pool rows (the track columns)."""
         return self.n_tracks
 
 
@@ -267,6 +268,7 @@ class Child:
     delta: float
 
     def mods(self) -> list[tuple[int, int]]:
+        """The child's choices as (cluster, option index) pairs: its own and its prefix's."""
         out = [] if self.c < 0 else [(self.c, self.i)]
         p = self.prefix
         while p is not None:
@@ -301,6 +303,7 @@ class ChildQueue:
         self._serial += 1
 
     def pop(self) -> Child | None:
+        """The next best child of all parents, or None when every parent is exhausted."""
         return heapq.heappop(self._heap)[2] if self._heap else None
 
     def expand(self, ch: Child) -> None:

@@ -46,8 +46,10 @@ class MhtOptions:
 
     @property
     def children_per_parent(self) -> int:
+        """The most children one hypothesis may have (``children``, default K)."""
         return self.max_hypotheses if self.children is None else self.children
 
     @property
     def log_ratio(self) -> float:
+        """ln of ``ratio`` (the pruning threshold relative to the best hypothesis), -inf for 0."""
         return math.log(self.ratio) if self.ratio > 0 else -math.inf

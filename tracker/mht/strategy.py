@@ -32,9 +32,12 @@ class MhtStrategy(MhtOptions):
 
     @property
     def options(self) -> MhtOptions:
+        """The strategy's options (the strategy is its options)."""
         return self
 
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
+        """The k best hypotheses of a scan by gnn-assoll with the same ln|S| and n ln 2pi terms
+        (the Tracker uses it for the tentative tracks)."""
         return GnnAssoLL(log_det=self.log_det, dim_term=self.dim_term).assign(pairs, params, k)
 
     def make_hypotheses(self) -> ClusterHypotheses | None:

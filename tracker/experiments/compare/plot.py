@@ -35,6 +35,7 @@ PLOTS: dict[str, tuple[str, bool]] = {
 
 
 def have_matplotlib() -> bool:
+    """Whether matplotlib (the ``[plot]`` extra) can be imported."""
     try:
         import matplotlib  # noqa: F401
     except ImportError:

@@ -35,6 +35,8 @@ class Progress:
         self._show(force=True)
 
     def line(self) -> str:
+        """The progress line: a bar, finished runs of the total, elapsed time and the estimated
+        time left."""
         elapsed = time.monotonic() - self.t0
         new = self.done - self.start_done
         left = self.total - self.done
@@ -61,10 +63,12 @@ class Progress:
             self._last_step, self._last_line = step, now
 
     def advance(self, n: int = 1) -> None:
+        """Count ``n`` more finished runs and show the line (always at the last run)."""
         self.done += n
         self._show(force=self.done == self.total)
 
     def close(self) -> None:
+        """End the line on a terminal (a newline); nothing when quiet or not a terminal."""
         if not self.quiet and self.tty:
             self.stream.write("\n")
             self.stream.flush()

@@ -81,6 +81,8 @@ def build_summary(settings: CompareSettings, results: list[dict[str, Any]]) -> d
 
 
 def summary_markdown(summary: dict[str, Any]) -> str:
+    """summary.md: per strategy and metric the mean with its 95 % interval, and the paired
+    differences between strategies, as markdown tables."""
     names = summary["strategies_compared"]
     metrics = list(summary["metrics"])
     lines = [

@@ -42,20 +42,25 @@ class CompareSettings:
     format: int = FORMAT
 
     def to_json(self) -> str:
+        """settings.json as text (the study's identity: a resume must match it)."""
         d = asdict(self)
         d["strategies"] = list(self.strategies)
         return json.dumps(d, indent=2) + "\n"
 
     @property
     def run_metrics(self) -> list[str]:
+        """The metrics of every run's result: the run metrics, and the MOT metrics when asked
+        for."""
         return list(RUN_METRICS) + (list(MOT_METRICS) if self.mot else [])
 
 
 def file_sha256(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes (the scenario a study was made from)."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def run_path(out: Path, run: int) -> Path:
+    """The file of run ``run``'s result in the study directory ``out``."""
     return out / "runs" / f"run-{run:05d}.json"
 
 
@@ -113,6 +118,7 @@ def prepare(out: Path, settings: CompareSettings, resume: bool, force: bool = Fa
 
 
 def write_run(out: Path, result: dict[str, Any]) -> None:
+    """Write one run's result atomically (a run is either complete on disk or absent)."""
     atomic_write_text(run_path(out, int(result["run"])), json.dumps(result) + "\n")
 
 
@@ -131,6 +137,7 @@ def read_run(out: Path, run: int, settings: CompareSettings) -> dict[str, Any] |
 
 
 def finished_runs(out: Path, settings: CompareSettings) -> set[int]:
+    """The runs of the study whose result files are complete and match ``settings``."""
     return {r for r in range(settings.runs) if read_run(out, r, settings) is not None}
 
 

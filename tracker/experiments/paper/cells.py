@@ -100,10 +100,12 @@ class Cell:
 
     @property
     def covariance(self) -> str:
+        """The covariance set of the cell's table (the paper's R and P^- of that table)."""
         return TABLE_COVARIANCE[self.table]
 
     @property
     def mixed(self) -> bool:
+        """Whether the cell is of a mixed table (1-D and 2-D measurements, tables 3 and 4)."""
         return self.measurement == MIXED
 
     @property

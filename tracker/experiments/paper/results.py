@@ -42,6 +42,7 @@ class CellResult:
 
     @property
     def paper_percent(self) -> float | None:
+        """The published rate of the cell in percent (None where the paper has none)."""
         return self.cell.paper_percent
 
     @property
@@ -51,6 +52,8 @@ class CellResult:
         return None if p is None else 100.0 * self.correct_rate - p
 
     def record(self) -> dict[str, Any]:
+        """The cell's JSON record: its fields, the correct-assignment rate and the batch standard
+        deviation."""
         return {
             **cell_fields(self.cell),
             "correct_rate": self.correct_rate,
@@ -74,6 +77,8 @@ class CellBreakdown:
         return self.counts[group][name] / self.errors if self.errors else 0.0
 
     def record(self) -> dict[str, Any]:
+        """The breakdown's JSON record: the cell's fields, tracks, errors and the error counts by
+        class."""
         return {
             **cell_fields(self.cell),
             "tracks": self.tracks,
@@ -95,6 +100,8 @@ class Confusion:
     both: int
 
     def record(self) -> dict[str, Any]:
+        """The confusion's JSON record: the cells' fields, the two distances and the three
+        counts."""
         d = cell_fields(self.first)
         del d["distance"]
         return {
@@ -110,6 +117,9 @@ class Confusion:
 
 @dataclass(frozen=True)
 class PaperResults:
+    """Everything one ``tracker paper`` run produced: settings, the cells' results and, with the
+    breakdown, its classes and the confusions between distances."""
+
     settings: PaperSettings
     cells: tuple[CellResult, ...]
     elapsed_s: float = 0.0
@@ -120,6 +130,7 @@ class PaperResults:
     confusion: tuple[Confusion, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
+        """The run as the JSON that ``tracker paper --json`` writes."""
         out: dict[str, Any] = {
             "settings": self.settings.to_dict(),
             "results": [c.record() for c in self.cells],

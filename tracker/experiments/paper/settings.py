@@ -87,6 +87,7 @@ class PaperSettings:
                 raise InputError(f"must be a finite number > 0, got {w}", where=name)
 
     def to_dict(self) -> dict[str, Any]:
+        """The settings as JSON-ready values (tuples as lists)."""
         d = asdict(self)
         for key in ("n_tracks", "r_var", "v_var", "p_pos_var", "p_vel_var"):
             d[key] = list(d[key])
