@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from numbers import Real
 from typing import Literal, Protocol
 
 import numpy as np
@@ -25,7 +26,13 @@ from tracker.filters.motion import ConstantVelocity, MotionModel
 from tracker.filters.pda import mixture_moments
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
-from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, symmetrize
+from tracker.linalg import (
+    LOG_2PI,
+    cholesky_lower,
+    is_positive_definite,
+    log_det_from_cholesky,
+    symmetrize,
+)
 from tracker.linalg import solve_lower as _solve_lower
 from tracker.scan import ArrayScan, Scan, make_scan
 from tracker.strategies import make_strategy
@@ -547,6 +554,49 @@ class Tracker:
         self.state = self._report()
         self._snapshot = self.state.snapshot(time)
         return self._snapshot
+
+    def start_confirmed(
+        self, time: float, x: NDArray[np.float64], P: NDArray[np.float64]
+    ) -> NDArray[np.int64]:
+        """Start confirmed tracks with states ``x (k, 4)`` and covariances ``P (k, 4, 4)`` at
+        ``time``, before the first scan (a prior given from outside, e.g. the truth of a
+        scenario's ``tracker.initial_tracks``, docs/scenarios.md); returns their ids, in order.
+
+        The tracks join the hypotheses as tracks confirmed at ``time`` do (one cluster each
+        under ``mht``), count one hit, and have no score yet (a score logic starts them at its
+        initial score in the first scan). The first scan predicts them from ``time``.
+
+        Raises InputError when the tracker has already run a scan or holds tracks, for a time
+        that is not finite, for shapes other than (k, 4) and (k, 4, 4), for values that are not
+        finite, or for a covariance that is not symmetric positive definite (naming the row).
+        """
+        if self.time is not None or len(self.pool) or len(self.tentative):
+            raise InputError("only before the first scan, on a tracker without tracks", "time")
+        if isinstance(time, bool) or not (isinstance(time, Real) and math.isfinite(time)):
+            raise InputError(f"must be a finite time, got {time!r}", "time")
+        x = np.array(x, dtype=float)
+        P = np.array(P, dtype=float)
+        k = x.shape[0] if x.ndim == 2 else -1
+        if x.shape != (k, 4) or P.shape != (k, 4, 4):
+            raise InputError(f"needs x (k, 4) and P (k, 4, 4), got {x.shape} and {P.shape}", "x")
+        asym = np.abs(P - np.swapaxes(P, 1, 2)).max(axis=(1, 2), initial=0.0)
+        with np.errstate(invalid="ignore"):
+            sym = asym <= 1e-9 * np.abs(P).max(axis=(1, 2), initial=0.0)
+        bad = ~(np.isfinite(x).all(axis=1) & sym & is_positive_definite(P))
+        if bad.any():
+            raise InputError(
+                "x or P is not finite, or P is not symmetric positive definite",
+                f"row {int(np.argmax(bad))}",
+            )
+        ids = np.arange(k, dtype=np.int64)
+        born = TrackSet.new(ids, x, symmetrize(P), float(time), np.full(k, -1, np.intp))
+        born.status[:] = TrackStatus.CONFIRMED
+        none = np.zeros(0, np.intp)
+        self.hypotheses.apply(ScanPlan(none, none, none, [], np.zeros(0, bool)), none == 0, k)
+        self.pool, self.time, self._next_id = born, float(time), k
+        self.state = self._report()
+        self._snapshot = self.state.snapshot(float(time))
+        return ids.copy()
 
     def _report(self) -> TrackSet:
         """The best hypothesis's confirmed tracks and the tentative tracks, in id order."""
