@@ -49,17 +49,19 @@ def test_scenario_loads_validates_and_runs(path):
             assert set(o) <= alive and len(o) == len(set(o))
 
 
-def test_paper_single_scan_is_the_papers_setup():
-    s = load_scenario(ROOT / "scenarios" / "paper_single_scan.yaml")
+@pytest.mark.parametrize("name", ["paper_single_scan", "paper_single_scan_h2"])
+def test_paper_single_scan_is_the_papers_setup(name):
+    s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     (f,) = simulate(s)
-    assert len(f.truth_ids) == 30
+    assert len(f.truth_ids) == 10
     x = f.truth_states
     assert np.all(np.abs(x[:, :2]) <= 20) and np.all(np.abs(x[:, 2:]) <= 40)
     (sc,) = f.scans
     assert sorted(sc.origin.tolist()) == sorted(f.truth_ids.tolist())  # P_D = 1, no clutter
     w = np.linalg.eigvalsh(sc.R)
     assert np.all((w >= 0.01) & (w <= 12))
-    assert len({tuple(r.ravel()) for r in sc.R}) == 30  # one R per detection
+    assert len({tuple(r.ravel()) for r in sc.R}) == 10  # one R per detection
+    assert f.initial is not None and f.initial.target_ids.tolist() == f.truth_ids.tolist()
 
 
 def test_heterogeneous_sensors_schedules_and_models():

@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from tracker.config.initial_tracks import InitialTracksSpec, parse_initial_tracks
 from tracker.config.lifecycle import parse_initiation
 from tracker.core import Initiation, StartTracks, TrackLogic
 from tracker.errors import InputError, OptionError
@@ -43,6 +44,7 @@ class TrackerSpec:
     initiation: Initiation = field(default_factory=OnePointInitiation)
     start_tracks: StartTracks = "unassigned"
     birth_gate: float = 0.9999
+    initial_tracks: InitialTracksSpec | None = None
 
 
 def per_sensor(value: PerSensor, sensor: str) -> float | None:
@@ -96,6 +98,7 @@ def parse_tracker(tr: Node, names: list[str]) -> TrackerSpec:
             "initiation",
             "start_tracks",
             "birth_gate",
+            "initial_tracks",
         )
     )
     strategy_node = tr.child("strategy", "gnn-maha")
@@ -121,4 +124,9 @@ def parse_tracker(tr: Node, names: list[str]) -> TrackerSpec:
             ("unassigned", "new-track")
         ),
         birth_gate=tr.child("birth_gate", 0.9999).number(0.0, 1.0, low_open=True),
+        initial_tracks=(
+            parse_initial_tracks(tr.child("initial_tracks"), names)
+            if tr.has("initial_tracks")
+            else None
+        ),
     )

@@ -11,7 +11,8 @@
 * :func:`ospa` -- optimal sub-pattern assignment metric (Schuhmacher, Vo, Vo 2008).
 * :func:`holders`, :func:`association_counts`, :func:`association_rate` -- which track holds a
   target (GOSPA assignment) and the correct association rate from origin labels
-  (:mod:`tracker.metrics.association`).
+  (:mod:`tracker.metrics.association`); :func:`own_track_counts`, the share of a target's
+  detections that updated the track started from its truth (the paper's rate).
 * :func:`identity_events` -- ID switches, fragmentations and time to confirm
   (:mod:`tracker.metrics.identity`).
 * :func:`clear_mot` -- MOTA, MOTP and IDF1 through motmetrics (optional extra ``[metrics]``,
@@ -23,6 +24,7 @@ from tracker.metrics.association import (
     association_counts,
     association_rate,
     holders,
+    own_track_counts,
 )
 from tracker.metrics.duplicates import duplicate_mask, duplicate_tracks
 from tracker.metrics.gospa import GospaResult, gospa, gospa_assignment
@@ -47,4 +49,5 @@ __all__ = [
     "holders",
     "identity_events",
     "ospa",
+    "own_track_counts",
 ]

@@ -12,6 +12,13 @@ Definitions (per frame, after every scan of the frame):
   association alone; it is ``nan`` in a frame without such detections. Over several frames the
   rate is the ratio of the summed counts (:func:`association_rate`).
 
+* **Own-track rate** (tracks started from the truth, a scenario's ``tracker.initial_tracks``):
+  among the target-originated detections of the frame whose target has a live track started
+  from it, the share that updated that track (:func:`own_track_counts`). It does not go through
+  the GOSPA holder: a track that took another target's detection is wrong even when the
+  update moves it next to that target. With P_D = 1 and one scan it is the paper's correct
+  assignment rate, the fraction of tracks assigned their own measurement (docs/paper.md).
+
 The tracker never reads origin labels; simulations write them so that these metrics can be
 computed.
 """
@@ -26,7 +33,13 @@ from numpy.typing import ArrayLike, NDArray
 from tracker.errors import InputError
 from tracker.metrics.gospa import gospa_assignment
 
-__all__ = ["AssociationCounts", "association_counts", "association_rate", "holders"]
+__all__ = [
+    "AssociationCounts",
+    "association_counts",
+    "association_rate",
+    "holders",
+    "own_track_counts",
+]
 
 
 class AssociationCounts(NamedTuple):
@@ -104,6 +117,42 @@ def association_counts(
     target = u_o >= 0
     h = _lookup(keys, vals, u_o[target])
     correct = int(np.count_nonzero((h >= 0) & (h == u_t[target])))
+    return AssociationCounts(correct, eligible)
+
+
+def own_track_counts(
+    own_tracks: ArrayLike,
+    own_targets: ArrayLike,
+    live_tracks: ArrayLike,
+    detection_origins: ArrayLike,
+    update_origins: ArrayLike,
+    update_tracks: ArrayLike,
+) -> AssociationCounts:
+    """Correct and eligible target-originated detections of one frame for the own-track rate.
+
+    ``own_tracks (k,)`` are the ids of tracks started from the targets ``own_targets (k,)``
+    (distinct targets); ``live_tracks`` the ids of the tracks alive in the frame; the other
+    arguments as in :func:`association_counts`. Eligible: a detection whose target has a live
+    own track; correct: an update of a target's own track by that target's detection.
+    """
+    own_t = np.asarray(own_tracks, np.int64).reshape(-1)
+    own_o = np.asarray(own_targets, np.int64).reshape(-1)
+    if own_t.shape != own_o.shape:
+        raise InputError("own_tracks and own_targets differ in length", "own_targets")
+    if np.unique(own_o).size != own_o.size:
+        raise InputError("a target has two own tracks", "own_targets")
+    live = np.isin(own_t, np.asarray(live_tracks, np.int64).reshape(-1))
+    keys, vals = own_o[live], own_t[live]
+    det = np.asarray(detection_origins, np.int64).reshape(-1)
+    u_o = np.asarray(update_origins, np.int64).reshape(-1)
+    u_t = np.asarray(update_tracks, np.int64).reshape(-1)
+    if u_o.shape != u_t.shape:
+        raise InputError("update_origins and update_tracks differ in length", "update_tracks")
+    det = det[det >= 0]
+    eligible = int(np.count_nonzero(_lookup(keys, vals, det) >= 0))
+    target = u_o >= 0
+    own = _lookup(keys, vals, u_o[target])
+    correct = int(np.count_nonzero((own >= 0) & (own == u_t[target])))
     return AssociationCounts(correct, eligible)
 
 

@@ -7,7 +7,9 @@ beta_FD and beta_NT (``Scenario.association_params``). A scan holds at most one 
 target, so sensors that see the same targets are processed one after the other. An empty scan is
 still a step: every track is predicted and counts a miss. A frame at which no sensor scans leaves
 the tracks as they were after the previous scan. The scans go to the tracker as arrays (no
-Detection objects are built).
+Detection objects are built), except a scan that mixes models (a sensor with ``partial``),
+which goes as its detections. A first frame with initial tracks (``tracker.initial_tracks``)
+starts them as confirmed tracks (``Tracker.start_confirmed``) before its scans.
 
 The loop yields, per frame, every scan with the tracks after it (what the comparison needs to
 know which detection, of which origin, updated which track) and the tracks after the frame
@@ -17,31 +19,37 @@ know which detection, of which origin, updated which track) and the tracks after
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
 
 from tracker.association.strategy import AssociationParams
 from tracker.core import Tracker
-from tracker.simulation.frames import Frame, SensorScan
+from tracker.simulation.frames import AnyScan, Frame, MixedScan, SensorScan
 from tracker.simulation.scenario import Scenario
-from tracker.types import Track
+from tracker.types import Detection, Track
 
 
 @dataclass(frozen=True)
 class TrackedScan:
     """One sensor scan and the live tracks right after its step."""
 
-    scan: SensorScan
+    scan: AnyScan
     tracks: Sequence[Track]
 
 
 @dataclass(frozen=True)
 class TrackedFrame:
     """One frame: its scans, each with the tracks after it, and the tracks after the frame
-    (after its last scan; those of the previous frame when no sensor scans)."""
+    (after its last scan; those of the previous frame when no sensor scans). ``initial_ids``:
+    the ids of the tracks started at this frame from ``frame.initial`` (aligned with its
+    ``target_ids``; empty at other frames)."""
 
     frame: Frame
     scans: tuple[TrackedScan, ...]
     tracks: Sequence[Track]
+    initial_ids: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
 
 
 def sensor_params(scenario: Scenario) -> dict[str, AssociationParams]:
@@ -55,8 +63,18 @@ def track_frames(
     """Step ``tracker`` through ``frames`` (see the module docstring), one frame at a time."""
     params = sensor_params(scenario)
     for frame in frames:
+        initial_ids = np.zeros(0, np.int64)
+        if frame.initial is not None:
+            initial_ids = tracker.start_confirmed(frame.time, frame.initial.x, frame.initial.P)
         scans = tuple(
-            TrackedScan(scan, tracker.step(scan.time, scan, params.get(scan.sensor)))
+            TrackedScan(scan, tracker.step(scan.time, _scan_input(scan), params.get(scan.sensor)))
             for scan in frame.scans
         )
-        yield TrackedFrame(frame, scans, scans[-1].tracks if scans else tracker.tracks)
+        tracks = scans[-1].tracks if scans else tracker.tracks
+        yield TrackedFrame(frame, scans, tracks, initial_ids)
+
+
+def _scan_input(scan: AnyScan) -> SensorScan | Sequence[Detection]:
+    """What ``Tracker.step`` takes for a scan: the arrays of one model, or the detections of a
+    scan that mixes models."""
+    return scan.detections if isinstance(scan, MixedScan) else scan

@@ -21,7 +21,7 @@ from tracker.errors import InputError
 from tracker.filters.measurement import RangeBearing
 from tracker.io import atomic_write_bytes
 from tracker.runner.result import RunResult
-from tracker.simulation.frames import SensorScan
+from tracker.simulation.frames import MixedScan, SensorScan
 
 
 def _plane_positions(scan: SensorScan) -> np.ndarray | None:
@@ -54,7 +54,8 @@ def picture_data(result: RunResult) -> Picture:
     """The data of the picture of ``result`` (no matplotlib needed)."""
     pts, times, skipped = [], [], 0
     for f in result.frames:
-        for sc in f.scans:
+        parts = (p for s in f.scans for p in (s.parts if isinstance(s, MixedScan) else (s,)))
+        for sc in parts:
             xy = _plane_positions(sc)
             if xy is None:
                 skipped += len(sc.z)

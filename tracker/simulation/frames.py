@@ -56,15 +56,63 @@ class SensorScan:
 
 
 @dataclass(frozen=True, eq=False)
+class MixedScan:
+    """One sensor's detections at ``time`` whose measurement models differ (a sensor with
+    ``partial``, docs/scenarios.md): ``parts`` holds one :class:`SensorScan` per model and
+    ``index`` the positions of each part's detections in the scan; ``origin (m,)`` is in scan
+    order. The tracker takes it as one scan of :class:`Detection` objects (``detections``).
+    """
+
+    sensor: str
+    time: float
+    parts: tuple[SensorScan, ...]
+    index: tuple[NDArray[np.intp], ...]
+    origin: NDArray[np.int64]
+
+    def __post_init__(self) -> None:
+        self.origin.setflags(write=False)
+
+    @property
+    def size(self) -> int:
+        return int(self.origin.shape[0])
+
+    @cached_property
+    def detections(self) -> tuple[Detection, ...]:
+        """The scan as Detection objects in scan order, built once."""
+        out: list[Detection | None] = [None] * self.size
+        for part, idx in zip(self.parts, self.index, strict=True):
+            for d, k in zip(part.detections, idx.tolist(), strict=True):
+                out[k] = d
+        return tuple(d for d in out if d is not None)
+
+
+#: A scan of a frame: one model's arrays, or a scan that mixes models.
+AnyScan = SensorScan | MixedScan
+
+
+@dataclass(frozen=True, eq=False)
+class InitialTracks:
+    """Confirmed tracks to start at the first frame (``tracker.initial_tracks``): the targets
+    ``target_ids (k,)`` they start from, their states ``x (k, 4)`` and covariances
+    ``P (k, 4, 4)``."""
+
+    target_ids: NDArray[np.int64]
+    x: NDArray[np.float64]
+    P: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
 class Frame:
     """Frame ``index`` at ``time``: the truth alive (``truth_ids (N,)``, ``truth_states (N, 4)``)
-    and the scans of the sensors that scan at this frame."""
+    and the scans of the sensors that scan at this frame; ``initial``: the tracks to start at
+    this frame before its scans (the first frame of a scenario with ``initial_tracks``)."""
 
     index: int
     time: float
     truth_ids: NDArray[np.int64]
     truth_states: NDArray[np.float64]
-    scans: tuple[SensorScan, ...] = ()
+    scans: tuple[AnyScan, ...] = ()
+    initial: InitialTracks | None = None
 
     @property
     def detections(self) -> tuple[Detection, ...]:

@@ -12,6 +12,14 @@ replayed by ``tracker run SCENARIO --detections FILE``.
 
     {"frame": 3, "time": 3.0, "id": 2, "state": [x, y, vx, vy]}
 
+A scenario with ``tracker.initial_tracks`` also has ``initial_tracks.jsonl``, one record per
+track started from the truth at the first frame (state and covariance)::
+
+    {"frame": 0, "time": 0.0, "target": 2, "x": [x, y, vx, vy], "P": [[...], ...]}
+
+A sensor with ``partial`` records each detection with its own model (the reduced one or the
+sensor's).
+
 Floats are written with ``repr`` (shortest round-trip form), so a replay reads back exactly the
 numbers that were simulated. Replay takes the frames, the sensors and their scan schedules from
 the scenario file: a scan that produced no detection has no record and is still a scan (every
@@ -42,13 +50,22 @@ from tracker.filters.measurement import (
 )
 from tracker.io import atomic_open_all
 from tracker.linalg import PD_RTOL, is_positive_definite
-from tracker.simulation.frames import UNKNOWN_ORIGIN, Frame, SensorScan
+from tracker.simulation.frames import (
+    UNKNOWN_ORIGIN,
+    AnyScan,
+    Frame,
+    InitialTracks,
+    MixedScan,
+    SensorScan,
+)
 from tracker.simulation.scenario import Scenario
 
 TRUTH_FILE = "truth.jsonl"
 DETECTIONS_FILE = "detections.jsonl"
 DETECTION_FIELDS = ("frame", "time", "sensor", "model", "z", "R", "origin")
 TRUTH_FIELDS = ("frame", "time", "id", "state")
+INITIAL_TRACKS_FILE = "initial_tracks.jsonl"
+INITIAL_TRACK_FIELDS = ("frame", "time", "target", "x", "P")
 
 
 # -- writing ----------------------------------------------------------------------------------
@@ -81,10 +98,24 @@ def truth_lines(frames: list[Frame]) -> Iterator[str]:
             yield f'{head}{tid}, "state": {_floats(state)}}}\n'
 
 
+def _mixed_lines(f: Frame, scan: MixedScan) -> Iterator[str]:
+    """The lines of a scan that mixes models, in scan order, each with its own model."""
+    for d in scan.detections:
+        origin = "null" if d.origin is None else str(d.origin)
+        yield (
+            f'{{"frame": {f.index}, "time": {scan.time!r}, "sensor": {json.dumps(scan.sensor)},'
+            f' "model": {json.dumps(model_record(d.model))}, "z": {_floats(d.z.tolist())},'
+            f' "R": {_matrix(d.R.tolist())}, "origin": {origin}}}\n'
+        )
+
+
 def detection_lines(frames: list[Frame]) -> Iterator[str]:
     """One JSON line per detection, frame after frame and scan after scan."""
     for f in frames:
         for scan in f.scans:
+            if isinstance(scan, MixedScan):
+                yield from _mixed_lines(f, scan)
+                continue
             head = (
                 f'{{"frame": {f.index}, "time": {scan.time!r}, "sensor": {json.dumps(scan.sensor)},'
                 f' "model": {json.dumps(model_record(scan.model))}, "z": '
@@ -98,15 +129,35 @@ def detection_lines(frames: list[Frame]) -> Iterator[str]:
                 yield f'{head}{_floats(z)}, "R": {R}, "origin": {origin}}}\n'
 
 
-def write_recording(frames: list[Frame], out_dir: str | Path) -> tuple[Path, Path]:
-    """Write ``truth.jsonl`` and ``detections.jsonl`` into ``out_dir`` (created), atomically.
+def initial_track_lines(frames: list[Frame]) -> Iterator[str]:
+    """One JSON line per initial track (``tracker.initial_tracks``) of the frames."""
+    for f in frames:
+        if f.initial is None:
+            continue
+        head = f'{{"frame": {f.index}, "time": {f.time!r}, "target": '
+        init = f.initial
+        for tid, x, P in zip(
+            init.target_ids.tolist(), init.x.tolist(), init.P.tolist(), strict=True
+        ):
+            yield f'{head}{tid}, "x": {_floats(x)}, "P": {_matrix(P)}}}\n'
 
-    Both files are streamed to temporary files and renamed only once both are complete: an
-    error or an interruption while writing leaves both previous files as they were.
+
+def write_recording(frames: list[Frame], out_dir: str | Path) -> tuple[Path, Path]:
+    """Write ``truth.jsonl`` and ``detections.jsonl`` into ``out_dir`` (created), atomically,
+    and ``initial_tracks.jsonl`` when the frames start tracks from the truth.
+
+    The files are streamed to temporary files and renamed only once all are complete: an
+    error or an interruption while writing leaves the previous files as they were.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     truth, dets = out / TRUTH_FILE, out / DETECTIONS_FILE
+    if any(f.initial is not None for f in frames):
+        with atomic_open_all(truth, dets, out / INITIAL_TRACKS_FILE) as (ft, fd, fi):
+            ft.writelines(truth_lines(frames))
+            fd.writelines(detection_lines(frames))
+            fi.writelines(initial_track_lines(frames))
+        return truth, dets
     with atomic_open_all(truth, dets) as (ft, fd):
         ft.writelines(truth_lines(frames))
         fd.writelines(detection_lines(frames))
@@ -187,15 +238,15 @@ def _vector(v: Any, n: int, what: str, where: str) -> list[float]:
     return [_float(e, f"{what}[{i}]", where) for i, e in enumerate(v)]
 
 
-def _covariance(v: Any, n: int, where: str) -> list[list[float]]:
+def _covariance(v: Any, n: int, where: str, what: str = "R") -> list[list[float]]:
     if not isinstance(v, list) or len(v) != n or not all(isinstance(r, list) for r in v):
-        raise DetectionError(f"R must be a {n} x {n} list of lists", where)
-    R = [_vector(r, n, f"R[{i}]", where) for i, r in enumerate(v)]
+        raise DetectionError(f"{what} must be a {n} x {n} list of lists", where)
+    R = [_vector(r, n, f"{what}[{i}]", where) for i, r in enumerate(v)]
     scale = max(abs(e) for row in R for e in row)
     for i in range(n):
         for j in range(i):
             if abs(R[i][j] - R[j][i]) > 1e-9 * scale:
-                raise DetectionError("R is not symmetric", where)
+                raise DetectionError(f"{what} is not symmetric", where)
     # the test of tracker.scan (is_positive_definite), unrolled for the usual n <= 2 so that
     # a long recording reads fast; the same floating-point operations, hence the same verdict
     if n == 1:
@@ -209,7 +260,7 @@ def _covariance(v: Any, n: int, where: str) -> list[list[float]]:
         pd = bool(is_positive_definite(np.array(R)))
     if not pd:
         raise DetectionError(
-            f"R is not positive definite (singular to within {PD_RTOL:g}: e.g. a correlation "
+            f"{what} is not positive definite (singular to within {PD_RTOL:g}: e.g. a correlation "
             "of +-1)",
             where,
         )
@@ -270,8 +321,9 @@ class _Order:
 
 def read_detections(
     scenario: Scenario, path: str | Path
-) -> dict[tuple[int, int], tuple[list, list, list]]:
-    """The recorded detections by (frame, sensor index): (z rows, R matrices, origins)."""
+) -> dict[tuple[int, int], tuple[list, list, list, list]]:
+    """The recorded detections by (frame, sensor index): (z rows, R matrices, origins, whether
+    each is a reduced detection of a sensor with ``partial``)."""
     path = Path(path)
     sensors = {s.name: i for i, s in enumerate(scenario.sensors)}
     scheduled = np.zeros((len(scenario.sensors), scenario.frames), bool)
@@ -279,7 +331,7 @@ def read_detections(
         scheduled[i, s.scan_frames] = True
     order = _Order(scenario)
     model_cache: dict[str, MeasurementModel] = {}
-    out: dict[tuple[int, int], tuple[list, list, list]] = {}
+    out: dict[tuple[int, int], tuple[list, list, list, list]] = {}
     for where, rec in _records(path, DETECTION_FIELDS, DETECTION_FIELDS[:-1]):
         frame, _ = order.check(rec, where)
         name = rec["sensor"]
@@ -292,24 +344,23 @@ def read_detections(
         if not scheduled[i, frame]:
             raise DetectionError(f"sensor {name!r} does not scan at frame {frame}", where)
         sensor = scenario.sensors[i]
+        allowed = [sensor.model] + ([sensor.partial.model] if sensor.partial else [])
         key = json.dumps(rec["model"], sort_keys=True)
         model = model_cache.get(key)
         if model is None:
             model = _model(rec["model"], where)
-            if model != sensor.model:
-                raise DetectionError(
-                    f"model {key[:60]} is not sensor {name!r}'s model in the scenario", where
-                )
             model_cache[key] = model
-        elif model != sensor.model:
+        if model not in allowed:
             raise DetectionError(
                 f"model {key[:60]} is not sensor {name!r}'s model in the scenario", where
             )
-        zs, Rs, origins = out.setdefault((frame, i), ([], [], []))
+        zs, Rs, origins, reduced = out.setdefault((frame, i), ([], [], [], []))
         at = f"{where}: detection {len(zs)} (frame {frame}, sensor {name!r})"
-        n = sensor.model.dim
+        reduced.append(model != sensor.model)
+        model = allowed[reduced[-1]]
+        n = model.dim
         z = _vector(rec["z"], n, "z", at)
-        z_problem = getattr(sensor.model, "z_problem", None)
+        z_problem = getattr(model, "z_problem", None)
         if callable(z_problem):
             bad, reason = z_problem(np.array(z))
             if np.any(bad):
@@ -362,23 +413,82 @@ def read_recording(
         truth_frames = read_truth(scenario, truth)
     else:
         truth_frames = [(np.zeros(0, np.int64), np.zeros((0, 4)))] * scenario.frames
-    scans: list[list[SensorScan]] = [[] for _ in range(scenario.frames)]
+    scans: list[list[AnyScan]] = [[] for _ in range(scenario.frames)]
     times = scenario.times.tolist()
     for i, s in enumerate(scenario.sensors):
-        n = s.model.dim
         for k in s.scan_frames.tolist():
-            zs, Rs, origins = recorded.get((k, i), ([], [], []))
-            scans[k].append(
-                SensorScan(
+            zs, Rs, origins, reduced = recorded.get((k, i), ([], [], [], []))
+            if s.partial is None:
+                scans[k].append(_scan(s.name, times[k], s.model, zs, Rs, origins))
+                continue
+            red = np.array(reduced, bool)
+            idx = (np.flatnonzero(~red), np.flatnonzero(red))
+            parts = tuple(
+                _scan(
                     s.name,
                     times[k],
-                    s.model,
-                    np.array(zs, float).reshape(len(zs), n),
-                    np.array(Rs, float).reshape(len(Rs), n, n),
-                    np.array(origins, np.int64),
+                    model,
+                    [zs[j] for j in ix.tolist()],
+                    [Rs[j] for j in ix.tolist()],
+                    [origins[j] for j in ix.tolist()],
                 )
+                for model, ix in zip((s.model, s.partial.model), idx, strict=True)
             )
+            scans[k].append(MixedScan(s.name, times[k], parts, idx, np.array(origins, np.int64)))
+    initial = None
+    if scenario.tracker.initial_tracks is not None:
+        initial = read_initial_tracks(scenario, detections.parent / INITIAL_TRACKS_FILE)
     return [
-        Frame(k, times[k], truth_frames[k][0], truth_frames[k][1], tuple(scans[k]))
+        Frame(
+            k,
+            times[k],
+            truth_frames[k][0],
+            truth_frames[k][1],
+            tuple(scans[k]),
+            initial if k == 0 else None,
+        )
         for k in range(scenario.frames)
     ]
+
+
+def _scan(
+    sensor: str, time: float, model: MeasurementModel, zs: list, Rs: list, origins: list
+) -> SensorScan:
+    n = model.dim
+    return SensorScan(
+        sensor,
+        time,
+        model,
+        np.array(zs, float).reshape(len(zs), n),
+        np.array(Rs, float).reshape(len(Rs), n, n),
+        np.array(origins, np.int64),
+    )
+
+
+def read_initial_tracks(scenario: Scenario, path: Path) -> InitialTracks:
+    """The recorded initial tracks (``initial_tracks.jsonl`` beside the detections) of a
+    scenario with ``tracker.initial_tracks``: every line at the first frame, distinct targets,
+    x finite, P symmetric positive definite."""
+    if not path.exists():
+        raise DetectionError(
+            f"the scenario starts tracks from the truth (tracker.initial_tracks) and the "
+            f"recording has no {INITIAL_TRACKS_FILE} (record it with tracker simulate)",
+            str(path),
+        )
+    order = _Order(scenario)
+    ids: list[int] = []
+    xs: list[list[float]] = []
+    Ps: list[list[list[float]]] = []
+    for where, rec in _records(path, INITIAL_TRACK_FIELDS, INITIAL_TRACK_FIELDS):
+        frame, _ = order.check(rec, where)
+        if frame != 0:
+            raise DetectionError(f"initial tracks start at frame 0, got frame {frame}", where)
+        tid = _int(rec["target"], "target", where, 0)
+        if tid in ids:
+            raise DetectionError(f"target {tid} has two initial tracks", where)
+        ids.append(tid)
+        xs.append(_vector(rec["x"], 4, "x", where))
+        Ps.append(_covariance(rec["P"], 4, where, "P"))
+    return InitialTracks(
+        np.array(ids, np.int64), np.array(xs, float).reshape(-1, 4), np.array(Ps).reshape(-1, 4, 4)
+    )

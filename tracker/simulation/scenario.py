@@ -18,8 +18,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.strategy import AssociationParams
+from tracker.config.initial_tracks import InitialTracksSpec
 from tracker.config.lifecycle import parse_lifecycle
 from tracker.config.tracker_section import TrackerSpec, parse_tracker, per_sensor
+from tracker.filters.motion import ConstantVelocity
 from tracker.nodes import Node
 from tracker.simulation.sensors import (
     Region,
@@ -161,6 +163,52 @@ def _timing(timing: Node) -> NDArray[np.float64]:
     return np.asarray(start + dt * np.arange(frames), dtype=np.float64)
 
 
+def _resolve_initial_tracks(
+    node: Node,
+    spec: InitialTracksSpec,
+    timing: Node,
+    sensors: list[SensorSpec],
+    targets: tuple[TargetSpec, ...],
+    groups: tuple[GroupSpec, ...],
+) -> InitialTracksSpec:
+    """``tracker.initial_tracks`` checked against the other sections, its sensor and dt
+    resolved (``covariance: steady_state`` needs a 2-D position model H = [T 0] without
+    ``partial``, every target's motion with a V, and a dt)."""
+    if not spec.steady_state:
+        return spec
+    sensor = (
+        sensors[0] if spec.sensor is None else next(s for s in sensors if s.name == spec.sensor)
+    )
+    H = getattr(sensor.model, "H", None)
+    if (
+        H is None
+        or H.shape != (2, 4)
+        or np.any(H[:, 2:] != 0)
+        or abs(np.linalg.det(H[:, :2])) < 1e-12
+        or sensor.partial is not None
+    ):
+        raise node.error(
+            f"steady_state needs a sensor with a 2-D position model H = [T 0] (H1, H2) and no "
+            f"'partial'; sensor {sensor.name!r} has another (give 'sensor' or a 4x4 covariance)",
+            "covariance",
+        )
+    motions = [(f"target {t.id}", t.motion) for t in targets]
+    motions += [(f"group {g.index}", g.motion) for g in groups]
+    for what, motion in motions:
+        if isinstance(motion, ConstantVelocity) and motion.V is None:
+            raise node.error(
+                f"steady_state needs every target's motion to have a V (Q = G V G^T, the "
+                f"paper's model); {what} has q (give a V or a 4x4 covariance)",
+                "covariance",
+            )
+    dt = spec.dt
+    if dt is None:
+        if not timing.has("dt"):
+            raise node.error("steady_state needs 'dt' when the timing has no dt", "covariance")
+        dt = timing.child("dt").number()
+    return replace(spec, sensor=sensor.name, dt=dt)
+
+
 def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
     """Validate parsed YAML data and build a :class:`Scenario`."""
     root = Node(data, (), marks, file).mapping(TOP_KEYS)
@@ -197,6 +245,19 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
                 "give tracker.beta_fd and tracker.beta_nt for it",
                 "model",
             )
+
+    if spec.initial_tracks is not None:
+        spec = replace(
+            spec,
+            initial_tracks=_resolve_initial_tracks(
+                root.child("tracker").child("initial_tracks"),
+                spec.initial_tracks,
+                root.child("timing"),
+                sensors,
+                targets,
+                groups,
+            ),
+        )
 
     met = root.child("metrics", {}).mapping(("gospa",))
     gos = met.child("gospa", {}).mapping(("c", "p"))

@@ -9,6 +9,7 @@ One sensor::
       clutter: {rate: 5, over: fov, uniform: measurement}
       noise: {R: [100, 1.0e-4]}                          # or {random: {...}} per detection
       scan: {every: 2, offset: 1}                        # or {frames: [...]}, {times: [...]}
+      partial: {rows: [0], probability: 0.5}             # linear models: some detections 1-D
 
 A target is detectable only inside the field of view (everywhere when there is none). Clutter is
 Poisson with mean ``rate`` per scan, uniform over the surveillance region (``over: region``) or the
@@ -16,6 +17,11 @@ field of view (``over: fov``; the default when there is a field of view). For a 
 field of view ``uniform: measurement`` (default) draws clutter uniform in range x bearing and
 ``uniform: area`` uniform in area. Clutter of a linear sensor is z = H [p, 0, 0] for a uniform
 position p (zero velocity).
+
+With ``partial`` (linear models), each detection of a scan, target or clutter, independently
+reports only the ``rows`` of its measurement with the given probability (z[rows] with the
+R[rows, rows] block, as the model H[rows]: the first component of a 2-D Gaussian measurement is a
+1-D Gaussian measurement), so that detections of two dimensions compete in one scan.
 
 ``measurement_volume`` is the volume of the clutter's support in the sensor's measurement
 space; the tracker's default beta_FD and beta_NT of the sensor are densities per that volume.
@@ -121,6 +127,16 @@ class ClutterSpec:
 
 
 @dataclass(frozen=True, eq=False)
+class PartialSpec:
+    """Detections that report only the ``rows`` of the sensor's measurement, each with
+    ``probability``; ``model`` is the reduced model H[rows] (H11 for row 0 of H1)."""
+
+    rows: tuple[int, ...]
+    probability: float
+    model: LinearMeasurement
+
+
+@dataclass(frozen=True, eq=False)
 class SensorSpec:
     """A sensor: measurement model, P_D, field of view, clutter, noise and scan schedule.
 
@@ -134,6 +150,7 @@ class SensorSpec:
     noise: CovarianceSpec
     scan_frames: NDArray[np.intp]
     fov: FieldOfView | None = None
+    partial: PartialSpec | None = None
 
     @property
     def clutter_rate(self) -> float:
@@ -225,9 +242,30 @@ def _schedule(node: Node, times: NDArray[np.float64]) -> NDArray[np.intp]:
     return out
 
 
+def _partial(node: Node, model: MeasurementModel) -> PartialSpec:
+    """``{rows: [...], probability: p}``: a strict, increasing subset of the model's rows."""
+    node.mapping(("rows", "probability"))
+    if not isinstance(model, LinearMeasurement):
+        raise node.error("'partial' needs a linear measurement model (H1, H2, H11 or a matrix)")
+    rows_node = node.child("rows")
+    items = rows_node.items()
+    rows = tuple(c.integer(0, model.dim - 1) for c in items)
+    if not rows or len(rows) >= model.dim:
+        raise rows_node.error(
+            f"needs between 1 and {model.dim - 1} of the model's {model.dim} rows, got {len(rows)}"
+        )
+    if any(b <= a for a, b in zip(rows, rows[1:], strict=False)):
+        raise rows_node.error(f"rows must increase (no repeats), got {list(rows)}")
+    H = model.H[list(rows)]
+    named = [m for m in NAMED_MODELS.values() if np.array_equal(m.H, H)]
+    reduced = named[0] if named else measurement_model(H)
+    probability = node.child("probability").probability()
+    return PartialSpec(rows, probability, reduced)
+
+
 def parse_sensor(s: Node, index: int, times: NDArray[np.float64]) -> SensorSpec:
     """One item of the ``sensors`` list."""
-    s.mapping(("name", "model", "p_d", "fov", "clutter", "noise", "scan"))
+    s.mapping(("name", "model", "p_d", "fov", "clutter", "noise", "scan", "partial"))
     model = parse_model(s.child("model", "H1"))
     fov = _fov(s.child("fov"), model) if s.has("fov") else None
     cl = s.child("clutter", {}).mapping(("rate", "over", "uniform"))
@@ -250,6 +288,7 @@ def parse_sensor(s: Node, index: int, times: NDArray[np.float64]) -> SensorSpec:
         noise=parse_covariance(noise.child("R"), model.dim),
         scan_frames=_schedule(s.child("scan", {}), times),
         fov=fov,
+        partial=_partial(s.child("partial"), model) if s.has("partial") else None,
     )
 
 

@@ -3,7 +3,9 @@
 The same scenario and seed give the same frames, draw for draw. The truth, every sensor and every
 random group draw from their own streams (:mod:`tracker.simulation.streams`), so adding a sensor
 does not change the truth. Truth motion is each target's constant-velocity model with its process
-noise; every detection carries its origin (the truth id, or ``CLUTTER``). The frame loop is
+noise; every detection carries its origin (the truth id, or ``CLUTTER``). With
+``tracker.initial_tracks`` the first frame also carries the confirmed tracks to start from the
+truth (:mod:`tracker.simulation.initial`, a stream of their own). The frame loop is
 vectorised over targets; per frame it loops only over the sensors that scan.
 """
 
@@ -21,13 +23,14 @@ from tracker.filters.motion import (
 )
 from tracker.simulation import streams
 from tracker.simulation.covariance import FixedCovariance
-from tracker.simulation.frames import Frame, SensorScan
+from tracker.simulation.frames import AnyScan, Frame, MixedScan, SensorScan
+from tracker.simulation.initial import draw_initial_tracks
 from tracker.simulation.population import Population, draw_population, psd_factor
 from tracker.simulation.scenario import Scenario
-from tracker.simulation.sensors import Region, Sector, SensorSpec, wrap_angle
+from tracker.simulation.sensors import PartialSpec, Region, Sector, SensorSpec, wrap_angle
 from tracker.types import CLUTTER
 
-__all__ = ["Frame", "SensorScan", "sensor_scan", "simulate"]
+__all__ = ["Frame", "MixedScan", "SensorScan", "partial_scan", "sensor_scan", "simulate"]
 
 
 def _clutter(
@@ -51,13 +54,14 @@ def sensor_scan(
     ids: NDArray[np.int64],
     states: NDArray[np.float64],
     rng: np.random.Generator,
-) -> SensorScan:
+) -> AnyScan:
     """One scan of ``sensor`` of the targets ``ids (N,)`` in ``states (N, 4)``.
 
     Draw order: one uniform per target (detected if < P_D and inside the field of view); for a
     random R the covariances of the targets' detections; their measurement noise; the clutter
     count (Poisson); the clutter measurements; the random order of the scan's detections; for a
-    random R the clutter's covariances.
+    random R the clutter's covariances; with ``partial``, which detections are reduced
+    (:func:`partial_scan`, a :class:`MixedScan`).
     """
     model = sensor.model
     n = model.dim
@@ -85,7 +89,34 @@ def sensor_scan(
         R = np.broadcast_to(noise.matrix, (m, n, n))
     else:
         R = np.concatenate([R_t, noise.sample(rng, n_c)[0]])[order]
-    return SensorScan(sensor.name, time, model, z[order], R, origin[order])
+    scan = SensorScan(sensor.name, time, model, z[order], R, origin[order])
+    return scan if sensor.partial is None else partial_scan(scan, sensor.partial, rng)
+
+
+def partial_scan(scan: SensorScan, partial: PartialSpec, rng: np.random.Generator) -> MixedScan:
+    """The scan with each detection reduced to ``partial.rows`` with ``partial.probability``
+    (one uniform per detection, in scan order, after every other draw of the scan): z[rows]
+    and the R[rows, rows] block, as the reduced model."""
+    reduced = rng.random(scan.size) < partial.probability
+    rows = np.asarray(partial.rows, np.intp)
+    full_idx, red_idx = np.flatnonzero(~reduced), np.flatnonzero(reduced)
+    full = SensorScan(
+        scan.sensor,
+        scan.time,
+        scan.model,
+        scan.z[full_idx],
+        scan.R[full_idx],
+        scan.origin[full_idx],
+    )
+    red = SensorScan(
+        scan.sensor,
+        scan.time,
+        partial.model,
+        scan.z[red_idx][:, rows],
+        scan.R[red_idx][:, rows][:, :, rows],
+        scan.origin[red_idx],
+    )
+    return MixedScan(scan.sensor, scan.time, (full, red), (full_idx, red_idx), scan.origin)
 
 
 class _TruthPropagator:
@@ -146,5 +177,8 @@ def simulate(scenario: Scenario, seed: int | None = None) -> list[Frame]:
         )
         a_ids.setflags(write=False)
         a_x.setflags(write=False)
-        frames.append(Frame(k, time, a_ids, a_x, scans))
+        initial = None
+        if k == 0 and scenario.tracker.initial_tracks is not None:
+            initial = draw_initial_tracks(scenario, pop, a_ids, a_x, scans, seed)
+        frames.append(Frame(k, time, a_ids, a_x, scans, initial))
     return frames

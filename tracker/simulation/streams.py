@@ -14,6 +14,11 @@ import numpy as np
 TRUTH: tuple[int, ...] = (0,)
 
 
+#: Spawn key of the initial tracks' draws (``tracker.initial_tracks``): their R where a target
+#: has no detection to take it from, and the predicted states' noise.
+INITIAL_TRACKS: tuple[int, ...] = (0, 3)
+
+
 def sensor_key(i: int) -> tuple[int, ...]:
     """Sensor i: detection draws, measurement noise, random R, clutter, detection order."""
     return (1 + i,)

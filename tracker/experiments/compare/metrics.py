@@ -10,6 +10,10 @@ gospa_missed, gospa_false  its missed-target and false-track parts (m^p)
 ospa                       OSPA [m]
 correct_association_rate   see :mod:`tracker.metrics.association` (nan: no eligible detection)
 correct_associations       its numerator; ``eligible_associations`` its denominator
+own_track_rate             the share of target detections that updated the track started from
+                           the target's truth (``tracker.initial_tracks``; nan without):
+                           :func:`tracker.metrics.own_track_counts`, the paper's correct
+                           assignment rate; ``own_track_hits`` / ``own_track_eligible``
 confirmed_tracks           confirmed tracks after the frame
 truth_objects              targets alive at the frame
 false_tracks               confirmed tracks the GOSPA assignment leaves unassigned
@@ -41,6 +45,7 @@ from tracker.metrics import (
     holders,
     identity_events,
     ospa,
+    own_track_counts,
 )
 from tracker.simulation.scenario import Scenario
 from tracker.simulation.simulate import Frame
@@ -56,6 +61,9 @@ FRAME_COLUMNS = (
     "correct_association_rate",
     "correct_associations",
     "eligible_associations",
+    "own_track_rate",
+    "own_track_hits",
+    "own_track_eligible",
     "confirmed_tracks",
     "truth_objects",
     "false_tracks",
@@ -76,6 +84,7 @@ RUN_METRICS: dict[str, tuple[str, str]] = {
     "gospa_false": ("mean", "GOSPA false part [m^p], mean over frames"),
     "ospa": ("mean", "OSPA [m], mean over frames"),
     "correct_association_rate": ("ratio", "correct association rate over the run"),
+    "own_track_rate": ("ratio", "own-track rate over the run (tracks started from the truth)"),
     "confirmed_tracks": ("mean", "confirmed tracks, mean over frames"),
     "false_tracks": ("mean", "false confirmed tracks, mean over frames"),
     "missed_targets": ("mean", "missed targets, mean over frames"),
@@ -127,7 +136,10 @@ def frame_columns(
     c, p = scenario.gospa_c, scenario.gospa_p
     cols: dict[str, list[Any]] = {k: [] for k in ("frame", "time", *FRAME_COLUMNS)}
     holder_ids = []
+    own_tracks, own_targets = np.zeros(0, np.int64), np.zeros(0, np.int64)
     for frame, rec in zip(frames, records, strict=True):
+        own_tracks = np.concatenate([own_tracks, rec.initial_tracks])
+        own_targets = np.concatenate([own_targets, rec.initial_targets])
         truth = frame.truth_states[:, :2]
         est = rec.track_positions
         g = gospa(truth, est, c, p)
@@ -149,6 +161,17 @@ def frame_columns(
         cols["correct_association_rate"].append(counts.rate)
         cols["correct_associations"].append(counts.correct)
         cols["eligible_associations"].append(counts.eligible)
+        own = own_track_counts(
+            own_tracks,
+            own_targets,
+            rec.live_tracks,
+            rec.detection_origins,
+            rec.update_origins,
+            rec.update_tracks,
+        )
+        cols["own_track_rate"].append(own.rate)
+        cols["own_track_hits"].append(own.correct)
+        cols["own_track_eligible"].append(own.eligible)
         cols["confirmed_tracks"].append(len(rec.track_ids))
         cols["truth_objects"].append(len(frame.truth_ids))
         cols["false_tracks"].append(len(rec.track_ids) - n_held)
@@ -178,6 +201,7 @@ def run_values(cols: dict[str, list[Any]]) -> dict[str, float]:
     out["correct_association_rate"] = association_rate(
         cols["correct_associations"], cols["eligible_associations"]
     )
+    out["own_track_rate"] = association_rate(cols["own_track_hits"], cols["own_track_eligible"])
     confirmed = int(np.sum(cols["targets_confirmed"]))
     out["time_to_confirm"] = (
         float(np.sum(cols["time_to_confirm_sum"])) / confirmed if confirmed else float("nan")

@@ -9,7 +9,7 @@ known with its origin label, whichever scan it was in.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,6 +29,9 @@ class FrameRecord:
     detection_origins (k,): origin label of every detection of the frame (-1 clutter).
     update_origins (a,), update_tracks (a,): for every detection that updated or started a track
     in any scan of the frame, its origin label and the track's id.
+    live_tracks: the ids of the tracks alive after any scan of the frame.
+    initial_tracks, initial_targets: the tracks started from the truth at this frame
+    (``tracker.initial_tracks``) and their targets; empty at other frames.
     """
 
     track_ids: NDArray[np.int64]
@@ -36,6 +39,9 @@ class FrameRecord:
     detection_origins: NDArray[np.int64]
     update_origins: NDArray[np.int64]
     update_tracks: NDArray[np.int64]
+    live_tracks: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
+    initial_tracks: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
+    initial_targets: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
 
 
 def _origins(labels: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -53,6 +59,8 @@ def frame_record(step: TrackedFrame) -> FrameRecord:
             if t.detection >= 0:
                 u_origin.append(int(origins[t.detection]))
                 u_track.append(t.id)
+    live = [t.id for scanned in step.scans for t in scanned.tracks]
+    initial = step.frame.initial
     confirmed = [t for t in step.tracks if t.confirmed]
     return FrameRecord(
         track_ids=np.array([t.id for t in confirmed], np.int64),
@@ -62,6 +70,11 @@ def frame_record(step: TrackedFrame) -> FrameRecord:
         ),
         update_origins=np.array(u_origin, np.int64),
         update_tracks=np.array(u_track, np.int64),
+        live_tracks=np.unique(np.array(live, np.int64)),
+        initial_tracks=np.asarray(step.initial_ids, np.int64),
+        initial_targets=(
+            np.zeros(0, np.int64) if initial is None else np.asarray(initial.target_ids, np.int64)
+        ),
     )
 
 
