@@ -54,14 +54,16 @@ def sensor_scan(
     ids: NDArray[np.int64],
     states: NDArray[np.float64],
     rng: np.random.Generator,
+    partial_rng: np.random.Generator | None = None,
 ) -> AnyScan:
     """One scan of ``sensor`` of the targets ``ids (N,)`` in ``states (N, 4)``.
 
     Draw order: one uniform per target (detected if < P_D and inside the field of view); for a
     random R the covariances of the targets' detections; their measurement noise; the clutter
     count (Poisson); the clutter measurements; the random order of the scan's detections; for a
-    random R the clutter's covariances; with ``partial``, which detections are reduced
-    (:func:`partial_scan`, a :class:`MixedScan`).
+    random R the clutter's covariances. With ``partial``, ``partial_rng`` (the sensor's own
+    stream for it) chooses which detections are reduced (:func:`partial_scan`, a
+    :class:`MixedScan`).
     """
     model = sensor.model
     n = model.dim
@@ -90,13 +92,16 @@ def sensor_scan(
     else:
         R = np.concatenate([R_t, noise.sample(rng, n_c)[0]])[order]
     scan = SensorScan(sensor.name, time, model, z[order], R, origin[order])
-    return scan if sensor.partial is None else partial_scan(scan, sensor.partial, rng)
+    if sensor.partial is None:
+        return scan
+    assert partial_rng is not None, "a sensor with partial needs its stream"
+    return partial_scan(scan, sensor.partial, partial_rng)
 
 
 def partial_scan(scan: SensorScan, partial: PartialSpec, rng: np.random.Generator) -> MixedScan:
     """The scan with each detection reduced to ``partial.rows`` with ``partial.probability``
-    (one uniform per detection, in scan order, after every other draw of the scan): z[rows]
-    and the R[rows, rows] block, as the reduced model."""
+    (one uniform per detection of ``rng``, in scan order): z[rows] and the R[rows, rows] block,
+    as the reduced model."""
     reduced = rng.random(scan.size) < partial.probability
     rows = np.asarray(partial.rows, np.intp)
     full_idx, red_idx = np.flatnonzero(~reduced), np.flatnonzero(reduced)
@@ -155,6 +160,10 @@ def simulate(scenario: Scenario, seed: int | None = None) -> list[Frame]:
     sensor_rngs = [
         streams.stream(seed, streams.sensor_key(i)) for i in range(len(scenario.sensors))
     ]
+    partial_rngs = [
+        streams.stream(seed, streams.partial_key(i)) if s.partial is not None else None
+        for i, s in enumerate(scenario.sensors)
+    ]
     schedule = np.zeros((len(scenario.sensors), scenario.frames), bool)
     for i, s in enumerate(scenario.sensors):
         schedule[i, s.scan_frames] = True
@@ -171,8 +180,10 @@ def simulate(scenario: Scenario, seed: int | None = None) -> list[Frame]:
         alive = (pop.birth <= k) & (pop.death > k)
         a_ids, a_x = pop.ids[alive], x[alive]
         scans = tuple(
-            sensor_scan(s, scenario.region, time, a_ids, a_x, rng)
-            for s, rng, on in zip(scenario.sensors, sensor_rngs, schedule[:, k], strict=True)
+            sensor_scan(s, scenario.region, time, a_ids, a_x, rng, p_rng)
+            for s, rng, p_rng, on in zip(
+                scenario.sensors, sensor_rngs, partial_rngs, schedule[:, k], strict=True
+            )
             if on
         )
         a_ids.setflags(write=False)

@@ -24,6 +24,12 @@ def sensor_key(i: int) -> tuple[int, ...]:
     return (1 + i,)
 
 
+def partial_key(i: int) -> tuple[int, ...]:
+    """Sensor i's choice of which detections are reduced (``partial``), apart from its other
+    draws, so that the share changes no other number of the simulation."""
+    return (1 + i, 0)
+
+
 def group_key(g: int) -> tuple[int, ...]:
     """Random group g: births, initial states, lifetimes, random process-noise covariances."""
     return (0, 1, g)
