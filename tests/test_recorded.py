@@ -18,7 +18,13 @@ from tracker.simulation.scenario import load_scenario
 from tracker.simulation.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
-REPLAYED = ["crossing", "heterogeneous_sensors", "births_deaths", "paper_single_scan"]
+REPLAYED = [
+    "crossing",
+    "heterogeneous_sensors",
+    "births_deaths",
+    "paper_single_scan",
+    "closely_spaced_partial",
+]
 
 
 def scenario_path(name: str) -> Path:

@@ -30,6 +30,8 @@ def test_the_library_has_the_documented_scenarios():
         "heavy_clutter",
         "births_deaths",
         "paper_single_scan",
+        "paper_single_scan_h2",
+        "closely_spaced_partial",
     } <= names
 
 
