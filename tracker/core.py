@@ -592,7 +592,8 @@ class Tracker:
         born = TrackSet.new(ids, x, symmetrize(P), float(time), np.full(k, -1, np.intp))
         born.status[:] = TrackStatus.CONFIRMED
         none = np.zeros(0, np.intp)
-        self.hypotheses.apply(ScanPlan(none, none, none, [], np.zeros(0, bool)), none == 0, k)
+        nothing = np.zeros(0, bool)
+        self.hypotheses.apply(ScanPlan(none, none, none, [], nothing), nothing, k)
         self.pool, self.time, self._next_id = born, float(time), k
         self.state = self._report()
         self._snapshot = self.state.snapshot(float(time))
