@@ -14,7 +14,7 @@ from tracker.commands.values import seed as seed_value
 def simulate_command(args: argparse.Namespace) -> int:
     """``tracker simulate``: write a scenario's truth and detections (a recording to replay)
     without tracking; the exit status."""
-    from tracker.simulation.recorded import write_recording
+    from tracker.simulation.recorded import INITIAL_TRACKS_FILE, write_recording
     from tracker.simulation.scenario import load_scenario
     from tracker.simulation.simulate import simulate
 
@@ -28,7 +28,11 @@ def simulate_command(args: argparse.Namespace) -> int:
     ids = {int(i) for f in frames for i in f.truth_ids}
     print(f"{scenario.name}: {len(frames)} frames, seed {seed}, {len(ids)} truth objects")
     print(f"  {n_det} detections ({n_det - n_clutter} from targets, {n_clutter} clutter)")
-    print(f"  wrote {truth_path} and {det_path}")
+    initial = truth_path.with_name(INITIAL_TRACKS_FILE)
+    if any(f.initial is not None for f in frames):
+        print(f"  wrote {truth_path}, {det_path} and {initial}")
+    else:
+        print(f"  wrote {truth_path} and {det_path}")
     return 0
 
 
