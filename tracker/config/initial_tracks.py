@@ -52,6 +52,7 @@ class InitialTracksSpec:
 
     @property
     def steady_state(self) -> bool:
+        """Whether P is the steady state (else a fixed matrix)."""
         return isinstance(self.covariance, str)
 
 

@@ -74,6 +74,7 @@ class MixedScan:
 
     @property
     def size(self) -> int:
+        """The number of detections of the scan."""
         return int(self.origin.shape[0])
 
     @cached_property

@@ -454,6 +454,7 @@ def read_recording(
 def _scan(
     sensor: str, time: float, model: MeasurementModel, zs: list, Rs: list, origins: list
 ) -> SensorScan:
+    """A scan of one model from the recorded rows."""
     n = model.dim
     return SensorScan(
         sensor,
