@@ -115,6 +115,7 @@ METRIC_RANGES: dict[str, tuple[float, float]] = {
     "gospa_false": (0.0, INF),
     "ospa": (0.0, INF),
     "correct_association_rate": (0.0, 1.0),
+    "own_track_rate": (0.0, 1.0),
     "confirmed_tracks": (0.0, INF),
     "false_tracks": (0.0, INF),
     "missed_targets": (0.0, INF),
