@@ -285,6 +285,25 @@ def test_resume_with_more_runs_adds_runs_to_a_finished_study(tmp_path):
         assert (grown / name).read_bytes() == (tmp_path / "four" / name).read_bytes(), name
 
 
+def test_resume_computes_again_a_run_that_lacks_a_metric(tmp_path):
+    """A run file written before a metric existed (here: own_track_rate removed from run 1) is
+    not a finished run: a resume computes it again, to the files of a study made at once."""
+    import json
+
+    ref = tmp_path / "ref"
+    compare(CROSSING, ["gnn-maha"], 2, ref, plots=False, quiet=True)
+    old = tmp_path / "old"
+    compare(CROSSING, ["gnn-maha"], 2, old, plots=False, quiet=True)
+    path = old / "runs" / "run-00001.json"
+    result = json.loads(path.read_text())
+    del result["strategies"]["gnn-maha"]["values"]["own_track_rate"]
+    path.write_text(json.dumps(result) + "\n")
+    again = compare(CROSSING, ["gnn-maha"], 2, old, resume=True, plots=False, quiet=True)
+    assert (again.resumed_runs, again.computed_runs) == (1, 1)
+    for name in ("metrics.csv", "runs.csv"):
+        assert (old / name).read_bytes() == (ref / name).read_bytes(), name
+
+
 def test_resume_with_other_settings_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     assert (

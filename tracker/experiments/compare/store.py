@@ -123,7 +123,8 @@ def write_run(out: Path, result: dict[str, Any]) -> None:
 
 
 def read_run(out: Path, run: int, settings: CompareSettings) -> dict[str, Any] | None:
-    """A finished run's result, or None when its file is missing or not a complete result."""
+    """A finished run's result, or None when its file is missing or not a complete result (for
+    the strategies and the run metrics of ``settings``)."""
     try:
         result = json.loads(run_path(out, run).read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -133,6 +134,11 @@ def read_run(out: Path, run: int, settings: CompareSettings) -> dict[str, Any] |
         return None
     if set(strategies) != set(settings.strategies):
         return None
+    wanted = set(settings.run_metrics)
+    for entry in strategies.values():  # a run made before a metric existed is made again
+        values = entry.get("values") if isinstance(entry, dict) else None
+        if not isinstance(values, dict) or not wanted <= set(values):
+            return None
     return result
 
 
