@@ -38,6 +38,7 @@ class FixedCovariance:
 
     @property
     def dim(self) -> int:
+        """n, the dimension of the matrix."""
         return int(self.matrix.shape[0])
 
     def sample(
@@ -62,6 +63,7 @@ class RandomRotatedDiagonal:
 
     @property
     def dim(self) -> int:
+        """n, the dimension of the drawn matrices."""
         return int(self.ranges.shape[0])
 
     def sample(
@@ -128,6 +130,7 @@ class RandomFrameCovariance:
 
     @property
     def dim(self) -> int:
+        """2k, the dimension of the drawn block-diagonal matrices."""
         return 2 * int(self.block_ranges.shape[0])
 
     def sample(

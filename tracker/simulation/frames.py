@@ -42,6 +42,7 @@ class SensorScan:
 
     @property
     def size(self) -> int:
+        """The number of detections of the scan."""
         return int(self.z.shape[0])
 
     @cached_property
@@ -122,4 +123,5 @@ class Frame:
 
     @property
     def n_detections(self) -> int:
+        """The number of detections of every scan of the frame."""
         return sum(s.size for s in self.scans)

@@ -39,6 +39,7 @@ class Population:
 
     @property
     def size(self) -> int:
+        """The number of targets."""
         return int(self.ids.shape[0])
 
 

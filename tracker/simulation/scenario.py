@@ -69,6 +69,7 @@ class Scenario:
 
     @property
     def frames(self) -> int:
+        """The number of frames (scan times of the whole scenario)."""
         return int(self.times.shape[0])
 
     def sensor(self, name: str | None = None) -> SensorSpec:
@@ -289,5 +290,6 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def scenario_from_text(text: str, file: str = "<string>") -> Scenario:
+    """A scenario parsed from YAML text; errors name ``file``:line and the key."""
     data, marks = load_yaml_text(text, file)
     return parse_scenario(data, marks, file)

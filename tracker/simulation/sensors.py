@@ -57,6 +57,7 @@ class Region:
 
     @property
     def area(self) -> float:
+        """The area of the rectangle [m^2]."""
         return (self.x[1] - self.x[0]) * (self.y[1] - self.y[0])
 
     def sample(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
@@ -92,6 +93,7 @@ class Sector:
     bearing_width: float
 
     def contains(self, pos: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Which positions ``(m, 2)`` are inside the sector (boundaries included)."""
         d = pos - np.asarray(self.center)
         r = np.hypot(d[:, 0], d[:, 1])
         b = np.arctan2(d[:, 1], d[:, 0])
@@ -154,6 +156,7 @@ class SensorSpec:
 
     @property
     def clutter_rate(self) -> float:
+        """The mean number of false detections per scan (Poisson)."""
         return self.clutter.rate
 
     @property
@@ -162,6 +165,8 @@ class SensorSpec:
         return self.noise.matrix if isinstance(self.noise, FixedCovariance) else None
 
     def clutter_support(self, region: Region) -> FieldOfView:
+        """Where the clutter falls: the field of view when the clutter is over it, else
+        ``region``."""
         return self.fov if self.clutter.over == "fov" and self.fov is not None else region
 
 
