@@ -141,7 +141,8 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
     (:func:`~tracker.linalg.is_positive_definite`: a singular R, e.g. perfectly correlated, is
     rejected), or a z outside its model's domain (a negative range).
     """
-    if isinstance(detections, ArrayScan):
+    # a list or tuple is a sequence of Detections: the (slow) protocol check only for the rest
+    if not isinstance(detections, list | tuple) and isinstance(detections, ArrayScan):
         return make_array_scan(time, detections)
     dets = tuple(detections)
     by_model: dict[MeasurementModel, list[int]] = {}
