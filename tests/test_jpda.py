@@ -157,38 +157,40 @@ def test_exact_marginals_every_detection_assigned(seed):
     np.testing.assert_array_equal(result.none, 0.0)
 
 
-def test_many_clusters_in_one_call():
-    """Many random clusters side by side (one batch per shape) equal each cluster alone."""
-    rng = np.random.default_rng(7)
-    tracks, dets, lls, refs = [], [], [], []
-    n_t = n_d = 0
-    for _ in range(30):
-        a, b = int(rng.integers(1, 5)), int(rng.integers(1, 6))
-        pairs, dens = random_scan(rng, a, b, 0.6, cover=False)
+def side_by_side(scans):
+    """Scans ``(ScanPairs, p_d (n_t,))`` as one scan of independent clusters: the
+    ``jpda_marginals`` arguments up to the densities, and each scan's (first track, first
+    detection, first pair) in it."""
+    tracks, dets, lls, p_ds, offsets = [], [], [], [], []
+    n_t = n_d = m = 0
+    for pairs, p_d in scans:
+        offsets.append((n_t, n_d, m))
         tracks.append(pairs.track + n_t)
         dets.append(pairs.det + n_d)
         lls.append(-0.5 * pairs.neg_log_likelihood2())
-        refs.append((n_t, n_d, pairs, brute_force(a, b, dens, np.full(a, 0.8), 0.02)))
-        n_t += a
-        n_d += b
-    result = jpda_marginals(
-        n_t,
-        n_d,
-        np.concatenate(tracks),
-        np.concatenate(dets),
-        np.concatenate(lls),
-        0.8,
-        0.01,
-        0.01,
-    )
-    offset = 0
-    for t0, d0, pairs, (pair, miss, none, _) in refs:
+        p_ds.append(p_d)
+        n_t, n_d, m = n_t + pairs.n_tracks, n_d + pairs.n_dets, m + pairs.size
+    joined = (np.concatenate(tracks), np.concatenate(dets), np.concatenate(lls))
+    return (n_t, n_d, *joined, np.concatenate(p_ds)), offsets
+
+
+def test_many_clusters_in_one_call():
+    """Many random clusters side by side (one batch per shape) equal each cluster alone."""
+    rng = np.random.default_rng(7)
+    scans, refs = [], []
+    for _ in range(30):
+        a, b = int(rng.integers(1, 5)), int(rng.integers(1, 6))
+        pairs, dens = random_scan(rng, a, b, 0.6, cover=False)
+        scans.append((pairs, np.full(a, 0.8)))
+        refs.append((pairs, brute_force(a, b, dens, np.full(a, 0.8), 0.02)))
+    args, offsets = side_by_side(scans)
+    result = jpda_marginals(*args, 0.01, 0.01)
+    for (t0, d0, offset), (pairs, (pair, miss, none, _)) in zip(offsets, refs, strict=True):
         m = pairs.size
         expected = [pair[i, j] for i, j in zip(pairs.track, pairs.det, strict=True)]
         np.testing.assert_allclose(result.pair[offset : offset + m], expected, atol=1e-12)
         np.testing.assert_allclose(result.miss[t0 : t0 + pairs.n_tracks], miss, atol=1e-12)
         np.testing.assert_allclose(result.none[d0 : d0 + pairs.n_dets], none, atol=1e-12)
-        offset += m
 
 
 @pytest.mark.parametrize("beta", [0.02, 0.0])
@@ -198,32 +200,17 @@ def test_star_clusters_equal_enumeration(seed, beta):
     solved in closed form, side by side, with P_D = 1 for some tracks: each equals its own
     enumeration (an impossible star is NaN, as its enumeration has no hypothesis)."""
     rng = np.random.default_rng([seed, 909])
-    tracks, dets, lls, p_ds, refs = [], [], [], [], []
-    n_t = n_d = 0
+    scans, refs = [], []
     for s in range(24):
         a, b = (1, int(rng.integers(1, 5))) if s % 2 else (int(rng.integers(2, 5)), 1)
         pairs, dens = random_scan(rng, a, b, 1.0, cover=False)  # every pair gated: a star
         p_d = np.where(rng.random(a) < 0.25, 1.0, rng.uniform(0.5, 0.95, a))
-        tracks.append(pairs.track + n_t)
-        dets.append(pairs.det + n_d)
-        lls.append(-0.5 * pairs.neg_log_likelihood2())
-        p_ds.append(p_d)
-        refs.append((n_t, n_d, pairs, brute_force(a, b, dens, p_d, beta)))
-        n_t += a
-        n_d += b
-    result = jpda_marginals(
-        n_t,
-        n_d,
-        np.concatenate(tracks),
-        np.concatenate(dets),
-        np.concatenate(lls),
-        np.concatenate(p_ds),
-        beta,
-        0.0,
-    )
+        scans.append((pairs, p_d))
+        refs.append((pairs, brute_force(a, b, dens, p_d, beta)))
+    args, offsets = side_by_side(scans)
+    result = jpda_marginals(*args, beta, 0.0)
     assert result.exact.all() and (result.width == 1).all()
-    offset = 0
-    for t0, d0, pairs, (pair, miss, none, weights) in refs:
+    for (t0, d0, offset), (pairs, (pair, miss, none, weights)) in zip(offsets, refs, strict=True):
         m = pairs.size
         got = (
             result.pair[offset : offset + m],
@@ -237,7 +224,6 @@ def test_star_clusters_equal_enumeration(seed, beta):
             np.testing.assert_allclose(got[0], expected, rtol=0, atol=1e-12)
             np.testing.assert_allclose(got[1], miss, rtol=0, atol=1e-12)
             np.testing.assert_allclose(got[2], none, rtol=0, atol=1e-12)
-        offset += m
     if beta == 0.0:  # the NaN path is taken: a track with two detections and no clutter
         assert not result.possible.all()
 
