@@ -19,18 +19,25 @@ the scan is as for every strategy (docs/architecture.md, "One scan"):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.assoll import GnnAssoLL
-from tracker.association.jpda import EXACT_MAX, K_BEST, MAX_CLUSTER, jpda_marginals_from_pairs
+from tracker.association.assoll import GnnAssoLL, neg2_log, pair_costs
+from tracker.association.jpda import (
+    EXACT_MAX,
+    K_BEST,
+    MAX_CLUSTER,
+    JpdaMarginals,
+    jpda_marginals_from_pairs,
+)
 from tracker.association.options import check_int, check_number
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import ScanPlan, SoftUpdate
-from tracker.association.strategy import Assignment, AssociationParams
+from tracker.association.strategy import FALSE_TRACK, NEW_TRACK, Assignment, AssociationParams
 from tracker.errors import OptionError
 
 #: Widest cluster the options accept for exact marginals (2^20 states per row).
@@ -94,17 +101,22 @@ class JpdaHypotheses:
         ``miss``) of every confirmed track's alternatives for its soft update; detections left
         unassigned are claimed when P(no confirmed track) < ``none_threshold``."""
         s = self.strategy
-        best = GnnAssoLL().assign(pairs, params, k=1)[0]  # raises when nothing is possible
         m = jpda_marginals_from_pairs(
             pairs, params, exact_max=s.exact_max, k=s.k, max_cluster=s.max_cluster
         )
+        labels = star_best_labels(pairs, params, m)
+        if labels is None:  # GnnAssoLL raises when nothing is possible
+            labels = GnnAssoLL().assign(pairs, params, k=1)[0].det_track
         m.check_possible()
         n = pairs.n_tracks
-        claimed = (best.det_track < 0) & (m.none < s.none_threshold)
+        det = np.full(n, -1, np.intp)
+        hit = np.flatnonzero(labels >= 0)
+        det[labels[hit]] = hit
+        claimed = (labels < 0) & (m.none < s.none_threshold)
         return ScanPlan(
             src=np.arange(n, dtype=np.intp),
-            det=best.track_detection(n),
-            det_label=best.det_track,
+            det=det,
+            det_label=labels,
             clusters=[],
             best=np.ones(n, bool),
             ids=ids,
@@ -118,3 +130,36 @@ class JpdaHypotheses:
     def best_rows(self, n_pool: int) -> NDArray[np.intp]:
         """Every pool row: under JPDA each track has one (soft) state."""
         return np.arange(n_pool, dtype=np.intp)
+
+
+def star_best_labels(
+    pairs: ScanPairs, params: AssociationParams, m: JpdaMarginals
+) -> NDArray[np.intp] | None:
+    """The labels of ``gnn-assoll``'s best hypothesis (:class:`GnnAssoLL`) when every cluster of
+    the marginals ``m`` is a star or has no pair (width <= 1), else None (also for P_D = 1 or
+    beta_FD = beta_NT = 0, where GnnAssoLL explains what is impossible).
+
+    A star's hypotheses are "no pair" and one per edge, so its best is the edge of least
+    truncated-matrix cost d2_AssoLL - (-2 ln(1 - P_D)) (the first on a tie) if that is below an
+    unassigned detection's cost min(-2 ln beta_FD, -2 ln beta_NT), else no pair; an unassigned
+    detection is labelled false or new as GnnAssoLL labels it.
+    """
+    if m.width.size and int(m.width.max()) > 1:
+        return None
+    miss = neg2_log(1.0 - params.p_d)
+    false, new = neg2_log(params.beta_fd), neg2_log(params.beta_nt)
+    either = min(false, new)
+    if not (math.isfinite(miss) and math.isfinite(either)):
+        return None
+    labels = np.full(pairs.n_dets, FALSE_TRACK if false <= new else NEW_TRACK, np.intp)
+    if pairs.size == 0:
+        return labels
+    cost = pair_costs(pairs, params.p_d) - miss
+    cluster = m.track_cluster[pairs.track]
+    low = np.full(m.log_norm.size, either)
+    np.minimum.at(low, cluster, cost)
+    win = np.flatnonzero((cost == low[cluster]) & (cost < either))
+    if win.size > 1 and np.bincount(cluster[win]).max() > 1:  # a tie: the cluster's first edge
+        win = win[np.unique(cluster[win], return_index=True)[1]]
+    labels[pairs.det[win]] = pairs.track[win]
+    return labels
