@@ -423,8 +423,10 @@ class Tracker:
         self.birth_gate = float(birth_gate)
         self.hypotheses: HypothesisManagement = make_hypotheses(self.strategy)
         self.time: float | None = None
-        self.pool = TrackSet.empty()  # the confirmed tracks of every hypothesis, once each
-        self.tentative = TrackSet.empty()
+        # the confirmed tracks of every hypothesis, once each (the pool: the first _n_pool
+        # rows), then the tentative tracks
+        self._tracks = TrackSet.empty()
+        self._n_pool = 0
         self.state = TrackSet.empty()  # what ``step`` returned: the best hypothesis's tracks
         self._snapshot = self.state.snapshot(float("nan"))
         self._next_id = 0
@@ -460,9 +462,10 @@ class Tracker:
         """
         params = self.params if params is None else params
         # 1. validate and predict (a copy: a step that raises changes nothing)
-        n_pool, n_tent = len(self.pool), len(self.tentative)
+        n_pool = self._n_pool
+        n_tent = len(self._tracks) - n_pool
         scan, predicted = prepare_scan(
-            self.pool.concat(self.tentative),
+            self._tracks,
             self.time,
             time,
             detections,
@@ -474,12 +477,9 @@ class Tracker:
         wide = max(params.gate_probability, self.birth_gate)
         pairs = scan_pairs(predicted.x, predicted.P, scan, wide)
         in_gate = pairs.gated(params.gate_probability)
-        all_dets = np.arange(scan.size, dtype=np.intp)
 
         # 4a. the confirmed tracks take their detections, under the strategy's hypotheses
-        plan = self.hypotheses.plan(
-            in_gate.select(np.arange(n_pool), all_dets), params, self.pool.id
-        )
+        plan = self.hypotheses.plan(in_gate.head(n_pool), params, predicted.id[:n_pool])
         if plan is None:
             raise no_hypothesis_error(
                 AssoLLEntries(
@@ -505,39 +505,39 @@ class Tracker:
         label = t_best.det_track
         left = free[label == NEW_TRACK] if self.start_tracks == "new-track" else free[label < 0]
         missed = plan.src[plan.best & (plan.det < 0)]
-        near = pairs.select(missed, left)
-        outside = np.ones(left.size, bool)
-        outside[near.det] = False
-        candidates = left[outside]
+        candidates = pairs.outside_gates(missed, left)
+        born = start_tracks(self.initiation, scan, candidates, self._next_id)
 
-        # 5. update: the confirmed tracks' new pool rows and the tentative tracks, together
-        det = np.concatenate([plan.det, t_det])
+        # 5. update: the confirmed tracks' new pool rows, the tentative tracks and the tracks
+        # born, in one set (the born ones have no detection to update with)
+        n_c, n_b = len(plan.src), len(born)
         rows = np.concatenate([plan.src, t_rows])
-        tracks = predicted.select(rows)
-        track_pair = np.where(det >= 0, pairs.index(rows, np.maximum(det, 0)), -1)
+        same = n_c == n_pool and bool(np.all(plan.src == np.arange(n_pool)))
+        kept = predicted if same else predicted.select(rows)  # shared arrays: replaced below
+        kept.detection = np.concatenate([plan.det, t_det])
+        kept.record_scan(kept.detection >= 0)
+        tracks = kept.concat(born)  # new arrays: the update below writes into them
+        det = np.concatenate([kept.detection, np.full(n_b, -1, np.intp)])
+        hit = np.flatnonzero(det >= 0)
+        track_pair = np.full(det.size, -1, np.intp)
+        track_pair[hit] = pairs.index(rows[hit], det[hit])
         if plan.soft is None:
             loglik = update_tracks(tracks, scan, det, self.filter_backend, pairs, track_pair)
         else:  # jpda: every confirmed track from all its alternatives, the others as usual
-            n_c = len(plan.src)
             hard = det.copy()
             hard[:n_c] = -1
             loglik = update_tracks(tracks, scan, hard, self.filter_backend, pairs, track_pair)
-            hit = np.flatnonzero(det[:n_c] >= 0)  # the best hypothesis's pair: its likelihood
+            hit = hit[hit < n_c]  # the best hypothesis's pair: its likelihood
             loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[track_pair[hit]]
             tracks.x[:n_c], tracks.P[:n_c] = soft_update(
                 predicted.x[plan.src], predicted.P[plan.src], scan, plan.soft
             )
-        tracks.detection = det
-        tracks.record_scan(det >= 0)
-        born = start_tracks(self.initiation, scan, candidates, self._next_id)
-        tracks = tracks.concat(born)
-        loglik = np.concatenate([loglik, np.full(len(born), np.nan)])
 
         check_finite(tracks, "update")  # a final guard: no inf or NaN is kept or returned
 
         # 6. lifecycle: confirm and delete, on every track at once
         self.lifecycle.update(tracks, loglik, params)
-        n_c, n_t = len(plan.src), n_tent + len(born)
+        n_t = n_tent + n_b
         status = tracks.status
         dead = status == DELETED
         promoted = np.flatnonzero(status[n_c:] == CONFIRMED) + n_c
@@ -546,9 +546,10 @@ class Tracker:
         reported = np.concatenate([plan.best, np.ones(n_t, bool)])
         self.deleted_ids = sorted(tracks.id[dead & reported].tolist())
 
-        self.time, self._next_id = time, self._next_id + len(born)
-        self.pool = tracks.select(np.concatenate([np.flatnonzero(~dead[:n_c]), promoted]))
-        self.tentative = tracks.select(still)
+        self.time, self._next_id = time, self._next_id + n_b
+        alive = np.flatnonzero(~dead[:n_c])
+        self._tracks = tracks.select(np.concatenate([alive, promoted, still]))
+        self._n_pool = alive.size + promoted.size
         self.last_pairs = pairs
         self.last_decision = _decision(scan.size, tracks, plan, n_c, t_det, born)
         self.state = self._report()
@@ -570,7 +571,7 @@ class Tracker:
         that is not finite, for shapes other than (k, 4) and (k, 4, 4), for values that are not
         finite, or for a covariance that is not symmetric positive definite (naming the row).
         """
-        if self.time is not None or len(self.pool) or len(self.tentative):
+        if self.time is not None or len(self._tracks):
             raise InputError("only before the first scan, on a tracker without tracks", "time")
         if isinstance(time, bool) or not (isinstance(time, Real) and math.isfinite(time)):
             raise InputError(f"must be a finite time, got {time!r}", "time")
@@ -594,19 +595,33 @@ class Tracker:
         none = np.zeros(0, np.intp)
         nothing = np.zeros(0, bool)
         self.hypotheses.apply(ScanPlan(none, none, none, [], nothing), nothing, k)
-        self.pool, self.time, self._next_id = born, float(time), k
+        self._tracks, self._n_pool, self.time, self._next_id = born, k, float(time), k
         self.state = self._report()
         self._snapshot = self.state.snapshot(float(time))
         return ids.copy()
 
     def _report(self) -> TrackSet:
         """The best hypothesis's confirmed tracks and the tentative tracks, in id order."""
-        rows = self.hypotheses.best_rows(len(self.pool))
-        whole = rows.size == len(self.pool) and bool(np.all(rows == np.arange(rows.size)))
-        out = (self.pool if whole else self.pool.select(rows)).concat(self.tentative)
+        n_pool = self._n_pool
+        rows = self.hypotheses.best_rows(n_pool)
+        whole = rows.size == n_pool and bool(np.all(rows == np.arange(n_pool)))
+        out = self._tracks
+        if not whole:
+            out = out.select(np.concatenate([rows, np.arange(n_pool, len(out), dtype=np.intp)]))
         if out.id.size < 2 or bool(np.all(out.id[1:] > out.id[:-1])):  # ids are distinct
             return out
         return out.select(np.argsort(out.id, kind="stable"))
+
+    @property
+    def pool(self) -> TrackSet:
+        """The confirmed tracks of every hypothesis, each once (the rows the hypotheses of
+        :attr:`hypotheses` index), after the last scan."""
+        return self._tracks.select(slice(0, self._n_pool))
+
+    @property
+    def tentative(self) -> TrackSet:
+        """The tentative tracks after the last scan."""
+        return self._tracks.select(slice(self._n_pool, None))
 
     @property
     def tracks(self) -> TrackList:

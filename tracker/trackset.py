@@ -89,7 +89,8 @@ class TrackSet:
         return int(self.id.shape[0])
 
     def select(self, index: NDArray) -> TrackSet:
-        """The tracks at ``index`` (boolean mask or integer indices), as copies."""
+        """The tracks at ``index``: copies for a boolean mask or integer indices, views of these
+        arrays for a slice."""
         return TrackSet(**{name: getattr(self, name)[index] for name in _FIELDS})
 
     def concat(self, other: TrackSet) -> TrackSet:

@@ -107,6 +107,34 @@ class ScanPairs:
             chol=None if self.chol is None else self.chol[keep],
         )
 
+    def head(self, n_tracks: int) -> ScanPairs:
+        """The pairs of the tracks ``0 .. n_tracks - 1`` with every detection (``select`` of
+        those tracks and all detections, whose numbers stay as they are)."""
+        if n_tracks == self.n_tracks:
+            return self
+        keep = np.flatnonzero(self.track < n_tracks)
+        return ScanPairs(
+            n_tracks,
+            self.n_dets,
+            self.track[keep],
+            self.det[keep],
+            self.d2_maha[keep],
+            self.log_det_s[keep],
+            self.dim[keep],
+            self.det_dim,
+            None if self.white is None else self.white[keep],
+            None if self.chol is None else self.chol[keep],
+        )
+
+    def outside_gates(self, tracks: NDArray[np.intp], dets: NDArray[np.intp]) -> NDArray[np.intp]:
+        """The detections of ``dets`` that form no pair with any track of ``tracks``, in order
+        (the detections of ``select(tracks, dets)`` left out)."""
+        near = np.zeros(self.n_dets + 1, bool)  # the last entry: a pair of another track
+        of_tracks = np.zeros(self.n_tracks, bool)
+        of_tracks[tracks] = True
+        near[np.where(of_tracks[self.track], self.det, self.n_dets)] = True
+        return dets[~near[dets]]
+
     def gated(self, gate_probability: float) -> ScanPairs:
         """The pairs with d2_Maha <= chi2.ppf(gate_probability, n) (a narrower gate than the
         one they were formed with)."""
