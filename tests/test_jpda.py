@@ -646,3 +646,76 @@ def test_cluster_above_max_cluster_takes_its_best_hypothesis(seed):
     used = {j for j in choice if j is not None}
     np.testing.assert_array_equal(r.none, [0.0 if j in used else 1.0 for j in range(n_d)])
     assert r.log_norm[0] == pytest.approx(math.log(weight), rel=1e-12)
+
+
+def _joined_pairs(scans):
+    """ScanPairs of scans side by side (independent clusters), without white/chol."""
+    (n_t, n_d, track, det, ll, _), offsets = side_by_side([(p, np.ones(p.n_tracks)) for p in scans])
+    cat = np.concatenate
+    pairs = ScanPairs(
+        n_t,
+        n_d,
+        track.astype(np.intp),
+        det.astype(np.intp),
+        cat([p.d2_maha for p in scans]),
+        cat([p.log_det_s for p in scans]),
+        cat([p.dim for p in scans]).astype(np.intp),
+        cat([p.det_dim for p in scans]).astype(np.intp),
+    )
+    return pairs, offsets
+
+
+@pytest.mark.parametrize("betas", [(0.02, 0.001), (0.001, 0.02), (0.3, 0.3)])
+@pytest.mark.parametrize("seed", range(3))
+def test_star_best_labels_equal_enumerated_best_hypothesis(seed, betas):
+    """The best hypothesis of an all-star scan read from the stars (no assignment solved) is
+    each star's enumerated best (-2 ln P(theta): d2_AssoLL per pair, -2 ln(1 - P_D) per missed
+    track, -2 ln max(beta_FD, beta_NT) per unassigned detection) and gnn-assoll's assignment;
+    an unassigned detection is false when beta_FD >= beta_NT, new otherwise."""
+    from tracker.association.assoll import GnnAssoLL
+    from tracker.association.jpda_strategy import star_best_labels
+    from tracker.association.strategy import FALSE_TRACK, NEW_TRACK
+
+    rng = np.random.default_rng([seed, 4242])
+    beta_fd, beta_nt = betas
+    params = AssociationParams(p_d=0.8, beta_fd=beta_fd, beta_nt=beta_nt)
+    scans = []
+    for s in range(30):
+        a, b = (1, int(rng.integers(0, 5))) if s % 2 else (int(rng.integers(1, 5)), 1)
+        pairs, _ = random_scan(rng, a, b, 1.0, cover=False)
+        scans.append(pairs)
+    pairs, offsets = _joined_pairs(scans)
+    m = jpda_marginals_from_pairs(pairs, params)
+    labels = star_best_labels(pairs, params, m)
+    assert labels is not None
+    unassigned = FALSE_TRACK if beta_fd >= beta_nt else NEW_TRACK
+    miss, none = -2 * math.log(0.2), -2 * math.log(max(beta_fd, beta_nt))
+    for (t0, d0, _), p in zip(offsets, scans, strict=True):
+        d2_assoll = p.d2_maha + p.log_det_s + p.dim * LOG_2PI - 2 * math.log(0.8)
+        # hypothesis "no pair", then one per pair of the star
+        costs = [p.n_tracks * miss + p.n_dets * none]
+        costs += [c + (p.n_tracks - 1) * miss + (p.n_dets - 1) * none for c in d2_assoll]
+        best = int(np.argmin(costs))
+        expected = np.full(p.n_dets, unassigned)
+        if best > 0:
+            expected[p.det[best - 1]] = t0 + p.track[best - 1]
+        np.testing.assert_array_equal(labels[d0 : d0 + p.n_dets], expected)
+    np.testing.assert_array_equal(labels, GnnAssoLL().assign(pairs, params)[0].det_track)
+
+
+def test_star_best_labels_only_for_stars_and_possible_hypotheses():
+    """A cluster of width 2 (two tracks sharing two detections), P_D = 1 or beta_FD = beta_NT =
+    0: no labels from the stars (gnn-assoll's assignment decides, or says what is impossible)."""
+    from tracker.association.jpda_strategy import star_best_labels
+
+    rng = np.random.default_rng(5)
+    square, _ = random_scan(rng, 2, 2, 1.0, cover=True)
+    star, _ = random_scan(rng, 1, 3, 1.0, cover=False)
+    params = AssociationParams(p_d=0.9, beta_fd=0.01, beta_nt=0.01)
+    assert star_best_labels(square, params, jpda_marginals_from_pairs(square, params)) is None
+    for bad in (
+        AssociationParams(p_d=1.0, beta_fd=0.01, beta_nt=0.01),
+        AssociationParams(p_d=0.9, beta_fd=0.0, beta_nt=0.0),
+    ):
+        assert star_best_labels(star, bad, jpda_marginals_from_pairs(star, bad)) is None
+    assert star_best_labels(star, params, jpda_marginals_from_pairs(star, params)) is not None

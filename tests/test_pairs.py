@@ -90,6 +90,29 @@ def test_pair_index_finds_every_pair_and_only_those(rng):
     assert pairs.select(np.array([], np.intp), np.array([], np.intp)).index(t, d).max() == -1
 
 
+def test_head_and_outside_gates_agree_with_the_pair_sets(rng):
+    """``head(n)`` holds exactly the pairs of tracks below n (all detections, numbers kept);
+    ``outside_gates(tracks, dets)`` the detections of ``dets`` that pair with none of
+    ``tracks``, both checked against the set of gated (track, detection) pairs."""
+    x, P, dets = _mixed_case(rng)
+    pairs = scan_pairs(x, P, make_scan(0.0, dets), 0.99)
+    kept = set(zip(pairs.track.tolist(), pairs.det.tolist(), strict=True))
+    for n in range(len(x) + 1):
+        head = pairs.head(n)
+        assert (head.n_tracks, head.n_dets) == (n, pairs.n_dets)
+        assert set(zip(head.track.tolist(), head.det.tolist(), strict=True)) == {
+            (i, j) for i, j in kept if i < n
+        }
+        np.testing.assert_array_equal(
+            head.d2_maha, pairs.d2_maha[pairs.index(head.track, head.det)]
+        )
+    for _ in range(20):
+        tracks = np.flatnonzero(rng.random(len(x)) < 0.5)
+        some = np.flatnonzero(rng.random(len(dets)) < 0.7)
+        expected = [j for j in some.tolist() if not any((i, j) in kept for i in tracks.tolist())]
+        assert pairs.outside_gates(tracks, some).tolist() == expected
+
+
 def test_update_from_the_gate_factor_equals_a_fresh_kalman_update(rng, monkeypatch):
     """update_tracks with the pairs' factors gives filterpy's update (x, P, ln N), and it forms
     no Cholesky factor of its own: the factor of S comes from the gate."""
