@@ -196,38 +196,62 @@ def update_tracks(
     return loglik
 
 
+def pair_updates(
+    x: NDArray[np.float64],
+    P: NDArray[np.float64],
+    scan: Scan,
+    track: NDArray[np.intp],
+    det: NDArray[np.intp],
+    chol: NDArray[np.float64],
+    white: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The Kalman update of row ``track[k]`` of ``x, P`` (predicted) with detection ``det[k]``
+    for every k, from the gate's factor of S (``chol[k]``) and whitened innovation
+    (``white[k]``) of that pair (:func:`~tracker.filters.kalman.update_factored`, S not formed
+    again), one call per measurement model of the scan: ``(x_k (K, 4), P_k (K, 4, 4))``."""
+    groups = scan.groups
+    if len(groups) == 1:  # one model: every pair at once (the group holds the scan in order)
+        g = groups[0]
+        n = g.model.dim
+        x_t = x[track]
+        return kalman.update_factored(
+            x_t, P[track], g.model.jacobian(x_t), g.R[det], chol[:, :n, :n], white[:, :n]
+        )
+    x_new = np.empty((track.size, x.shape[1]))
+    P_new = np.empty((track.size, *P.shape[1:]))
+    group = np.empty(scan.size, np.intp)
+    pos = np.empty(scan.size, np.intp)
+    for gi, g in enumerate(groups):
+        group[g.index] = gi
+        pos[g.index] = np.arange(g.index.size)
+    for gi, g in enumerate(groups):
+        sel = np.flatnonzero(group[det] == gi)
+        if sel.size == 0:
+            continue
+        t, n = track[sel], g.model.dim
+        x_new[sel], P_new[sel] = kalman.update_factored(
+            x[t],
+            P[t],
+            g.model.jacobian(x[t]),
+            g.R[pos[det[sel]]],
+            chol[sel, :n, :n],
+            white[sel, :n],
+        )
+    return x_new, P_new
+
+
 def soft_update(
     x: NDArray[np.float64], P: NDArray[np.float64], scan: Scan, soft: SoftUpdate
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The PDA update of the rows ``x, P`` (predicted) with the alternatives of ``soft``: the
-    Kalman update of every alternative from its pair's factor of S (no S formed again), then the
-    moments of each row's mixture (:func:`tracker.filters.pda.mixture_moments`)."""
+    Kalman update of every alternative from its pair's factor of S (:func:`pair_updates`), then
+    the moments of each row's mixture (:func:`tracker.filters.pda.mixture_moments`)."""
     pairs = soft.pairs
     assert pairs.chol is not None and pairs.white is not None
-    group = np.full(scan.size, -1, np.intp)
-    pos = np.zeros(scan.size, np.intp)
-    for gi, g in enumerate(scan.groups):
-        group[g.index] = gi
-        pos[g.index] = np.arange(len(g.index))
-    parts: list[tuple[NDArray, NDArray, NDArray, NDArray]] = []
-    for gi, g in enumerate(scan.groups):
-        sel = np.flatnonzero(group[pairs.det] == gi)
-        if sel.size == 0:
-            continue
-        t, j, n = pairs.track[sel], pos[pairs.det[sel]], g.model.dim
-        xj, Pj = kalman.update_factored(
-            x[t],
-            P[t],
-            g.model.jacobian(x[t]),
-            g.R[j],
-            pairs.chol[sel, :n, :n],
-            pairs.white[sel, :n],
-        )
-        parts.append((t, soft.beta[sel], xj, Pj))
-    if not parts:
+    if pairs.size == 0:
         return x.copy(), P.copy()
-    t, beta, xj, Pj = (np.concatenate(a) for a in zip(*parts, strict=True))
-    return mixture_moments(x, P, soft.miss, t, beta, xj, Pj)
+    xj, Pj = pair_updates(x, P, scan, pairs.track, pairs.det, pairs.chol, pairs.white)
+    return mixture_moments(x, P, soft.miss, pairs.track, soft.beta, xj, Pj)
 
 
 @dataclass(frozen=True)
@@ -523,10 +547,39 @@ class Tracker:
         track_pair[hit] = pairs.index(rows[hit], det[hit])
         if plan.soft is None:
             loglik = update_tracks(tracks, scan, det, self.filter_backend, pairs, track_pair)
-        else:  # jpda: every confirmed track from all its alternatives, the others as usual
-            hard = det.copy()
-            hard[:n_c] = -1
-            loglik = update_tracks(tracks, scan, hard, self.filter_backend, pairs, track_pair)
+        elif self.filter_backend == "batched":
+            # jpda: every confirmed track from all its alternatives, the tentative tracks from
+            # their detection, in one update of every (track, detection) pair involved
+            loglik = np.full(det.size, np.nan)
+            loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[track_pair[hit]]
+            soft, hard = plan.soft.pairs, hit[hit >= n_c]
+            assert soft.chol is not None and soft.white is not None
+            assert pairs.chol is not None and pairs.white is not None
+            k = track_pair[hard]
+            x_k, P_k = pair_updates(
+                predicted.x,
+                predicted.P,
+                scan,
+                np.concatenate([plan.src[soft.track], rows[hard]]),
+                np.concatenate([soft.det, det[hard]]),
+                np.concatenate([soft.chol, pairs.chol[k]]),
+                np.concatenate([soft.white, pairs.white[k]]),
+            )
+            m = soft.size
+            tracks.x[:n_c], tracks.P[:n_c] = mixture_moments(
+                predicted.x[plan.src],
+                predicted.P[plan.src],
+                plan.soft.miss,
+                soft.track,
+                plan.soft.beta,
+                x_k[:m],
+                P_k[:m],
+            )
+            tracks.x[hard], tracks.P[hard] = x_k[m:], P_k[m:]
+        else:  # jpda with filterpy's filters for the tentative tracks
+            hard_det = det.copy()
+            hard_det[:n_c] = -1
+            loglik = update_tracks(tracks, scan, hard_det, self.filter_backend, pairs, track_pair)
             hit = hit[hit < n_c]  # the best hypothesis's pair: its likelihood
             loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[track_pair[hit]]
             tracks.x[:n_c], tracks.P[:n_c] = soft_update(
