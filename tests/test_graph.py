@@ -1,5 +1,6 @@
 """Connected components of gating graphs (tracker.association.graph), against a breadth-first
-search written here, on both paths (union-find below SMALL_GRAPH_EDGES edges, scipy above)."""
+search written here, on both paths (union-find below SMALL_GRAPH_SIZE nodes + 2 x edges, scipy
+above)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ from collections import deque
 import numpy as np
 import pytest
 
-from tracker.association.graph import SMALL_GRAPH_EDGES, component_labels
+import tracker.association.graph as graph_mod
+from tracker.association.graph import component_labels
 
 
 def bfs_labels(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -35,20 +37,31 @@ def bfs_labels(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize("seed", range(30))
-def test_components_equal_breadth_first_search(seed):
+def test_components_equal_breadth_first_search(seed, monkeypatch):
     rng = np.random.default_rng([seed, 77])
     n = int(rng.integers(1, 60))
-    # both paths: fewer edges than SMALL_GRAPH_EDGES (union-find) and more (scipy)
-    m = (
-        int(rng.integers(0, SMALL_GRAPH_EDGES))
-        if seed % 2
-        else int(rng.integers(SMALL_GRAPH_EDGES, 120))
-    )
+    m = int(rng.integers(0, 120))
+    if seed % 2:  # the scipy path on these small graphs; union-find otherwise
+        monkeypatch.setattr(graph_mod, "SMALL_GRAPH_SIZE", 0)
     u = rng.integers(0, n, m).astype(np.intp)
     v = rng.integers(0, n, m).astype(np.intp)
     got = component_labels(n, u, v)
     assert got.dtype == np.intp
     np.testing.assert_array_equal(got, bfs_labels(n, u, v))
+
+
+def test_both_paths_on_a_graph_above_the_size_limit(monkeypatch):
+    """A sparse random graph of 3,000 nodes (scipy's path by default) labelled alike by the
+    union-find and the breadth-first search."""
+    rng = np.random.default_rng(3)
+    n, m = 3000, 1400
+    u = rng.integers(0, n, m).astype(np.intp)
+    v = rng.integers(0, n, m).astype(np.intp)
+    assert n + 2 * m >= graph_mod.SMALL_GRAPH_SIZE
+    ref = bfs_labels(n, u, v)
+    np.testing.assert_array_equal(component_labels(n, u, v), ref)
+    monkeypatch.setattr(graph_mod, "SMALL_GRAPH_SIZE", 10**9)
+    np.testing.assert_array_equal(component_labels(n, u, v), ref)
 
 
 def test_stars_and_isolated_nodes_by_hand():

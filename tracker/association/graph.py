@@ -7,30 +7,32 @@ from numpy.typing import NDArray
 
 from tracker.lazy import connected_components, coo_matrix
 
-#: Below this many edges the components are found by union-find in Python, faster than building
-#: a sparse graph for scipy.
-SMALL_GRAPH_EDGES = 32
+#: Below this size (nodes + 2 x edges) the components are found by union-find in Python: building
+#: a sparse graph for scipy costs about 120 us whatever the size, the union-find about 0.07 us per
+#: node and 0.1 us per edge (equal at about 1,500 nodes and 600 edges).
+SMALL_GRAPH_SIZE = 2500
 
 
 def component_labels(n: int, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArray[np.intp]:
     """Connected-component labels (0, 1, ... in order of first node) of the undirected graph on
     ``n`` nodes with edges ``(u[e], v[e])``."""
-    if len(u) >= SMALL_GRAPH_EDGES:
+    if n + 2 * len(u) >= SMALL_GRAPH_SIZE:
         graph = coo_matrix((np.ones(len(u)), (u, v)), shape=(n, n))
         return connected_components(graph, directed=False)[1].astype(np.intp)
+    # union-find with path halving; the smaller root wins each union, so parent[a] <= a and
+    # every root is its component's smallest node
     parent = list(range(n))
-
-    def root(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
     for a, b in zip(u.tolist(), v.tolist(), strict=True):
-        ra, rb = root(a), root(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    # every root is its component's smallest node (the smaller root wins each union), so the
-    # components in order of first node are the roots in increasing order
-    roots = np.array([root(a) for a in range(n)], np.intp)
+        while parent[a] != a:
+            parent[a] = a = parent[parent[a]]
+        while parent[b] != b:
+            parent[b] = b = parent[parent[b]]
+        if a < b:
+            parent[b] = a
+        elif b < a:
+            parent[a] = b
+    for a in range(n):  # increasing order: parent[a] < a already points at its root
+        parent[a] = parent[parent[a]]
+    roots = np.array(parent, np.intp)
+    # the components in order of first node are the roots in increasing order
     return (np.cumsum(roots == np.arange(n)) - 1)[roots]
