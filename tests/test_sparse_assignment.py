@@ -55,6 +55,46 @@ def test_equals_the_dense_optimum(seed):
     np.testing.assert_array_equal(track[edge[hit]], got[hit])
 
 
+@pytest.mark.parametrize("seed", range(10))
+def test_stars_side_by_side_equal_the_dense_optimum(seed):
+    """Components of one detection with several tracks and of one track with several
+    detections (decided in closed form), side by side with a wider one: the dense optimum."""
+    rng = np.random.default_rng([seed, 31])
+    det, track, n_d, n_t = [], [], 0, 0
+    for s in range(12):
+        k = int(rng.integers(1, 5))
+        if s % 3 == 0:  # one detection, k tracks
+            det += [n_d] * k
+            track += list(range(n_t, n_t + k))
+            n_d, n_t = n_d + 1, n_t + k
+        elif s % 3 == 1:  # one track, k detections
+            det += list(range(n_d, n_d + k))
+            track += [n_t] * k
+            n_d, n_t = n_d + k, n_t + 1
+        else:  # two tracks sharing two detections (not a star)
+            det += [n_d, n_d, n_d + 1, n_d + 1]
+            track += [n_t, n_t + 1, n_t, n_t + 1]
+            n_d, n_t = n_d + 2, n_t + 2
+    det, track = np.array(det, np.intp), np.array(track, np.intp)
+    cost = rng.uniform(0.0, 12.0, det.size)
+    unassigned = rng.uniform(2.0, 8.0, n_d)
+    got, total = assign_by_component(n_d, n_t, det, track, cost, unassigned)
+    ref, ref_total = dense_optimum(n_d, n_t, det, track, cost, unassigned)
+    np.testing.assert_array_equal(got, ref)
+    assert total == pytest.approx(ref_total, abs=1e-9)
+
+
+def test_star_tie_takes_the_first_pair():
+    """Detection 0 with tracks 0 and 1 at the same cost, below its unassigned cost: one of them
+    (the first listed), never both; a pair that saves nothing (cost = unassigned) is not taken."""
+    det = np.array([0, 0, 1], np.intp)
+    track = np.array([1, 0, 2], np.intp)
+    cost = np.array([3.0, 3.0, 5.0])
+    labels, edge = assigned_pairs_by_component(2, 3, det, track, cost, np.array([4.0, 5.0]))
+    np.testing.assert_array_equal(labels, [1, -1])
+    np.testing.assert_array_equal(edge, [0, -1])
+
+
 def test_gnn_assoll_best_equals_the_dense_truncated_matrix():
     """Larger scans than the brute-force tests of test_assoll.py (up to 12 x 14, sparse gates):
     the per-component best hypothesis is the dense truncated matrix's, labels and -2 ln P."""

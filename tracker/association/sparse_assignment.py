@@ -8,13 +8,13 @@ track and each track at most one detection,
 (an unassigned track costs 0: the miss cost is already subtracted from the pair costs where it
 matters, as in the truncated association-LL matrix). Pairs outside the gate are forbidden, so
 the problem falls apart into the connected components of the graph whose edges are the gated
-pairs, and the optimum is the union of the components' optima. A component of one pair is
-decided in closed form (assigned when its cost is below the detection's unassigned cost),
-vectorised over all of them; each larger component is one small dense problem
-(scipy.optimize.linear_sum_assignment), and a component of more than ``DENSE_COMPONENT_MAX``
-detections a sparse one (scipy's min_weight_full_bipartite_matching on its pairs). No N_D x N_T
-array is formed: at 10,000 targets the scan's dense matrix had 2 x 10^8 entries, its components
-have a few each.
+pairs, and the optimum is the union of the components' optima. A star (a component of one
+detection or of one track) is decided in closed form (its pair that saves most against leaving
+its detection unassigned, if one saves), vectorised over all of them; each wider component is
+one small dense problem (scipy.optimize.linear_sum_assignment), and a component of more than
+``DENSE_COMPONENT_MAX`` detections a sparse one (scipy's min_weight_full_bipartite_matching on
+its pairs). No N_D x N_T array is formed: at 10,000 targets the scan's dense matrix had 2 x 10^8
+entries, its components have a few each.
 """
 
 from __future__ import annotations
@@ -73,14 +73,24 @@ def assigned_pairs_by_component(
     labels = component_labels(n_dets + n_tracks, det, n_dets + track)
     comp = labels[det]
     n_comp = int(labels.max()) + 1
-    edges = np.bincount(comp, minlength=n_comp)
-    # one pair: assigned when it is cheaper than leaving the detection unassigned
-    single = edges[comp] == 1
-    take = np.flatnonzero(single & (cost < unassigned[det]))
+    # a star (one detection, or one track, with its pairs; one pair is the smallest): its
+    # assignments are "no pair" and each pair alone, so the optimum is the pair that saves most
+    # against leaving its detection unassigned, if any saves
+    width = np.minimum(
+        np.bincount(labels[:n_dets], minlength=n_comp),
+        np.bincount(labels[n_dets:], minlength=n_comp),
+    )
+    star = width[comp] == 1
+    gain = cost - unassigned[det]
+    best = np.zeros(n_comp)
+    np.minimum.at(best, comp[star], gain[star])
+    take = np.flatnonzero(star & (gain < 0.0) & (gain == best[comp]))
+    if take.size > 1 and np.bincount(comp[take]).max() > 1:  # a tie: the component's first pair
+        take = take[np.unique(comp[take], return_index=True)[1]]
     out[det[take]] = track[take]
     edge_of[det[take]] = ok[take]
-    # larger components: one small dense problem each, edges grouped by component
-    rest = np.flatnonzero(~single)
+    # wider components: one small dense problem each, edges grouped by component
+    rest = np.flatnonzero(~star)
     if rest.size:
         order = rest[np.argsort(comp[rest], kind="stable")]
         bounds = np.flatnonzero(np.diff(comp[order])) + 1
