@@ -210,20 +210,21 @@ def pair_updates(
     (``white[k]``) of that pair (:func:`~tracker.filters.kalman.update_factored`, S not formed
     again), one call per measurement model of the scan: ``(x_k (K, 4), P_k (K, 4, 4))``."""
     groups = scan.groups
-    if len(groups) == 1:  # one model: every pair at once (the group holds the scan in order)
+    pos = np.empty(scan.size, np.intp)  # of each detection in its group
+    for g in groups:
+        pos[g.index] = np.arange(g.index.size)
+    if len(groups) == 1:  # one model: every pair at once
         g = groups[0]
         n = g.model.dim
         x_t = x[track]
         return kalman.update_factored(
-            x_t, P[track], g.model.jacobian(x_t), g.R[det], chol[:, :n, :n], white[:, :n]
+            x_t, P[track], g.model.jacobian(x_t), g.R[pos[det]], chol[:, :n, :n], white[:, :n]
         )
     x_new = np.empty((track.size, x.shape[1]))
     P_new = np.empty((track.size, *P.shape[1:]))
     group = np.empty(scan.size, np.intp)
-    pos = np.empty(scan.size, np.intp)
     for gi, g in enumerate(groups):
         group[g.index] = gi
-        pos[g.index] = np.arange(g.index.size)
     for gi, g in enumerate(groups):
         sel = np.flatnonzero(group[det] == gi)
         if sel.size == 0:

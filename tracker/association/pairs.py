@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from tracker.association.distances import gate_threshold
 from tracker.filters.measurement import LinearMeasurement
-from tracker.lazy import cKDTree
+from tracker.lazy import cdist, cKDTree
 from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, solve_lower, symmetrize
 from tracker.scan import Scan
 
@@ -36,6 +36,11 @@ def gate_table(gate_probability: float, max_dim: int = 8) -> NDArray[np.float64]
     out[1:] = gate_threshold(gate_probability, np.arange(1, max_dim + 1))
     out.flags.writeable = False
     return out
+
+
+def _gate(gate_probability: float, n: int) -> float:
+    """chi2.ppf(gate_probability, n), from :func:`gate_table` for n <= 8."""
+    return float(gate_table(gate_probability)[n] if n <= 8 else gate_threshold(gate_probability, n))
 
 
 @dataclass(frozen=True)
@@ -194,6 +199,12 @@ def _all_pairs_candidates(
     model, z: NDArray, z_pred: NDArray, tr_t: NDArray, tr_d: NDArray, threshold: float
 ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
     """The trace bound of :func:`_group_pairs` over every track x detection: (track, det, dz)."""
+    if isinstance(model, LinearMeasurement) and np.isfinite(threshold):
+        # dz = z - H x: |dz|^2 of every pair in one call (a numpy broadcast over the short last
+        # axis n costs one inner loop per pair); dz only for the candidates
+        dist2 = cdist(z_pred, z, "sqeuclidean")
+        ti, mj = np.nonzero(dist2 <= threshold * (tr_t[:, None] + tr_d[None, :]))
+        return ti, mj, z[mj] - z_pred[ti]
     dz_all = model.residual(z[None, :, :], z_pred[:, None, :])  # (N_T, m, n)
     if not np.isfinite(threshold):
         ti, mj = (a.ravel() for a in np.indices(dz_all.shape[:2]))
@@ -293,8 +304,8 @@ def _group_pairs(
     z_pred = model.h(x)  # (N_T, n)
     H = model.jacobian(x)  # (N_T, n, 4)
     HPHt = symmetrize(H @ P @ np.swapaxes(H, -1, -2))  # (N_T, n, n)
-    tr_t = np.trace(HPHt, axis1=-2, axis2=-1)
-    tr_d = np.trace(R, axis1=-2, axis2=-1)
+    tr_t = np.einsum("...ii->...", HPHt)
+    tr_d = np.einsum("...ii->...", R)
     use_tree = (
         candidates != "all-pairs"
         and _tree_applies(model, threshold)
@@ -310,7 +321,10 @@ def _group_pairs(
     d2 = np.sum(y * y, axis=-1)
     logdet = log_det_from_cholesky(L)
     inside = d2 <= threshold  # nan (S not PD, degenerate track) compares False: dropped
-    return ti[inside], mj[inside], d2[inside], logdet[inside], y[inside], L[inside]
+    if inside.all():
+        return ti, mj, d2, logdet, y, L
+    keep = np.flatnonzero(inside)
+    return ti[keep], mj[keep], d2[keep], logdet[keep], y[keep], L[keep]
 
 
 def scan_pairs(
@@ -327,12 +341,30 @@ def scan_pairs(
     found before the exact gate (:data:`Candidates`; the result does not depend on it).
     """
     n_tracks = int(x.shape[0])
+    if len(scan.groups) == 1:  # one model: nothing to join
+        g = scan.groups[0]
+        n = g.model.dim
+        ti, mj, d2, logdet, y, L = _group_pairs(
+            x, P, g.model, g.z, g.R, _gate(gate_probability, n), candidates
+        )
+        return ScanPairs(
+            n_tracks,
+            scan.size,
+            ti.astype(np.intp, copy=False),
+            g.index[mj].astype(np.intp, copy=False),
+            d2,
+            logdet,
+            np.full(ti.shape, n, dtype=np.intp),
+            np.full(scan.size, n, dtype=np.intp),
+            y,
+            L,
+        )
     n_max = max((g.model.dim for g in scan.groups), default=1)
     tracks, dets, d2s, logdets, dims, whites, chols = [], [], [], [], [], [], []
     for g in scan.groups:
         n = g.model.dim
         ti, mj, d2, logdet, y, L = _group_pairs(
-            x, P, g.model, g.z, g.R, float(gate_threshold(gate_probability, n)), candidates
+            x, P, g.model, g.z, g.R, _gate(gate_probability, n), candidates
         )
         tracks.append(ti)
         dets.append(g.index[mj])
