@@ -719,3 +719,54 @@ def test_star_best_labels_only_for_stars_and_possible_hypotheses():
     ):
         assert star_best_labels(star, bad, jpda_marginals_from_pairs(star, bad)) is None
     assert star_best_labels(star, params, jpda_marginals_from_pairs(star, params)) is not None
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_possible_stars_equal_enumeration(seed, monkeypatch):
+    """A scan of stars and lone tracks and detections with P_D < 1 and beta > 0 (every
+    hypothesis possible: the closed form relative to "no pair"): each cluster equals its own
+    enumeration, and its log-normaliser is ln(w_0 + sum_e w_e) of the star's hypotheses."""
+    called = []
+    original = jpda._possible_stars
+    monkeypatch.setattr(jpda, "_possible_stars", lambda *a: called.append(1) or original(*a))
+    rng = np.random.default_rng([seed, 3131])
+    beta = 0.02
+    scans, refs = [], []
+    for s in range(24):
+        a, b = (1, int(rng.integers(0, 5))) if s % 2 else (int(rng.integers(1, 5)), 1)
+        pairs, dens = random_scan(rng, a, b, 1.0, cover=False)
+        p_d = rng.uniform(0.5, 0.95, a)
+        scans.append((pairs, p_d))
+        # a star's hypotheses: no pair, and each pair alone
+        miss_all = float(np.prod(1.0 - p_d))
+        z = miss_all * beta**b + sum(
+            p_d[i] * w * miss_all / (1.0 - p_d[i]) * beta ** (b - 1) for (i, _), w in dens.items()
+        )
+        refs.append((pairs, brute_force(a, b, dens, p_d, beta), z))
+    args, offsets = side_by_side(scans)
+    result = jpda_marginals(*args, 0.015, 0.005)
+    assert called and result.exact.all() and (result.width <= 1).all()
+    for (t0, d0, offset), (pairs, (pair, miss, none, _), z) in zip(offsets, refs, strict=True):
+        expected = [pair[i, j] for i, j in zip(pairs.track, pairs.det, strict=True)]
+        np.testing.assert_allclose(result.pair[offset : offset + pairs.size], expected, atol=1e-12)
+        np.testing.assert_allclose(result.miss[t0 : t0 + pairs.n_tracks], miss, atol=1e-12)
+        np.testing.assert_allclose(result.none[d0 : d0 + pairs.n_dets], none, atol=1e-12)
+        c = result.track_cluster[t0] if pairs.n_tracks else result.det_cluster[d0]
+        np.testing.assert_allclose(result.log_norm[c], math.log(z), rtol=1e-12)
+
+
+def test_possible_stars_of_extreme_likelihoods():
+    """One track with two detections of ln-likelihood +800 and +799 (e^800 overflows) and one
+    detection with two tracks of ln-likelihood -800 and -801: finite marginals, by hand."""
+    t = np.array([0, 0, 1, 2], np.intp)
+    d = np.array([0, 1, 2, 2], np.intp)
+    ll = np.array([800.0, 799.0, -800.0, -801.0])
+    res = jpda_marginals(3, 3, t, d, ll, 0.5, 0.5, 0.5)  # ln a - ln(1 - P_D) - ln beta = ll
+    e = math.e
+    np.testing.assert_allclose(res.pair[:2], [e / (1 + e), 1 / (1 + e)], rtol=1e-12)
+    np.testing.assert_allclose(res.miss[0], 0.0, atol=1e-300)
+    # the second star: weights 1 (no pair), e^-800, e^-801 relative to it
+    np.testing.assert_allclose(res.pair[2:], [math.exp(-800), math.exp(-801)], rtol=1e-12)
+    np.testing.assert_allclose(res.none[2], 1.0, rtol=1e-15)
+    # ln Z of the first star: w_0 = ln 0.5 + 2 ln 1, plus 800 + ln(1 + e^-800 + e^-1)
+    np.testing.assert_allclose(res.log_norm[0], math.log(0.5) + 800 + math.log1p(1 / e), rtol=1e-15)

@@ -552,6 +552,16 @@ def _marginals(
     t_lab, d_lab = lab[:n_tracks], lab[n_tracks:]
     nt_c = np.bincount(t_lab, minlength=n_clusters)
     nd_c = np.bincount(d_lab, minlength=n_clusters)
+    if (
+        exact_max >= 1
+        and math.isfinite(log_none)
+        and et.size == n_pairs
+        and bool(np.isfinite(log_miss).all())
+        and not bool((np.minimum(nt_c, nd_c) > 1).any())
+    ):  # stars and lone nodes only, every hypothesis possible: the common scan
+        return _possible_stars(
+            t, d, t_lab, d_lab, nt_c, nd_c, log_a, log_miss, log_none, n_tracks, n_dets
+        )
 
     pair = np.zeros(n_pairs)
     miss = np.empty(n_tracks)
@@ -723,6 +733,57 @@ def _marginals(
         pair[bad[t_lab[t]]] = np.nan
     width = np.where(lone, 0, width) if general else np.where(lone, 0, 1)
     return JpdaMarginals(pair, miss, none, t_lab, d_lab, log_norm, exact, width)
+
+
+def _possible_stars(
+    t: NDArray[np.intp],
+    d: NDArray[np.intp],
+    t_lab: NDArray[np.intp],
+    d_lab: NDArray[np.intp],
+    nt_c: NDArray[np.intp],
+    nd_c: NDArray[np.intp],
+    log_a: NDArray[np.float64],
+    log_miss: NDArray[np.float64],
+    log_none: float,
+    n_tracks: int,
+    n_dets: int,
+) -> JpdaMarginals:
+    """The marginals of a scan whose clusters are all stars or lone nodes, with P_D < 1 and
+    beta_FD + beta_NT > 0 (every hypothesis possible): :func:`_star_clusters`' closed form
+    relative to each cluster's "no pair" hypothesis.
+
+    Hypothesis e (the pair e alone) has weight w_e = w_0 + r_e against "no pair"'s w_0, with
+    r_e = ln a_ij - ln(1 - P_D,i) - ln(beta_FD + beta_NT); so beta_ij = e^{r_e} / (1 + sum e^r),
+    the centre's "no pair" 1 / (1 + sum e^r), a leaf's 1 - beta of its edge, and
+    ln Z = w_0 + ln(1 + sum e^r), each sum over the cluster's edges (shifted by their largest
+    r, at least 0, against overflow).
+    """
+    n_c = nt_c.size
+    e_lab = t_lab[t]
+    r = log_a - log_miss[t] - log_none
+    top = np.zeros(n_c)
+    np.maximum.at(top, e_lab, r)
+    ex = np.exp(r - top[e_lab])
+    base = np.exp(-top)
+    total = base + np.bincount(e_lab, weights=ex, minlength=n_c)
+    pair = ex / total[e_lab]
+    p0 = base / total
+    w0 = np.bincount(t_lab, weights=log_miss, minlength=n_c) + nd_c * log_none
+    used_t = np.bincount(t, weights=pair, minlength=n_tracks)
+    used_d = np.bincount(d, weights=pair, minlength=n_dets)
+    miss = np.where(nt_c[t_lab] == 1, p0[t_lab], np.clip(1.0 - used_t, 0.0, 1.0))
+    none = np.where(nd_c[d_lab] == 1, p0[d_lab], np.clip(1.0 - used_d, 0.0, 1.0))
+    lone = (nt_c == 0) | (nd_c == 0)
+    return JpdaMarginals(
+        pair,
+        miss,
+        none,
+        t_lab,
+        d_lab,
+        w0 + top + np.log(total),
+        np.ones(n_c, bool),
+        np.where(lone, 0, 1),
+    )
 
 
 def _star_clusters(
