@@ -464,8 +464,13 @@ def _random_betas(rng, counts):
     return np.array(b0), np.array(beta)
 
 
-def test_pda_equals_textbook_form(rng):
-    """Same H and R for every detection of a track: Bar-Shalom's form."""
+@pytest.mark.parametrize("dense_max", [1 << 16, 0])
+def test_pda_equals_textbook_form(rng, dense_max, monkeypatch):
+    """Same H and R for every detection of a track: Bar-Shalom's form (the sums over the
+    alternatives as a dense product and as segment sums)."""
+    import tracker.filters.pda as pda_mod
+
+    monkeypatch.setattr(pda_mod, "DENSE_WEIGHTS_MAX", dense_max)
     n, d, m = 7, 4, 2
     x, P = _random_tracks(rng, n, d)
     counts = rng.integers(0, 5, n)

@@ -23,9 +23,11 @@ Bar-Shalom's PDA filter,
 and with one detection of probability 1 it is the Kalman update; the tests hold it to both.
 
 Everything is vectorised over the tracks and all their alternatives: the Kalman updates are one
-batched call per measurement dimension, the mixture moments segment sums (``np.bincount``) over
-the coordinate form (track index of every alternative). No inverse is formed (the gain comes
-from Cholesky solves in :mod:`tracker.filters.kalman`); the output covariances are symmetric.
+batched call per measurement dimension, the mixture moments sums over the alternatives of each
+track (a product with the tracks x alternatives matrix of their probabilities for a small scan,
+segment sums over the coordinate form above ``DENSE_WEIGHTS_MAX`` entries). No inverse is
+formed (the gain comes from Cholesky solves in :mod:`tracker.filters.kalman`); the output
+covariances are symmetric.
 """
 
 from __future__ import annotations
@@ -44,6 +46,11 @@ __all__ = ["PdaAlternatives", "mixture_moments", "pda_update"]
 
 #: Largest accepted |beta_0 + sum_j beta_j - 1| of a track.
 BETA_SUM_TOL = 1e-9
+
+#: Up to this many tracks x alternatives the sums over each track's alternatives are one
+#: product with the dense matrix of their probabilities (a few calls); above it, segment sums
+#: over the coordinate form (``np.bincount``, memory linear in the alternatives).
+DENSE_WEIGHTS_MAX = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -168,12 +175,24 @@ def mixture_moments(
     (the module docstring), from the alternatives' posteriors already at hand: ``track (M,)``,
     ``beta (M,)``, ``xj (M, d)``, ``Pj (M, d, d)`` in coordinate form. The probabilities are
     not checked here (:func:`pda_update` checks them)."""
-    n_trk = x.shape[0]
-    x_new = beta_miss[:, None] * x + _segment_sum(track, beta[:, None] * xj, n_trk)
+    n_trk, dim = x.shape
+    m = track.size
+    if n_trk * m > DENSE_WEIGHTS_MAX:
+        x_new = beta_miss[:, None] * x + _segment_sum(track, beta[:, None] * xj, n_trk)
+        d0 = x - x_new
+        dj = xj - x_new[track]
+        P_new = beta_miss[:, None, None] * (P + d0[:, :, None] @ d0[:, None, :])
+        P_new = P_new + _segment_sum(
+            track, beta[:, None, None] * (Pj + dj[:, :, None] @ dj[:, None, :]), n_trk
+        )
+        return x_new, symmetrize(P_new)
+    # the sums over each track's alternatives as products with the (tracks x alternatives)
+    # matrix of their probabilities
+    W = np.zeros((n_trk, m))
+    W[track, np.arange(m)] = beta
+    x_new = beta_miss[:, None] * x + W @ xj
     d0 = x - x_new
     dj = xj - x_new[track]
-    P_new = beta_miss[:, None, None] * (P + d0[:, :, None] * d0[:, None, :])
-    P_new = P_new + _segment_sum(
-        track, beta[:, None, None] * (Pj + dj[:, :, None] * dj[:, None, :]), n_trk
-    )
-    return x_new, symmetrize(P_new)
+    spread = (Pj + dj[:, :, None] @ dj[:, None, :]).reshape(m, dim * dim)
+    P_new = beta_miss[:, None, None] * (P + d0[:, :, None] @ d0[:, None, :])
+    return x_new, symmetrize(P_new + (W @ spread).reshape(n_trk, dim, dim))
