@@ -123,6 +123,8 @@ def prepare_scan(
 def check_finite(tracks: TrackSet, what: str) -> None:
     """InputError naming the first track whose state or covariance is not finite: none is ever
     kept or returned (an overflow of a huge motion noise or dt, or of R)."""
+    if np.isfinite(tracks.x).all() and np.isfinite(tracks.P).all():
+        return
     bad = ~(np.isfinite(tracks.x).all(axis=1) & np.isfinite(tracks.P).all(axis=(1, 2)))
     if bad.any():
         raise InputError(

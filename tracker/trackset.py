@@ -88,7 +88,7 @@ class TrackSet:
     def __len__(self) -> int:
         return int(self.id.shape[0])
 
-    def select(self, index: NDArray) -> TrackSet:
+    def select(self, index: NDArray | slice) -> TrackSet:
         """The tracks at ``index``: copies for a boolean mask or integer indices, views of these
         arrays for a slice."""
         return TrackSet(**{name: getattr(self, name)[index] for name in _FIELDS})

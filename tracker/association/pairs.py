@@ -163,13 +163,15 @@ class ScanPairs:
         """The index of the pair (``track[a]``, ``det[a]``) for every a, -1 where that pair is not
         among these pairs (binary search on the sorted keys track * N_D + det)."""
         track, det = np.asarray(track, np.intp), np.asarray(det, np.intp)
-        keys = self.track * self.n_dets + self.det
-        order = np.argsort(keys, kind="stable")
         want = track * self.n_dets + det
-        pos = np.minimum(np.searchsorted(keys[order], want), max(self.size - 1, 0))
         if self.size == 0:
             return np.full(want.shape, -1, np.intp)
-        found = order[pos]
+        keys = self.track * self.n_dets + self.det
+        if bool(np.all(keys[1:] > keys[:-1])):  # in key order already (one model's pairs)
+            found = np.minimum(np.searchsorted(keys, want), self.size - 1)
+        else:
+            order = np.argsort(keys, kind="stable")
+            found = order[np.minimum(np.searchsorted(keys[order], want), self.size - 1)]
         return np.where(keys[found] == want, found, -1).astype(np.intp)
 
     def dense(self, values: NDArray[np.float64], fill: float = np.inf) -> NDArray[np.float64]:

@@ -66,10 +66,14 @@ def assigned_pairs_by_component(
     ``det``/``track``/``cost`` of each detection's assigned pair or -1)."""
     out = np.full(n_dets, -1, np.intp)
     edge_of = np.full(n_dets, -1, np.intp)
-    ok = np.flatnonzero(np.isfinite(cost))
+    finite = np.isfinite(cost)
+    if finite.all():
+        ok = np.arange(cost.size)
+    else:
+        ok = np.flatnonzero(finite)
+        det, track, cost = det[ok], track[ok], cost[ok]
     if ok.size == 0:
         return out, edge_of
-    det, track, cost = det[ok], track[ok], cost[ok]
     labels = component_labels(n_dets + n_tracks, det, n_dets + track)
     comp = labels[det]
     n_comp = int(labels.max()) + 1
