@@ -93,6 +93,8 @@ def is_positive_definite(S: ArrayLike, rtol: float = PD_RTOL) -> NDArray[np.bool
     accepts about one time in twenty.
     """
     S = np.asarray(S, dtype=float)
+    if S.shape[-2:] == (2, 2):
+        return _is_positive_definite_2x2(S, rtol)
     finite = np.isfinite(S).all(axis=(-1, -2))
     S_ok = np.where(finite[..., None, None], S, 1.0)
     L = cholesky_lower(S_ok)
@@ -101,6 +103,24 @@ def is_positive_definite(S: ArrayLike, rtol: float = PD_RTOL) -> NDArray[np.bool
         diag = np.diagonal(S_ok, axis1=-2, axis2=-1)
         ok = np.all(pivots > rtol * diag, axis=-1)  # nan (not PD) compares False
     return finite & ok
+
+
+def _is_positive_definite_2x2(S: NDArray[np.float64], rtol: float) -> NDArray[np.bool_]:
+    """:func:`is_positive_definite` of a stack of 2 x 2 matrices, written out.
+
+    The same pivots as the Cholesky factor: the first, ``L_00^2 = S_00``, exceeds
+    ``rtol * S_00`` exactly when ``S_00 > 0``; the second is ``L_11^2`` with
+    ``L_11 = sqrt(S_11 - L_10^2)``, ``L_10 = S_10 / sqrt(S_00)``, computed as the factor does.
+    A non-finite ``S_10`` or ``S_11`` makes the second comparison false by itself (nan compares
+    false; an infinite entry gives a nan pivot, or a pivot of inf against a bound of inf), so
+    only ``S_00`` and ``S_01`` are tested for finiteness explicitly.
+    """
+    s00, s11 = S[..., 0, 0], S[..., 1, 1]
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        l10 = S[..., 1, 0] / np.sqrt(s00)
+        l11 = np.sqrt(s11 - l10 * l10)
+        ok = (s00 > 0.0) & (s00 < math.inf) & (l11 * l11 > rtol * s11)
+    return ok & np.isfinite(S[..., 0, 1])
 
 
 def solve_lower(L: NDArray[np.float64], b: ArrayLike) -> NDArray[np.float64]:
