@@ -51,7 +51,7 @@ def cholesky_lower(S: ArrayLike) -> NDArray[np.float64]:
                 return out
     if n == 2:  # the loop below written out for the common 2 x 2 (the same operations)
         return _cholesky_2x2(S)
-    L = np.zeros_like(S)
+    L = np.zeros(S.shape)
     with np.errstate(invalid="ignore", divide="ignore"):
         for j in range(n):
             diag = S[..., j, j] - np.sum(L[..., j, :j] ** 2, axis=-1)
@@ -64,7 +64,7 @@ def cholesky_lower(S: ArrayLike) -> NDArray[np.float64]:
 
 
 def _cholesky_2x2(S: NDArray[np.float64]) -> NDArray[np.float64]:
-    L = np.zeros_like(S)
+    L = np.zeros(S.shape)
     with np.errstate(invalid="ignore", divide="ignore"):
         d0 = S[..., 0, 0]
         l00 = np.sqrt(np.where(d0 > 0.0, d0, np.nan))
@@ -123,12 +123,16 @@ def _is_positive_definite_2x2(S: NDArray[np.float64], rtol: float) -> NDArray[np
     return ok & np.isfinite(S[..., 0, 1])
 
 
+def _stack_shape(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
+    """The broadcast of two stacks' leading shapes (without numpy's call when they are equal)."""
+    return a if a == b else np.broadcast_shapes(a, b)
+
+
 def solve_lower(L: NDArray[np.float64], b: ArrayLike) -> NDArray[np.float64]:
     """Forward substitution ``L y = b`` for stacks: ``L (..., n, n)``, ``b (..., n)``."""
     b = np.asarray(b, dtype=float)
     n = L.shape[-1]
-    shape = np.broadcast_shapes(L.shape[:-2], b.shape[:-1]) + (n,)
-    y = np.empty(shape)
+    y = np.empty(_stack_shape(L.shape[:-2], b.shape[:-1]) + (n,))
     if n == 2:
         y[..., 0] = b[..., 0] / L[..., 0, 0]
         y[..., 1] = (b[..., 1] - L[..., 1, 0] * y[..., 0]) / L[..., 1, 1]
@@ -152,13 +156,13 @@ def log_det_from_cholesky(L: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def symmetrize(P: NDArray[np.float64]) -> NDArray[np.float64]:
     """(P + P^T) / 2 over the last two axes."""
-    return 0.5 * (P + np.swapaxes(P, -1, -2))
+    return 0.5 * (P + P.mT)
 
 
 def forward_solve_matrix(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
     """Solve L Y = B for lower-triangular L (..., n, n) and B (..., n, k)."""
     n = L.shape[-1]
-    Y = np.empty(np.broadcast_shapes(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
+    Y = np.empty(_stack_shape(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
     if n == 2:
         Y[..., 0, :] = B[..., 0, :] / L[..., 0, 0, None]
         Y[..., 1, :] = (B[..., 1, :] - L[..., 1, 0, None] * Y[..., 0, :]) / L[..., 1, 1, None]
@@ -172,7 +176,7 @@ def forward_solve_matrix(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDAr
 def backward_solve_transposed(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray:
     """Solve L^T X = B for lower-triangular L (..., n, n) and B (..., n, k)."""
     n = L.shape[-1]
-    X = np.empty(np.broadcast_shapes(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
+    X = np.empty(_stack_shape(L.shape[:-2], B.shape[:-2]) + B.shape[-2:])
     if n == 2:
         X[..., 1, :] = B[..., 1, :] / L[..., 1, 1, None]
         X[..., 0, :] = (B[..., 0, :] - L[..., 1, 0, None] * X[..., 1, :]) / L[..., 0, 0, None]
