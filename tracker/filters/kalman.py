@@ -24,6 +24,18 @@ from tracker.linalg import (
 )
 
 
+def _eye(n: int) -> NDArray[np.float64]:
+    """The (n, n) identity, made once per n (read-only)."""
+    eye = _EYES.get(n)
+    if eye is None:
+        eye = _EYES[n] = np.eye(n)
+        eye.setflags(write=False)
+    return eye
+
+
+_EYES: dict[int, NDArray[np.float64]] = {}
+
+
 def predict(
     x: NDArray[np.float64], P: NDArray[np.float64], F: NDArray[np.float64], Q: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -32,7 +44,7 @@ def predict(
     ``F`` and ``Q`` are (4, 4) shared by all tracks, or (N, 4, 4) per track (different dt).
     """
     x_pred = np.einsum("...ij,...j->...i", F, x)
-    P_pred = F @ P @ np.swapaxes(F, -1, -2) + Q
+    P_pred = F @ P @ F.mT + Q
     return x_pred, symmetrize(P_pred)
 
 
@@ -46,10 +58,12 @@ def update(
     """Kalman (or EKF, with ``H`` the Jacobian at x^-) update with innovations ``dz``.
 
     x^+ = x^- + K dz, P^+ = (I - K H) P^- (I - K H)^T + K R K^T (Joseph form, as filterpy).
+    ``P`` and ``H`` may be shared by all rows, (4, 4) and (n, 4): H P^- is then formed once.
     """
-    S = symmetrize(H @ P @ np.swapaxes(H, -1, -2) + R)
+    HP = H @ P
+    S = symmetrize(HP @ H.mT + R)
     L = cholesky_lower(S)
-    return update_factored(x, P, H, R, L, solve_lower(L, dz))
+    return _update(x, P, H, R, L, solve_lower(L, dz), HP)
 
 
 def update_factored(
@@ -67,9 +81,36 @@ def update_factored(
     With W = L^-1 H P: K^T = S^-1 H P = L^-T W and K dz = W^T L^-1 dz = W^T y, so neither S nor
     its factor is formed again.
     """
-    W = forward_solve_matrix(L, H @ P)  # (N, n, 4)
+    return _update(x, P, H, R, L, y, H @ P)
+
+
+def _update(
+    x: NDArray[np.float64],
+    P: NDArray[np.float64],
+    H: NDArray[np.float64],
+    R: NDArray[np.float64],
+    L: NDArray[np.float64],
+    y: NDArray[np.float64],
+    HP: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`update_factored` with ``HP = H P`` at hand. For n = 2 the two triangular solves
+    are written out on the rows of H P (the operations of
+    :func:`~tracker.linalg.forward_solve_matrix` and
+    :func:`~tracker.linalg.backward_solve_transposed`, in their order)."""
+    if L.shape[-1] == 2 and (HP.ndim == 2 or L.shape[:-2] == HP.shape[:-2]):
+        l00, l10, l11 = L[..., 0, 0, None], L[..., 1, 0, None], L[..., 1, 1, None]
+        shape = L.shape[:-2] + HP.shape[-2:]
+        W = np.empty(shape)
+        w0 = np.divide(HP[..., 0, :], l00, out=W[..., 0, :])
+        W[..., 1, :] = (HP[..., 1, :] - l10 * w0) / l11
+        Kt = np.empty(shape)
+        k1 = np.divide(W[..., 1, :], l11, out=Kt[..., 1, :])
+        Kt[..., 0, :] = (w0 - l10 * k1) / l00
+    else:
+        W = forward_solve_matrix(L, HP)  # (N, n, 4)
+        Kt = backward_solve_transposed(L, W)
     x_new = x + np.einsum("...ji,...j->...i", W, y)
-    K = np.swapaxes(backward_solve_transposed(L, W), -1, -2)
-    A = np.eye(P.shape[-1]) - K @ H
-    P_new = A @ P @ np.swapaxes(A, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)
+    K = Kt.mT
+    A = _eye(P.shape[-1]) - K @ H
+    P_new = A @ P @ A.mT + K @ R @ K.mT
     return x_new, symmetrize(P_new)
