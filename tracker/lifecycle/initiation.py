@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from tracker.errors import InputError
 from tracker.filters import kalman
-from tracker.filters.measurement import MeasurementModel
+from tracker.filters.measurement import LinearMeasurement, MeasurementModel
 from tracker.filters.motion import STATE_DIM
 from tracker.lazy import linear_sum_assignment
 from tracker.scan import Scan
@@ -81,6 +81,12 @@ class OnePointInitiation:
             z, R = g.z[sel], g.R[sel]
             m0 = np.zeros((len(z), STATE_DIM))
             m0[:, :2] = g.model.position_guess(z)
+            if type(g.model) is LinearMeasurement:  # H finite and shared: H P0 formed once
+                dz = g.model.residual(z, g.model.h(m0))
+                xs, Ps = kalman.update(m0, P0, dz, g.model.H, R)
+                rows = order[g.index[sel]]
+                x[rows], P[rows] = xs, Ps
+                continue
             P_prior = np.broadcast_to(P0, (len(z), STATE_DIM, STATE_DIM))
             H = np.asarray(g.model.jacobian(m0), dtype=float)
             dz = g.model.residual(z, g.model.h(m0))
