@@ -8,10 +8,18 @@ numpy.linalg.inv (test code only)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
+from conftest import random_spd
 
-from tracker.linalg import PD_RTOL, is_positive_definite
+from tracker.errors import DetectionError
+from tracker.filters import kalman
+from tracker.filters.measurement import H1, H11, measurement_model
+from tracker.linalg import PD_RTOL, cholesky_lower, is_positive_definite, solve_lower
+from tracker.scan import make_array_scan, make_scan
+from tracker.types import Detection
 
 
 def embedded(S: np.ndarray) -> np.ndarray:
@@ -85,3 +93,105 @@ def test_2x2_positive_definite_rejects_every_non_finite_entry(bad):
             S = np.tile(np.eye(2), (3, 1, 1))
             S[1, i, j] = bad
             assert is_positive_definite(S).tolist() == [True, False, True], (i, j)
+
+
+# -- the batched Kalman update --------------------------------------------------------------
+def textbook_update(x, P, dz, H, R):
+    """Joseph-form update of one track with the explicit inverse of S (reference only)."""
+    S = H @ P @ H.T + R
+    K = P @ H.T @ np.linalg.inv(S)
+    A = np.eye(4) - K @ H
+    return x + K @ dz, A @ P @ A.T + K @ R @ K.T
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_update_equals_the_textbook_joseph_form(rng, n):
+    N = 40
+    x, P = rng.normal(size=(N, 4)), random_spd(rng, 4, (N,))
+    H, R, dz = rng.normal(size=(N, n, 4)), random_spd(rng, n, (N,)), rng.normal(size=(N, n))
+    xs, Ps = kalman.update(x, P, dz, H, R)
+    L = cholesky_lower(H @ P @ np.swapaxes(H, -1, -2) + R)
+    xf, Pf = kalman.update_factored(x, P, H, R, L, solve_lower(L, dz))
+    for i in range(N):
+        xe, Pe = textbook_update(x[i], P[i], dz[i], H[i], R[i])
+        np.testing.assert_allclose(xs[i], xe, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(Ps[i], Pe, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(xf[i], xe, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(Pf[i], Pe, rtol=1e-9, atol=1e-9)
+    assert np.array_equal(Ps, np.swapaxes(Ps, -1, -2))  # exactly symmetric
+    assert np.array_equal(Pf, np.swapaxes(Pf, -1, -2))
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_update_from_a_shared_prior_equals_the_update_of_broadcast_rows(rng, n):
+    """One (4, 4) prior and one (n, 4) H for every row (one-point initiation) give exactly the
+    results of the per-row arrays, and the textbook values."""
+
+    k = 25
+    P0, H = random_spd(rng, 4), rng.normal(size=(n, 4))
+    x, R, dz = rng.normal(size=(k, 4)), random_spd(rng, n, (k,)), rng.normal(size=(k, n))
+    xs, Ps = kalman.update(x, P0, dz, H, R)
+    P_rows = np.ascontiguousarray(np.broadcast_to(P0, (k, 4, 4)))
+    H_rows = np.ascontiguousarray(np.broadcast_to(H, (k, n, 4)))
+    xr, Pr = kalman.update(x, P_rows, dz, H_rows, R)
+    assert xs.shape == (k, 4) and Ps.shape == (k, 4, 4)
+    assert np.array_equal(xs, xr) and np.array_equal(Ps, Pr)
+    xe, Pe = textbook_update(x[3], P0, dz[3], H, R[3])
+    np.testing.assert_allclose(xs[3], xe, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(Ps[3], Pe, rtol=1e-9, atol=1e-9)
+
+
+# -- scan validation ------------------------------------------------------------------------
+def test_scan_keeps_an_exactly_symmetric_R_and_symmetrizes_a_nearly_symmetric_one(rng):
+    H3 = measurement_model([[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 0]])
+    for model in (H1, H3):
+        n = model.dim
+        A = rng.normal(size=(6, n, n))
+        R = A @ np.swapaxes(A, -1, -2) + np.eye(n)
+        near = R.copy()
+        near[:, 0, 1] *= 1 + 1e-12  # within the 1e-9 relative tolerance
+        for Rs in (R, near):
+            dets = [Detection(rng.normal(size=n), Rs[i], model) for i in range(6)]
+            got = make_scan(0.0, dets).groups[0].R
+            np.testing.assert_array_equal(got, 0.5 * (Rs + np.swapaxes(Rs, 1, 2)))
+            assert np.array_equal(got, np.swapaxes(got, 1, 2))
+            assert not any(np.shares_memory(got, d.R) for d in dets)
+
+        @dataclass
+        class Arrays:
+            model: object
+            z: np.ndarray
+            R: np.ndarray
+
+        arrays = Arrays(model, rng.normal(size=(6, n)), R)
+        got = make_array_scan(0.0, arrays).groups[0].R  # type: ignore[arg-type]
+        np.testing.assert_array_equal(got, R)
+        assert not np.shares_memory(got, R)  # the scan does not hold the caller's array
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_scan_names_the_first_bad_detection_per_check(rng, n):
+    """Each check names the first failing detection (as a per-detection loop with numpy's
+    eigenvalues would), with detections of two models interleaved."""
+    model = measurement_model(np.eye(4)[:n])
+    other = H11 if n != 1 else measurement_model([[0.0, 1.0, 0, 0]])
+
+    def good(i):
+        m = model if i % 2 else other
+        return Detection(np.full(m.dim, float(i)), (1.0 + i) * np.eye(m.dim), m)
+
+    for bad_R, message in [
+        (lambda R: R * np.nan, "z or R is not finite"),
+        (lambda R: R * 1e101, "z or R has an entry beyond"),
+        (lambda R: R + np.triu(np.ones_like(R), 1) * 1e-3, "R is not symmetric"),
+        (lambda R: R * 0.0, "R is not positive definite"),
+    ]:
+        if n == 1 and message == "R is not symmetric":
+            continue
+        for first in (3, 5):
+            dets = [good(i) for i in range(9)]
+            for j in (first, 7):
+                d = dets[j]
+                dets[j] = Detection(d.z, bad_R(d.R), d.model)
+            with pytest.raises(DetectionError, match=rf"^detection {first}: {message}"):
+                make_scan(0.0, dets)

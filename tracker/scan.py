@@ -70,18 +70,38 @@ class ArrayScan(Protocol):
 MAX_MAGNITUDE = 1e100
 
 
-def _symmetric(R: NDArray[np.float64]) -> NDArray[np.bool_]:
-    scale = np.maximum(np.max(np.abs(R), axis=(-1, -2)), np.finfo(float).tiny)
-    return np.max(np.abs(R - np.swapaxes(R, -1, -2)), axis=(-1, -2)) <= 1e-9 * scale
+_TINY = float(np.finfo(float).tiny)
+
+
+def _asymmetry(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """R - R^T's entries that can be nonzero, per matrix of a stack (m, n, n): for n = 2 the
+    one R_01 - R_10 (the others are 0 or its negative), shape (m,); else (m, n * n)."""
+    m, n = R.shape[0], R.shape[-1]
+    if n == 2:
+        return R[:, 0, 1] - R[:, 1, 0]
+    return (R - R.mT).reshape(m, n * n)
+
+
+def _symmetric(
+    R: NDArray[np.float64], abs_R: NDArray[np.float64], asym: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """max |R - R^T| <= 1e-9 max |R| per matrix of a stack (m, n, n) of finite matrices;
+    ``abs_R = |R|``, ``asym = _asymmetry(R)``."""
+    m, n = R.shape[0], R.shape[-1]
+    scale = np.maximum(abs_R.reshape(m, n * n).max(axis=1), _TINY)
+    dev = np.abs(asym) if asym.ndim == 1 else np.abs(asym).max(axis=1)
+    return dev <= 1e-9 * scale
 
 
 def _validated_group(
-    model: MeasurementModel, idx: NDArray[np.intp], z: NDArray, R: NDArray
+    model: MeasurementModel, idx: NDArray[np.intp], z: NDArray, R: NDArray, owned: bool = False
 ) -> DetectionGroup:
     """One model's detections, checked vectorised; errors name the scan index of the first bad
-    detection."""
-    # one test for both (NaN compares False): the detailed ones only to name a failure
-    if not ((np.abs(z) <= MAX_MAGNITUDE).all() and (np.abs(R) <= MAX_MAGNITUDE).all()):
+    detection. ``owned``: R is a new array of the scan's own (not a caller's), kept as it is
+    when it is exactly symmetric."""
+    # one test for both (a NaN maximum compares False): the detailed ones only to name a failure
+    abs_R = np.abs(R)
+    if not (np.abs(z).max() <= MAX_MAGNITUDE and abs_R.max() <= MAX_MAGNITUDE):
         finite = np.isfinite(z).all(axis=1) & np.isfinite(R).all(axis=(1, 2))
         if not finite.all():
             j = int(idx[np.argmin(finite)])
@@ -93,10 +113,13 @@ def _validated_group(
             "overflow to inf and NaN",
             f"detection {j}",
         )
-    sym = _symmetric(R)
-    if not sym.all():
-        j = int(idx[np.argmin(sym)])
-        raise DetectionError("R is not symmetric", f"detection {j}")
+    asym = _asymmetry(R)
+    exact = not asym.any()  # the common case: nothing to test and nothing to symmetrize
+    if not exact:
+        sym = _symmetric(R, abs_R, asym)
+        if not sym.all():
+            j = int(idx[np.argmin(sym)])
+            raise DetectionError("R is not symmetric", f"detection {j}")
     pd = is_positive_definite(R)
     if not pd.all():
         j = int(idx[np.argmin(pd)])
@@ -111,7 +134,13 @@ def _validated_group(
         if np.any(bad):
             j = int(idx[np.argmax(bad)])
             raise DetectionError(reason, f"detection {j}")
-    return DetectionGroup(model, idx, z, 0.5 * (R + np.swapaxes(R, 1, 2)))
+    # an exactly symmetric R is its own symmetrisation (0.5 * (a + a) == a below the
+    # magnitude bound); a caller's array is copied all the same, the scan owns its R
+    if not exact:
+        R = 0.5 * (R + R.mT)
+    elif not owned:
+        R = R.copy()
+    return DetectionGroup(model, idx, z, R)
 
 
 def make_array_scan(time: float, scan: ArrayScan) -> Scan:
@@ -145,27 +174,41 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
     if not isinstance(detections, list | tuple) and isinstance(detections, ArrayScan):
         return make_array_scan(time, detections)
     dets = tuple(detections)
-    by_model: dict[MeasurementModel, list[int]] = {}
-    last_model, last_list = None, []  # consecutive detections of one model: no hashing
+    # per model: the scan indices, z and R of its detections
+    by_model: dict[MeasurementModel, tuple[list[int], list, list]] = {}
+    model, n, z_shape, R_shape = None, 0, (), ()
+    idx_list: list[int] = []
+    z_list: list = []
+    R_list: list = []
     for j, d in enumerate(dets):
         if type(d) is not Detection and not isinstance(d, Detection):
             raise DetectionError(f"expected a Detection, got {type(d).__name__}", f"detection {j}")
-        n = d.model.dim
-        if d.z.shape != (n,):
+        new_model = d.model is not model  # consecutive detections of one model: no hashing
+        if new_model:
+            model = d.model
+            n = model.dim
+            z_shape, R_shape = (n,), (n, n)
+        z, R = d.z, d.R
+        if z.shape != z_shape:
             raise DetectionError(
-                f"z has shape {d.z.shape}, model {d.model.name!r} needs ({n},)", f"detection {j}"
+                f"z has shape {z.shape}, model {model.name!r} needs ({n},)", f"detection {j}"
             )
-        if d.R.shape != (n, n):
+        if R.shape != R_shape:
             raise DetectionError(
-                f"R has shape {d.R.shape}, model {d.model.name!r} needs ({n}, {n})",
+                f"R has shape {R.shape}, model {model.name!r} needs ({n}, {n})",
                 f"detection {j}",
             )
-        if d.model is not last_model:
-            last_model, last_list = d.model, by_model.setdefault(d.model, [])
-        last_list.append(j)
+        if new_model:
+            idx_list, z_list, R_list = by_model.setdefault(model, ([], [], []))
+        idx_list.append(j)
+        z_list.append(z)
+        R_list.append(R)
     groups = []
-    for model, idx_list in by_model.items():  # one model: one shape, so np.array stacks
-        z = np.array([dets[j].z for j in idx_list], dtype=float)
-        R = np.array([dets[j].R for j in idx_list], dtype=float)
-        groups.append(_validated_group(model, np.asarray(idx_list, dtype=np.intp), z, R))
+    for model, (idx, zs, Rs) in by_model.items():  # one model: one shape, so they stack
+        n = model.dim
+        z_arr = np.array(zs, dtype=float)
+        R_arr = np.concatenate(Rs, dtype=float).reshape(len(Rs), n, n)
+        groups.append(
+            _validated_group(model, np.array(idx, dtype=np.intp), z_arr, R_arr, owned=True)
+        )
     return Scan(float(time), len(dets), tuple(groups))
