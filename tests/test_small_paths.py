@@ -17,6 +17,7 @@ from conftest import random_spd
 from tracker.errors import DetectionError
 from tracker.filters import kalman
 from tracker.filters.measurement import H1, H11, measurement_model
+from tracker.lifecycle.initiation import OnePointInitiation
 from tracker.linalg import PD_RTOL, cholesky_lower, is_positive_definite, solve_lower
 from tracker.scan import make_array_scan, make_scan
 from tracker.types import Detection
@@ -195,3 +196,30 @@ def test_scan_names_the_first_bad_detection_per_check(rng, n):
                 dets[j] = Detection(d.z, bad_R(d.R), d.model)
             with pytest.raises(DetectionError, match=rf"^detection {first}: {message}"):
                 make_scan(0.0, dets)
+
+
+# -- one-point initiation ---------------------------------------------------------------------
+def test_one_point_initiation_rows_whatever_the_grouping_and_order(rng):
+    """The tracks of detections in a one-model scan, in a mixed scan, and asked for in any
+    order are the same rows; and each equals the textbook update of the prior at z."""
+    init = OnePointInitiation(300.0, 7.0)
+    P0 = np.diag([300.0**2, 300.0**2, 49.0, 49.0])
+    h1 = [Detection(rng.normal(size=2) * 100, random_spd(rng, 2), H1) for _ in range(8)]
+    h11 = [Detection(rng.normal(size=1) * 100, random_spd(rng, 1), H11) for _ in range(5)]
+    one = make_scan(0.0, h1)
+    x1, P1, started = init.initiate(one, np.arange(1, 8))
+    assert started.all() and x1.shape == (7, 4)
+    for r, d in enumerate(h1[1:]):
+        xe, Pe = textbook_update(np.r_[d.z, 0.0, 0.0], P0, np.zeros(2), H1.H, d.R)
+        np.testing.assert_allclose(x1[r], xe, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(P1[r], Pe, rtol=1e-9, atol=1e-9)
+    # asked in another order: the same rows, permuted
+    perm = np.array([6, 2, 4, 1, 3, 7, 5])
+    xp, Pp, _ = init.initiate(one, perm)
+    assert np.array_equal(xp, x1[perm - 1]) and np.array_equal(Pp, P1[perm - 1])
+    # interleaved with detections of another model: the same rows again
+    mixed_dets = [h11[0], h1[0], h11[1], *h1[1:5], h11[2], *h1[5:]]
+    mixed = make_scan(0.0, mixed_dets)
+    pos = [mixed_dets.index(d) for d in h1[1:]]
+    xm, Pm, _ = init.initiate(mixed, np.array(pos))
+    assert np.array_equal(xm, x1) and np.array_equal(Pm, P1)

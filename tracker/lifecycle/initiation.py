@@ -64,45 +64,54 @@ class OnePointInitiation:
 
         Every detection starts a track (``started`` is all True).
         """
+        det_index = np.asarray(det_index, dtype=np.intp)
         k = len(det_index)
+        if k == 0:
+            return np.zeros((0, STATE_DIM)), np.zeros((0, STATE_DIM, STATE_DIM)), np.ones(0, bool)
+        P0 = self.prior_covariance()
+        if len(scan.groups) == 1 and (k == 1 or (det_index[1:] > det_index[:-1]).all()):
+            # one model (its group's index is 0 .. size - 1) and increasing detections: the
+            # rows of the result are the group's rows det_index
+            g = scan.groups[0]
+            x, P = _one_point(g.model, g.z[det_index], g.R[det_index], P0)
+            return x, P, np.ones(k, bool)
         x = np.zeros((k, STATE_DIM))
         P = np.zeros((k, STATE_DIM, STATE_DIM))
-        if k == 0:
-            return x, P, np.ones(0, bool)
         order = np.empty(scan.size, dtype=np.intp)
         order[det_index] = np.arange(k)
         wanted = np.zeros(scan.size, bool)
         wanted[det_index] = True
-        P0 = self.prior_covariance()
         for g in scan.groups:
             sel = wanted[g.index]
             if not sel.any():
                 continue
-            z, R = g.z[sel], g.R[sel]
-            m0 = np.zeros((len(z), STATE_DIM))
-            m0[:, :2] = g.model.position_guess(z)
-            if type(g.model) is LinearMeasurement:  # H finite and shared: H P0 formed once
-                dz = g.model.residual(z, g.model.h(m0))
-                xs, Ps = kalman.update(m0, P0, dz, g.model.H, R)
-                rows = order[g.index[sel]]
-                x[rows], P[rows] = xs, Ps
-                continue
-            P_prior = np.broadcast_to(P0, (len(z), STATE_DIM, STATE_DIM))
-            H = np.asarray(g.model.jacobian(m0), dtype=float)
-            dz = g.model.residual(z, g.model.h(m0))
-            # where the model has no derivative at the guess (range-bearing at range 0: the
-            # target at the sensor, bearing undefined) the track starts at the guess with the
-            # prior covariance: no update, no nan
-            lin = np.isfinite(H).all(axis=(-1, -2))
-            if lin.all():
-                xs, Ps = kalman.update(m0, P_prior, dz, H, R)
-            else:
-                xs, Ps = m0.copy(), np.array(P_prior)
-                if lin.any():
-                    xs[lin], Ps[lin] = kalman.update(m0[lin], P_prior[lin], dz[lin], H[lin], R[lin])
             rows = order[g.index[sel]]
-            x[rows], P[rows] = xs, Ps
+            x[rows], P[rows] = _one_point(g.model, g.z[sel], g.R[sel], P0)
         return x, P, np.ones(k, bool)
+
+
+def _one_point(
+    model: MeasurementModel, z: NDArray[np.float64], R: NDArray[np.float64], P0: NDArray
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """States (m, 4) and covariances (m, 4, 4) of one-point tracks from detections z, R of one
+    model: the update of the prior (m0, P0) centred on the model's position guess."""
+    m0 = np.zeros((len(z), STATE_DIM))
+    m0[:, :2] = model.position_guess(z)
+    if type(model) is LinearMeasurement:  # H finite and shared: H P0 formed once
+        return kalman.update(m0, P0, model.residual(z, model.h(m0)), model.H, R)
+    P_prior = np.broadcast_to(P0, (len(z), STATE_DIM, STATE_DIM))
+    H = np.asarray(model.jacobian(m0), dtype=float)
+    dz = model.residual(z, model.h(m0))
+    # where the model has no derivative at the guess (range-bearing at range 0: the target at
+    # the sensor, bearing undefined) the track starts at the guess with the prior covariance:
+    # no update, no nan
+    lin = np.isfinite(H).all(axis=(-1, -2))
+    if lin.all():
+        return kalman.update(m0, P_prior, dz, H, R)
+    xs, Ps = m0.copy(), np.array(P_prior)
+    if lin.any():
+        xs[lin], Ps[lin] = kalman.update(m0[lin], P_prior[lin], dz[lin], H[lin], R[lin])
+    return xs, Ps
 
 
 def position_estimate(
