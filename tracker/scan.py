@@ -176,7 +176,10 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
     dets = tuple(detections)
     # per model: the scan indices, z and R of its detections
     by_model: dict[MeasurementModel, tuple[list[int], list, list]] = {}
-    model, n, z_shape, R_shape = None, 0, (), ()
+    model: MeasurementModel | None = None
+    n = 0
+    z_shape: tuple[int, ...] = ()
+    R_shape: tuple[int, ...] = ()
     idx_list: list[int] = []
     z_list: list = []
     R_list: list = []
@@ -186,29 +189,29 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
         new_model = d.model is not model  # consecutive detections of one model: no hashing
         if new_model:
             model = d.model
-            n = model.dim
+            n = d.model.dim
             z_shape, R_shape = (n,), (n, n)
         z, R = d.z, d.R
         if z.shape != z_shape:
             raise DetectionError(
-                f"z has shape {z.shape}, model {model.name!r} needs ({n},)", f"detection {j}"
+                f"z has shape {z.shape}, model {d.model.name!r} needs ({n},)", f"detection {j}"
             )
         if R.shape != R_shape:
             raise DetectionError(
-                f"R has shape {R.shape}, model {model.name!r} needs ({n}, {n})",
+                f"R has shape {R.shape}, model {d.model.name!r} needs ({n}, {n})",
                 f"detection {j}",
             )
         if new_model:
-            idx_list, z_list, R_list = by_model.setdefault(model, ([], [], []))
+            idx_list, z_list, R_list = by_model.setdefault(d.model, ([], [], []))
         idx_list.append(j)
         z_list.append(z)
         R_list.append(R)
     groups = []
-    for model, (idx, zs, Rs) in by_model.items():  # one model: one shape, so they stack
-        n = model.dim
+    for group_model, (idx, zs, Rs) in by_model.items():  # one model: one shape, so they stack
+        n = group_model.dim
         z_arr = np.array(zs, dtype=float)
         R_arr = np.concatenate(Rs, dtype=float).reshape(len(Rs), n, n)
         groups.append(
-            _validated_group(model, np.array(idx, dtype=np.intp), z_arr, R_arr, owned=True)
+            _validated_group(group_model, np.array(idx, dtype=np.intp), z_arr, R_arr, owned=True)
         )
     return Scan(float(time), len(dets), tuple(groups))
