@@ -156,7 +156,7 @@ def log_det_from_cholesky(L: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def symmetrize(P: NDArray[np.float64]) -> NDArray[np.float64]:
     """(P + P^T) / 2 over the last two axes."""
-    return 0.5 * (P + P.mT)
+    return 0.5 * (P + np.swapaxes(P, -1, -2))
 
 
 def forward_solve_matrix(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -79,7 +79,7 @@ def _asymmetry(R: NDArray[np.float64]) -> NDArray[np.float64]:
     m, n = R.shape[0], R.shape[-1]
     if n == 2:
         return R[:, 0, 1] - R[:, 1, 0]
-    return (R - R.mT).reshape(m, n * n)
+    return (R - np.swapaxes(R, -1, -2)).reshape(m, n * n)
 
 
 def _symmetric(
@@ -137,7 +137,7 @@ def _validated_group(
     # an exactly symmetric R is its own symmetrisation (0.5 * (a + a) == a below the
     # magnitude bound); a caller's array is copied all the same, the scan owns its R
     if not exact:
-        R = 0.5 * (R + R.mT)
+        R = 0.5 * (R + np.swapaxes(R, -1, -2))
     elif not owned:
         R = R.copy()
     return DetectionGroup(model, idx, z, R)

@@ -44,7 +44,7 @@ def predict(
     ``F`` and ``Q`` are (4, 4) shared by all tracks, or (N, 4, 4) per track (different dt).
     """
     x_pred = np.einsum("...ij,...j->...i", F, x)
-    P_pred = F @ P @ F.mT + Q
+    P_pred = F @ P @ np.swapaxes(F, -1, -2) + Q
     return x_pred, symmetrize(P_pred)
 
 
@@ -61,7 +61,7 @@ def update(
     ``P`` and ``H`` may be shared by all rows, (4, 4) and (n, 4): H P^- is then formed once.
     """
     HP = H @ P
-    S = symmetrize(HP @ H.mT + R)
+    S = symmetrize(HP @ np.swapaxes(H, -1, -2) + R)
     L = cholesky_lower(S)
     return _update(x, P, H, R, L, solve_lower(L, dz), HP)
 
@@ -110,7 +110,7 @@ def _update(
         W = forward_solve_matrix(L, HP)  # (N, n, 4)
         Kt = backward_solve_transposed(L, W)
     x_new = x + np.einsum("...ji,...j->...i", W, y)
-    K = Kt.mT
+    K = np.swapaxes(Kt, -1, -2)
     A = _eye(P.shape[-1]) - K @ H
-    P_new = A @ P @ A.mT + K @ R @ K.mT
+    P_new = A @ P @ np.swapaxes(A, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)
     return x_new, symmetrize(P_new)
