@@ -22,7 +22,8 @@ functions in that process (nothing in the package is changed):
     pairs      tracker.core.scan_pairs: candidates, trace bound, Cholesky, exact gate
     assign     the hypotheses' plan (the confirmed tracks) and the strategy's assign (the
                tentative tracks)
-    update     tracker.core.update_tracks and soft_update (Kalman / PDA updates)
+    update     tracker.core.update_tracks, soft_update, pair_updates and mixture_moments
+               (Kalman / PDA updates)
     births     tracker.core.start_tracks (one-point initiation)
     lifecycle  the track logic's update (confirmation, deletion)
     other      the rest of Tracker.step: validation, prediction, selections, pair index
@@ -238,6 +239,8 @@ def run_case(strategy: str, n_targets: int, scans: int, seed: int) -> dict:
             (core, "scan_pairs", "pairs"),
             (core, "update_tracks", "update"),
             (core, "soft_update", "update"),
+            (core, "pair_updates", "update"),
+            (core, "mixture_moments", "update"),
             (core, "start_tracks", "births"),
             (hyp_cls, "plan", "assign"),
             (strat_cls, "assign", "assign"),
