@@ -111,6 +111,25 @@ def test_gnn_assoll_best_equals_the_dense_truncated_matrix():
         np.testing.assert_array_equal(best.det_track, labels)
 
 
+@pytest.mark.parametrize("n_t, n_d", [(4, 3), (0, 5), (3, 0), (0, 0)])
+@pytest.mark.parametrize("betas", [(1e-3, 2e-3), (2e-3, 1e-3)])
+def test_gnn_assoll_without_pairs_equals_the_dense_truncated_matrix(n_t, n_d, betas):
+    """No gated pair: every track missed, every detection false or new (the likelier), with
+    the dense truncated matrix's -2 ln P = N_T (-2 ln(1 - P_D)) + N_D (-2 ln max beta)."""
+    from test_assoll import Problem
+
+    prob = Problem(np.random.default_rng(1), n_t, n_d, p_gate=0.0)
+    params = AssociationParams(p_d=0.8, beta_fd=betas[0], beta_nt=betas[1])
+    assert prob.pairs().size == 0
+    (best,) = GnnAssoLL().assign(prob.pairs(), params)
+    expected = -2 * (n_t * np.log(0.2) + n_d * np.log(max(betas)))
+    assert best.cost == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    if n_d:
+        ((cost, labels),) = ranked_hypotheses(assoll_entries(prob.pairs(), params), 1, "truncated")
+        assert best.cost == pytest.approx(cost, rel=1e-12)
+        np.testing.assert_array_equal(best.det_track, labels)
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_a_component_above_the_dense_limit_is_solved_sparsely_to_the_same_optimum(
     seed, monkeypatch

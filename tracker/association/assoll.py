@@ -359,16 +359,20 @@ class GnnAssoLL:
             if not ranked:
                 raise no_hypothesis_error(e)
             return Assignment(ranked[0][1], ranked[0][0])
+        label = FALSE_TRACK if false <= new else NEW_TRACK
+        if pairs.size == 0:  # nothing to assign (the tentative tracks of a scan, mostly)
+            cost = (pairs.n_dets * either if pairs.n_dets else 0.0) + pairs.n_tracks * miss
+            return Assignment(np.full(pairs.n_dets, label, np.intp), cost)
         hit = pair_costs(pairs, params.p_d, self.log_det, self.dim_term)
         unassigned = np.full(pairs.n_dets, either)
         det_track, edge = assigned_pairs_by_component(
             pairs.n_dets, pairs.n_tracks, pairs.det, pairs.track, hit - miss, unassigned
         )
-        det_track[det_track < 0] = FALSE_TRACK if false <= new else NEW_TRACK
+        det_track[det_track < 0] = label
         n_hit = int(np.count_nonzero(det_track >= 0))
         cost = (
             math.fsum(hit[edge[edge >= 0]].tolist())
-            + (pairs.n_dets - n_hit) * either
+            + ((pairs.n_dets - n_hit) * either if pairs.n_dets > n_hit else 0.0)
             + (pairs.n_tracks - n_hit) * miss
         )
         return Assignment(det_track, cost)
