@@ -90,6 +90,23 @@ def test_pair_index_finds_every_pair_and_only_those(rng):
     assert pairs.select(np.array([], np.intp), np.array([], np.intp)).index(t, d).max() == -1
 
 
+def test_select_without_a_pair_keeps_shapes_and_dimensions(rng):
+    """``select`` of tracks and detections that form no pair: empty pair arrays with the
+    factor's and the whitened innovation's widths, and the selected detections' dimensions."""
+    x, P, dets = _mixed_case(rng)
+    pairs = scan_pairs(x, P, make_scan(0.0, dets), 0.99)
+    kept = set(zip(pairs.track.tolist(), pairs.det.tolist(), strict=True))
+    lone = [j for j in range(len(dets)) if not any((i, j) in kept for i in range(len(x)))]
+    tracks = np.arange(len(x))
+    if not lone:  # every detection pairs with some track: take no track instead
+        tracks, lone = np.zeros(0, np.intp), list(range(len(dets)))
+    sub = pairs.select(tracks, np.array(lone, np.intp))
+    assert sub.size == 0 and (sub.n_tracks, sub.n_dets) == (tracks.size, len(lone))
+    np.testing.assert_array_equal(sub.det_dim, pairs.det_dim[lone])
+    assert sub.white.shape == (0, pairs.white.shape[1])
+    assert sub.chol.shape == (0, *pairs.chol.shape[1:])
+
+
 def test_head_and_outside_gates_agree_with_the_pair_sets(rng):
     """``head(n)`` holds exactly the pairs of tracks below n (all detections, numbers kept);
     ``outside_gates(tracks, dets)`` the detections of ``dets`` that pair with none of

@@ -99,6 +99,21 @@ class ScanPairs:
         d_new = np.full(self.n_dets, -1, np.intp)
         d_new[dets] = np.arange(dets.size)
         keep = np.flatnonzero((t_new[self.track] >= 0) & (d_new[self.det] >= 0))
+        if keep.size == 0:  # no pair between them (the tentative tracks, mostly)
+            n_max = 1 if self.white is None else self.white.shape[1]
+            none = np.zeros(0, np.intp)
+            return ScanPairs(
+                int(tracks.size),
+                int(dets.size),
+                none,
+                none,
+                np.zeros(0),
+                np.zeros(0),
+                none,
+                self.det_dim[dets],
+                None if self.white is None else np.zeros((0, n_max)),
+                None if self.chol is None else np.zeros((0, n_max, n_max)),
+            )
         return ScanPairs(
             n_tracks=int(tracks.size),
             n_dets=int(dets.size),
@@ -304,8 +319,11 @@ def _group_pairs(
     tracks, the detections and the candidates instead of their product.
     """
     z_pred = model.h(x)  # (N_T, n)
-    H = model.jacobian(x)  # (N_T, n, 4)
-    HPHt = symmetrize(H @ P @ np.swapaxes(H, -1, -2))  # (N_T, n, n)
+    if isinstance(model, LinearMeasurement):  # one H for every track: (n, 4)
+        HPHt = symmetrize(model.H @ P @ model.H.T)  # (N_T, n, n)
+    else:
+        H = model.jacobian(x)  # (N_T, n, 4)
+        HPHt = symmetrize(H @ P @ np.swapaxes(H, -1, -2))
     tr_t = np.einsum("...ii->...", HPHt)
     tr_d = np.einsum("...ii->...", R)
     use_tree = (
