@@ -99,32 +99,13 @@ class ScanPairs:
         d_new = np.full(self.n_dets, -1, np.intp)
         d_new[dets] = np.arange(dets.size)
         keep = np.flatnonzero((t_new[self.track] >= 0) & (d_new[self.det] >= 0))
-        if keep.size == 0:  # no pair between them (the tentative tracks, mostly)
-            n_max = 1 if self.white is None else self.white.shape[1]
-            none = np.zeros(0, np.intp)
-            return ScanPairs(
-                int(tracks.size),
-                int(dets.size),
-                none,
-                none,
-                np.zeros(0),
-                np.zeros(0),
-                none,
-                self.det_dim[dets],
-                None if self.white is None else np.zeros((0, n_max)),
-                None if self.chol is None else np.zeros((0, n_max, n_max)),
-            )
-        return ScanPairs(
-            n_tracks=int(tracks.size),
-            n_dets=int(dets.size),
-            track=t_new[self.track[keep]],
-            det=d_new[self.det[keep]],
-            d2_maha=self.d2_maha[keep],
-            log_det_s=self.log_det_s[keep],
-            dim=self.dim[keep],
-            det_dim=self.det_dim[dets],
-            white=None if self.white is None else self.white[keep],
-            chol=None if self.chol is None else self.chol[keep],
+        return self._taken(
+            keep,
+            int(tracks.size),
+            int(dets.size),
+            t_new[self.track[keep]],
+            d_new[self.det[keep]],
+            self.det_dim[dets],
         )
 
     def head(self, n_tracks: int) -> ScanPairs:
@@ -133,15 +114,30 @@ class ScanPairs:
         if n_tracks == self.n_tracks:
             return self
         keep = np.flatnonzero(self.track < n_tracks)
+        return self._taken(
+            keep, n_tracks, self.n_dets, self.track[keep], self.det[keep], self.det_dim
+        )
+
+    def _taken(
+        self,
+        keep: NDArray[np.intp],
+        n_tracks: int,
+        n_dets: int,
+        track: NDArray[np.intp],
+        det: NDArray[np.intp],
+        det_dim: NDArray[np.intp],
+    ) -> ScanPairs:
+        """The pairs ``keep`` (indices) with the track and detection numbers ``track``, ``det``
+        of the subset's ``n_tracks`` tracks and ``n_dets`` detections (dimensions ``det_dim``)."""
         return ScanPairs(
             n_tracks,
-            self.n_dets,
-            self.track[keep],
-            self.det[keep],
+            n_dets,
+            track,
+            det,
             self.d2_maha[keep],
             self.log_det_s[keep],
             self.dim[keep],
-            self.det_dim,
+            det_dim,
             None if self.white is None else self.white[keep],
             None if self.chol is None else self.chol[keep],
         )
@@ -161,17 +157,8 @@ class ScanPairs:
         keep = np.flatnonzero(self.d2_maha <= gate_table(gate_probability)[self.dim])
         if keep.size == self.size:
             return self
-        return ScanPairs(
-            self.n_tracks,
-            self.n_dets,
-            self.track[keep],
-            self.det[keep],
-            self.d2_maha[keep],
-            self.log_det_s[keep],
-            self.dim[keep],
-            self.det_dim,
-            None if self.white is None else self.white[keep],
-            None if self.chol is None else self.chol[keep],
+        return self._taken(
+            keep, self.n_tracks, self.n_dets, self.track[keep], self.det[keep], self.det_dim
         )
 
     def index(self, track: NDArray[np.intp], det: NDArray[np.intp]) -> NDArray[np.intp]:
