@@ -50,10 +50,14 @@ def test_single_target_converges_to_truth_with_mixed_sensors():
     assert np.linalg.norm(err) < 5.0
 
 
-def test_filterpy_backend_gives_the_same_tracks():
+@pytest.mark.parametrize("strategy", [None, "jpda"])
+def test_filterpy_backend_gives_the_same_tracks(strategy):
+    """filterpy's per-track filters and the batched equations: the same tracks (under jpda the
+    tentative tracks' updates take the other path of the engine's update)."""
     s = load_scenario(CROSSING)
-    a = run_scenario(s, seed=3)
-    b = run_scenario(s, seed=3, filter_backend="filterpy")
+    a = run_scenario(s, strategy, seed=3)
+    b = run_scenario(s, strategy, seed=3, filter_backend="filterpy")
+    assert sum(len(ta) for ta in a.tracks) > 0
     for ta, tb in zip(a.tracks, b.tracks, strict=True):
         assert [t.id for t in ta] == [t.id for t in tb]
         for u, v in zip(ta, tb, strict=True):
