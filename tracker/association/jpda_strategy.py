@@ -37,7 +37,14 @@ from tracker.association.jpda import (
 from tracker.association.options import check_int, check_number
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import ScanPlan, SoftUpdate
-from tracker.association.strategy import FALSE_TRACK, NEW_TRACK, Assignment, AssociationParams
+from tracker.association.sparse_assignment import star_optimum
+from tracker.association.strategy import (
+    FALSE_TRACK,
+    NEW_TRACK,
+    Assignment,
+    AssociationParams,
+    track_detection,
+)
 from tracker.errors import OptionError
 
 #: Widest cluster the options accept for exact marginals (2^20 states per row).
@@ -109,13 +116,10 @@ class JpdaHypotheses:
             labels = GnnAssoLL().assign(pairs, params, k=1)[0].det_track
         m.check_possible()
         n = pairs.n_tracks
-        det = np.full(n, -1, np.intp)
-        hit = np.flatnonzero(labels >= 0)
-        det[labels[hit]] = hit
         claimed = (labels < 0) & (m.none < s.none_threshold)
         return ScanPlan(
             src=np.arange(n, dtype=np.intp),
-            det=det,
+            det=track_detection(labels, n),
             det_label=labels,
             clusters=[],
             best=np.ones(n, bool),
@@ -154,12 +158,8 @@ def star_best_labels(
     labels = np.full(pairs.n_dets, FALSE_TRACK if false <= new else NEW_TRACK, np.intp)
     if pairs.size == 0:
         return labels
-    cost = pair_costs(pairs, params.p_d) - miss
-    cluster = m.track_cluster[pairs.track]
-    low = np.full(m.log_norm.size, either)
-    np.minimum.at(low, cluster, cost)
-    win = np.flatnonzero((cost == low[cluster]) & (cost < either))
-    if win.size > 1 and np.bincount(cluster[win]).max() > 1:  # a tie: the cluster's first edge
-        win = win[np.unique(cluster[win], return_index=True)[1]]
+    # gnn-assoll's gains: its pair costs against an unassigned detection's
+    gain = (pair_costs(pairs, params.p_d) - miss) - either
+    win = star_optimum(m.track_cluster[pairs.track], gain, m.log_norm.size)
     labels[pairs.det[win]] = pairs.track[win]
     return labels

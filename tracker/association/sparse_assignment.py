@@ -85,12 +85,7 @@ def assigned_pairs_by_component(
         np.bincount(labels[n_dets:], minlength=n_comp),
     )
     star = width[comp] == 1
-    gain = cost - unassigned[det]
-    best = np.zeros(n_comp)
-    np.minimum.at(best, comp[star], gain[star])
-    take = np.flatnonzero(star & (gain < 0.0) & (gain == best[comp]))
-    if take.size > 1 and np.bincount(comp[take]).max() > 1:  # a tie: the component's first pair
-        take = take[np.unique(comp[take], return_index=True)[1]]
+    take = star_optimum(comp, cost - unassigned[det], n_comp, star)
     out[det[take]] = track[take]
     edge_of[det[take]] = ok[take]
     # wider components: one small dense problem each, edges grouped by component
@@ -129,6 +124,29 @@ def assigned_pairs_by_component(
             out[d_u[rows[hit]]] = t_u[cols[hit]]
             edge_of[d_u[rows[hit]]] = ok[which[rows[hit], cols[hit]]]
     return out, edge_of
+
+
+def star_optimum(
+    comp: NDArray[np.intp],
+    gain: NDArray[np.float64],
+    n_comp: int,
+    among: NDArray[np.bool_] | None = None,
+) -> NDArray[np.intp]:
+    """The optimum of components that are stars (one detection, or one track, with its pairs):
+    per component, the index of its pair of least ``gain`` (the pair's cost minus its
+    detection's unassigned cost) if that is below 0, the first pair on a tie; none otherwise.
+    ``comp (M,)`` is every pair's component; ``among`` restricts to those pairs (all of them by
+    default). A star's assignments are "no pair" and each pair alone, which is why."""
+    best = np.zeros(n_comp)
+    if among is None:
+        np.minimum.at(best, comp, gain)
+        take = np.flatnonzero((gain < 0.0) & (gain == best[comp]))
+    else:
+        np.minimum.at(best, comp[among], gain[among])
+        take = np.flatnonzero(among & (gain < 0.0) & (gain == best[comp]))
+    if take.size > 1 and np.bincount(comp[take]).max() > 1:  # a tie: the component's first pair
+        take = take[np.unique(comp[take], return_index=True)[1]]
+    return take
 
 
 def sparse_best_assignment(

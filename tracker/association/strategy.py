@@ -103,10 +103,16 @@ class Assignment:
 
     def track_detection(self, n_tracks: int) -> NDArray[np.intp]:
         """For each track the detection that updates it, -1 for a missed track."""
-        out = np.full(n_tracks, -1, dtype=np.intp)
-        assigned = np.flatnonzero(self.det_track >= 0)
-        out[self.det_track[assigned]] = assigned
-        return out
+        return track_detection(self.det_track, n_tracks)
+
+
+def track_detection(det_track: NDArray[np.intp], n_tracks: int) -> NDArray[np.intp]:
+    """The inverse of a hypothesis's labels ``det_track`` (N_D,): for each of ``n_tracks``
+    tracks the detection that updates it, -1 for a missed track."""
+    out = np.full(n_tracks, -1, dtype=np.intp)
+    assigned = np.flatnonzero(det_track >= 0)
+    out[det_track[assigned]] = assigned
+    return out
 
 
 @runtime_checkable
