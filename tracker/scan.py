@@ -10,7 +10,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.errors import DetectionError
+from tracker.errors import InputError
 from tracker.filters.measurement import MeasurementModel
+from tracker.filters.state import CV_2D, StateLayout
 from tracker.linalg import PD_RTOL, is_positive_definite
 from tracker.types import Detection
 
@@ -19,8 +21,9 @@ from tracker.types import Detection
 class DetectionGroup:
     """Detections of one scan that share a measurement model.
 
-    ``index (m,)`` are their positions in the scan; ``z (m, n)``; ``R (m, n, n)`` symmetric
-    positive definite.
+    ``model`` is bound to the scan's state (:meth:`MeasurementModel.for_state
+    <tracker.filters.measurement.MeasurementModel>`); ``index (m,)`` are their positions in the
+    scan; ``z (m, n)``; ``R (m, n, n)`` symmetric positive definite.
     """
 
     model: MeasurementModel
@@ -31,11 +34,13 @@ class DetectionGroup:
 
 @dataclass(frozen=True)
 class Scan:
-    """The ``size`` detections of one scan at ``time``, grouped by measurement model."""
+    """The ``size`` detections of one scan at ``time``, grouped by measurement model, for
+    tracks of the state ``state``."""
 
     time: float
     size: int
     groups: tuple[DetectionGroup, ...]
+    state: StateLayout = CV_2D
 
     @property
     def dims(self) -> NDArray[np.intp]:
@@ -93,6 +98,18 @@ def _symmetric(
     return dev <= 1e-9 * scale
 
 
+def bind_model(model: MeasurementModel, state: StateLayout, where: str) -> MeasurementModel:
+    """``model`` on ``state`` (its ``for_state``; a model without one is taken as it is), a
+    model that does not fit the state a DetectionError naming ``where``."""
+    bind = getattr(model, "for_state", None)
+    if not callable(bind):
+        return model
+    try:
+        return bind(state)
+    except InputError as exc:
+        raise DetectionError(exc.detail, where) from None
+
+
 def _validated_group(
     model: MeasurementModel, idx: NDArray[np.intp], z: NDArray, R: NDArray, owned: bool = False
 ) -> DetectionGroup:
@@ -143,7 +160,7 @@ def _validated_group(
     return DetectionGroup(model, idx, z, R)
 
 
-def make_array_scan(time: float, scan: ArrayScan) -> Scan:
+def make_array_scan(time: float, scan: ArrayScan, state: StateLayout = CV_2D) -> Scan:
     """A scan of one model from arrays ``z (m, n)``, ``R (m, n, n)``, validated as make_scan."""
     model = scan.model
     n = model.dim
@@ -157,12 +174,17 @@ def make_array_scan(time: float, scan: ArrayScan) -> Scan:
             "scan",
         )
     if m == 0:
-        return Scan(float(time), 0, ())
-    return Scan(float(time), m, (_validated_group(model, np.arange(m, dtype=np.intp), z, R),))
+        return Scan(float(time), 0, (), state)
+    model = bind_model(model, state, "scan")
+    group = _validated_group(model, np.arange(m, dtype=np.intp), z, R)
+    return Scan(float(time), m, (group,), state)
 
 
-def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
-    """Validate ``detections`` and group them by measurement model.
+def make_scan(
+    time: float, detections: Sequence[Detection] | ArrayScan, state: StateLayout = CV_2D
+) -> Scan:
+    """Validate ``detections`` and group them by measurement model, each model bound to the
+    tracks' ``state`` (a model that does not fit it is an error naming its first detection).
 
     Raises :class:`DetectionError` naming the detection index when a detection has a non-finite
     z or R, an entry beyond :data:`MAX_MAGNITUDE`, a shape that does not match its model's
@@ -172,7 +194,7 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
     """
     # a list or tuple is a sequence of Detections: the (slow) protocol check only for the rest
     if not isinstance(detections, list | tuple) and isinstance(detections, ArrayScan):
-        return make_array_scan(time, detections)
+        return make_array_scan(time, detections, state)
     dets = tuple(detections)
     # per model: the scan indices, z and R of its detections
     by_model: dict[MeasurementModel, tuple[list[int], list, list]] = {}
@@ -211,7 +233,8 @@ def make_scan(time: float, detections: Sequence[Detection] | ArrayScan) -> Scan:
         n = group_model.dim
         z_arr = np.array(zs, dtype=float)
         R_arr = np.concatenate(Rs, dtype=float).reshape(len(Rs), n, n)
+        bound = bind_model(group_model, state, f"detection {idx[0]}")
         groups.append(
-            _validated_group(group_model, np.array(idx, dtype=np.intp), z_arr, R_arr, owned=True)
+            _validated_group(bound, np.array(idx, dtype=np.intp), z_arr, R_arr, owned=True)
         )
-    return Scan(float(time), len(dets), tuple(groups))
+    return Scan(float(time), len(dets), tuple(groups), state)

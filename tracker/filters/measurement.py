@@ -4,8 +4,11 @@ Every detection carries its own model and its own covariance R, so one scan may 
 detections and linear and nonlinear sensors (docs/architecture.md, "One scan"). Models are frozen,
 hashable values: detections that share a model are grouped and processed as one batch.
 
-All functions are vectorised over leading dimensions of the state ``x (..., 4)`` in the state
-order ``[x, y, vx, vy]``.
+All functions are vectorised over leading dimensions of the state ``x (..., d)``. A model is
+defined on a state layout (:class:`~tracker.filters.state.StateLayout`; the paper's
+``[x, y, vx, vy]`` unless it says otherwise) and is bound to the tracker's own state by
+:meth:`MeasurementModel.for_state`: H1 measures the entries named x and y of whatever state
+the motion model has, so one detection type serves 2-D and 3-D trackers alike.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tracker.errors import InputError, did_you_mean, shown
-from tracker.filters.motion import STATE_DIM
+from tracker.filters.state import CV_2D, StateLayout
 
 
 @runtime_checkable
@@ -37,23 +40,43 @@ class MeasurementModel(Protocol):
     def linear(self) -> bool:
         """Whether h is linear (H x): then the Kalman update is exact, not an EKF."""
 
+    @property
+    def state(self) -> StateLayout | None:
+        """The state layout the model's h acts on (None: any state of the width of its H)."""
+
+    def for_state(self, state: StateLayout) -> MeasurementModel:
+        """The same measurement of the state ``state`` (entries found by name); InputError
+        naming both when the state lacks an entry the model measures."""
+
     def h(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The predicted measurement h(x), shape (..., n), for states x (..., 4)."""
+        """The predicted measurement h(x), shape (..., n), for states x (..., d)."""
 
     def jacobian(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """H = dh/dx at x, shape (..., n, 4) (the matrix itself for a linear model)."""
+        """H = dh/dx at x, shape (..., n, d) (the matrix itself for a linear model)."""
 
     def residual(self, z: NDArray[np.float64], z_pred: NDArray[np.float64]) -> NDArray:
         """The innovation z - z_pred in the model's space, shape (..., n) (angles wrapped where the
         model has them)."""
 
     def position_guess(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        """A position (..., 2) consistent with z, where one-point initiation centres its prior."""
+        """A position (..., s) consistent with z, along the state's axes (``state.axes``, s of
+        them), where one-point initiation centres its prior."""
+
+
+def _does_not_fit(model_name: str, state: StateLayout, why: str) -> InputError:
+    return InputError(
+        f"measurement model {model_name!r} does not fit the motion model's state {state}: {why}",
+        "model",
+    )
 
 
 @dataclass(frozen=True, eq=False)
 class LinearMeasurement:
-    """h(x) = H x for a fixed (n, 4) matrix H (state [x, y, vx, vy]).
+    """h(x) = H x for a fixed (n, d) matrix H over the entries of ``state``.
+
+    With ``state`` given (the named models are on the paper's ``[x, y, vx, vy]``), the model
+    measures those entries by name in any state that has them (:meth:`for_state`). With
+    ``state=None`` its H is over whatever state it is used with, whose width must be H's.
 
     The named models (``tracker.H1``, ``H2``, ``H11``; by name in scenario files and
     recordings):
@@ -69,20 +92,53 @@ class LinearMeasurement:
     H: NDArray[np.float64]
     name: str = "linear"
     description: str = ""
+    state: StateLayout | None = CV_2D
 
     def __post_init__(self) -> None:
         H = np.array(self.H, dtype=float)
         if H.ndim == 1:
             H = H[None, :]
-        if H.ndim != 2 or H.shape[1] != STATE_DIM or H.shape[0] < 1:
-            raise InputError(f"H must have shape (n, {STATE_DIM}), got {np.shape(self.H)}", "H")
+        d = self.state.dim if self.state is not None else (H.shape[-1] if H.ndim == 2 else 0)
+        if H.ndim != 2 or H.shape[1] != d or H.shape[0] < 1 or d < 1:
+            want = f"(n, {d})" if self.state is not None else "(n, d)"
+            raise InputError(f"H must have shape {want}, got {np.shape(self.H)}", "H")
         if not np.all(np.isfinite(H)):
             raise InputError("H must be finite", "H")
         H.setflags(write=False)
         object.__setattr__(self, "H", H)
-        object.__setattr__(self, "_key", (H.shape, H.tobytes()))
-        # Minimum-norm position solution of H[:, :2] p = z, used to seed one-point initiation.
-        object.__setattr__(self, "_pos_pinv", np.linalg.pinv(H[:, :2]))
+        key = (H.shape, H.tobytes(), None if self.state is None else self.state.names)
+        object.__setattr__(self, "_key", key)
+        object.__setattr__(self, "_bound", {})
+        # Minimum-norm position solution of H[:, position] p = z, to seed one-point initiation
+        # (the first two columns of a model of no stated state).
+        cols = list(self.state.position) if self.state is not None else [0, 1][: H.shape[1]]
+        object.__setattr__(self, "_pos_pinv", np.linalg.pinv(H[:, cols]))
+
+    def for_state(self, state: StateLayout) -> LinearMeasurement:
+        """The model on ``state``: itself when it is on that state already; H's columns moved
+        to the entries of the same names (an entry H does not read need not exist there)."""
+        if state == self.state:
+            return self
+        hit = self._bound.get(state)  # type: ignore[attr-defined]
+        if hit is not None:
+            return hit
+        if self.state is None:
+            if self.H.shape[1] != state.dim:
+                raise _does_not_fit(
+                    self.name, state, f"its H has {self.H.shape[1]} columns, not {state.dim}"
+                )
+            H = self.H
+        else:
+            H = np.zeros((self.H.shape[0], state.dim))
+            for c, entry in enumerate(self.state.names):
+                if not np.any(self.H[:, c]):
+                    continue
+                if not state.has(entry):
+                    raise _does_not_fit(self.name, state, f"it measures {entry!r}")
+                H[:, state.index(entry)] = self.H[:, c]
+        bound = LinearMeasurement(H, self.name, self.description, state)
+        self._bound[state] = bound  # type: ignore[attr-defined]
+        return bound
 
     @property
     def dim(self) -> int:
@@ -99,7 +155,7 @@ class LinearMeasurement:
         return np.asarray(x) @ self.H.T
 
     def jacobian(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """H itself, broadcast to (..., n, 4)."""
+        """H itself, broadcast to (..., n, d)."""
         x = np.asarray(x)
         return np.broadcast_to(self.H, x.shape[:-1] + self.H.shape)
 
@@ -108,8 +164,8 @@ class LinearMeasurement:
         return np.asarray(z) - np.asarray(z_pred)
 
     def position_guess(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The minimum-norm position p with H[:, :2] p = z (z itself for H1; x with y = 0 for
-        H11)."""
+        """The minimum-norm position p with H[:, position] p = z, along the state's axes (z
+        itself for H1 on a 2-D state; x with y = 0 for H11)."""
         return np.asarray(z) @ self._pos_pinv.T  # type: ignore[attr-defined]
 
     def __hash__(self) -> int:
@@ -121,7 +177,8 @@ class LinearMeasurement:
         return self._key == other._key  # type: ignore[attr-defined]
 
     def __repr__(self) -> str:
-        return f"LinearMeasurement(name={self.name!r}, H={self.H.tolist()})"
+        on = "" if self.state is None else f", state={self.state}"
+        return f"LinearMeasurement(name={self.name!r}, H={self.H.tolist()}{on})"
 
 
 def _wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -144,6 +201,7 @@ class RangeBearing:
 
     position: tuple[float, float] = (0.0, 0.0)
     name: str = "range-bearing"
+    state: StateLayout = CV_2D
 
     def __post_init__(self) -> None:
         pos = tuple(float(v) for v in np.asarray(self.position, dtype=float).ravel())
@@ -152,6 +210,15 @@ class RangeBearing:
                 f"sensor position must be 2 finite numbers, got {self.position}", "position"
             )
         object.__setattr__(self, "position", pos)
+        if not (self.state.has("x") and self.state.has("y")):
+            raise _does_not_fit(self.name, self.state, "it needs the entries x and y")
+        object.__setattr__(self, "_xy", (self.state.index("x"), self.state.index("y")))
+
+    def for_state(self, state: StateLayout) -> RangeBearing:
+        """The same sensor on ``state`` (its entries x and y)."""
+        if state == self.state:
+            return self
+        return RangeBearing(self.position, self.name, state)
 
     @property
     def dim(self) -> int:
@@ -166,23 +233,25 @@ class RangeBearing:
     def h(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """[range, bearing] of the state's position seen from the sensor, shape (..., 2)."""
         x = np.asarray(x, dtype=float)
-        dx = x[..., 0] - self.position[0]
-        dy = x[..., 1] - self.position[1]
+        ix, iy = self._xy  # type: ignore[attr-defined]
+        dx = x[..., ix] - self.position[0]
+        dy = x[..., iy] - self.position[1]
         return np.stack([np.hypot(dx, dy), np.arctan2(dy, dx)], axis=-1)
 
     def jacobian(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """d[range, bearing]/dx at x, shape (..., 2, 4); nan at the sensor position (range 0)."""
+        """d[range, bearing]/dx at x, shape (..., 2, d); nan at the sensor position (range 0)."""
         x = np.asarray(x, dtype=float)
-        dx = x[..., 0] - self.position[0]
-        dy = x[..., 1] - self.position[1]
+        ix, iy = self._xy  # type: ignore[attr-defined]
+        dx = x[..., ix] - self.position[0]
+        dy = x[..., iy] - self.position[1]
         r2 = dx * dx + dy * dy
         r = np.sqrt(r2)
-        J = np.zeros(x.shape[:-1] + (2, STATE_DIM))
+        J = np.zeros(x.shape[:-1] + (2, self.state.dim))
         with np.errstate(invalid="ignore", divide="ignore"):
-            J[..., 0, 0] = dx / r
-            J[..., 0, 1] = dy / r
-            J[..., 1, 0] = -dy / r2
-            J[..., 1, 1] = dx / r2
+            J[..., 0, ix] = dx / r
+            J[..., 0, iy] = dy / r
+            J[..., 1, ix] = -dy / r2
+            J[..., 1, iy] = dx / r2
         return J
 
     def residual(self, z: NDArray[np.float64], z_pred: NDArray[np.float64]) -> NDArray:
@@ -196,15 +265,15 @@ class RangeBearing:
         return np.asarray(z, dtype=float)[..., 0] < 0.0, "range must be >= 0"
 
     def position_guess(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The position sensor + range (cos bearing, sin bearing)."""
+        """The position sensor + range (cos bearing, sin bearing) (and 0 along z, for a 3-D
+        state)."""
         z = np.asarray(z, dtype=float)
-        return np.stack(
-            [
-                self.position[0] + z[..., 0] * np.cos(z[..., 1]),
-                self.position[1] + z[..., 0] * np.sin(z[..., 1]),
-            ],
-            axis=-1,
-        )
+        xy = [
+            self.position[0] + z[..., 0] * np.cos(z[..., 1]),
+            self.position[1] + z[..., 0] * np.sin(z[..., 1]),
+        ]
+        rest = [np.zeros(z.shape[:-1])] * (len(self.state.axes) - 2)
+        return np.stack(xy + rest, axis=-1)
 
 
 #: The paper's 2-D position measurement (eq_measurement_models).
@@ -226,7 +295,8 @@ NAMED_MODELS: dict[str, LinearMeasurement] = {"H1": H1, "H2": H2, "H11": H11}
 
 
 def measurement_model(spec: str | ArrayLike) -> LinearMeasurement:
-    """A named model ('H1', 'H2', 'H11') or a linear model from an explicit (n, 4) matrix."""
+    """A named model ('H1', 'H2', 'H11') or a linear model from an explicit (n, 4) matrix over
+    the paper's state."""
     if isinstance(spec, str):
         try:
             return NAMED_MODELS[spec]

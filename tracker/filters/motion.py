@@ -16,8 +16,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tracker.errors import InputError
+from tracker.filters.state import CV_2D, StateLayout
 
-STATE_DIM = 4
+#: The dimension of the paper's state ``[x, y, vx, vy]`` (:data:`~tracker.filters.state.CV_2D`).
+STATE_DIM = CV_2D.dim
 
 
 def cv_transition(dt: float) -> NDArray[np.float64]:
@@ -58,13 +60,33 @@ def cv_process_noise_continuous(dt: float, q: float) -> NDArray[np.float64]:
 
 @runtime_checkable
 class MotionModel(Protocol):
-    """A linear-Gaussian motion model: x(t + dt) = F(dt) x(t) + w, w ~ N(0, Q(dt))."""
+    """A Gaussian motion model on the state :attr:`state`: x(t + dt) = f(x(t), dt) + w,
+    w ~ N(0, Q(dt)).
+
+    A linear model (``linear`` True) has f(x, dt) = F(dt) x; the Kalman filter predicts with
+    F and Q. A nonlinear one is predicted by the extended Kalman filter (``jacobian``, F at x)
+    or the unscented one (``f`` on sigma points); its ``F`` is not used.
+    """
+
+    @property
+    def state(self) -> StateLayout:
+        """The state the model moves: its entries' names and order (d entries)."""
+
+    @property
+    def linear(self) -> bool:
+        """Whether f(x, dt) = F(dt) x."""
 
     def F(self, dt: float) -> NDArray[np.float64]:
-        """The transition matrix F(dt), shape (4, 4)."""
+        """The transition matrix F(dt), shape (d, d) (a linear model's)."""
 
     def Q(self, dt: float) -> NDArray[np.float64]:
-        """The process noise covariance Q(dt), shape (4, 4), symmetric."""
+        """The process noise covariance Q(dt), shape (d, d), symmetric positive semi-definite."""
+
+    def f(self, x: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
+        """The predicted states f(x, dt) of states ``x (..., d)``."""
+
+    def jacobian(self, x: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
+        """df/dx at ``x (..., d)``, shape (..., d, d) (F(dt) broadcast for a linear model)."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +122,25 @@ class ConstantVelocity:
             if V.shape != (2, 2) or not np.all(np.isfinite(V)):
                 raise InputError(f"V must be a finite 2x2 matrix, got shape {V.shape}", "V")
             object.__setattr__(self, "V", 0.5 * (V + V.T))
+
+    @property
+    def state(self) -> StateLayout:
+        """``[x, y, vx, vy]`` (paper eq_state_vector)."""
+        return CV_2D
+
+    @property
+    def linear(self) -> bool:
+        """True: f(x, dt) = F(dt) x."""
+        return True
+
+    def f(self, x: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
+        """F(dt) x for states ``x (..., 4)``."""
+        return np.asarray(x, dtype=float) @ self.F(dt).T
+
+    def jacobian(self, x: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
+        """F(dt) broadcast to (..., 4, 4)."""
+        F = self.F(dt)
+        return np.broadcast_to(F, np.shape(x)[:-1] + F.shape)
 
     def F(self, dt: float) -> NDArray[np.float64]:
         """F(dt) of the paper's appendix (read-only; kept for the last few dt)."""
