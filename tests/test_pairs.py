@@ -131,11 +131,13 @@ def test_head_and_outside_gates_agree_with_the_pair_sets(rng):
 
 
 def test_update_from_the_gate_factor_equals_a_fresh_kalman_update(rng, monkeypatch):
-    """update_tracks with the pairs' factors gives filterpy's update (x, P, ln N), and it forms
+    """update_rows with the pairs' factors gives filterpy's update (x, P, ln N), and it forms
     no Cholesky factor of its own: the factor of S comes from the gate."""
     from filterpy.kalman import KalmanFilter
 
     import tracker.core as core
+    import tracker.filters.kalman as kalman
+    from tracker.filters.gaussian import ExtendedKalmanFilter
     from tracker.trackset import TrackSet
 
     x, P, dets = _mixed_case(rng)
@@ -148,14 +150,17 @@ def test_update_from_the_gate_factor_equals_a_fresh_kalman_update(rng, monkeypat
         mine = pairs.det[pairs.track == i]
         det[i] = mine.min() if mine.size else -1
     assert (det >= 0).sum() >= 4
-    tracks = TrackSet.new(np.arange(len(x)), x.copy(), P.copy(), 0.0, det)
-    track_pair = np.where(det >= 0, pairs.index(np.arange(len(x)), np.maximum(det, 0)), -1)
+    predicted = TrackSet.new(np.arange(len(x)), x.copy(), P.copy(), 0.0, det)
+    tracks = predicted.copy()
 
     def no_factor(*a, **k):
         raise AssertionError("S factored again")
 
-    monkeypatch.setattr(core, "cholesky_lower", no_factor)
-    loglik = core.update_tracks(tracks, scan, det, "batched", pairs, track_pair)
+    monkeypatch.setattr(kalman, "cholesky_lower", no_factor)
+    rows = np.arange(len(x), dtype=np.intp)
+    loglik = core.update_rows(
+        ExtendedKalmanFilter(), predicted, scan, pairs, rows, det, None, tracks
+    )
     for i in range(len(x)):
         if det[i] < 0:
             assert np.isnan(loglik[i])

@@ -21,26 +21,18 @@ from tracker.association.pairs import ScanPairs, scan_pairs
 from tracker.association.plan import ScanPlan, SoftUpdate
 from tracker.association.strategy import NEW_TRACK, AssociationParams, AssociationStrategy
 from tracker.errors import DetectionError, InputError
-from tracker.filters import filterpy_backend, kalman
+from tracker.filters.gaussian import Filter, FilterBackend
 from tracker.filters.motion import ConstantVelocity, MotionModel
 from tracker.filters.pda import mixture_moments
+from tracker.filters.registry import make_filter
+from tracker.filters.state import require_tracking_state
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
-from tracker.linalg import (
-    LOG_2PI,
-    cholesky_lower,
-    is_positive_definite,
-    log_det_from_cholesky,
-    symmetrize,
-)
-from tracker.linalg import solve_lower as _solve_lower
+from tracker.linalg import is_positive_definite, symmetrize
 from tracker.scan import ArrayScan, Scan, make_scan
 from tracker.strategies import make_strategy
 from tracker.trackset import CONFIRMED, DELETED, TENTATIVE, TrackList, TrackSet
 from tracker.types import Detection, Track, TrackStatus
-
-FilterBackend = Literal["batched", "filterpy"]
-
 
 StartTracks = Literal["unassigned", "new-track"]
 
@@ -66,8 +58,8 @@ class Initiation(Protocol):
     """State and covariance of tracks born from detections of a scan.
 
     Called once per scan, also with no detections (an initiation may keep a memory of earlier
-    scans). Returns ``(x (k, 4), P (k, 4, 4), started (k,) bool)``: the rows with
-    ``started[i]`` False start no track (yet).
+    scans). Returns ``(x (k, d), P (k, d, d), started (k,) bool)`` in the scan's state
+    (``scan.state``): the rows with ``started[i]`` False start no track (yet).
     """
 
     def initiate(
@@ -87,17 +79,11 @@ def check_scan_time(previous: float | None, time: float) -> None:
         )
 
 
-def predict_tracks(
-    tracks: TrackSet, motion: MotionModel, dt: float, backend: FilterBackend
-) -> None:
+def predict_tracks(tracks: TrackSet, motion: MotionModel, dt: float, filter: Filter) -> None:
     """Predict every track by ``dt`` in place (docs/architecture.md, "One scan", step 2)."""
     if not len(tracks):
         return
-    F, Q = motion.F(dt), motion.Q(dt)
-    if backend == "filterpy":
-        tracks.x, tracks.P = filterpy_backend.predict(tracks.x, tracks.P, F, Q)
-    else:
-        tracks.x, tracks.P = kalman.predict(tracks.x, tracks.P, F, Q)
+    tracks.x, tracks.P = filter.predict(motion, tracks.x, tracks.P, dt)
 
 
 def prepare_scan(
@@ -106,16 +92,17 @@ def prepare_scan(
     time: float,
     detections: Sequence[Detection] | ArrayScan,
     motion: MotionModel,
-    backend: FilterBackend,
+    filter: Filter,
 ) -> tuple[Scan, TrackSet]:
-    """Validate a scan and predict a copy of ``tracks`` to its time (docs/architecture.md,
-    "One scan", steps 1-2). ``tracks`` itself is left as it is, so a scan that raises later
-    (a bad detection, no possible hypothesis, a failing track logic) changes nothing."""
+    """Validate a scan (its measurement models bound to the motion model's state) and predict
+    a copy of ``tracks`` to its time (docs/architecture.md, "One scan", steps 1-2). ``tracks``
+    itself is left as it is, so a scan that raises later (a bad detection, no possible
+    hypothesis, a failing track logic) changes nothing."""
     check_scan_time(previous_time, time)
-    scan = make_scan(time, detections)
+    scan = make_scan(time, detections, motion.state)
     predicted = tracks.copy(arrays=False)  # the prediction assigns new x and P
     if previous_time is not None:
-        predict_tracks(predicted, motion, time - previous_time, backend)
+        predict_tracks(predicted, motion, time - previous_time, filter)
         check_finite(predicted, "prediction")
     return scan, predicted
 
@@ -147,58 +134,8 @@ def start_tracks(
     return TrackSet.new(ids, x0[started], P0[started], scan.time, det)
 
 
-def update_tracks(
-    tracks: TrackSet,
-    scan: Scan,
-    track_det: NDArray[np.intp],
-    backend: FilterBackend,
-    pairs: ScanPairs | None = None,
-    track_pair: NDArray[np.intp] | None = None,
-) -> NDArray[np.float64]:
-    """Kalman/EKF update of every track with its detection (``track_det[i]``, -1 = none).
-
-    Works in place on ``tracks.x``, ``tracks.P``. Returns ln N(z; h(x^-), S) per track, at the
-    prediction (the paper's p(z | theta, Z^{k-1})), nan for tracks without a detection.
-
-    ``pairs`` and ``track_pair`` (the index in ``pairs`` of each track's pair, -1 for none)
-    hand over what the gate computed for the pair: d2_Maha and ln|S| give the likelihood, and
-    the factor of S and the whitened innovation give the update
-    (:func:`~tracker.filters.kalman.update_factored`); S is not formed again. Without them
-    (or for a pair the gate did not keep) S is factored here.
-    """
-    loglik = np.full(len(tracks), np.nan)
-    for g in scan.groups:
-        det_pos = np.full(scan.size, -1, dtype=np.intp)
-        det_pos[g.index] = np.arange(len(g.index))
-        t = np.flatnonzero(track_det >= 0)
-        t = t[det_pos[track_det[t]] >= 0]
-        if t.size == 0:
-            continue
-        j = det_pos[track_det[t]]
-        x, P, R = tracks.x[t], tracks.P[t], g.R[j]
-        H = g.model.jacobian(x)
-        n = g.model.dim
-        k = None if pairs is None or track_pair is None else track_pair[t]
-        if k is not None and pairs is not None and pairs.chol is not None and np.all(k >= 0):
-            assert pairs.white is not None
-            loglik[t] = -0.5 * (pairs.d2_maha[k] + pairs.log_det_s[k] + n * LOG_2PI)
-            L, y = pairs.chol[k, :n, :n], pairs.white[k, :n]
-        else:
-            dz = g.model.residual(g.z[j], g.model.h(x))
-            L = cholesky_lower(symmetrize(H @ P @ np.swapaxes(H, -1, -2) + R))
-            y = _solve_lower(L, dz)
-            loglik[t] = -0.5 * (np.sum(y * y, axis=-1) + log_det_from_cholesky(L) + n * LOG_2PI)
-        if backend == "filterpy":
-            for a, (ti, ji) in enumerate(zip(t, j, strict=True)):
-                tracks.x[ti], tracks.P[ti] = filterpy_backend.update_one(
-                    x[a], P[a], g.z[ji], g.R[ji], g.model
-                )
-        else:
-            tracks.x[t], tracks.P[t] = kalman.update_factored(x, P, H, R, L, y)
-    return loglik
-
-
-def pair_updates(
+def update_pairs(
+    filter: Filter,
     x: NDArray[np.float64],
     P: NDArray[np.float64],
     scan: Scan,
@@ -207,20 +144,20 @@ def pair_updates(
     chol: NDArray[np.float64],
     white: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The Kalman update of row ``track[k]`` of ``x, P`` (predicted) with detection ``det[k]``
-    for every k, from the gate's factor of S (``chol[k]``) and whitened innovation
-    (``white[k]``) of that pair (:func:`~tracker.filters.kalman.update_factored`, S not formed
-    again), one call per measurement model of the scan: ``(x_k (K, 4), P_k (K, 4, 4))``."""
+    """The update of row ``track[k]`` of ``x, P`` (predicted) with detection ``det[k]`` for
+    every k, from the gate's factor of S (``chol[k]``) and whitened innovation (``white[k]``)
+    of that pair (:meth:`Filter.update <tracker.filters.gaussian.Filter.update>`; S is not
+    formed again), one call per measurement model of the scan: ``(x_k (K, d), P_k (K, d, d))``.
+    A track may appear in several pairs (jpda's alternatives)."""
     groups = scan.groups
     pos = np.empty(scan.size, np.intp)  # of each detection in its group
     for g in groups:
         pos[g.index] = np.arange(g.index.size)
     if len(groups) == 1:  # one model: every pair at once
         g = groups[0]
-        n = g.model.dim
-        x_t = x[track]
-        return kalman.update_factored(
-            x_t, P[track], g.model.jacobian(x_t), g.R[pos[det]], chol[:, :n, :n], white[:, :n]
+        n, j = g.model.dim, pos[det]
+        return filter.update(
+            g.model, x[track], P[track], g.z[j], g.R[j], chol[:, :n, :n], white[:, :n]
         )
     x_new = np.empty((track.size, x.shape[1]))
     P_new = np.empty((track.size, *P.shape[1:]))
@@ -231,30 +168,69 @@ def pair_updates(
         sel = np.flatnonzero(group[det] == gi)
         if sel.size == 0:
             continue
-        t, n = track[sel], g.model.dim
-        x_new[sel], P_new[sel] = kalman.update_factored(
-            x[t],
-            P[t],
-            g.model.jacobian(x[t]),
-            g.R[pos[det[sel]]],
-            chol[sel, :n, :n],
-            white[sel, :n],
+        t, n, j = track[sel], g.model.dim, pos[det[sel]]
+        x_new[sel], P_new[sel] = filter.update(
+            g.model, x[t], P[t], g.z[j], g.R[j], chol[sel, :n, :n], white[sel, :n]
         )
     return x_new, P_new
 
 
-def soft_update(
-    x: NDArray[np.float64], P: NDArray[np.float64], scan: Scan, soft: SoftUpdate
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The PDA update of the rows ``x, P`` (predicted) with the alternatives of ``soft``: the
-    Kalman update of every alternative from its pair's factor of S (:func:`pair_updates`), then
-    the moments of each row's mixture (:func:`tracker.filters.pda.mixture_moments`)."""
-    pairs = soft.pairs
+def update_rows(
+    filter: Filter,
+    predicted: TrackSet,
+    scan: Scan,
+    pairs: ScanPairs,
+    rows: NDArray[np.intp],
+    det: NDArray[np.intp],
+    soft: SoftUpdate | None,
+    tracks: TrackSet,
+) -> NDArray[np.float64]:
+    """Step 5 of the scan: every row ``a`` of ``tracks`` (the predicted row ``rows[a]``) is
+    updated with its detection ``det[a]`` (-1: none, it keeps its prediction), except the
+    first ``soft.miss.size`` rows under a soft plan (jpda: the confirmed tracks' rows), which
+    take the moments of the mixture of their alternatives
+    (:func:`tracker.filters.pda.mixture_moments`). Every (row, detection) pair involved goes
+    through one :func:`update_pairs` call. Writes ``tracks.x``,
+    ``tracks.P`` in place; returns ln N(z; h(x^-), S) of each row's detection at the
+    prediction (the paper's p(z | theta, Z^{k-1})), nan for a row without one."""
     assert pairs.chol is not None and pairs.white is not None
-    if pairs.size == 0:
-        return x.copy(), P.copy()
-    xj, Pj = pair_updates(x, P, scan, pairs.track, pairs.det, pairs.chol, pairs.white)
-    return mixture_moments(x, P, soft.miss, pairs.track, soft.beta, xj, Pj)
+    hit = np.flatnonzero(det >= 0)
+    k = pairs.index(rows[hit], det[hit])
+    if np.any(k < 0):
+        raise InputError("a track was assigned a detection outside its gate", "strategy")
+    loglik = np.full(det.size, np.nan)
+    loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[k]
+    n_soft = 0 if soft is None else soft.miss.size
+    hard = hit >= n_soft
+    hit, k = hit[hard], k[hard]
+    alt = None if soft is None else soft.pairs
+    if alt is not None and alt.size:
+        assert alt.chol is not None and alt.white is not None
+        src = rows[:n_soft]
+        track = np.concatenate([src[alt.track], rows[hit]])
+        dets = np.concatenate([alt.det, det[hit]])
+        chol = np.concatenate([alt.chol, pairs.chol[k]])
+        white = np.concatenate([alt.white, pairs.white[k]])
+    else:
+        track, dets, chol, white = rows[hit], det[hit], pairs.chol[k], pairs.white[k]
+    if track.size:
+        x_k, P_k = update_pairs(filter, predicted.x, predicted.P, scan, track, dets, chol, white)
+    else:
+        x_k, P_k = predicted.x[:0], predicted.P[:0]
+    m = 0 if alt is None else alt.size
+    if soft is not None and n_soft:
+        src = rows[:n_soft]
+        tracks.x[:n_soft], tracks.P[:n_soft] = mixture_moments(
+            predicted.x[src],
+            predicted.P[src],
+            soft.miss,
+            soft.pairs.track,
+            soft.beta,
+            x_k[:m],
+            P_k[:m],
+        )
+    tracks.x[hit], tracks.P[hit] = x_k[m:], P_k[m:]
+    return loglik
 
 
 @dataclass(frozen=True)
@@ -335,6 +311,14 @@ class ScanDecision:
 UNUSED, CONFIRMED_HIT, TENTATIVE_HIT, STARTED = 0, 1, 2, 3
 
 
+def _motion_check():  # type: ignore[no-untyped-def]
+    """The motion model's own validation (:func:`tracker.filters.motion.check_motion_model`),
+    where the motion module has one."""
+    from tracker.filters import motion
+
+    return getattr(motion, "check_motion_model", None)
+
+
 def _require(obj: object, methods: tuple[str, ...], where: str, what: str) -> None:
     """InputError naming ``where`` unless ``obj`` has the callable ``methods`` of its part."""
     if not all(callable(getattr(obj, m, None)) for m in methods):
@@ -365,8 +349,9 @@ class Tracker:
     initiation : Initiation
         How a detection starts a track (default: one-point initiation).
     filter_backend : "batched" or "filterpy"
-        Batched numpy Kalman equations (default), or filterpy's KalmanFilter /
-        ExtendedKalmanFilter objects per track (the reference; same results, slower).
+        Batched numpy filter equations (default), or filterpy's KalmanFilter /
+        ExtendedKalmanFilter / UnscentedKalmanFilter objects per track (the reference; the same
+        results to rounding, slower).
     start_tracks : "unassigned" or "new-track"
         Which detections left over by the confirmed and the tentative tracks start tentative
         tracks: every one (default), or only those the tentative tracks' assignment labels
@@ -380,6 +365,10 @@ class Tracker:
         target's own detection that fell just outside the assignment gate must not start a
         duplicate of its track. A confirmed track that got a detection excludes nothing (a
         target gives at most one detection per scan), so a target next to it can start one.
+    filter : "ekf", "ukf" or a Filter
+        How every track is predicted and updated (:mod:`tracker.filters.gaussian`): the Kalman
+        filter, extended with Jacobians where a model is nonlinear (default, exact for linear
+        models), or the unscented Kalman filter (sigma points for the nonlinear models).
 
     One scan (docs/architecture.md, "One scan"): the confirmed tracks take their detections
     first, under the strategy's hypotheses (one for ``gnn-*``, K per cluster for ``mht``); the
@@ -400,11 +389,19 @@ class Tracker:
         strategy_options: dict | None = None,
         start_tracks: StartTracks = "unassigned",
         birth_gate: float = 0.9999,
+        filter: str | Filter = "ekf",
     ) -> None:
         self.motion: MotionModel = motion if motion is not None else ConstantVelocity(q=1.0)
         _require(
-            self.motion, ("F", "Q"), "motion", "a motion model such as ConstantVelocity(q=...)"
+            self.motion,
+            ("Q", "f", "jacobian"),
+            "motion",
+            "a motion model such as ConstantVelocity(q=...)",
         )
+        check_motion = _motion_check()
+        if check_motion is not None:
+            check_motion(self.motion, "motion")
+        require_tracking_state(self.motion.state, "motion")
         if isinstance(strategy, str):
             if strategy_options is not None and not isinstance(strategy_options, dict):
                 raise InputError(
@@ -432,11 +429,7 @@ class Tracker:
             "initiation",
             "an initiation such as OnePointInitiation()",
         )
-        if filter_backend not in ("batched", "filterpy"):
-            raise InputError(
-                f"unknown filter backend {filter_backend!r} (known: batched, filterpy)",
-                "filter_backend",
-            )
+        self.filter: Filter = make_filter(filter, filter_backend)
         self.filter_backend: FilterBackend = filter_backend
         if start_tracks not in ("unassigned", "new-track"):
             raise InputError(
@@ -452,10 +445,12 @@ class Tracker:
         self.time: float | None = None
         # the confirmed tracks of every hypothesis, once each (the pool: the first _n_pool
         # rows), then the tentative tracks
-        self._tracks = TrackSet.empty()
+        self.layout = self.motion.state
+        self._tracks = TrackSet.empty(self.layout.dim)
         self._n_pool = 0
-        self.state = TrackSet.empty()  # what ``step`` returned: the best hypothesis's tracks
-        self._snapshot = self.state.snapshot(float("nan"))
+        # what ``step`` returned: the best hypothesis's tracks
+        self.state = TrackSet.empty(self.layout.dim)
+        self._snapshot = self.state.snapshot(float("nan"), self.layout)
         self._next_id = 0
         self.last_pairs: ScanPairs | None = None
         self.last_decision: ScanDecision | None = None
@@ -492,17 +487,12 @@ class Tracker:
         n_pool = self._n_pool
         n_tent = len(self._tracks) - n_pool
         scan, predicted = prepare_scan(
-            self._tracks,
-            self.time,
-            time,
-            detections,
-            self.motion,
-            self.filter_backend,
+            self._tracks, self.time, time, detections, self.motion, self.filter
         )
 
         # 2-3. pairs, gated once at the wider of the assignment and birth gates
         wide = max(params.gate_probability, self.birth_gate)
-        pairs = scan_pairs(predicted.x, predicted.P, scan, wide)
+        pairs = scan_pairs(predicted.x, predicted.P, scan, wide, filter=self.filter)
         in_gate = pairs.gated(params.gate_probability)
 
         # 4a. the confirmed tracks take their detections, under the strategy's hypotheses
@@ -536,7 +526,8 @@ class Tracker:
         born = start_tracks(self.initiation, scan, candidates, self._next_id)
 
         # 5. update: the confirmed tracks' new pool rows, the tentative tracks and the tracks
-        # born, in one set (the born ones have no detection to update with)
+        # born, in one set (the born ones have no detection to update with); one update call
+        # for every strategy (a soft plan's rows take the mixture of their alternatives)
         n_c, n_b = len(plan.src), len(born)
         rows = np.concatenate([plan.src, t_rows])
         same = n_c == n_pool and bool(np.all(plan.src == np.arange(n_pool)))
@@ -545,49 +536,8 @@ class Tracker:
         kept.record_scan(kept.detection >= 0)
         tracks = kept.concat(born)  # new arrays: the update below writes into them
         det = np.concatenate([kept.detection, np.full(n_b, -1, np.intp)])
-        hit = np.flatnonzero(det >= 0)
-        track_pair = np.full(det.size, -1, np.intp)
-        track_pair[hit] = pairs.index(rows[hit], det[hit])
-        if plan.soft is None:
-            loglik = update_tracks(tracks, scan, det, self.filter_backend, pairs, track_pair)
-        elif self.filter_backend == "batched":
-            # jpda: every confirmed track from all its alternatives, the tentative tracks from
-            # their detection, in one update of every (track, detection) pair involved
-            loglik = np.full(det.size, np.nan)
-            loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[track_pair[hit]]
-            soft, hard = plan.soft.pairs, hit[hit >= n_c]
-            assert soft.chol is not None and soft.white is not None
-            assert pairs.chol is not None and pairs.white is not None
-            k = track_pair[hard]
-            x_k, P_k = pair_updates(
-                predicted.x,
-                predicted.P,
-                scan,
-                np.concatenate([plan.src[soft.track], rows[hard]]),
-                np.concatenate([soft.det, det[hard]]),
-                np.concatenate([soft.chol, pairs.chol[k]]),
-                np.concatenate([soft.white, pairs.white[k]]),
-            )
-            m = soft.size
-            tracks.x[:n_c], tracks.P[:n_c] = mixture_moments(
-                predicted.x[plan.src],
-                predicted.P[plan.src],
-                plan.soft.miss,
-                soft.track,
-                plan.soft.beta,
-                x_k[:m],
-                P_k[:m],
-            )
-            tracks.x[hard], tracks.P[hard] = x_k[m:], P_k[m:]
-        else:  # jpda with filterpy's filters for the tentative tracks
-            hard_det = det.copy()
-            hard_det[:n_c] = -1
-            loglik = update_tracks(tracks, scan, hard_det, self.filter_backend, pairs, track_pair)
-            hit = hit[hit < n_c]  # the best hypothesis's pair: its likelihood
-            loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[track_pair[hit]]
-            tracks.x[:n_c], tracks.P[:n_c] = soft_update(
-                predicted.x[plan.src], predicted.P[plan.src], scan, plan.soft
-            )
+        rows = np.concatenate([rows, np.full(n_b, -1, np.intp)])
+        loglik = update_rows(self.filter, predicted, scan, pairs, rows, det, plan.soft, tracks)
 
         check_finite(tracks, "update")  # a final guard: no inf or NaN is kept or returned
 
@@ -609,13 +559,13 @@ class Tracker:
         self.last_pairs = pairs
         self.last_decision = _decision(scan.size, tracks, plan, n_c, t_det, born)
         self.state = self._report()
-        self._snapshot = self.state.snapshot(time)
+        self._snapshot = self.state.snapshot(time, self.layout)
         return self._snapshot
 
     def start_confirmed(
         self, time: float, x: NDArray[np.float64], P: NDArray[np.float64]
     ) -> NDArray[np.int64]:
-        """Start confirmed tracks with states ``x (k, 4)`` and covariances ``P (k, 4, 4)`` at
+        """Start confirmed tracks with states ``x (k, d)`` and covariances ``P (k, d, d)`` at
         ``time``, before the first scan (a prior given from outside, e.g. the truth of a
         scenario's ``tracker.initial_tracks``, docs/scenarios.md); returns their ids, in order.
 
@@ -624,7 +574,7 @@ class Tracker:
         initial score in the first scan). The first scan predicts them from ``time``.
 
         Raises InputError when the tracker has already run a scan or holds tracks, for a time
-        that is not finite, for shapes other than (k, 4) and (k, 4, 4), for values that are not
+        that is not finite, for shapes other than (k, d) and (k, d, d), for values that are not
         finite, or for a covariance that is not symmetric positive definite (naming the row).
         """
         if self.time is not None or len(self._tracks):
@@ -633,9 +583,13 @@ class Tracker:
             raise InputError(f"must be a finite time, got {time!r}", "time")
         x = np.array(x, dtype=float)
         P = np.array(P, dtype=float)
-        k = x.shape[0] if x.ndim == 2 else -1
-        if x.shape != (k, 4) or P.shape != (k, 4, 4):
-            raise InputError(f"needs x (k, 4) and P (k, 4, 4), got {x.shape} and {P.shape}", "x")
+        k, d = (x.shape[0] if x.ndim == 2 else -1), self.layout.dim
+        if x.shape != (k, d) or P.shape != (k, d, d):
+            raise InputError(
+                f"needs x (k, {d}) and P (k, {d}, {d}) of the state {self.layout}, got "
+                f"{x.shape} and {P.shape}",
+                "x",
+            )
         asym = np.abs(P - np.swapaxes(P, 1, 2)).max(axis=(1, 2), initial=0.0)
         with np.errstate(invalid="ignore"):
             sym = asym <= 1e-9 * np.abs(P).max(axis=(1, 2), initial=0.0)
@@ -653,7 +607,7 @@ class Tracker:
         self.hypotheses.apply(ScanPlan(none, none, none, [], nothing), nothing, k)
         self._tracks, self._n_pool, self.time, self._next_id = born, k, float(time), k
         self.state = self._report()
-        self._snapshot = self.state.snapshot(float(time))
+        self._snapshot = self.state.snapshot(float(time), self.layout)
         return ids.copy()
 
     def _report(self) -> TrackSet:

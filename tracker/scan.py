@@ -9,8 +9,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.errors import DetectionError
-from tracker.errors import InputError
+from tracker.errors import DetectionError, InputError
 from tracker.filters.measurement import MeasurementModel
 from tracker.filters.state import CV_2D, StateLayout
 from tracker.linalg import PD_RTOL, is_positive_definite

@@ -14,7 +14,7 @@ from typing import overload
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.filters.motion import STATE_DIM
+from tracker.filters.state import CV_2D, StateLayout
 from tracker.types import Track, TrackStatus
 
 #: The codes of ``TrackSet.status`` (the TrackStatus integers as plain ints: comparing an
@@ -46,12 +46,12 @@ class TrackSet:
     detection: NDArray[np.intp]
 
     @classmethod
-    def empty(cls) -> TrackSet:
-        """A set of no tracks."""
+    def empty(cls, dim: int = CV_2D.dim) -> TrackSet:
+        """A set of no tracks of states with ``dim`` entries."""
         return cls.new(
             np.zeros(0, np.int64),
-            np.zeros((0, STATE_DIM)),
-            np.zeros((0, STATE_DIM, STATE_DIM)),
+            np.zeros((0, dim)),
+            np.zeros((0, dim, dim)),
             0.0,
             np.zeros(0, np.intp),
         )
@@ -122,11 +122,12 @@ class TrackSet:
         self.age = self.age + 1
         self.history = (self.history << np.uint64(1)) | hit.astype(np.uint64)
 
-    def snapshot(self, time: float) -> TrackList:
-        """The tracks as public :class:`~tracker.types.Track` values, built on demand."""
-        return TrackList(self, time)
+    def snapshot(self, time: float, layout: StateLayout = CV_2D) -> TrackList:
+        """The tracks as public :class:`~tracker.types.Track` values, built on demand; their
+        states have the entries of ``layout``."""
+        return TrackList(self, time, layout)
 
-    def track(self, i: int, time: float) -> Track:
+    def track(self, i: int, time: float, layout: StateLayout = CV_2D) -> Track:
         """Row ``i`` as a public :class:`~tracker.types.Track` (its arrays copied)."""
         return Track(
             id=int(self.id[i]),
@@ -141,6 +142,7 @@ class TrackSet:
             score=float(self.score[i]),
             detection=int(self.detection[i]),
             birth_time=float(self.birth_time[i]),
+            layout=layout,
         )
 
 
@@ -155,9 +157,11 @@ class TrackList(Sequence[Track]):
     that a caller may never look at; iterating, indexing, ``len`` and ``sorted`` work as on the
     list it replaces."""
 
-    def __init__(self, tracks: TrackSet, time: float) -> None:
+    def __init__(self, tracks: TrackSet, time: float, layout: StateLayout = CV_2D) -> None:
         self._set = tracks
         self.time = time
+        #: the entries of every state (the motion model's state)
+        self.layout = layout
         self._built: dict[int, Track] = {}
         for a in (tracks.id, tracks.x, tracks.P, tracks.status):
             a.flags.writeable = False
@@ -169,13 +173,18 @@ class TrackList(Sequence[Track]):
 
     @property
     def states(self) -> NDArray[np.float64]:
-        """(N, 4): x, y, vx, vy of every track."""
+        """(N, d): every track's state, its entries those of :attr:`layout`."""
         return self._set.x
 
     @property
     def covariances(self) -> NDArray[np.float64]:
-        """(N, 4, 4)."""
+        """(N, d, d)."""
         return self._set.P
+
+    @property
+    def positions(self) -> NDArray[np.float64]:
+        """(N, s): every track's position along the state's axes (x, y or x, y, z)."""
+        return self._set.x[:, list(self.layout.position)]
 
     @property
     def statuses(self) -> NDArray[np.int8]:
@@ -204,7 +213,7 @@ class TrackList(Sequence[Track]):
         if not 0 <= k < n:
             raise IndexError(f"track index {i} out of range for {n} tracks")
         if k not in self._built:
-            self._built[k] = self._set.track(k, self.time)
+            self._built[k] = self._set.track(k, self.time, self.layout)
         return self._built[k]
 
     def __iter__(self) -> Iterator[Track]:

@@ -1,6 +1,8 @@
 """Public data types: detections in, tracks out.
 
-State order is ``[x, y, vx, vy]`` (paper eq_state_vector), SI units.
+A track's state has the entries of its motion model's state (``Track.layout``, a
+:class:`~tracker.filters.state.StateLayout`; the paper's ``[x, y, vx, vy]`` by default), SI
+units.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tracker.errors import InputError
 from tracker.filters.measurement import H1, MeasurementModel, measurement_model
+from tracker.filters.state import CV_2D, StateLayout
 
 #: Origin label of a clutter (false) detection; target-originated detections carry the truth id.
 CLUTTER = -1
@@ -118,7 +121,8 @@ class Detection:
 class Track:
     """A snapshot of one track after a scan.
 
-    ``state`` (4,) and ``covariance`` (4, 4) are the posterior at ``time``. ``hits`` and ``misses``
+    ``state`` (d,) and ``covariance`` (d, d) are the posterior at ``time``, their entries those
+    of ``layout`` (the motion model's state). ``hits`` and ``misses``
     count scans with and without an assigned detection since birth; ``consecutive_misses`` the
     current run of misses; ``score`` the track's log-likelihood ratio (score logic) or nan.
     ``detection`` is the index, within the scan, of the detection that updated it (-1 if none).
@@ -137,30 +141,42 @@ class Track:
     detection: int = -1
     birth_time: float = float("nan")
     extra: dict = field(default_factory=dict)
+    layout: StateLayout = CV_2D
 
     @property
     def position(self) -> NDArray[np.float64]:
-        """(x, y) [m] of the posterior state; see ``position_std`` for how well each is known."""
-        return self.state[:2]
+        """The position [m] along the state's axes ((x, y) or (x, y, z)); see
+        ``position_std`` for how well each is known."""
+        return self.state[list(self.layout.position)]
 
     @property
     def velocity(self) -> NDArray[np.float64]:
-        """(vx, vy) [m/s] of the posterior state."""
-        return self.state[2:]
+        """The velocity [m/s] along the state's axes (empty for a state without one)."""
+        return self.state[list(self.layout.velocity)]
 
     @property
     def position_std(self) -> NDArray[np.float64]:
-        """Standard deviations of x and y [m]: a coordinate that no detection observed (a track
-        fed only 1-D x detections) keeps the large std of its prior."""
-        return np.sqrt(np.diagonal(self.covariance)[:2])
+        """Standard deviations of the position entries [m]: a coordinate that no detection
+        observed (a track fed only 1-D x detections) keeps the large std of its prior."""
+        return np.sqrt(np.diagonal(self.covariance)[list(self.layout.position)])
 
     def __str__(self) -> str:
-        (x, y), (sx, sy) = self.position, self.position_std
-        vx, vy = self.velocity
+        layout = self.layout
+        parts = [
+            f"{a} = {p:.1f} ± {s:.1f} m"
+            for a, p, s in zip(layout.axes, self.position, self.position_std, strict=True)
+        ]
+        if layout.velocity:
+            parts.append("v = (" + ", ".join(f"{v:.1f}" for v in self.velocity) + ") m/s")
+        shown = set(layout.position) | set(layout.velocity)
+        for i, name in enumerate(layout.names):
+            if i not in shown:
+                unit = layout.unit(i)
+                parts.append(f"{name} = {self.state[i]:.3g}{' ' + unit if unit else ''}")
         return (
             f"track {self.id} ({self.status}) at t = {self.time:g} s: "
-            f"x = {x:.1f} ± {sx:.1f} m, y = {y:.1f} ± {sy:.1f} m, "
-            f"v = ({vx:.1f}, {vy:.1f}) m/s, {self.hits} hits, {self.misses} misses"
+            + ", ".join(parts)
+            + f", {self.hits} hits, {self.misses} misses"
         )
 
     @property

@@ -23,9 +23,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.distances import gate_threshold
+from tracker.filters.gaussian import ExtendedKalmanFilter, Filter
 from tracker.filters.measurement import LinearMeasurement
 from tracker.lazy import cdist, cKDTree
-from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, solve_lower, symmetrize
+from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, solve_lower
 from tracker.scan import Scan
 
 
@@ -284,8 +285,8 @@ def _tree_applies(model, threshold: float) -> bool:
 
 
 def _group_pairs(
-    x: NDArray[np.float64],
-    P: NDArray[np.float64],
+    z_pred: NDArray[np.float64],
+    HPHt: NDArray[np.float64],
     model,
     z: NDArray[np.float64],
     R: NDArray[np.float64],
@@ -297,6 +298,9 @@ def _group_pairs(
     """Gated pairs of one detection group: (track, det-in-group, d2_Maha, ln|S|, y, L), with
     L the Cholesky factor of S and y = L^-1 dz the whitened innovation.
 
+    ``z_pred (N_T, n)`` and ``HPHt (N_T, n, n)`` are the tracks' predicted measurements and
+    their covariance without R (the filter's projection, :meth:`Filter.project
+    <tracker.filters.gaussian.Filter.project>`: h(x^-) and H P^- H^T for the Kalman filter).
     A conservative pre-gate removes most pairs before any factorisation: for S = H P H^T + R,
     d2 = dz^T S^-1 dz >= |dz|^2 / lambda_max(S) >= |dz|^2 / (tr(H P H^T) + tr(R)), so a pair with
     |dz|^2 > threshold * (tr(H P H^T) + tr(R)) cannot be inside the gate. The exact d2 (Cholesky
@@ -305,19 +309,13 @@ def _group_pairs(
     (:func:`_tree_candidates`, the same pairs in the same order), whose cost grows with the
     tracks, the detections and the candidates instead of their product.
     """
-    z_pred = model.h(x)  # (N_T, n)
-    if isinstance(model, LinearMeasurement):  # one H for every track: (n, 4)
-        HPHt = symmetrize(model.H @ P @ model.H.T)  # (N_T, n, n)
-    else:
-        H = model.jacobian(x)  # (N_T, n, 4)
-        HPHt = symmetrize(H @ P @ np.swapaxes(H, -1, -2))
     tr_t = np.einsum("...ii->...", HPHt)
     tr_d = np.einsum("...ii->...", R)
     use_tree = (
         candidates != "all-pairs"
         and _tree_applies(model, threshold)
-        and (candidates == "tree" or x.shape[0] * z.shape[0] >= TREE_MIN_PAIRS)
-        and x.shape[0] > 0
+        and (candidates == "tree" or z_pred.shape[0] * z.shape[0] >= TREE_MIN_PAIRS)
+        and z_pred.shape[0] > 0
         and z.shape[0] > 0
     )
     find = _tree_candidates if use_tree else _all_pairs_candidates
@@ -334,25 +332,33 @@ def _group_pairs(
     return ti[keep], mj[keep], d2[keep], logdet[keep], y[keep], L[keep]
 
 
+#: The filter of :func:`scan_pairs` when none is given: the Kalman filter (h(x^-), H P^- H^T).
+_KALMAN = ExtendedKalmanFilter()
+
+
 def scan_pairs(
     x: NDArray[np.float64],
     P: NDArray[np.float64],
     scan: Scan,
     gate_probability: float,
     candidates: Candidates = "auto",
+    filter: Filter = _KALMAN,
 ) -> ScanPairs:
     """All gated pairs of a scan: d2_Maha <= chi2.ppf(gate_probability, n).
 
-    ``x (N_T, 4)`` and ``P (N_T, 4, 4)`` are the predicted tracks. Vectorised over the tracks and
-    the detections of each measurement-model group. ``candidates`` chooses how the pairs are
-    found before the exact gate (:data:`Candidates`; the result does not depend on it).
+    ``x (N_T, d)`` and ``P (N_T, d, d)`` are the predicted tracks, projected into each
+    measurement model's space by ``filter`` (:meth:`~tracker.filters.gaussian.Filter.project`).
+    Vectorised over the tracks and the detections of each measurement-model group.
+    ``candidates`` chooses how the pairs are found before the exact gate (:data:`Candidates`;
+    the result does not depend on it).
     """
     n_tracks = int(x.shape[0])
     if len(scan.groups) == 1:  # one model: nothing to join
         g = scan.groups[0]
         n = g.model.dim
+        z_pred, HPHt = filter.project(g.model, x, P)
         ti, mj, d2, logdet, y, L = _group_pairs(
-            x, P, g.model, g.z, g.R, _gate(gate_probability, n), candidates
+            z_pred, HPHt, g.model, g.z, g.R, _gate(gate_probability, n), candidates
         )
         return ScanPairs(
             n_tracks,
@@ -370,8 +376,9 @@ def scan_pairs(
     tracks, dets, d2s, logdets, dims, whites, chols = [], [], [], [], [], [], []
     for g in scan.groups:
         n = g.model.dim
+        z_pred, HPHt = filter.project(g.model, x, P)
         ti, mj, d2, logdet, y, L = _group_pairs(
-            x, P, g.model, g.z, g.R, _gate(gate_probability, n), candidates
+            z_pred, HPHt, g.model, g.z, g.R, _gate(gate_probability, n), candidates
         )
         tracks.append(ti)
         dets.append(g.index[mj])

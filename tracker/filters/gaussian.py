@@ -9,7 +9,7 @@ prediction, once per measurement model for the projection, and once for every (t
 detection) pair it updates; how a track combines its pairs (one detection, or the mixture of
 jpda's alternatives) is the scan plan's business, not the filter's.
 
-Built in (:func:`make_filter`):
+Built in (:func:`tracker.filters.registry.make_filter`):
 
 * ``"ekf"`` -- :class:`ExtendedKalmanFilter`: the Kalman filter, exact for linear models, with
   the Jacobian at the prediction for a nonlinear motion or measurement model
@@ -30,7 +30,6 @@ from typing import Literal, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.errors import InputError
 from tracker.filters import kalman
 from tracker.filters.measurement import LinearMeasurement, MeasurementModel
 from tracker.filters.motion import MotionModel
@@ -122,36 +121,3 @@ class ExtendedKalmanFilter:
     ) -> tuple[Array, Array]:
         """The Joseph-form update from the gate's factor (H the Jacobian at x^-)."""
         return kalman.update_factored(x, P, model.jacobian(x), R, L, y)
-
-
-#: The filters by name (:func:`make_filter`).
-FILTER_NAMES = ("ekf", "ukf")
-
-
-def make_filter(spec: str | Filter = "ekf", backend: FilterBackend = "batched") -> Filter:
-    """The filter ``spec`` (a name of :data:`FILTER_NAMES` or a :class:`Filter`), through
-    filterpy's per-track objects with ``backend="filterpy"``."""
-    if backend not in ("batched", "filterpy"):
-        raise InputError(
-            f"unknown filter backend {backend!r} (known: batched, filterpy)", "filter_backend"
-        )
-    if isinstance(spec, str):
-        if spec not in FILTER_NAMES:
-            raise InputError(
-                f"unknown filter {spec!r} (known: {', '.join(FILTER_NAMES)})", "filter"
-            )
-        if spec == "ekf":
-            made: Filter = ExtendedKalmanFilter()
-        else:
-            from tracker.filters.unscented import UnscentedKalmanFilter
-
-            made = UnscentedKalmanFilter()
-    elif all(callable(getattr(spec, m, None)) for m in ("predict", "project", "update")):
-        made = spec
-    else:
-        raise InputError(f"must be a filter name or a Filter, got {spec!r}", "filter")
-    if backend == "filterpy":
-        from tracker.filters.filterpy_backend import FilterpyFilter
-
-        return FilterpyFilter(made)
-    return made

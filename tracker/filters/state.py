@@ -116,9 +116,7 @@ class StateLayout:
             return self._index[name]
         except KeyError:
             hint = did_you_mean(name, list(self.names))
-            raise InputError(
-                f"the state {self} has no entry {name!r}{hint}", where
-            ) from None
+            raise InputError(f"the state {self} has no entry {name!r}{hint}", where) from None
 
     def has(self, name: str) -> bool:
         """Whether the state has an entry ``name``."""

@@ -140,14 +140,25 @@ class HistoryLogic:
         status[dead_tentative | dead_confirmed] = DELETED
 
 
-def largest_position_variance(P: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Largest eigenvalue of the 2x2 position block of each covariance ``P (N, 4, 4)``.
+def largest_position_variance(
+    P: NDArray[np.float64], position: tuple[int, ...] = (0, 1)
+) -> NDArray[np.float64]:
+    """Largest eigenvalue of the position block (the entries ``position``) of each covariance
+    ``P (N, d, d)``: the variance along the least certain direction [m^2].
 
-    lambda_max = (a + c) / 2 + sqrt(((a - c) / 2)^2 + b^2) for the block [[a, b], [b, c]]: the
-    variance along the least certain direction [m^2].
+    For two position entries lambda_max = (a + c) / 2 + sqrt(((a - c) / 2)^2 + b^2) of the block
+    [[a, b], [b, c]]; for one its variance; for three the largest eigenvalue (eigvalsh).
     """
-    a, b, c = P[:, 0, 0], 0.5 * (P[:, 0, 1] + P[:, 1, 0]), P[:, 1, 1]
-    return 0.5 * (a + c) + np.hypot(0.5 * (a - c), b)
+    if len(position) == 2:
+        i, j = position
+        a, b, c = P[:, i, i], 0.5 * (P[:, i, j] + P[:, j, i]), P[:, j, j]
+        return 0.5 * (a + c) + np.hypot(0.5 * (a - c), b)
+    block = P[:, np.ix_(position, position)[0], np.ix_(position, position)[1]]
+    if len(position) == 1:
+        return block[:, 0, 0]
+    if block.shape[0] == 0:
+        return np.zeros(0)
+    return np.linalg.eigvalsh(0.5 * (block + np.swapaxes(block, -1, -2)))[:, -1]
 
 
 @dataclass(frozen=True)
@@ -155,13 +166,16 @@ class CovarianceLimit:
     """Wraps a track logic and also deletes every track whose position uncertainty is too large.
 
     After ``logic`` has set the statuses, a live track (tentative or confirmed) is deleted when
-    the largest eigenvalue of its 2x2 position covariance exceeds ``max_position_variance``
+    the largest eigenvalue of its position covariance (the entries ``position``: 2 or 3 of
+    them) exceeds ``max_position_variance``
     [m^2] (see :func:`largest_position_variance`): a coasting track whose prediction has grown
     too uncertain to be worth keeping.
     """
 
     logic: object
     max_position_variance: float
+    #: the position entries of the tracks' state (x, y of the paper's state by default)
+    position: tuple[int, ...] = (0, 1)
 
     def __post_init__(self) -> None:
         v = self.max_position_variance
@@ -180,5 +194,5 @@ class CovarianceLimit:
     ) -> None:
         """Run the wrapped logic, then the limit."""
         self.logic.update(tracks, log_likelihood, params)  # type: ignore[attr-defined]
-        too_wide = largest_position_variance(tracks.P) > self.max_position_variance
+        too_wide = largest_position_variance(tracks.P, self.position) > self.max_position_variance
         tracks.status[too_wide & (tracks.status != DELETED)] = DELETED

@@ -1,9 +1,14 @@
 """Track initiation: the state and covariance of a track born from detections.
 
+Both work on any state (the scan's ``state``, the motion model's): they set the entries that
+the layout names as positions and velocities, and give every other entry (accelerations, a
+turn rate) a zero mean and its prior standard deviation.
+
 One-point initiation (:class:`OnePointInitiation`): a Kalman update of a wide prior. The prior
 is centred on the detection's position guess (the model's inverse: z for H1, the minimum-norm
 solution for other linear models, polar-to-Cartesian for range-bearing) with zero velocity,
-covariance diag(sigma_p^2, sigma_p^2, sigma_v^2, sigma_v^2); the update with z and R then takes
+covariance diag(sigma_p^2 per position, sigma_v^2 per velocity, ...) (for the paper's state
+diag(sigma_p^2, sigma_p^2, sigma_v^2, sigma_v^2)); the update with z and R then takes
 what the detection measures from it and leaves the unmeasured components (velocity, the unseen
 axis of a 1-D detection) at the prior. For range-bearing the update is linearised at the guess,
 where the residual is zero; a detection of range 0 (the target at the sensor, where the bearing
@@ -24,7 +29,7 @@ from numpy.typing import NDArray
 from tracker.errors import InputError
 from tracker.filters import kalman
 from tracker.filters.measurement import LinearMeasurement, MeasurementModel
-from tracker.filters.motion import STATE_DIM
+from tracker.filters.state import CV_2D, StateLayout
 from tracker.lazy import linear_sum_assignment
 from tracker.scan import Scan
 
@@ -37,46 +42,87 @@ def _positive(value: float, key: str) -> None:
         raise InputError(f"{key} must be finite and > 0, got {value}", f"tracker.initiation.{key}")
 
 
+def prior_variances(
+    state: StateLayout,
+    position_std: float,
+    velocity_std: float,
+    acceleration_std: float,
+    turn_rate_std: float,
+    other_std: float,
+) -> NDArray[np.float64]:
+    """The prior variance of every entry of ``state``, by its kind (position, velocity,
+    acceleration, turn rate, other)."""
+    std = {
+        "position": position_std,
+        "velocity": velocity_std,
+        "acceleration": acceleration_std,
+        "turn-rate": turn_rate_std,
+        "other": other_std,
+    }
+    return np.array([std[kind] ** 2 for kind in state.kinds()])
+
+
 @dataclass(frozen=True)
 class OnePointInitiation:
-    """One-point initiation with prior standard deviations [m] and [m/s]."""
+    """One-point initiation with prior standard deviations: position [m], velocity [m/s],
+    acceleration [m/s^2], turn rate [rad/s], and ``other_std`` for entries of another kind
+    (in their own units), for the entries of whichever state the motion model has."""
 
     #: Every detection handed to it starts a track (what a multi-hypothesis tracker needs).
     starts_every_detection: ClassVar[bool] = True
 
     position_std: float = 1000.0
     velocity_std: float = 10.0
+    acceleration_std: float = 5.0
+    turn_rate_std: float = 0.1
+    other_std: float = 1.0
 
     def __post_init__(self) -> None:
-        for key in ("position_std", "velocity_std"):
+        for key in (
+            "position_std",
+            "velocity_std",
+            "acceleration_std",
+            "turn_rate_std",
+            "other_std",
+        ):
             _positive(getattr(self, key), key)
 
-    def prior_covariance(self) -> NDArray[np.float64]:
-        """The prior diag(sigma_p^2, sigma_p^2, sigma_v^2, sigma_v^2) that the detection's update
-        starts from."""
-        sp2, sv2 = self.position_std**2, self.velocity_std**2
-        return np.diag([sp2, sp2, sv2, sv2])
+    def prior_covariance(self, state: StateLayout = CV_2D) -> NDArray[np.float64]:
+        """The diagonal prior that the detection's update starts from: for the paper's state
+        diag(sigma_p^2, sigma_p^2, sigma_v^2, sigma_v^2)."""
+        return np.diag(
+            prior_variances(
+                state,
+                self.position_std,
+                self.velocity_std,
+                self.acceleration_std,
+                self.turn_rate_std,
+                self.other_std,
+            )
+        )
 
     def initiate(
         self, scan: Scan, det_index: NDArray[np.intp]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
-        """States (k, 4) and covariances (k, 4, 4) of tracks born from detections ``det_index``.
+        """States (k, d) and covariances (k, d, d) of tracks born from detections ``det_index``
+        (the scan's state, d entries).
 
         Every detection starts a track (``started`` is all True).
         """
         det_index = np.asarray(det_index, dtype=np.intp)
         k = len(det_index)
+        d = scan.state.dim
         if k == 0:
-            return np.zeros((0, STATE_DIM)), np.zeros((0, STATE_DIM, STATE_DIM)), np.ones(0, bool)
-        P0 = self.prior_covariance()
+            return np.zeros((0, d)), np.zeros((0, d, d)), np.ones(0, bool)
+        P0 = self.prior_covariance(scan.state)
         if len(scan.groups) == 1 and (k == 1 or (det_index[1:] > det_index[:-1]).all()):
             # one model (its group's index is 0 .. size - 1) and increasing detections: the
             # rows of the result are the group's rows det_index
             g = scan.groups[0]
-            x, P = _one_point(g.model, g.z[det_index], g.R[det_index], P0)
+            x, P = _one_point(g.model, g.z[det_index], g.R[det_index], P0, scan.state)
             return x, P, np.ones(k, bool)
-        x = np.zeros((k, STATE_DIM))
-        P = np.zeros((k, STATE_DIM, STATE_DIM))
+        x = np.zeros((k, d))
+        P = np.zeros((k, d, d))
         order = np.empty(scan.size, dtype=np.intp)
         order[det_index] = np.arange(k)
         wanted = np.zeros(scan.size, bool)
@@ -86,20 +132,35 @@ class OnePointInitiation:
             if not sel.any():
                 continue
             rows = order[g.index[sel]]
-            x[rows], P[rows] = _one_point(g.model, g.z[sel], g.R[sel], P0)
+            x[rows], P[rows] = _one_point(g.model, g.z[sel], g.R[sel], P0, scan.state)
         return x, P, np.ones(k, bool)
 
 
+def _position_columns(state: StateLayout) -> slice | list[int]:
+    """The position entries of ``state`` as an index (a slice where they lead: the same
+    operations as ``[:, :2]`` for the paper's state)."""
+    pos = state.position
+    if pos == tuple(range(len(pos))):
+        return slice(0, len(pos))
+    return list(pos)
+
+
 def _one_point(
-    model: MeasurementModel, z: NDArray[np.float64], R: NDArray[np.float64], P0: NDArray
+    model: MeasurementModel,
+    z: NDArray[np.float64],
+    R: NDArray[np.float64],
+    P0: NDArray,
+    state: StateLayout = CV_2D,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """States (m, 4) and covariances (m, 4, 4) of one-point tracks from detections z, R of one
-    model: the update of the prior (m0, P0) centred on the model's position guess."""
-    m0 = np.zeros((len(z), STATE_DIM))
-    m0[:, :2] = model.position_guess(z)
+    """States (m, d) and covariances (m, d, d) of one-point tracks from detections z, R of one
+    model (bound to ``state``): the update of the prior (m0, P0) centred on the model's
+    position guess."""
+    d = state.dim
+    m0 = np.zeros((len(z), d))
+    m0[:, _position_columns(state)] = model.position_guess(z)
     if type(model) is LinearMeasurement:  # H finite and shared: H P0 formed once
         return kalman.update(m0, P0, model.residual(z, model.h(m0)), model.H, R)
-    P_prior = np.broadcast_to(P0, (len(z), STATE_DIM, STATE_DIM))
+    P_prior = np.broadcast_to(P0, (len(z), d, d))
     H = np.asarray(model.jacobian(m0), dtype=float)
     dz = model.residual(z, model.h(m0))
     # where the model has no derivative at the guess (range-bearing at range 0: the target at
@@ -114,42 +175,61 @@ def _one_point(
     return xs, Ps
 
 
-def position_estimate(
-    model: MeasurementModel, z: NDArray[np.float64], R: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
-    """Position (m, 2) and its covariance (m, 2, 2) from single detections, where possible.
+def _well_conditioned(info: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Whether each information matrix (m, s, s) is far from singular: for s = 2 the
+    determinant test det > 1e-12 tr^2, else the smallest eigenvalue above 1e-12 of the
+    largest."""
+    s = info.shape[-1]
+    if s == 2:
+        det = info[:, 0, 0] * info[:, 1, 1] - info[:, 0, 1] ** 2
+        return det > 1e-12 * (info[:, 0, 0] + info[:, 1, 1]) ** 2
+    eig = np.linalg.eigvalsh(info)
+    return eig[:, 0] > 1e-12 * np.maximum(eig[:, -1], np.finfo(float).tiny)
 
-    A detection determines the position when its model does not depend on velocity and its
-    position Jacobian J (n x 2, at the model's position guess p0) has rank 2. Then
+
+def position_estimate(
+    model: MeasurementModel,
+    z: NDArray[np.float64],
+    R: NDArray[np.float64],
+    state: StateLayout = CV_2D,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """Position (m, s) and its covariance (m, s, s) from single detections, where possible
+    (s the number of spatial axes of ``state``, the model bound to it).
+
+    A detection determines the position when its model does not depend on the other entries
+    and its position Jacobian J (n x s, at the model's position guess p0) has rank s. Then
     C = (J^T R^-1 J)^-1 and p = p0 + C J^T R^-1 (z - h(p0)) (weighted least squares; for H1
     p = z, C = R; for range-bearing the converted measurement p0 with C = J^-1 R J^-T).
-    Returns (p, C, ok); rows with ok False (e.g. a 1-D H11 detection) are nan.
+    Returns (p, C, ok); rows with ok False (e.g. a 1-D H11 detection, or H1 on a 3-D state)
+    are nan.
     """
-    m = len(z)
-    m0 = np.zeros((m, STATE_DIM))
-    m0[:, :2] = model.position_guess(z)
+    m, s = len(z), len(state.axes)
+    cols = _position_columns(state)
+    others = np.ones(state.dim, bool)
+    others[list(state.position)] = False
+    m0 = np.zeros((m, state.dim))
+    m0[:, cols] = model.position_guess(z)
     J = np.asarray(model.jacobian(m0), dtype=float)
-    Jp = J[..., :2]
-    ok = np.all(J[..., 2:] == 0.0, axis=(-1, -2)) & np.all(np.isfinite(Jp), axis=(-1, -2))
-    ok &= model.dim >= 2
-    p = np.full((m, 2), np.nan)
-    C = np.full((m, 2, 2), np.nan)
+    Jp = J[..., cols]
+    ok = np.all(J[..., others] == 0.0, axis=(-1, -2)) & np.all(np.isfinite(Jp), axis=(-1, -2))
+    ok &= model.dim >= s
+    p = np.full((m, s), np.nan)
+    C = np.full((m, s, s), np.nan)
     if not ok.any():
         return p, C, ok
     Jo, Ro = Jp[ok], R[ok]
-    RiJ = np.linalg.solve(Ro, Jo)  # R^-1 J, (m, n, 2)
-    info = np.swapaxes(Jo, -1, -2) @ RiJ  # J^T R^-1 J, (m, 2, 2)
+    RiJ = np.linalg.solve(Ro, Jo)  # R^-1 J, (m, n, s)
+    info = np.swapaxes(Jo, -1, -2) @ RiJ  # J^T R^-1 J, (m, s, s)
     info = 0.5 * (info + np.swapaxes(info, -1, -2))
-    det = info[:, 0, 0] * info[:, 1, 1] - info[:, 0, 1] ** 2
-    well = det > 1e-12 * (info[:, 0, 0] + info[:, 1, 1]) ** 2
+    well = _well_conditioned(info)
     idx = np.flatnonzero(ok)
     ok[idx[~well]] = False
     Jo, RiJ, info, idx = Jo[well], RiJ[well], info[well], idx[well]
-    Cw = np.linalg.solve(info, np.broadcast_to(np.eye(2), info.shape))
+    Cw = np.linalg.solve(info, np.broadcast_to(np.eye(s), info.shape))
     Cw = 0.5 * (Cw + np.swapaxes(Cw, -1, -2))
     dz = model.residual(z[idx], model.h(m0[idx]))
     g = np.einsum("mnk,mn->mk", RiJ, dz)  # J^T R^-1 dz
-    p[idx] = m0[idx, :2] + np.einsum("mkl,ml->mk", Cw, g)
+    p[idx] = m0[idx][:, cols] + np.einsum("mkl,ml->mk", Cw, g)
     C[idx] = Cw
     return p, C, ok
 
@@ -160,29 +240,48 @@ def two_point_state(
     p_second: NDArray[np.float64],
     C_second: NDArray[np.float64],
     dt: NDArray[np.float64] | float,
+    state: StateLayout = CV_2D,
+    prior: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """State and covariance at the second detection from two independent positions dt apart.
 
     x = [p2, (p2 - p1) / dt];  P = [[C2, C2 / dt], [C2 / dt, (C1 + C2) / dt^2]]
-    (velocity by differencing; process noise over dt is neglected). Shapes (k, 2), (k, 2, 2).
+    (velocity by differencing; process noise over dt is neglected), in the position and
+    velocity entries of ``state``; every other entry has mean 0 and the variance ``prior``
+    (d,) gives it, uncorrelated. Shapes (k, s), (k, s, s).
     """
     dt = np.asarray(dt, dtype=float).reshape(-1, 1)
-    k = len(p_second)
-    x = np.empty((k, STATE_DIM))
-    x[:, :2] = p_second
-    x[:, 2:] = (p_second - p_first) / dt
+    k, dim = len(p_second), state.dim
+    pos, vel = list(state.position), list(state.velocity)
+    if pos == [0, 1] and vel == [2, 3] and dim == 4:  # the paper's state: the blocks in order
+        x = np.empty((k, dim))
+        x[:, :2] = p_second
+        x[:, 2:] = (p_second - p_first) / dt
+        d = dt[:, :, None]
+        P = np.empty((k, dim, dim))
+        P[:, :2, :2] = C_second
+        P[:, :2, 2:] = C_second / d
+        P[:, 2:, :2] = C_second / d
+        P[:, 2:, 2:] = (C_first + C_second) / (d * d)
+        return x, P
+    x = np.zeros((k, dim))
+    P = np.zeros((k, dim, dim))
+    if prior is not None:
+        P[:, np.arange(dim), np.arange(dim)] = prior
     d = dt[:, :, None]
-    P = np.empty((k, STATE_DIM, STATE_DIM))
-    P[:, :2, :2] = C_second
-    P[:, :2, 2:] = C_second / d
-    P[:, 2:, :2] = C_second / d
-    P[:, 2:, 2:] = (C_first + C_second) / (d * d)
+    x[:, pos] = p_second
+    P[:, np.ix_(pos, pos)[0], np.ix_(pos, pos)[1]] = C_second
+    if vel:
+        x[:, vel] = (p_second - p_first) / dt
+        P[:, np.ix_(pos, vel)[0], np.ix_(pos, vel)[1]] = C_second / d
+        P[:, np.ix_(vel, pos)[0], np.ix_(vel, pos)[1]] = C_second / d
+        P[:, np.ix_(vel, vel)[0], np.ix_(vel, vel)[1]] = (C_first + C_second) / (d * d)
     return x, P
 
 
 @dataclass
 class _Memory:
-    """Detections of one scan time kept for pairing: positions (m, 2), covariances (m, 2, 2)."""
+    """Detections of one scan time kept for pairing: positions (m, s), covariances (m, s, s)."""
 
     time: float = -np.inf
     p: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 2)))
@@ -192,6 +291,9 @@ class _Memory:
         self.p, self.C = self.p[mask], self.C[mask]
 
     def add(self, p: NDArray[np.float64], C: NDArray[np.float64]) -> None:
+        if p.shape[1:] != self.p.shape[1:]:  # the first positions of another dimension
+            self.p, self.C = p, C
+            return
         self.p, self.C = np.concatenate([self.p, p]), np.concatenate([self.C, C])
 
 
@@ -234,10 +336,12 @@ class TwoPointInitiation:
     4. An unpaired new detection starts nothing now; it is remembered (current) and can pair
        with a detection of the next scan time. Previous detections left unpaired when the next
        time comes are forgotten.
-    5. A detection that does not determine a 2-D position (e.g. 1-D H11) starts a track now by
-       one-point initiation with ``position_std``, ``velocity_std``.
+    5. A detection that does not determine a position (e.g. 1-D H11; H1 on a 3-D state)
+       starts a track now by one-point initiation with ``position_std``, ``velocity_std``.
 
-    Returns ``(x (k, 4), P (k, 4, 4), started (k,) bool)``; rows not started are nan. The
+    Positions have the state's spatial axes (2 or 3); entries other than positions and
+    velocities (an acceleration, a turn rate) start at 0 with the one-point prior's variance.
+    Returns ``(x (k, d), P (k, d, d), started (k,) bool)``; rows not started are nan. The
     object holds state: one per tracker (and one per hypothesis in a multi-hypothesis tracker,
     see :meth:`copy`).
     """
@@ -286,8 +390,10 @@ class TwoPointInitiation:
         det_index = np.asarray(det_index, dtype=np.intp)
         k = len(det_index)
         self._roll(float(scan.time))
-        x = np.full((k, STATE_DIM), np.nan)
-        P = np.full((k, STATE_DIM, STATE_DIM), np.nan)
+        state = scan.state
+        d, s = state.dim, len(state.axes)
+        x = np.full((k, d), np.nan)
+        P = np.full((k, d, d), np.nan)
         started = np.zeros(k, bool)
         if k == 0:
             return x, P, started
@@ -295,15 +401,17 @@ class TwoPointInitiation:
         order[det_index] = np.arange(k)
         wanted = np.zeros(scan.size, bool)
         wanted[det_index] = True
-        p = np.full((k, 2), np.nan)
-        C = np.full((k, 2, 2), np.nan)
+        p = np.full((k, s), np.nan)
+        C = np.full((k, s, s), np.nan)
         measurable = np.zeros(k, bool)
         for g in scan.groups:
             sel = wanted[g.index]
             if not sel.any():
                 continue
             rows = order[g.index[sel]]
-            p[rows], C[rows], measurable[rows] = position_estimate(g.model, g.z[sel], g.R[sel])
+            p[rows], C[rows], measurable[rows] = position_estimate(
+                g.model, g.z[sel], g.R[sel], state
+            )
 
         # detections without a 2-D position: one-point now
         single = np.flatnonzero(~measurable)
@@ -315,10 +423,13 @@ class TwoPointInitiation:
         prev = self._previous
         dt = self._current.time - prev.time
         paired = np.zeros(k, bool)
-        if rows.size and len(prev.p) and np.isfinite(dt) and dt > 0:
+        if rows.size and len(prev.p) and prev.p.shape[1] == s and np.isfinite(dt) and dt > 0:
             i_prev, i_new = pair_by_speed(prev.p, p[rows], self.max_speed * dt)
             r = rows[i_new]
-            x[r], P[r] = two_point_state(prev.p[i_prev], prev.C[i_prev], p[r], C[r], dt)
+            prior = np.diagonal(self._one_point.prior_covariance(state))
+            x[r], P[r] = two_point_state(
+                prev.p[i_prev], prev.C[i_prev], p[r], C[r], dt, state, prior
+            )
             started[r] = paired[r] = True
             used = np.zeros(len(prev.p), bool)
             used[i_prev] = True

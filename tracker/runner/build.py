@@ -9,6 +9,7 @@ import copy
 from typing import Any
 
 from tracker.core import Tracker
+from tracker.errors import InputError, did_you_mean
 from tracker.runner.variants import parse_variant
 from tracker.simulation.scenario import Scenario
 
@@ -22,17 +23,36 @@ def build_tracker(scenario: Scenario, strategy: str | None = None, **kwargs: Any
     NAME is the scenario's strategy and replace them otherwise (a bare name of another
     strategy gets that strategy's defaults). An unknown name or option raises InputError.
 
+    Motion model and filter: the scenario's ``tracker.motion`` and ``tracker.filter``, or the
+    variant's ``motion=NAME`` (a model of the scenario's ``tracker.motions``) and
+    ``filter=NAME``.
+
     Its ``params`` are those of the first sensor; the frame loop
     (:func:`tracker.runner.loop.track_frames`) gives every scan its sensor's.
     """
     spec = scenario.tracker
     name, options = spec.strategy, dict(spec.strategy_options)
+    motion = spec.motion
+    filter_name = getattr(spec, "filter", "ekf")
     if strategy is not None:
         variant = parse_variant(strategy, where="strategy")
         base = options if variant.name == spec.strategy else {}
         name, options = variant.name, {**base, **dict(variant.options)}
+        if variant.motion is not None:
+            motions = getattr(spec, "motions", {})
+            if variant.motion not in motions:
+                hint = did_you_mean(variant.motion, list(motions))
+                raise InputError(
+                    f"{strategy!r}: the scenario's tracker.motions has no model "
+                    f"{variant.motion!r} (it has: {', '.join(motions) or 'none'}){hint}",
+                    "strategy",
+                )
+            motion = motions[variant.motion]
+        if variant.filter is not None:
+            filter_name = variant.filter
+    kwargs.setdefault("filter", filter_name)
     return Tracker(
-        motion=spec.motion,
+        motion=motion,
         strategy=name,
         strategy_options=options,
         params=scenario.association_params(),

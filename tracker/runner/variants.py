@@ -14,6 +14,11 @@ outputs) is its canonical text, ``NAME:KEY=VALUE,...`` with the keys in the orde
 A variant's options are added to the scenario's ``tracker.options`` when the scenario's strategy
 is the same name, and replace them otherwise; a bare name gets the scenario's options for its own
 strategy, the defaults for any other (:func:`~tracker.runner.build.build_tracker`).
+
+Two keys are the tracker's, not the strategy's, so that one study compares motion models and
+filters on the same detections as it compares strategies: ``motion=NAME`` takes the motion
+model of that name from the scenario's ``tracker.motions`` (docs/scenarios.md), and
+``filter=ekf|ukf`` the filter: ``gnn-assoll:motion=cv,gnn-assoll:motion=ct,filter=ukf``.
 """
 
 from __future__ import annotations
@@ -22,25 +27,35 @@ from dataclasses import dataclass
 from typing import Any
 
 from tracker.errors import InputError
+from tracker.filters.registry import FILTER_NAMES
 from tracker.strategies import make_strategy, option_names, strategy_names
 
 WHERE = "--strategies"
 
+#: The keys of a variant that configure the tracker rather than its strategy.
+TRACKER_KEYS = ("motion", "filter")
+
 
 @dataclass(frozen=True)
 class Variant:
-    """One compared tracker: a registered strategy name and the options given to it."""
+    """One compared tracker: a registered strategy name and the options given to it, and the
+    scenario's motion model (by its name in ``tracker.motions``) and filter it uses (None: the
+    scenario's ``tracker.motion`` and ``tracker.filter``)."""
 
     name: str
     options: tuple[tuple[str, Any], ...] = ()
+    motion: str | None = None
+    filter: str | None = None
 
     @property
     def label(self) -> str:
         """The variant as it is written on the command line and in results: ``NAME`` or
-        ``NAME:KEY=VALUE,...``."""
-        if not self.options:
+        ``NAME:KEY=VALUE,...`` (the tracker's keys last)."""
+        items = [f"{k}={_text(v)}" for k, v in self.options]
+        items += [f"{k}={v}" for k, v in (("motion", self.motion), ("filter", self.filter)) if v]
+        if not items:
             return self.name
-        return self.name + ":" + ",".join(f"{k}={_text(v)}" for k, v in self.options)
+        return self.name + ":" + ",".join(items)
 
 
 def _text(v: Any) -> str:
@@ -95,11 +110,22 @@ def parse_variant(text: str, where: str = WHERE) -> Variant:
     if not sep:
         return Variant(name)
     options: dict[str, Any] = {}
+    tracker_keys: dict[str, str] = {}
     keys = option_names(name, where)
     for item in rest.split(","):
         key, eq, value = (s.strip() for s in item.partition("="))
         if not eq or not key or not value:
             raise InputError(f"{text!r}: expected KEY=VALUE, got {item.strip()!r}", where)
+        if key in TRACKER_KEYS:
+            if key in tracker_keys:
+                raise InputError(f"{text!r}: {key!r} is given more than once", where)
+            if key == "filter" and value not in FILTER_NAMES:
+                raise InputError(
+                    f"{text!r}: unknown filter {value!r} (known: {', '.join(FILTER_NAMES)})",
+                    where,
+                )
+            tracker_keys[key] = value
+            continue
         if keys is not None and key not in keys:
             raise InputError(
                 f"{text!r}: unknown option {key!r} for strategy {name!r}"
@@ -115,7 +141,9 @@ def parse_variant(text: str, where: str = WHERE) -> Variant:
         raise InputError(f"{text!r}: {exc.detail}", where) from None
     except (TypeError, ValueError) as exc:
         raise InputError(f"{text!r}: {exc}", where) from None
-    return Variant(name, tuple(options.items()))
+    return Variant(
+        name, tuple(options.items()), tracker_keys.get("motion"), tracker_keys.get("filter")
+    )
 
 
 def parse_variants(text: str | list[str] | tuple[str, ...]) -> tuple[Variant, ...]:
