@@ -14,6 +14,15 @@ Tracker settings of bench_quality.py (gate P_G = chi2.cdf(9, 2), birth gate 0.99
 HistoryLogic(3, 4, 5), one-point initiation with velocity std 10 / sqrt(3) m/s,
 beta_FD = clutter density, beta_NT = 1e-8, P_D 0.9).
 
+``--state`` chooses the state space (default ``cv2``, the load above): ``cv3`` is the same
+load in 3-D -- the targets also spread over 0-1,000 m in z with vz uniform in [-2, 2] m/s,
+constant velocity in 3-D (``ConstantVelocity(q=0.05, axes="xyz")``, the 6-D state
+[x, y, z, vx, vy, vz]) detected in 3-D (``XYZ``, R = 25 I m^2), the clutter as many per scan
+uniform in the box (beta_FD its density per m^3); ``ct-ukf`` is the 2-D load tracked with the
+coordinated turn with the turn rate in the state (``CoordinatedTurn(q=0.05, q_omega=1e-4)``,
+[x, y, vx, vy, omega]) through the unscented Kalman filter (one-point initiation with a turn
+rate std of 0.05 rad/s).
+
 Each (strategy, N) runs in its own process (so that ru_maxrss is its own peak) over ``--scans``
 scans; the figures are medians over the scans after the first two (the first starts every
 track, the second holds only tentative ones). The stages are timed by wrapping the engine's
@@ -22,8 +31,8 @@ functions in that process (nothing in the package is changed):
     pairs      tracker.core.scan_pairs: candidates, trace bound, Cholesky, exact gate
     assign     the hypotheses' plan (the confirmed tracks) and the strategy's assign (the
                tentative tracks)
-    update     tracker.core.update_tracks, soft_update, pair_updates and mixture_moments
-               (Kalman / PDA updates)
+    update     tracker.core.update_rows (every Kalman / UKF update of the scan and jpda's
+               mixture moments)
     births     tracker.core.start_tracks (one-point initiation)
     lifecycle  the track logic's update (confirmation, deletion)
     other      the rest of Tracker.step: validation, prediction, selections, pair index
@@ -97,6 +106,12 @@ from tracker import (
 from tracker.filters.measurement import H1
 from tracker.simulation.frames import SensorScan
 
+try:  # the state-space loads (absent from an older export of the package on PYTHONPATH)
+    from tracker.filters.measurement import XYZ
+    from tracker.filters.motion import CoordinatedTurn
+except ImportError:
+    XYZ = CoordinatedTurn = None
+
 GATE = float(chi2.cdf(9.0, 2))
 Q = 0.05
 R_VAR = 25.0
@@ -109,9 +124,56 @@ DENSE_TARGETS, DENSE_HELD_SCANS, DENSE_DETECTIONS, DENSE_GAP = 5000, 5, 5000, 9.
 STAGES = ("pairs", "assign", "update", "births", "lifecycle", "other")
 
 
+STATES = ("cv2", "cv3", "ct-ukf")
+DEPTH = 1000.0  # z extent of the cv3 load [m]
+
+
 def scale_load(n_targets: int, scans: int, seed: int = 0) -> list[SensorScan]:
     """The scale load: ``scans`` array scans of ``n_targets`` targets (see the module's text)."""
     return scale_load_with_truth(n_targets, scans, seed)[0]
+
+
+def scale_load_3d(
+    n_targets: int, scans: int, seed: int = 0
+) -> tuple[list[SensorScan], list[np.ndarray]]:
+    """The cv3 load (module text) and the true positions (n_targets, 3) at every scan."""
+    rng = np.random.default_rng(seed)
+    side = 2000.0 * math.sqrt(n_targets / 200.0)
+    clutter_mean = CLUTTER_DENSITY * side * side
+    x = np.concatenate(
+        [
+            rng.uniform(0.0, side, (n_targets, 2)),
+            rng.uniform(0.0, DEPTH, (n_targets, 1)),
+            rng.uniform(-10.0, 10.0, (n_targets, 2)),
+            rng.uniform(-2.0, 2.0, (n_targets, 1)),
+        ],
+        axis=1,
+    )
+    motion = ConstantVelocity(q=Q, axes="xyz")
+    F, LQ = motion.F(1.0), np.linalg.cholesky(motion.Q(1.0))
+    out, truth = [], []
+    for k in range(scans):
+        if k:
+            x = x @ F.T + rng.standard_normal(x.shape) @ LQ.T
+        truth.append(x[:, :3].copy())
+        seen = np.flatnonzero(rng.random(n_targets) < P_D)
+        z_t = x[seen, :3] + rng.normal(scale=math.sqrt(R_VAR), size=(seen.size, 3))
+        z_c = rng.uniform([0.0, 0.0, 0.0], [side, side, DEPTH], (int(rng.poisson(clutter_mean)), 3))
+        origin = np.concatenate([seen, np.full(len(z_c), -1)]).astype(np.int64)
+        z = np.concatenate([z_t, z_c])
+        order = rng.permutation(len(z))
+        R = np.broadcast_to(R_VAR * np.eye(3), (len(z), 3, 3)).copy()
+        out.append(SensorScan("radar", float(k), XYZ, z[order], R, origin[order]))
+    return out, truth
+
+
+def load_of_state(
+    state: str, n_targets: int, scans: int, seed: int
+) -> tuple[list[SensorScan], list[np.ndarray]]:
+    """The load of ``--state`` with its true positions."""
+    if state == "cv3":
+        return scale_load_3d(n_targets, scans, seed)
+    return scale_load_with_truth(n_targets, scans, seed)
 
 
 def scale_load_with_truth(
@@ -144,15 +206,25 @@ def scale_load_with_truth(
     return out, truth
 
 
-def make_tracker(strategy: str) -> Tracker:
+def make_tracker(strategy: str, state: str = "cv2") -> Tracker:
+    """bench_quality's tracker settings on the state space ``state`` (module text)."""
+    motion, beta_fd, gate, filt = ConstantVelocity(q=Q), CLUTTER_DENSITY, GATE, "ekf"
+    init = OnePointInitiation(velocity_std=VELOCITY_STD)
+    if state == "cv3":
+        motion = ConstantVelocity(q=Q, axes="xyz")
+        beta_fd = CLUTTER_DENSITY / DEPTH
+        gate = float(chi2.cdf(9.0, 3))
+    elif state == "ct-ukf":
+        motion, filt = CoordinatedTurn(q=Q, q_omega=1e-4), "ukf"
+        init = OnePointInitiation(velocity_std=VELOCITY_STD, turn_rate_std=0.05)
+    extra = {} if filt == "ekf" else {"filter": filt}  # an older export has no filter
     return Tracker(
-        motion=ConstantVelocity(q=Q),
+        motion=motion,
         strategy=strategy,
-        params=AssociationParams(
-            p_d=P_D, beta_fd=CLUTTER_DENSITY, beta_nt=BETA_NT, gate_probability=GATE
-        ),
+        params=AssociationParams(p_d=P_D, beta_fd=beta_fd, beta_nt=BETA_NT, gate_probability=gate),
         lifecycle=HistoryLogic(confirm_m=3, confirm_n=4, delete_misses=5),
-        initiation=OnePointInitiation(velocity_std=VELOCITY_STD),
+        initiation=init,
+        **extra,
     )
 
 
@@ -224,23 +296,20 @@ def limit_memory(share: float = 0.8, most_gib: float | None = None) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
 
-def run_case(strategy: str, n_targets: int, scans: int, seed: int) -> dict:
+def run_case(strategy: str, n_targets: int, scans: int, seed: int, state: str = "cv2") -> dict:
     """One (strategy, N) in this process: per-scan stage times, counts, memory."""
     import tracker.core as core
 
-    load, truth = scale_load_with_truth(n_targets, scans, seed)
+    load, truth = load_of_state(state, n_targets, scans, seed)
     rss_load = rss_mib()
-    tr = make_tracker(strategy)
+    tr = make_tracker(strategy, state)
     clock = StageClock(defaultdict(float), set())
     hyp_cls, strat_cls, life_cls = type(tr.hypotheses), type(tr.strategy), type(tr.lifecycle)
     per_scan: list[dict] = []
     with contextlib.ExitStack() as stack:
         for obj, name, stage in (
             (core, "scan_pairs", "pairs"),
-            (core, "update_tracks", "update"),
-            (core, "soft_update", "update"),
-            (core, "pair_updates", "update"),
-            (core, "mixture_moments", "update"),
+            (core, "update_rows", "update"),
             (core, "start_tracks", "births"),
             (hyp_cls, "plan", "assign"),
             (strat_cls, "assign", "assign"),
@@ -298,7 +367,9 @@ def scan_gospa(tr: Tracker, true_xy: np.ndarray) -> dict:
     except ImportError:  # an older export of the package (PYTHONPATH): no quality figures
         return {"gospa": math.nan, "missed": math.nan, "false": math.nan, "loc": math.nan}
     state = tr.state
-    est = state.x[state.status == TrackStatus.CONFIRMED, :2]
+    layout = getattr(tr, "layout", None)
+    position = [0, 1] if layout is None else list(layout.position)
+    est = state.x[state.status == TrackStatus.CONFIRMED][:, position]
     r = gospa_sparse(true_xy, est, GOSPA_C, GOSPA_P)
     half = 0.5 * GOSPA_C**GOSPA_P
     return {
@@ -464,10 +535,12 @@ def main() -> None:
     ap.add_argument("--max-gib", type=float, help="address-space limit of a --dense case")
     ap.add_argument("--case", nargs=2, metavar=("STRATEGY", "N"), help=argparse.SUPPRESS)
     ap.add_argument("--dense-case", nargs=2, metavar=("STRATEGY", "N"), help=argparse.SUPPRESS)
+    ap.add_argument("--state", choices=STATES, default="cv2", help="the state space (module text)")
     args = ap.parse_args()
     if args.case:
         limit_memory()
-        print(json.dumps(run_case(args.case[0], int(args.case[1]), args.scans, args.seed)))
+        got = run_case(args.case[0], int(args.case[1]), args.scans, args.seed, args.state)
+        print(json.dumps(got))
         return
     if args.dense_case:
         limit_memory(most_gib=args.max_gib)
@@ -542,6 +615,7 @@ def main() -> None:
             runs = []
             for seed in range(args.seed, args.seed + args.seeds):
                 cmd = [sys.executable, __file__, "--case", s, str(n), "--scans", str(args.scans)]
+                cmd += ["--state", args.state]
                 cmd += ["--seed", str(seed)]
                 done = subprocess.run(cmd, capture_output=True, text=True, check=False)
                 if done.returncode:
