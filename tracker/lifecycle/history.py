@@ -158,7 +158,8 @@ def largest_position_variance(
         return block[:, 0, 0]
     if block.shape[0] == 0:
         return np.zeros(0)
-    return np.linalg.eigvalsh(0.5 * (block + np.swapaxes(block, -1, -2)))[:, -1]
+    largest = np.linalg.eigvalsh(0.5 * (block + np.swapaxes(block, -1, -2)))[:, -1]
+    return np.asarray(largest, dtype=np.float64)
 
 
 @dataclass(frozen=True)
