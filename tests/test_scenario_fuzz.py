@@ -324,3 +324,67 @@ def test_truncated_and_damaged_text_never_escapes(doc, data):
         c = data.draw(st.sampled_from(list(":-[]{}&*!|>'\"%@`#,? \t\n") + ["\x85", "é"]))
         text = text[:i] + c + text[i + 1 :]
     assert_located(text)
+
+
+@st.composite
+def segment(draw):
+    kind = draw(st.sampled_from(["straight", "rate", "g", "climb", "descend"]))
+    duration = draw(st.floats(0.1, 20))
+    if kind == "straight":
+        return {"straight": duration}
+    if kind == "rate":
+        return {"turn": {"rate": draw(st.floats(-0.5, 0.5))}, "duration": duration}
+    if kind == "g":
+        side = draw(st.sampled_from(["left", "right"]))
+        return {"turn": {"g": draw(st.floats(0.1, 9))}, "duration": duration, "direction": side}
+    return {kind: {"rate": draw(st.floats(0.1, 30))}, "duration": duration}
+
+
+@st.composite
+def scenario_doc_3d(draw):
+    frames = draw(st.integers(1, 8))
+    doc: dict[str, Any] = {
+        "seed": draw(st.integers(0, 2**32)),
+        "timing": {"frames": frames, "dt": 1.5},
+    }
+    doc["region"] = {"x": draw(interval()), "y": draw(interval()), "z": draw(interval(0, 2000))}
+    targets: list[dict[str, Any]] = []
+    for _ in range(draw(st.integers(1, 3))):
+        t: dict[str, Any] = {"state": draw(st.lists(finite, min_size=6, max_size=6))}
+        if draw(st.booleans()):
+            t["motion"] = {"segments": draw(st.lists(segment(), min_size=1, max_size=4))}
+            if draw(st.booleans()):
+                t["motion"]["q"] = draw(st.floats(0, 1))
+        targets.append(t)
+    box = {k: draw(interval(-100, 100)) for k in ("x", "y", "z", "vx", "vy", "vz")}
+    targets.append({"group": {"count": draw(st.integers(0, 4)), "box": box}})
+    doc["targets"] = targets
+    sensors: list[dict[str, Any]] = [
+        {"name": "p", "model": "xyz", "clutter": {"rate": 2}, "noise": {"R": [4, 4, 4]}},
+        {"name": "h", "model": "H1", "noise": {"R": [4, 4]}, "p_d": 0.5},
+    ]
+    rae: dict[str, Any] = {
+        "name": "r",
+        "model": {"range_azimuth_elevation": {"position": [0, 0, 0]}},
+        "clutter": {"rate": 3},
+        "noise": {"R": [25, 1e-4, 1e-4]},
+    }
+    if draw(st.booleans()):
+        rae["fov"] = {"max_range": draw(st.floats(100, 5000)), "elevation_deg": [0, 45]}
+    sensors.append(rae)
+    doc["sensors"] = sensors
+    doc["tracker"] = {"motion": {"model": "cv", "q": draw(st.floats(0, 2))}}
+    return doc
+
+
+@SETTINGS
+@given(scenario_doc_3d())
+def test_generated_3d_scenarios_load_and_simulate(doc):
+    s = scenario_from_text(yaml.safe_dump(doc), FILE)
+    assert s.truth_state.names == ("x", "y", "z", "vx", "vy", "vz")
+    for f in simulate(s):
+        assert f.truth_states.shape[1] == 6 and np.all(np.isfinite(f.truth_states))
+        for sc in f.scans:
+            assert sc.z.shape[1] == sc.model.dim and np.all(np.isfinite(sc.z))
+            if sc.model.name == "range-azimuth-elevation" and sc.size:
+                assert np.all(np.abs(sc.z[:, 2]) <= np.pi / 2)

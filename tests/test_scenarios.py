@@ -32,7 +32,31 @@ def test_the_library_has_the_documented_scenarios():
         "paper_single_scan",
         "paper_single_scan_h2",
         "closely_spaced_partial",
+        "maneuvering",
+        "air_3d",
     } <= names
+
+
+@pytest.mark.parametrize("name", ["maneuvering", "air_3d"])
+def test_the_maneuvering_scenarios_turn_and_cross(name):
+    s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
+    frames = simulate(s)
+    X = np.stack([f.truth_states for f in frames])  # every target lives all the run
+    k = len(s.truth_state.axes)
+    assert X.shape[1:] == (len(s.targets), 2 * k) and frames[0].truth_state == s.truth_state
+    heading = np.unwrap(np.arctan2(X[..., k + 1], X[..., k]), axis=0)
+    assert np.ptp(heading, axis=0).max() > 1.0  # some turn by more than a radian
+    speed = np.hypot(X[..., k], X[..., k + 1])
+    assert np.allclose(speed, speed[0])  # coordinated turns keep the speed (no noise)
+    if k == 3:
+        assert np.ptp(X[..., 2], axis=0).max() > 500  # some climb or descend
+        assert np.all((X[..., 2] >= 3000) & (X[..., 2] <= 10000))
+        assert np.all((speed >= 150) & (speed <= 250))
+        (sensor,) = s.sensors
+        assert sensor.model.name == "range-azimuth-elevation"
+    else:
+        g = speed[0] * np.abs(np.diff(heading, axis=0)).max(axis=0) / 9.81  # dt = 1 s
+        assert g.max() == pytest.approx(5, rel=1e-6) and g[g > 0.1].min() >= 3 - 1e-6
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])

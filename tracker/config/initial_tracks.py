@@ -3,7 +3,7 @@ truth at the first frame, with a stated prior (docs/scenarios.md, "Initial track
 
     initial_tracks:
       from: truth                  # the only source: every target alive at the first frame
-      covariance: steady_state     # the paper's steady-state P^- (DARE), or a 4x4 matrix
+      covariance: steady_state     # the paper's steady-state P^- (DARE), or a d x d matrix
       state: draw                  # draw: truth + a draw from N(0, P); truth: the truth itself
       sensor: radar                # steady_state: whose model and R (default: the first sensor)
       dt: 1.0                      # steady_state: the filter's time step (default: timing.dt)
@@ -38,7 +38,7 @@ class InitialTracksSpec:
 
     covariance : ``"steady_state"`` (per target, the steady-state prediction covariance of the
         filter with the target's V, the sensor's model and the R of the target's detection) or
-        a fixed (4, 4) matrix.
+        a fixed (d, d) matrix in the truth's state order (d = 4, or 6 in a 3-D scenario).
     state : ``"draw"`` (x = truth + chol(P) e, e ~ N(0, I), the paper's predicted state) or
         ``"truth"`` (x = truth).
     sensor : for ``steady_state``, the sensor whose model and R the filter had (None: the first).
@@ -56,8 +56,11 @@ class InitialTracksSpec:
         return isinstance(self.covariance, str)
 
 
-def parse_initial_tracks(node: Node, sensor_names: list[str]) -> InitialTracksSpec:
-    """The ``tracker.initial_tracks`` mapping, for a scenario with sensors ``sensor_names``."""
+def parse_initial_tracks(
+    node: Node, sensor_names: list[str], dim: int = STATE_DIM
+) -> InitialTracksSpec:
+    """The ``tracker.initial_tracks`` mapping, for a scenario with sensors ``sensor_names``
+    whose truth has ``dim`` entries (4: ``[x, y, vx, vy]``; 6: ``[x, y, z, vx, vy, vz]``)."""
     node.mapping(INITIAL_TRACKS_KEYS)
     node.child("from").string(SOURCES)
     cov = node.child("covariance")
@@ -66,10 +69,11 @@ def parse_initial_tracks(node: Node, sensor_names: list[str]) -> InitialTracksSp
         cov.string([STEADY_STATE])
         covariance = "steady_state"
     elif isinstance(cov.value, list):
-        covariance = cov.covariance(STATE_DIM)
+        covariance = cov.covariance(dim)
     else:
+        order = "[x, y, vx, vy]" if dim == STATE_DIM else "[x, y, z, vx, vy, vz]"
         raise cov.error(
-            f"expected '{STEADY_STATE}' or a 4x4 covariance matrix (state order [x, y, vx, vy])"
+            f"expected '{STEADY_STATE}' or a {dim}x{dim} covariance matrix (state order {order})"
         )
     state = node.child("state", "draw").string(STATES)
     for key in ("sensor", "dt"):

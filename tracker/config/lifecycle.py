@@ -24,6 +24,7 @@ Score logic::
 Initiation::
 
     initiation: {method: one-point, position_std: 1000, velocity_std: 10}
+    initiation: {position_std: 1000, velocity_std: 300, acceleration_std: 5, turn_rate_std: 0.1}
     initiation: {method: two-point, max_speed: 50, position_std: 1000, velocity_std: 10}
 
 Every mistake raises ScenarioError with file:line and the key path (did-you-mean on a typo).
@@ -31,6 +32,7 @@ Every mistake raises ScenarioError with file:line and the key path (did-you-mean
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from tracker.association.strategy import AssociationParams
@@ -59,7 +61,17 @@ SCORE_KEYS = (
     "max_position_variance",
 )
 METHODS = ("one-point", "two-point")
-INITIATION_KEYS = ("method", "position_std", "velocity_std", "max_speed")
+INITIATION_KEYS = (
+    "method",
+    "position_std",
+    "velocity_std",
+    "acceleration_std",
+    "turn_rate_std",
+    "max_speed",
+)
+#: One-point prior standard deviations of the entries other than positions and velocities
+#: (a motion model with accelerations or a turn rate), when the initiation has them.
+EXTRA_STD = ("acceleration_std", "turn_rate_std")
 
 
 def _pair(node: Node, what: str) -> tuple[int, int]:
@@ -135,9 +147,17 @@ def parse_initiation(node: Node) -> Initiation:
     method = node.child("method", "one-point").string(METHODS)
     sp = node.child("position_std", 1000.0).number(0.0, low_open=True)
     sv = node.child("velocity_std", 10.0).number(0.0, low_open=True)
+    extra = {k: node.child(k).number(0.0, low_open=True) for k in EXTRA_STD if node.has(k)}
     if method == "one-point":
         if node.has("max_speed"):
             raise node.error("'max_speed' is a two-point initiation key", "max_speed")
-        return OnePointInitiation(sp, sv)
+        known = {f.name for f in dataclasses.fields(OnePointInitiation)}
+        for key in extra:
+            if key not in known:  # pragma: no cover - an older initiation
+                raise node.error(f"this version's one-point initiation has no {key}", key)
+        return OnePointInitiation(sp, sv, **extra)
+    if extra:
+        key = next(iter(extra))
+        raise node.error(f"'{key}' is a one-point initiation key", key)
     vmax = node.child("max_speed", 50.0).number(0.0, low_open=True)
     return TwoPointInitiation(vmax, sp, sv)

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.filters.measurement import MeasurementModel
+from tracker.filters.state import CV_2D, StateLayout
 from tracker.types import Detection
 
 #: Origin value of a recorded detection whose origin is unknown (``Detection.origin`` None).
@@ -95,8 +96,8 @@ AnyScan = SensorScan | MixedScan
 @dataclass(frozen=True, eq=False)
 class InitialTracks:
     """Confirmed tracks to start at the first frame (``tracker.initial_tracks``): the targets
-    ``target_ids (k,)`` they start from, their states ``x (k, 4)`` and covariances
-    ``P (k, 4, 4)``."""
+    ``target_ids (k,)`` they start from, their states ``x (k, d)`` and covariances
+    ``P (k, d, d)`` in the truth's layout (d = 4 in 2-D, 6 in 3-D)."""
 
     target_ids: NDArray[np.int64]
     x: NDArray[np.float64]
@@ -105,9 +106,10 @@ class InitialTracks:
 
 @dataclass(frozen=True, eq=False)
 class Frame:
-    """Frame ``index`` at ``time``: the truth alive (``truth_ids (N,)``, ``truth_states (N, 4)``)
-    and the scans of the sensors that scan at this frame; ``initial``: the tracks to start at
-    this frame before its scans (the first frame of a scenario with ``initial_tracks``)."""
+    """Frame ``index`` at ``time``: the truth alive (``truth_ids (N,)``, ``truth_states (N, d)``
+    in the layout ``truth_state``: ``[x, y, vx, vy]``, or ``[x, y, z, vx, vy, vz]`` in 3-D) and
+    the scans of the sensors that scan at this frame; ``initial``: the tracks to start at this
+    frame before its scans (the first frame of a scenario with ``initial_tracks``)."""
 
     index: int
     time: float
@@ -115,6 +117,7 @@ class Frame:
     truth_states: NDArray[np.float64]
     scans: tuple[AnyScan, ...] = ()
     initial: InitialTracks | None = None
+    truth_state: StateLayout = CV_2D
 
     @property
     def detections(self) -> tuple[Detection, ...]:

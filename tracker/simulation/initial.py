@@ -10,13 +10,13 @@ For every target alive at the first frame, a track with covariance P and state x
   H; R is the covariance of the target's detection in the sensor's scan of the first frame (the
   paper: the track's P^- is built from the R of its own measurement), or, when that scan has no
   detection of the target (P_D < 1, or no scan at the first frame), a draw of the sensor's R;
-* a fixed matrix: P is that matrix for every track;
-* ``state: draw``: x = truth + chol(P) e with e ~ N(0, I_4), the paper's predicted state
+* a fixed matrix: P is that matrix for every track (d x d, the truth's state: 4, or 6 in 3-D);
+* ``state: draw``: x = truth + chol(P) e with e ~ N(0, I_d), the paper's predicted state
   xi_hat^- ~ N(xi, P^-) (as ``tracker.experiments.paper.inputs`` draws it); ``state: truth``:
   x = truth.
 
 Draws come from the stream ``streams.INITIAL_TRACKS`` of the simulation seed, in this order: the
-R of the targets without a detection (in target order), then e (targets x 4): the sensors, the
+R of the targets without a detection (in target order), then e (targets x d): the sensors, the
 truth and every other stream are unchanged by the section.
 """
 
@@ -61,7 +61,7 @@ def draw_initial_tracks(
     scans: Sequence[AnyScan],
     seed: int,
 ) -> InitialTracks:
-    """The initial tracks of the targets ``ids (k,)`` with truth ``states (k, 4)`` at the first
+    """The initial tracks of the targets ``ids (k,)`` with truth ``states (k, d)`` at the first
     frame, whose ``scans`` are given; ``pop`` holds the targets' motion (module docstring)."""
     spec = scenario.tracker.initial_tracks
     assert spec is not None, "called for a scenario with initial_tracks"
@@ -85,10 +85,11 @@ def draw_initial_tracks(
         H = sensor.model.H  # type: ignore[attr-defined]  # checked: a linear model [T 0]
         P = steady_state_prediction_cov(spec.dt, V, R, H)
     else:
-        P = np.broadcast_to(np.asarray(spec.covariance, float), (k, 4, 4)).copy()
+        d = states.shape[1]
+        P = np.broadcast_to(np.asarray(spec.covariance, float), (k, d, d)).copy()
     P = 0.5 * (P + np.swapaxes(P, 1, 2))
     x = np.array(states, dtype=float)
     if spec.state == "draw":
-        e = rng.standard_normal((k, 4))
+        e = rng.standard_normal((k, x.shape[1]))
         x = x + np.einsum("kij,kj->ki", cholesky_lower(P), e)
     return InitialTracks(np.array(ids, np.int64), x, P)

@@ -5,6 +5,10 @@ keys are ``name``, ``description``, ``seed``, ``timing``, ``region``, ``targets`
 and random groups, :mod:`tracker.simulation.targets`), ``sensors``
 (:mod:`tracker.simulation.sensors`), ``tracker`` and ``metrics``.
 
+A scenario is 2-D (truth ``[x, y, vx, vy]``) or 3-D (truth ``[x, y, z, vx, vy, vz]``, a region
+with a z interval), as its targets' states say (:func:`tracker.simulation.targets.scenario_axes`);
+``Scenario.truth_state`` is that layout.
+
 Every mistake raises :class:`~tracker.errors.ScenarioError` naming file:line and the key path.
 """
 
@@ -21,7 +25,8 @@ from tracker.association.strategy import AssociationParams
 from tracker.config.initial_tracks import InitialTracksSpec
 from tracker.config.lifecycle import parse_lifecycle
 from tracker.config.tracker_section import TrackerSpec, parse_tracker, per_sensor
-from tracker.filters.motion import ConstantVelocity
+from tracker.errors import InputError
+from tracker.filters.state import CV_2D, StateLayout
 from tracker.nodes import Node
 from tracker.simulation.sensors import (
     Region,
@@ -30,9 +35,13 @@ from tracker.simulation.sensors import (
     parse_sensor,
 )
 from tracker.simulation.targets import (
+    TRUTH_STATES,
+    AccelerationNoise,
     GroupSpec,
     TargetSpec,
+    motion_noise,
     parse_targets,
+    scenario_axes,
 )
 from tracker.yamlio import load_yaml, load_yaml_text
 
@@ -52,7 +61,9 @@ __all__ = [
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario. ``times (F,)`` are the frame times; each sensor scans at its
-    ``scan_frames``; ``targets`` are the explicit targets and ``groups`` the random groups."""
+    ``scan_frames``; ``targets`` are the explicit targets and ``groups`` the random groups;
+    ``truth_state`` is the layout of the truth's states, ``[x, y, vx, vy]`` (2-D) or
+    ``[x, y, z, vx, vy, vz]`` (3-D)."""
 
     name: str
     description: str
@@ -66,6 +77,7 @@ class Scenario:
     gospa_p: float = 2.0
     source: str = "<string>"
     groups: tuple[GroupSpec, ...] = ()
+    truth_state: StateLayout = CV_2D
 
     @property
     def frames(self) -> int:
@@ -171,12 +183,26 @@ def _resolve_initial_tracks(
     sensors: list[SensorSpec],
     targets: tuple[TargetSpec, ...],
     groups: tuple[GroupSpec, ...],
+    tracker: TrackerSpec | None = None,
+    truth_state: StateLayout = CV_2D,
 ) -> InitialTracksSpec:
     """``tracker.initial_tracks`` checked against the other sections, its sensor and dt
-    resolved (``covariance: steady_state`` needs a 2-D position model H = [T 0] without
-    ``partial``, every target's motion with a V, and a dt)."""
+    resolved (the tracker's motion model on the truth's state; ``covariance: steady_state``
+    needs a 2-D scenario, a 2-D position model H = [T 0] without ``partial``, every target's
+    motion with a V, and a dt)."""
+    if tracker is not None and tracker.motion.state != truth_state:
+        raise node.error(
+            f"tracks started from the truth need the tracker's motion model on the truth's "
+            f"state {truth_state} (model cv); tracker.motion has the state "
+            f"{tracker.motion.state}"
+        )
     if not spec.steady_state:
         return spec
+    if truth_state != CV_2D:
+        raise node.error(
+            "steady_state is the paper's 2-D filter; a 3-D scenario gives a 6x6 covariance",
+            "covariance",
+        )
     sensor = (
         sensors[0] if spec.sensor is None else next(s for s in sensors if s.name == spec.sensor)
     )
@@ -193,10 +219,10 @@ def _resolve_initial_tracks(
             f"'partial'; sensor {sensor.name!r} has another (give 'sensor' or a 4x4 covariance)",
             "covariance",
         )
-    motions = [(f"target {t.id}", t.motion) for t in targets]
-    motions += [(f"group {g.index}", g.motion) for g in groups]
+    motions = [(f"target {t.id}", motion_noise(t.motion)) for t in targets]
+    motions += [(f"group {g.index}", motion_noise(g.motion)) for g in groups]
     for what, motion in motions:
-        if isinstance(motion, ConstantVelocity) and motion.V is None:
+        if isinstance(motion, AccelerationNoise) and motion.V is None:
             raise node.error(
                 f"steady_state needs every target's motion to have a V (Q = G V G^T, the "
                 f"paper's model); {what} has q (give a V or a 4x4 covariance)",
@@ -210,6 +236,33 @@ def _resolve_initial_tracks(
     return replace(spec, sensor=sensor.name, dt=dt)
 
 
+def _region(reg: Node, axes: int) -> Region:
+    """The ``region``: x and y, and a z interval (the altitude band) in a 3-D scenario."""
+    reg.mapping(("x", "y", "z"))
+    if axes == 3 and not reg.has("z"):
+        raise reg.error(
+            "a 3-D scenario (target states [x, y, z, vx, vy, vz]) needs the region's altitude "
+            "band 'z: [min, max]'"
+        )
+    if axes == 2 and reg.has("z"):
+        raise reg.error(
+            "a 2-D scenario's region has only x and y (3-D targets have states "
+            "[x, y, z, vx, vy, vz] and group boxes with z and vz)",
+            "z",
+        )
+    z = reg.child("z").interval() if axes == 3 else None
+    return Region(reg.child("x").interval(), reg.child("y").interval(), z)
+
+
+def _check_sensors_fit_motion(node: Node, spec: TrackerSpec, sensors: list[SensorSpec]) -> None:
+    """Every sensor's model measures entries the tracker's motion model has (by name)."""
+    for sensor in sensors:
+        try:
+            sensor.model.for_state(spec.motion.state)
+        except InputError as exc:
+            raise node.error(f"sensor {sensor.name!r}: {exc.detail}", "motion") from None
+
+
 def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
     """Validate parsed YAML data and build a :class:`Scenario`."""
     root = Node(data, (), marks, file).mapping(TOP_KEYS)
@@ -218,10 +271,13 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
     seed = root.child("seed", 0).integer(0, 2**128)
     times = _timing(root.child("timing"))
 
-    reg = root.child("region").mapping(("x", "y"))
-    region = Region(reg.child("x").interval(), reg.child("y").interval())
+    targets_node = root.child("targets", [])
+    reg = root.child("region")
+    axes = scenario_axes(targets_node, reg)
+    truth_state = TRUTH_STATES[axes]
+    region = _region(reg, axes)
 
-    targets, groups = parse_targets(root.child("targets", []), len(times))
+    targets, groups = parse_targets(targets_node, len(times), axes)
 
     sensors: list[SensorSpec] = []
     sensors_node = root.child("sensors")
@@ -229,13 +285,15 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
     if not sensor_items:
         raise sensors_node.error("at least one sensor is needed")
     for i, s in enumerate(sensor_items):
-        sensor = parse_sensor(s, i, times)
+        sensor = parse_sensor(s, i, times, truth_state)
         if any(o.name == sensor.name for o in sensors):
             raise s.error(f"duplicate sensor name {sensor.name!r}", "name")
         sensors.append(sensor)
     names = [s.name for s in sensors]
 
-    spec = parse_tracker(root.child("tracker", {}), names)
+    tracker_node = root.child("tracker", {})
+    spec = parse_tracker(tracker_node, names, truth_state)
+    _check_sensors_fit_motion(tracker_node, spec, sensors)
     for spec_s, node in zip(sensors, sensor_items, strict=True):
         if measurement_volume(spec_s, region) is None and (
             per_sensor(spec.beta_fd, spec_s.name) is None
@@ -257,6 +315,8 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
                 sensors,
                 targets,
                 groups,
+                spec,
+                truth_state,
             ),
         )
 
@@ -275,6 +335,7 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
         gospa_p=gos.child("p", 2.0).number(1.0),
         source=file,
         groups=groups,
+        truth_state=truth_state,
     )
     # the track logic reads P_D and the densities (score logic): parsed once they are known
     lifecycle = parse_lifecycle(

@@ -3,7 +3,8 @@
 One sensor::
 
     - name: radar
-      model: {range_bearing: {position: [0, -1500]}}   # or H1, H2, H11, {matrix: [[...]]}
+      model: {range_bearing: {position: [0, -1500]}}   # or H1, H2, H11, xyz, {matrix: [[...]]},
+                                                       # {range_azimuth_elevation: {position}}
       p_d: 0.8
       fov: {max_range: 3000, bearing: [0.3, 2.8]}      # or a box {x: [..], y: [..]}
       clutter: {rate: 5, over: fov, uniform: measurement}
@@ -18,6 +19,15 @@ field of view ``uniform: measurement`` (default) draws clutter uniform in range 
 ``uniform: area`` uniform in area. Clutter of a linear sensor is z = H [p, 0, 0] for a uniform
 position p (zero velocity).
 
+In a 3-D scenario (truth ``[x, y, z, vx, vy, vz]``) the region and a box field of view have a z
+interval (an altitude band; optional for a box field of view, where none means any altitude),
+clutter over a box is uniform in its volume, the 2-D models (H1, H2, H11, range-bearing) see the
+x-y plane and the 3-D models are ``xyz`` (position) and ``range_azimuth_elevation`` (a
+:class:`~tracker.filters.measurement.RangeAzimuthElevation`), whose field of view is a
+spherical sector :class:`Sector3D` (range, azimuth and elevation intervals) with clutter
+uniform in range x azimuth x elevation (``uniform: measurement``) or in volume
+(``uniform: volume``).
+
 With ``partial`` (linear models), each detection of a scan, target or clutter, independently
 reports only the ``rows`` of its measurement with the given probability (z[rows] with the
 R[rows, rows] block, as the model H[rows]: the first component of a 2-D Gaussian measurement is a
@@ -30,50 +40,76 @@ space; the tracker's default beta_FD and beta_NT of the sensor are densities per
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.errors import InputError
 from tracker.filters.measurement import (
     NAMED_MODELS,
     LinearMeasurement,
     MeasurementModel,
+    RangeAzimuthElevation,
     RangeBearing,
     measurement_model,
 )
+from tracker.filters.state import CV_2D, StateLayout
 from tracker.nodes import Node
 from tracker.simulation.covariance import CovarianceSpec, FixedCovariance, parse_covariance
 
 TWO_PI = 2.0 * math.pi
+HALF_PI = 0.5 * math.pi
+#: The truth's state of a 3-D scenario (the layout of targets.CV_3D).
+TRUTH_3D = StateLayout(("x", "y", "z", "vx", "vy", "vz"))
+#: The name of the 3-D position model in scenario files (measurement.XYZ).
+XYZ_NAME = "xyz"
+#: Models that measure a 3-D position, and need a 3-D scenario.
+MODELS_3D = (XYZ_NAME,)
 
 
 @dataclass(frozen=True)
 class Region:
-    """Axis-aligned rectangle [m]: the surveillance region, or a box field of view."""
+    """Axis-aligned rectangle [m], or box with an altitude band ``z`` [m] in a 3-D scenario:
+    the surveillance region, or a box field of view (``z`` None: any altitude)."""
 
     x: tuple[float, float]
     y: tuple[float, float]
+    z: tuple[float, float] | None = None
 
     @property
     def area(self) -> float:
-        """The area of the rectangle [m^2]."""
+        """The area of the rectangle in the x-y plane [m^2]."""
         return (self.x[1] - self.x[0]) * (self.y[1] - self.y[0])
 
+    @property
+    def volume(self) -> float:
+        """The volume of the box [m^3] (a box with a z interval)."""
+        assert self.z is not None, "a box with a z interval"
+        return self.area * (self.z[1] - self.z[0])
+
     def sample(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
-        """n positions uniform over the rectangle, shape (n, 2)."""
-        lo = np.array([self.x[0], self.y[0]])
-        hi = np.array([self.x[1], self.y[1]])
-        return lo + (hi - lo) * rng.random((n, 2))
+        """n positions uniform over the rectangle, shape (n, 2), or over the box, (n, 3)."""
+        if self.z is None:
+            lo = np.array([self.x[0], self.y[0]])
+            hi = np.array([self.x[1], self.y[1]])
+            return lo + (hi - lo) * rng.random((n, 2))
+        lo = np.array([self.x[0], self.y[0], self.z[0]])
+        hi = np.array([self.x[1], self.y[1], self.z[1]])
+        return lo + (hi - lo) * rng.random((n, 3))
 
     def contains(self, pos: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Which positions ``(m, 2)`` are inside (closed rectangle)."""
-        return (
+        """Which positions ``(m, 2)`` or ``(m, 3)`` are inside (closed; the z interval checked
+        for 3-D positions when there is one)."""
+        inside = (
             (pos[:, 0] >= self.x[0])
             & (pos[:, 0] <= self.x[1])
             & (pos[:, 1] >= self.y[0])
             & (pos[:, 1] <= self.y[1])
         )
+        if self.z is not None and pos.shape[1] > 2:
+            inside &= (pos[:, 2] >= self.z[0]) & (pos[:, 2] <= self.z[1])
+        return inside
 
 
 def wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -84,7 +120,8 @@ def wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:
 @dataclass(frozen=True)
 class Sector:
     """Range-bearing field of view around ``center``: range in [min_range, max_range] and
-    bearing in [bearing_min, bearing_min + bearing_width] (radians, counter-clockwise from +x)."""
+    bearing in [bearing_min, bearing_min + bearing_width] (radians, counter-clockwise from +x).
+    In a 3-D scenario it is a vertical cylindrical sector (the x-y plane; any altitude)."""
 
     center: tuple[float, float]
     min_range: float
@@ -93,8 +130,9 @@ class Sector:
     bearing_width: float
 
     def contains(self, pos: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Which positions ``(m, 2)`` are inside the sector (boundaries included)."""
-        d = pos - np.asarray(self.center)
+        """Which positions ``(m, 2)`` (or ``(m, 3)``: x and y) are inside the sector
+        (boundaries included)."""
+        d = pos[:, :2] - np.asarray(self.center)
         r = np.hypot(d[:, 0], d[:, 1])
         b = np.arctan2(d[:, 1], d[:, 0])
         rel = (b - self.bearing_min) % TWO_PI
@@ -115,13 +153,73 @@ class Sector:
         return np.stack([np.sqrt(r2), b], axis=1)
 
 
-FieldOfView = Region | Sector
+@dataclass(frozen=True)
+class Sector3D:
+    """Range-azimuth-elevation field of view around ``center`` (x, y, z): 3-D range in
+    [min_range, max_range], azimuth in [azimuth_min, azimuth_min + azimuth_width] (radians,
+    counter-clockwise from +x seen from above) and elevation in [elevation_min,
+    elevation_max] (radians from the horizontal plane, positive up)."""
+
+    center: tuple[float, float, float]
+    min_range: float
+    max_range: float
+    azimuth_min: float
+    azimuth_width: float
+    elevation_min: float
+    elevation_max: float
+
+    @property
+    def measurement_volume(self) -> float:
+        """(max_range - min_range) x azimuth width x elevation width [m rad^2]."""
+        return (
+            (self.max_range - self.min_range)
+            * self.azimuth_width
+            * (self.elevation_max - self.elevation_min)
+        )
+
+    def contains(self, pos: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Which positions ``(m, 3)`` are inside the sector (boundaries included)."""
+        d = pos[:, :3] - np.asarray(self.center)
+        rho = np.hypot(d[:, 0], d[:, 1])
+        r = np.hypot(rho, d[:, 2])
+        az = np.arctan2(d[:, 1], d[:, 0])
+        el = np.arctan2(d[:, 2], rho)
+        rel = (az - self.azimuth_min) % TWO_PI
+        return (
+            (r >= self.min_range)
+            & (r <= self.max_range)
+            & (rel <= self.azimuth_width)
+            & (el >= self.elevation_min)
+            & (el <= self.elevation_max)
+        )
+
+    def sample_measurement(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
+        """n measurements [range, azimuth, elevation] uniform in their box, shape (n, 3)."""
+        u = rng.random((n, 3))
+        r = self.min_range + (self.max_range - self.min_range) * u[:, 0]
+        az = wrap_angle(self.azimuth_min + self.azimuth_width * u[:, 1])
+        el = self.elevation_min + (self.elevation_max - self.elevation_min) * u[:, 2]
+        return np.stack([r, az, el], axis=1)
+
+    def sample_volume(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
+        """n measurements [range, azimuth, elevation] of positions uniform in the sector's
+        volume (range^3 and sin(elevation) uniform)."""
+        u = rng.random((n, 3))
+        r3 = self.min_range**3 + (self.max_range**3 - self.min_range**3) * u[:, 0]
+        az = wrap_angle(self.azimuth_min + self.azimuth_width * u[:, 1])
+        s0, s1 = math.sin(self.elevation_min), math.sin(self.elevation_max)
+        el = np.arcsin(np.clip(s0 + (s1 - s0) * u[:, 2], -1.0, 1.0))
+        return np.stack([np.cbrt(r3), az, el], axis=1)
+
+
+FieldOfView = Region | Sector | Sector3D
 
 
 @dataclass(frozen=True)
 class ClutterSpec:
     """Poisson clutter: mean ``rate`` per scan over ``over`` ('region' or 'fov'), ``uniform``
-    in 'measurement' space or in 'area' (range-bearing field of view only)."""
+    in 'measurement' space, in 'area' (range-bearing field of view) or in 'volume'
+    (range-azimuth-elevation field of view)."""
 
     rate: float = 0.0
     over: str = "region"
@@ -142,7 +240,9 @@ class PartialSpec:
 class SensorSpec:
     """A sensor: measurement model, P_D, field of view, clutter, noise and scan schedule.
 
-    ``scan_frames`` are the indices of the frames at which it scans (sorted).
+    ``scan_frames`` are the indices of the frames at which it scans (sorted). ``model`` is the
+    model as the scenario names it (detections carry it); the simulation binds it to the
+    truth's state (``model.for_state``) to measure the truth.
     """
 
     name: str
@@ -166,48 +266,112 @@ class SensorSpec:
 
     def clutter_support(self, region: Region) -> FieldOfView:
         """Where the clutter falls: the field of view when the clutter is over it, else
-        ``region``."""
-        return self.fov if self.clutter.over == "fov" and self.fov is not None else region
+        ``region`` (a box field of view without a z interval takes the region's)."""
+        if self.clutter.over == "fov" and self.fov is not None:
+            if isinstance(self.fov, Region) and self.fov.z is None and region.z is not None:
+                return replace(self.fov, z=region.z)
+            return self.fov
+        return region
 
 
-def parse_model(node: Node) -> MeasurementModel:
-    """A model name (H1, H2, H11), ``{matrix: [[...]]}`` or ``{range_bearing: {position}}``."""
+def parse_model(node: Node, state: StateLayout = CV_2D) -> MeasurementModel:
+    """A model name (H1, H2, H11, xyz), ``{matrix: [[...]]}`` (one column per entry of the
+    truth's ``state``), ``{range_bearing: {position}}`` or, in 3-D,
+    ``{range_azimuth_elevation: {position}}``."""
+    three_d = len(state.axes) == 3
     v = node.value
     if isinstance(v, str):
-        return measurement_model(node.string(list(NAMED_MODELS)))
+        name = node.string(list(NAMED_MODELS))
+        if name in MODELS_3D and not three_d:
+            raise node.error(
+                f"model '{name}' measures a 3-D position; it needs a 3-D scenario "
+                "(target states [x, y, z, vx, vy, vz])"
+            )
+        return measurement_model(name)
     if isinstance(v, dict):
-        node.mapping(("matrix", "range_bearing"))
-        if node.has("matrix") == node.has("range_bearing"):
-            raise node.error("give one of 'matrix' or 'range_bearing'")
+        node.mapping(("matrix", "range_bearing", "range_azimuth_elevation"))
+        given = [k for k in ("matrix", "range_bearing", "range_azimuth_elevation") if node.has(k)]
+        if len(given) != 1:
+            raise node.error("give one of 'matrix', 'range_bearing' or 'range_azimuth_elevation'")
         if node.has("matrix"):
-            H = node.child("matrix").array((None, 4))
+            H = node.child("matrix").array((None, state.dim))
             if H.shape[0] < 1 or np.linalg.matrix_rank(H) < H.shape[0]:
                 raise node.error("matrix must have full row rank", "matrix")
-            return measurement_model(H)
-        rb = node.child("range_bearing").mapping(("position",))
-        pos = rb.child("position", [0.0, 0.0]).array((2,))
-        return RangeBearing(position=(float(pos[0]), float(pos[1])))
-    raise node.error("expected a model name (H1, H2, H11) or a mapping with 'matrix'")
+            if state == CV_2D:
+                return measurement_model(H)
+            return LinearMeasurement(H, state=state)
+        if node.has("range_bearing"):
+            rb = node.child("range_bearing").mapping(("position",))
+            pos = rb.child("position", [0.0, 0.0]).array((2,))
+            return RangeBearing(position=(float(pos[0]), float(pos[1])))
+        rae = node.child("range_azimuth_elevation").mapping(("position",))
+        if not three_d:
+            raise rae.error(
+                "a range-azimuth-elevation sensor needs a 3-D scenario "
+                "(target states [x, y, z, vx, vy, vz]); use range_bearing"
+            )
+        pos = rae.child("position", [0.0, 0.0, 0.0]).array((3,))
+        return RangeAzimuthElevation(position=(float(pos[0]), float(pos[1]), float(pos[2])))
+    raise node.error(
+        "expected a model name (H1, H2, H11, xyz) or a mapping with 'matrix', 'range_bearing' "
+        "or 'range_azimuth_elevation'"
+    )
 
 
-def _fov(node: Node, model: MeasurementModel) -> FieldOfView:
-    node.mapping(("x", "y", "min_range", "max_range", "bearing"))
-    if node.has("x") or node.has("y"):
-        for key in ("min_range", "max_range", "bearing"):
+def _angles(node: Node, key: str, default: list[float] | None) -> tuple[float, float] | None:
+    """An angle interval given as ``key`` [rad] or ``key_deg`` [degrees] (not both)."""
+    deg = f"{key}_deg"
+    if node.has(key) and node.has(deg):
+        raise node.error(f"give '{key}' (radians) or '{deg}' (degrees), not both", deg)
+    if node.has(deg):
+        a, b = node.child(deg).interval()
+        return math.radians(a), math.radians(b)
+    if node.has(key) or default is not None:
+        return node.child(key, default).interval()
+    return None
+
+
+def _bearing_interval(node: Node, key: str) -> tuple[float, float]:
+    b0, b1 = _angles(node, key, [-math.pi, math.pi])  # type: ignore[misc]
+    if b1 - b0 > TWO_PI + 1e-12:
+        given = f"{key}_deg" if node.has(f"{key}_deg") else key
+        raise node.error(f"the {key} interval is wider than 2 pi", given)
+    return b0, min(b1 - b0, TWO_PI)
+
+
+def _fov(node: Node, model: MeasurementModel, state: StateLayout = CV_2D) -> FieldOfView:
+    three_d = len(state.axes) == 3
+    sector_keys = ("min_range", "max_range")
+    if isinstance(model, RangeAzimuthElevation):
+        angle_keys: tuple[str, ...] = ("azimuth", "azimuth_deg", "elevation", "elevation_deg")
+    else:
+        angle_keys = ("bearing", "bearing_deg")
+    box_keys = ("x", "y", "z") if three_d else ("x", "y")
+    node.mapping(box_keys + sector_keys + angle_keys)
+    if node.has("x") or node.has("y") or node.has("z"):
+        for key in sector_keys + angle_keys:
             if node.has(key):
-                raise node.error("a box field of view has only 'x' and 'y'", key)
-        return Region(node.child("x").interval(), node.child("y").interval())
-    if not isinstance(model, RangeBearing):
-        raise node.error("a range-bearing field of view needs a range_bearing model; use {x, y}")
+                raise node.error(f"a box field of view has only {', '.join(box_keys)}", key)
+        z = node.child("z").interval() if node.has("z") else None
+        return Region(node.child("x").interval(), node.child("y").interval(), z)
+    if not isinstance(model, RangeBearing) and not isinstance(model, RangeAzimuthElevation):
+        raise node.error(
+            "a range field of view needs a range_bearing or range_azimuth_elevation model; "
+            f"use {{{', '.join(box_keys)}}}"
+        )
     rmin = node.child("min_range", 0.0).number(0.0)
     rmax = node.child("max_range").number(0.0, low_open=True)
     if rmax <= rmin:
         raise node.error(f"max_range {rmax:g} must be > min_range {rmin:g}", "max_range")
-    bnode = node.child("bearing", [-math.pi, math.pi])
-    b0, b1 = bnode.interval()
-    if b1 - b0 > TWO_PI + 1e-12:
-        raise bnode.error("the bearing interval is wider than 2 pi")
-    return Sector(model.position, rmin, rmax, b0, min(b1 - b0, TWO_PI))
+    if isinstance(model, RangeBearing):
+        b0, width = _bearing_interval(node, "bearing")
+        return Sector(model.position, rmin, rmax, b0, width)
+    a0, width = _bearing_interval(node, "azimuth")
+    e0, e1 = _angles(node, "elevation", [-HALF_PI, HALF_PI])  # type: ignore[misc]
+    if e0 < -HALF_PI - 1e-12 or e1 > HALF_PI + 1e-12:
+        key = "elevation_deg" if node.has("elevation_deg") else "elevation"
+        raise node.error("the elevation interval must be within [-90, 90] degrees", key)
+    return Sector3D(model.position, rmin, rmax, a0, width, max(e0, -HALF_PI), min(e1, HALF_PI))
 
 
 def _schedule(node: Node, times: NDArray[np.float64]) -> NDArray[np.intp]:
@@ -251,7 +415,9 @@ def _partial(node: Node, model: MeasurementModel) -> PartialSpec:
     """``{rows: [...], probability: p}``: a strict, increasing subset of the model's rows."""
     node.mapping(("rows", "probability"))
     if not isinstance(model, LinearMeasurement):
-        raise node.error("'partial' needs a linear measurement model (H1, H2, H11 or a matrix)")
+        raise node.error(
+            "'partial' needs a linear measurement model (H1, H2, H11, xyz or a matrix)"
+        )
     rows_node = node.child("rows")
     items = rows_node.items()
     rows = tuple(c.integer(0, model.dim - 1) for c in items)
@@ -262,27 +428,52 @@ def _partial(node: Node, model: MeasurementModel) -> PartialSpec:
     if any(b <= a for a, b in zip(rows, rows[1:], strict=False)):
         raise rows_node.error(f"rows must increase (no repeats), got {list(rows)}")
     H = model.H[list(rows)]
-    named = [m for m in NAMED_MODELS.values() if np.array_equal(m.H, H)]
-    reduced = named[0] if named else measurement_model(H)
+    reduced: LinearMeasurement | None = None
+    if model.state == CV_2D:
+        named = [m for m in NAMED_MODELS.values() if np.array_equal(m.H, H)]
+        reduced = named[0] if named else measurement_model(H)
+    else:  # a 3-D model: a named model that measures the same rows of its state, by name
+        for m in NAMED_MODELS.values():
+            try:
+                bound = m.for_state(model.state) if model.state is not None else None
+            except InputError:
+                continue
+            if bound is not None and np.array_equal(bound.H, H):
+                reduced = m
+                break
+        if reduced is None:
+            reduced = LinearMeasurement(H, state=model.state)
     probability = node.child("probability").probability()
     return PartialSpec(rows, probability, reduced)
 
 
-def parse_sensor(s: Node, index: int, times: NDArray[np.float64]) -> SensorSpec:
-    """One item of the ``sensors`` list."""
+def parse_sensor(
+    s: Node, index: int, times: NDArray[np.float64], state: StateLayout = CV_2D
+) -> SensorSpec:
+    """One item of the ``sensors`` list, in a scenario whose truth has the state ``state``."""
     s.mapping(("name", "model", "p_d", "fov", "clutter", "noise", "scan", "partial"))
-    model = parse_model(s.child("model", "H1"))
-    fov = _fov(s.child("fov"), model) if s.has("fov") else None
+    model = parse_model(s.child("model", "H1"), state)
+    fov = _fov(s.child("fov"), model, state) if s.has("fov") else None
     cl = s.child("clutter", {}).mapping(("rate", "over", "uniform"))
     over = cl.child("over", "fov" if fov is not None else "region").string(["region", "fov"])
     if over == "fov" and fov is None:
         raise cl.error("clutter over the field of view needs a 'fov' for the sensor", "over")
-    if cl.has("uniform") and not (over == "fov" and isinstance(fov, Sector)):
-        raise cl.error("'uniform' applies to clutter over a range-bearing field of view", "uniform")
+    if isinstance(fov, Sector3D) and over == "fov":
+        uniform_choices = ["measurement", "volume"]
+    elif isinstance(fov, Sector) and over == "fov":
+        uniform_choices = ["measurement", "area"]
+    else:
+        uniform_choices = []
+    if cl.has("uniform") and not uniform_choices:
+        raise cl.error(
+            "'uniform' applies to clutter over a range-bearing or range-azimuth-elevation "
+            "field of view",
+            "uniform",
+        )
     clutter = ClutterSpec(
         rate=cl.child("rate", 0.0).number(0.0, 1e7),
         over=over,
-        uniform=cl.child("uniform", "measurement").string(["measurement", "area"]),
+        uniform=cl.child("uniform", "measurement").string(uniform_choices or ["measurement"]),
     )
     noise = s.child("noise").mapping(("R",))
     return SensorSpec(
@@ -304,6 +495,33 @@ def _mean_range(region: Region, center: tuple[float, float], n: int = 200) -> fl
     return float(np.mean(np.hypot(xs[:, None] - center[0], ys[None, :] - center[1])))
 
 
+def _mean_jacobian_3d(box: Region, center: tuple[float, float, float], n: int = 64) -> float:
+    """Mean of r^2 cos(elevation) = r rho (the volume element of range-azimuth-elevation
+    space) over a point uniform in the box (midpoint rule)."""
+    assert box.z is not None
+    axes = [lo + (np.arange(n) + 0.5) * (hi - lo) / n for lo, hi in (box.x, box.y, box.z)]
+    dx = axes[0][:, None, None] - center[0]
+    dy = axes[1][None, :, None] - center[1]
+    dz = axes[2][None, None, :] - center[2]
+    rho = np.hypot(dx, dy)
+    return float(np.mean(np.hypot(rho, dz) * rho))
+
+
+def _linear_volume_3d(H: NDArray[np.float64], box: Region) -> float | None:
+    """The volume of a box's image under a linear model on [x, y, z, vx, vy, vz] that reads
+    n of the positions only, invertibly: the product of their widths x |det|."""
+    if np.any(H[:, 3:] != 0) or box.z is None:
+        return None
+    used = [c for c in range(3) if np.any(H[:, c] != 0)]
+    if len(used) != H.shape[0]:
+        return None
+    det = abs(float(np.linalg.det(H[:, used])))
+    if det == 0:
+        return None
+    widths = (box.x[1] - box.x[0], box.y[1] - box.y[0], box.z[1] - box.z[0])
+    return float(np.prod([widths[c] for c in used])) * det
+
+
 def measurement_volume(sensor: SensorSpec, region: Region) -> float | None:
     """Volume of the sensor's clutter support in its measurement space (None if unknown).
 
@@ -311,18 +529,44 @@ def measurement_volume(sensor: SensorSpec, region: Region) -> float | None:
     - linear, n = 1, H = [a 0 0 0] or [0 b 0 0]: the width of the support times |a| (|b|);
     - range-bearing over a sector: (max_range - min_range) x bearing width;
     - range-bearing over a rectangle: area / mean range (the mean of the Jacobian 1/r).
+
+    In a 3-D scenario (a region with a z interval):
+
+    - linear on [x, y, z, vx, vy, vz] reading n positions invertibly (xyz, and H1, H2, H11
+      bound to the 3-D state): the product of those axes' widths x |det| (xyz: the volume);
+    - range-bearing: as in 2-D (the x-y plane);
+    - range-azimuth-elevation over a sector: (max_range - min_range) x azimuth width x
+      elevation width [m rad^2];
+    - range-azimuth-elevation over a box: volume / mean(r^2 cos elevation) over the box, the
+      mean density of clutter uniform in the box in measurement space (as area / mean range
+      in 2-D).
     """
     support = sensor.clutter_support(region)
     model = sensor.model
+    if isinstance(model, RangeAzimuthElevation):
+        if isinstance(support, Sector3D):
+            return support.measurement_volume
+        if not isinstance(support, Region) or support.z is None:
+            return None
+        mean_j = _mean_jacobian_3d(support, model.position)
+        return support.volume / mean_j if mean_j > 0 else None
     if isinstance(model, RangeBearing):
         if isinstance(support, Sector):
             return (support.max_range - support.min_range) * support.bearing_width
+        if not isinstance(support, Region):
+            return None
         mean_r = _mean_range(support, model.position)
         return support.area / mean_r if mean_r > 0 else None
     if not isinstance(model, LinearMeasurement) or not isinstance(support, Region):
         return None
+    if region.z is not None:  # a 3-D scenario
+        try:
+            H3 = model.for_state(TRUTH_3D).H
+        except InputError:
+            return None
+        return _linear_volume_3d(H3, support)
     H = model.H
-    if np.any(H[:, 2:] != 0):
+    if H.shape[1] != 4 or np.any(H[:, 2:] != 0):
         return None
     if H.shape[0] == 2:
         det = abs(float(np.linalg.det(H[:, :2])))
