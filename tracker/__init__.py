@@ -43,7 +43,7 @@ from tracker.filters.motion import (
     Singer,
 )
 from tracker.filters.registry import make_filter
-from tracker.filters.state import CV_2D, StateLayout
+from tracker.filters.state import CV_2D, CV_3D, StateLayout
 from tracker.filters.unscented import UnscentedKalmanFilter
 from tracker.lifecycle import (
     CovarianceLimit,
@@ -61,6 +61,7 @@ from tracker.version import __version__ as __version__
 __all__ = [
     "CLUTTER",
     "CV_2D",
+    "CV_3D",
     "FALSE_TRACK",
     "H1",
     "H11",

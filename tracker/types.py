@@ -77,8 +77,8 @@ class Detection:
             object.__setattr__(self, "model", model)
         elif not isinstance(model, MeasurementModel):
             raise InputError(
-                f"model must be a measurement model (H1, H2, H11, LinearMeasurement, "
-                f"RangeBearing) or one's name, got {model!r}",
+                f"model must be a measurement model (H1, H2, H11, XYZ, LinearMeasurement, "
+                f"RangeBearing, RangeAzimuthElevation) or one's name, got {model!r}",
                 "detection.model",
             )
         try:
@@ -111,8 +111,9 @@ class Detection:
     ) -> Detection:
         """A detection from array-likes: ``Detection.make([x, y], 25 * np.eye(2))`` is a 2-D
         position (H1) with R = 25 m^2 per axis; ``Detection.make([x], [[25.0]], H11)`` (or
-        ``"H11"``) a 1-D x measurement; ``RangeBearing(position=(px, py))`` as the model a
-        range-bearing sensor. Shapes are checked here; the tracker checks the values (finite, R
+        ``"H11"``) a 1-D x measurement; ``Detection.make([x, y, z], R, "xyz")`` a 3-D
+        position; ``RangeBearing(position=(px, py))`` as the model a range-bearing sensor and
+        ``RangeAzimuthElevation(position=(px, py, pz))`` a 3-D radar. Shapes are checked here; the tracker checks the values (finite, R
         symmetric positive definite) when the detection is stepped, naming its index."""
         return cls(z, R, model, time, sensor, origin)  # type: ignore[arg-type]
 

@@ -84,10 +84,16 @@ def _pair(node: Node, what: str) -> tuple[int, int]:
     return a, b
 
 
-def parse_lifecycle(node: Node, params_like: AssociationParams | None = None) -> TrackLogic:
+def parse_lifecycle(
+    node: Node,
+    params_like: AssociationParams | None = None,
+    position: tuple[int, ...] = (0, 1),
+) -> TrackLogic:
     """The track logic of a ``tracker.lifecycle`` mapping (a missing section: ``{}``).
 
-    ``params_like`` gives p_d, beta_fd, beta_nt (needed by ``logic: score`` only).
+    ``params_like`` gives p_d, beta_fd, beta_nt (needed by ``logic: score`` only); ``position``
+    the position entries of the tracker's state (``max_position_variance`` bounds their
+    covariance).
     """
     if node.value is None:
         node = Node({}, node.path, node.marks, node.file)
@@ -135,7 +141,7 @@ def parse_lifecycle(node: Node, params_like: AssociationParams | None = None) ->
             raise node.error(f"{exc.detail} ({exc.where})") from None
     if node.has("max_position_variance"):
         limit = node.child("max_position_variance").number(0.0, low_open=True)
-        out = CovarianceLimit(out, limit)
+        out = CovarianceLimit(out, limit, position)
     return out
 
 

@@ -155,3 +155,6 @@ def require_tracking_state(state: StateLayout, where: str = "motion") -> None:
 
 #: The paper's constant-velocity state ``[x, y, vx, vy]`` (eq_state_vector).
 CV_2D = StateLayout(("x", "y", "vx", "vy"))
+
+#: The 3-D constant-velocity state ``[x, y, z, vx, vy, vz]``.
+CV_3D = StateLayout(("x", "y", "z", "vx", "vy", "vz"))

@@ -339,7 +339,9 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
     )
     # the track logic reads P_D and the densities (score logic): parsed once they are known
     lifecycle = parse_lifecycle(
-        root.child("tracker", {}).child("lifecycle", {}), scenario.association_params()
+        root.child("tracker", {}).child("lifecycle", {}),
+        scenario.association_params(),
+        spec.motion.state.position,
     )
     return replace(scenario, tracker=replace(spec, lifecycle=lifecycle))
 

@@ -54,14 +54,14 @@ from tracker.filters.measurement import (
     RangeBearing,
     measurement_model,
 )
-from tracker.filters.state import CV_2D, StateLayout
+from tracker.filters.state import CV_2D, CV_3D, StateLayout
 from tracker.nodes import Node
 from tracker.simulation.covariance import CovarianceSpec, FixedCovariance, parse_covariance
 
 TWO_PI = 2.0 * math.pi
 HALF_PI = 0.5 * math.pi
-#: The truth's state of a 3-D scenario (the layout of targets.CV_3D).
-TRUTH_3D = StateLayout(("x", "y", "z", "vx", "vy", "vz"))
+#: The truth's state of a 3-D scenario.
+TRUTH_3D = CV_3D
 #: The name of the 3-D position model in scenario files (measurement.XYZ).
 XYZ_NAME = "xyz"
 #: Models that measure a 3-D position, and need a 3-D scenario.

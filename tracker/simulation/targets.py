@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.errors import did_you_mean, shown
-from tracker.filters.state import CV_2D, StateLayout
+from tracker.filters.state import CV_2D, CV_3D
 from tracker.nodes import Node
 from tracker.simulation.covariance import (
     FixedCovariance,
@@ -49,7 +49,6 @@ NEVER = np.iinfo(np.int64).max
 #: Standard gravity of a turn given in g [m/s^2]: omega = g * G0 / speed.
 G0 = 9.81
 #: The truth's state of a 3-D scenario, z up.
-CV_3D = StateLayout(("x", "y", "z", "vx", "vy", "vz"))
 #: The truth's state by number of spatial axes (2-D, 3-D).
 TRUTH_STATES = {2: CV_2D, 3: CV_3D}
 BOX_KEYS = ("x", "y", "vx", "vy")
