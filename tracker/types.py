@@ -113,7 +113,8 @@ class Detection:
         position (H1) with R = 25 m^2 per axis; ``Detection.make([x], [[25.0]], H11)`` (or
         ``"H11"``) a 1-D x measurement; ``Detection.make([x, y, z], R, "xyz")`` a 3-D
         position; ``RangeBearing(position=(px, py))`` as the model a range-bearing sensor and
-        ``RangeAzimuthElevation(position=(px, py, pz))`` a 3-D radar. Shapes are checked here; the tracker checks the values (finite, R
+        ``RangeAzimuthElevation(position=(px, py, pz))`` a 3-D radar. Shapes are checked
+        here; the tracker checks the values (finite, R
         symmetric positive definite) when the detection is stepped, naming its index."""
         return cls(z, R, model, time, sensor, origin)  # type: ignore[arg-type]
 
