@@ -340,3 +340,17 @@ def test_run_summary_id_switches_and_a_run_without_truth():
     ):
         assert blind[key] is None, key
     assert blind["confirmed_tracks"] == 2
+
+
+# --- positions in 3-D ---------------------------------------------------------------------------
+
+
+def test_duplicates_of_3d_positions_by_hand():
+    """c = 10: a track on the target, one 5 m above it (a duplicate) and one 1 m beside and 100 m
+    above it (far in 3-D, a duplicate in the x-y plane alone)."""
+    truth = [[0.0, 0.0, 0.0]]
+    est = [[0.0, 0.0, 0.0], [0.0, 0.0, 5.0], [1.0, 0.0, 100.0]]
+    assert duplicate_mask(truth, est, c=10.0).tolist() == [False, True, False]
+    assert duplicate_tracks(truth, est, c=10.0) == 1
+    flat = [e[:2] for e in est]
+    assert duplicate_mask([[0.0, 0.0]], flat, c=10.0).tolist() == [False, True, True]

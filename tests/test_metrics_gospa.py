@@ -439,3 +439,62 @@ def test_gospa_sparse_equals_the_dense_gospa(seed: int) -> None:
     ref = gospa(truth, est, c, p)
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
     assert got.missed + got.false <= 0.5 * c**p * (n + m) + 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# Positions in 3-D
+# --------------------------------------------------------------------------------------------
+
+TRUTH_3D = np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0]])
+#: 13 m from truth 0 (3-4-12), 50 m above truth 1 (beyond c = 20), and far from both
+EST_3D = np.array([[3.0, 4.0, 12.0], [100.0, 0.0, 50.0], [500.0, 500.0, 500.0]])
+
+
+def test_gospa_of_3d_positions_by_hand() -> None:
+    """c = 20, p = 2: truth 0 with the estimate 13 m away (localisation 13^2 = 169); truth 1 is
+    missed (its estimate sits 50 m above it: in the x-y plane alone it would be a perfect
+    match) and two estimates are false: c^2 / 2 = 200 each."""
+    r = gospa(TRUTH_3D, EST_3D, c=20.0, p=2)
+    assert (r.localisation, r.missed, r.false) == (169.0, 200.0, 400.0)
+    assert _close(r.total, math.sqrt(769.0))
+    assert gospa_assignment(TRUTH_3D, EST_3D, c=20.0).tolist() == [[0, 0]]
+    flat = gospa(TRUTH_3D[:, :2], EST_3D[:, :2], c=20.0, p=2)
+    assert (flat.localisation, flat.missed, flat.false) == (25.0, 0.0, 200.0)
+
+
+def test_ospa_of_3d_positions_by_hand() -> None:
+    """p = 1, c = 20: the two truths matched to the 13 m estimate and, cut at c, to one of the
+    others (20), plus c for the third estimate, over 3: (13 + 20 + 20) / 3."""
+    assert _close(ospa(TRUTH_3D, EST_3D, c=20.0, p=1), 53.0 / 3.0)
+    # p = 2: sqrt((13^2 + 20^2 + 20^2) / 3)
+    assert _close(ospa(TRUTH_3D, EST_3D, c=20.0, p=2), math.sqrt(969.0 / 3.0))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_3d_gospa_equals_its_definition_by_enumeration(seed: int) -> None:
+    """Definition 1 by enumerating every injective matching of the smaller set into the larger
+    one (no assignment solver), on small random sets of 3-D points; the sparse variant gives
+    the same."""
+    from tracker.metrics import gospa_sparse
+
+    rng = np.random.default_rng(100 + seed)
+    n, m = int(rng.integers(0, 5)), int(rng.integers(0, 5))
+    X, Y = rng.uniform(0, 30, (n, 3)), rng.uniform(0, 30, (m, 3))
+    c, p = float(rng.uniform(5.0, 25.0)), float(rng.choice([1.0, 2.0, 3.0]))
+    small, big = (X, Y) if n <= m else (Y, X)
+    best = math.inf
+    for perm in itertools.permutations(range(len(big)), len(small)):
+        cost = sum(min(math.dist(small[i], big[j]), c) ** p for i, j in enumerate(perm))
+        best = min(best, cost)
+    if not len(small):
+        best = 0.0
+    expected = (best + c**p / 2 * abs(n - m)) ** (1 / p)
+    assert math.isclose(gospa(X, Y, c, p).total, expected, rel_tol=1e-10, abs_tol=1e-10)
+    assert math.isclose(gospa_sparse(X, Y, c, p).total, expected, rel_tol=1e-10, abs_tol=1e-10)
+
+
+def test_point_sets_of_different_dimensions_are_refused() -> None:
+    with pytest.raises(InputError, match="point dimensions differ: truth has 3, estimates have 2"):
+        gospa(TRUTH_3D, EST_3D[:, :2], c=20.0)
+    # an empty set takes the other's dimension
+    assert gospa(np.zeros((0, 3)), EST_3D, c=20.0).false == 600.0

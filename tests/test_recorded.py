@@ -227,15 +227,16 @@ def test_truth_reader_errors(recording, tmp_path):
     s, lines, d = recording
     (tmp_path / "detections.jsonl").write_text("".join(lines))
     truth = (d / "truth.jsonl").read_text().splitlines(keepends=True)
+    assert truth[0] == '{"state_layout": ["x", "y", "vx", "vy"]}\n'  # the layout line first
     bad = list(truth)
-    bad[2] = bad[1]  # the same id twice in frame 0
+    bad[3] = bad[2]  # the same id twice in frame 0
     (tmp_path / "truth.jsonl").write_text("".join(bad))
-    with pytest.raises(DetectionError, match=r"truth\.jsonl:3: truth id \d+ appears twice"):
+    with pytest.raises(DetectionError, match=r"truth\.jsonl:4: truth id \d+ appears twice"):
         read_recording(s, tmp_path / "detections.jsonl")
     bad = list(truth)
-    bad[0] = bad[0].replace('"state": [', '"state": [1.0, ')
+    bad[1] = bad[1].replace('"state": [', '"state": [1.0, ')
     (tmp_path / "truth.jsonl").write_text("".join(bad))
-    with pytest.raises(DetectionError, match=r"truth\.jsonl:1: state must be a list of 4"):
+    with pytest.raises(DetectionError, match=r"truth\.jsonl:2: state must be a list of 4"):
         read_recording(s, tmp_path / "detections.jsonl")
 
 

@@ -4,24 +4,37 @@ Needs matplotlib (the ``plot`` extra: ``pip install ".[plot]"``). Axes are in me
 scales; the view is the truth and the confirmed tracks with a margin. Detections are dots
 coloured by time (a colour bar says which); the truth of each target is a dashed black line;
 each confirmed track is a line of its own colour with its id at its last position, and tentative
-tracks are small grey crosses. 2-D position detections are drawn where they are; range-bearing
-detections at the position their range and bearing give; detections of other models (1-D x)
-have no position in the plane and are left out (the title says how many).
+tracks are small grey crosses. Detections of a linear model that measures x and y (H1, xyz) are
+drawn at those; range-bearing detections at the position their range and bearing give,
+range-azimuth-elevation ones at their position (the model's ``position_guess``, h's inverse);
+detections of other models (1-D x, sheared H2) have no position in the plane and are left out
+(the title says how many).
+
+A scenario in 3-D (a truth or a tracker state with a z) gets a second panel beside the x-y
+one: the altitude z over time of the truth (dashed black) and of the tracks (the confirmed
+ones in their colours of the x-y panel, the tentative ones as grey crosses). A 2-D scenario is
+drawn as it always was, one x-y panel.
 """
 
 from __future__ import annotations
 
 import io
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from tracker.errors import InputError
 from tracker.filters.measurement import RangeBearing
+from tracker.filters.state import CV_2D, StateLayout
 from tracker.io import atomic_write_bytes
 from tracker.runner.result import RunResult
 from tracker.simulation.frames import MixedScan, SensorScan
+from tracker.simulation.recorded import truth_layout, truth_positions
+from tracker.types import Track
+
+PLANE = ("x", "y")
 
 
 def _plane_positions(scan: SensorScan) -> np.ndarray | None:
@@ -31,16 +44,62 @@ def _plane_positions(scan: SensorScan) -> np.ndarray | None:
         r, b = scan.z[:, 0], scan.z[:, 1]
         return np.stack([m.position[0] + r * np.cos(b), m.position[1] + r * np.sin(b)], axis=1)
     H = getattr(m, "H", None)
-    if H is not None and H.shape[0] == 2 and np.array_equal(H[:, :2], np.eye(2)):
-        return scan.z
+    state = getattr(m, "state", None)
+    if H is not None:
+        return _measured_plane(np.asarray(H), state, scan.z)
+    guess = getattr(m, "position_guess", None)
+    if callable(guess) and isinstance(state, StateLayout) and state.has("x") and state.has("y"):
+        try:  # a nonlinear model with an inverse (range-azimuth-elevation)
+            p = np.asarray(guess(scan.z), float).reshape(len(scan.z), -1)
+        except (ValueError, TypeError, IndexError):
+            return None
+        axes = state.axes
+        if p.shape[1] != len(axes):
+            return None
+        return p[:, [axes.index("x"), axes.index("y")]]
     return None
+
+
+def _measured_plane(H: np.ndarray, state: StateLayout | None, z: np.ndarray) -> np.ndarray | None:
+    """The entries of z that measure x and y themselves (rows of H that are the unit vector of
+    x and of y; the first two columns for a model on no stated state), or None."""
+    if isinstance(state, StateLayout):
+        if not (state.has("x") and state.has("y")):
+            return None
+        cols = (state.index("x"), state.index("y"))
+    else:
+        cols = (0, 1)
+    if H.ndim != 2 or H.shape[1] <= max(cols):
+        return None
+    picks = []
+    for c in cols:
+        rows = [r for r in range(H.shape[0]) if H[r, c] == 1.0 and np.count_nonzero(H[r]) == 1]
+        if not rows:
+            return None
+        picks.append(rows[0])
+    return z[:, picks]
+
+
+def _state_of(track: Track) -> StateLayout:
+    return getattr(track, "layout", CV_2D)
+
+
+def _along(track: Track, axes: tuple[str, ...]) -> np.ndarray:
+    layout = _state_of(track)
+    return track.state[[layout.index(a) for a in axes]]
 
 
 @dataclass(frozen=True)
 class Picture:
     """What :func:`plot_run` draws, in metres: ``detections (k, 2)`` with their ``times (k,)``,
     ``skipped`` detections without a position in the plane, the ``truth`` path (m, 2) and the
-    ``confirmed`` path of every id, and the ``tentative`` track positions (t, 2)."""
+    ``confirmed`` path of every id, and the ``tentative`` track positions (t, 2), all in the
+    x-y plane.
+
+    ``altitude``: whether the run is in 3-D (the truth's or the tracker's state has a z); then
+    ``truth_altitude`` and ``confirmed_altitude`` hold, per id, the (time [s], z [m]) rows
+    (m, 2) and ``tentative_altitude`` those of the tentative tracks (t, 2).
+    """
 
     detections: np.ndarray
     times: np.ndarray
@@ -48,6 +107,10 @@ class Picture:
     truth: dict[int, np.ndarray]
     confirmed: dict[int, np.ndarray]
     tentative: np.ndarray
+    altitude: bool = False
+    truth_altitude: dict[int, np.ndarray] = field(default_factory=dict)
+    confirmed_altitude: dict[int, np.ndarray] = field(default_factory=dict)
+    tentative_altitude: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
 
 def picture_data(result: RunResult) -> Picture:
@@ -63,17 +126,37 @@ def picture_data(result: RunResult) -> Picture:
                 pts.append(np.asarray(xy, float))
                 times.append(np.full(len(xy), f.time))
     truth: dict[int, list[np.ndarray]] = {}
+    truth_z: dict[int, list[tuple[float, float]]] = {}
+    altitude = result.layout.has("z")
     for f in result.frames:
-        for tid, state in zip(f.truth_ids.tolist(), f.truth_states, strict=True):
-            truth.setdefault(tid, []).append(state[:2])
+        layout = truth_layout(f)
+        if not (layout.has("x") and layout.has("y")):
+            continue
+        ids = f.truth_ids.tolist()
+        for tid, xy in zip(ids, truth_positions(f, PLANE), strict=True):
+            truth.setdefault(tid, []).append(xy)
+        if layout.has("z"):
+            altitude = True
+            for tid, (z,) in zip(ids, truth_positions(f, ("z",)).tolist(), strict=True):
+                truth_z.setdefault(tid, []).append((float(f.time), z))
     confirmed: dict[int, list[np.ndarray]] = {}
     tentative: list[np.ndarray] = []
-    for tracks in result.tracks:
+    confirmed_z: dict[int, list[tuple[float, float]]] = {}
+    tentative_z: list[tuple[float, float]] = []
+    for k, tracks in enumerate(result.tracks):
+        time = float(result.frames[k].time) if k < len(result.frames) else float("nan")
         for tr in tracks:
+            state = _state_of(tr)
+            xy = _along(tr, PLANE) if state.has("x") and state.has("y") else None
+            z = [(time, float(tr.state[state.index("z")]))] if state.has("z") else []
             if tr.confirmed:
-                confirmed.setdefault(tr.id, []).append(tr.position)
+                if xy is not None:
+                    confirmed.setdefault(tr.id, []).append(xy)
+                confirmed_z.setdefault(tr.id, []).extend(z)
             else:
-                tentative.append(tr.position)
+                if xy is not None:
+                    tentative.append(xy)
+                tentative_z.extend(z)
     return Picture(
         detections=np.concatenate(pts) if pts else np.zeros((0, 2)),
         times=np.concatenate(times) if times else np.zeros(0),
@@ -81,6 +164,10 @@ def picture_data(result: RunResult) -> Picture:
         truth={k: np.array(v) for k, v in sorted(truth.items())},
         confirmed={k: np.array(v) for k, v in sorted(confirmed.items())},
         tentative=np.array(tentative).reshape(-1, 2),
+        altitude=altitude,
+        truth_altitude={k: np.array(v) for k, v in sorted(truth_z.items())},
+        confirmed_altitude={k: np.array(v) for k, v in sorted(confirmed_z.items()) if v},
+        tentative_altitude=np.array(tentative_z, float).reshape(-1, 2),
     )
 
 
@@ -95,8 +182,13 @@ def plot_run(result: RunResult, path: str | Path, title: str | None = None) -> P
         raise InputError(
             "drawing needs matplotlib: pip install matplotlib (or the [plot] extra)", "plot"
         ) from None
-    fig, ax = plt.subplots(figsize=(9, 8), dpi=110)
     pic = picture_data(result)
+    if pic.altitude:
+        fig, (ax, az) = plt.subplots(
+            1, 2, figsize=(17, 8), dpi=110, gridspec_kw={"width_ratios": [1.15, 1.0]}
+        )
+    else:
+        fig, ax = plt.subplots(figsize=(9, 8), dpi=110)
     if len(pic.detections):  # detections, coloured by time
         xy, t = pic.detections, pic.times
         dots = ax.scatter(xy[:, 0], xy[:, 1], c=t, s=9, cmap="viridis", alpha=0.8, linewidths=0)
@@ -155,6 +247,8 @@ def plot_run(result: RunResult, path: str | Path, title: str | None = None) -> P
         fontsize=10,
     )
     ax.legend(loc="best", fontsize=8, framealpha=0.8)
+    if pic.altitude:
+        _draw_altitude(az, pic, colours)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", bbox_inches="tight", metadata={"Software": None})
     plt.close(fig)
@@ -162,3 +256,47 @@ def plot_run(result: RunResult, path: str | Path, title: str | None = None) -> P
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(out, buf.getvalue())
     return out
+
+
+def _draw_altitude(ax: Any, pic: Picture, colours: Any) -> None:
+    """The altitude panel of a 3-D run: z over time of the truth and the tracks, each confirmed
+    track in its colour of the x-y panel."""
+    for k, a in enumerate(pic.truth_altitude.values()):
+        label = "truth" if k == 0 else None
+        ax.plot(a[:, 0], a[:, 1], color="black", lw=0.9, ls="--", label=label, zorder=4)
+    if len(pic.tentative_altitude):
+        a = pic.tentative_altitude
+        ax.scatter(
+            a[:, 0],
+            a[:, 1],
+            marker="x",
+            s=6,
+            color="0.55",
+            lw=0.5,
+            alpha=0.6,
+            label="tentative tracks",
+        )
+    order = {tid: k for k, tid in enumerate(sorted(pic.confirmed))}
+    for tid, a in sorted(pic.confirmed_altitude.items()):
+        k = order.setdefault(tid, len(order))
+        ax.plot(
+            a[:, 0],
+            a[:, 1],
+            color=colours(k % 10),
+            lw=2.0,
+            label=f"track {tid}" if k < 12 else None,
+        )
+    # the view: the altitudes of the truth and the confirmed tracks with a margin (tentative
+    # tracks of clutter far away are cut off)
+    focus = [a[:, 1] for a in (*pic.truth_altitude.values(), *pic.confirmed_altitude.values())]
+    if focus:
+        z = np.concatenate(focus)
+        lo, hi = float(z.min()), float(z.max())
+        pad = max(0.25 * (hi - lo), 100.0)
+        ax.set_ylim(lo - pad, hi + pad)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("altitude z [m]")
+    ax.grid(True, lw=0.3)
+    ax.set_title("altitude over time", fontsize=10)
+    if pic.truth_altitude or pic.confirmed_altitude or len(pic.tentative_altitude):
+        ax.legend(loc="best", fontsize=8, framealpha=0.8)

@@ -1,5 +1,11 @@
 """What ``tracker run`` produces: the tracks of every frame, their summary (``summary.json``)
-and their rows (``tracks.csv``, :data:`TRACK_COLUMNS`)."""
+and their rows (``tracks.csv``, :func:`track_columns`: :data:`TRACK_COLUMNS` for the paper's
+state ``[x, y, vx, vy]``).
+
+The metrics compare positions: the truth's (along the axes of the frames' truth state,
+``Frame.truth_state``) against the confirmed tracks' (along the axes of the tracker's state),
+on the axes both have (:func:`metric_axes`): x-y in 2-D, x-y-z in 3-D.
+"""
 
 from __future__ import annotations
 
@@ -9,15 +15,25 @@ import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from tracker.errors import InputError
+from tracker.filters.state import AXES, CV_2D, StateLayout
 from tracker.io import atomic_open_all
 from tracker.metrics import duplicate_tracks, gospa_assignment, identity_events
 from tracker.simulation.frames import Frame
+from tracker.simulation.recorded import (
+    frames_truth_layout,
+    scenario_truth_layout,
+    truth_positions,
+)
 from tracker.simulation.scenario import Scenario
+from tracker.trackset import TrackList
 from tracker.types import Track
 from tracker.version import __version__
 
@@ -28,7 +44,9 @@ class RunResult:
 
     ``has_truth``: whether the frames carry the truth (a replay without a truth file does not;
     the scores against the truth are then "n/a", None in summary.json). ``seed``: the
-    simulation seed (None for a replay). ``options``: the strategy's options.
+    simulation seed (None for a replay). ``options``: the strategy's options. ``state``: the
+    tracker's state layout (its motion model's; None: that of the tracks, else ``[x, y, vx,
+    vy]``), which names the columns of ``tracks.csv``.
     """
 
     scenario: Scenario
@@ -39,6 +57,25 @@ class RunResult:
     has_truth: bool = True
     seed: int | None = None
     options: dict[str, Any] = field(default_factory=dict)
+    state: StateLayout | None = None
+
+    @property
+    def layout(self) -> StateLayout:
+        """The tracker's state layout (``state``, else that of the first tracks)."""
+        if self.state is not None:
+            return self.state
+        for tracks in self.tracks:
+            found = tracks_layout(tracks)
+            if found is not None:
+                return found
+        return CV_2D
+
+    @property
+    def truth_state(self) -> StateLayout:
+        """The layout of the frames' truth states (the scenario's without frames)."""
+        if self.frames:
+            return frames_truth_layout(self.frames)
+        return scenario_truth_layout(self.scenario)
 
     def summary(self) -> dict[str, Any]:
         """What the run did (summary.json; docs/scenarios.md, "tracker run").
@@ -49,7 +86,9 @@ class RunResult:
         GOSPA assignment leaves unassigned; duplicate tracks are the false tracks within ``c``
         (``< c``) of a target the assignment gave to another track
         (:func:`tracker.metrics.duplicate_tracks`); ID switches are counted on the GOSPA
-        holders of the targets (:func:`tracker.metrics.identity_events`).
+        holders of the targets (:func:`tracker.metrics.identity_events`). Positions are
+        compared on :func:`metric_axes` (x-y, or x-y-z in 3-D); a run of another state than the
+        2-D ``[x, y, vx, vy]`` records the states (:func:`_state_keys`).
         """
         last = self.frames[-1] if self.frames else None
         confirmed_last = [t for t in self.tracks[-1] if t.confirmed] if self.tracks else []
@@ -59,10 +98,12 @@ class RunResult:
         missed_n: list[int] = []
         duplicate_n: list[int] = []
         holder_ids: list[np.ndarray] = []
+        truth_state, state = self.truth_state, self.layout
+        axes = metric_axes(truth_state, state)
         for frame, tracks in zip(self.frames, self.tracks, strict=True):
             conf = [t for t in tracks if t.confirmed]
-            est = np.array([t.position for t in conf]).reshape(-1, 2)
-            truth = frame.truth_states[:, :2]
+            est = positions(conf, axes)
+            truth = truth_positions(frame, axes)
             pairs = gospa_assignment(truth, est, c=c, p=p)
             if len(pairs):
                 d = truth[pairs[:, 0]] - est[pairs[:, 1]]
@@ -97,6 +138,7 @@ class RunResult:
             "seed": self.seed,
             "version": __version__,
             "settings": _settings(self.scenario) if spec is not None else {},
+            **_state_keys(state, truth_state, axes),
             "frames": len(self.frames),
             "truth": self.has_truth,
             "truth_objects": int(len(last.truth_ids)) if last is not None and scored else None,
@@ -115,13 +157,15 @@ class RunResult:
         }
 
     def tracks_csv(self) -> str:
-        """tracks.csv as text: one row per track per frame (columns ``TRACK_COLUMNS``), in frame
-        then id order."""
+        """tracks.csv as text: one row per track per frame (columns :func:`track_columns` of
+        the tracker's state, ``TRACK_COLUMNS`` for ``[x, y, vx, vy]``), in frame then id
+        order."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(TRACK_COLUMNS)
+        layout = self.layout
+        w.writerow(track_columns(layout))
         for frame, tracks in zip(self.frames, self.tracks, strict=True):
-            w.writerows(track_rows(frame.index, frame.time, tracks))
+            w.writerows(track_rows(frame.index, frame.time, tracks, layout))
         return buf.getvalue()
 
     def write(self, out_dir: str | Path) -> None:
@@ -140,7 +184,8 @@ class RunResult:
             fs.write(summary_text)
 
 
-#: Columns of ``tracks.csv``: one row per live track per frame.
+#: Columns of ``tracks.csv`` of the paper's state ``[x, y, vx, vy]``: one row per live track per
+#: frame (:func:`track_columns` of :data:`~tracker.filters.state.CV_2D`).
 TRACK_COLUMNS = (
     "frame",
     "time",
@@ -159,15 +204,64 @@ TRACK_COLUMNS = (
 )
 
 
-def track_rows(frame: int, time: float, tracks: Sequence[Track]) -> list[list[Any]]:
-    """The ``tracks.csv`` rows (:data:`TRACK_COLUMNS`) of the tracks after one frame.
+def track_columns(layout: StateLayout = CV_2D) -> tuple[str, ...]:
+    """The columns of ``tracks.csv`` for tracks of the state ``layout``: ``frame``, ``time``,
+    ``track_id``, ``status``, one column per state entry (its name), the position covariance
+    by its upper triangle (``var_x``, ``cov_xy``, ``cov_xz``, ``var_y``, ``cov_yz``, ``var_z``
+    for the axes the state has), ``hits``, ``misses``, ``detection``. For ``[x, y, vx, vy]``
+    these are :data:`TRACK_COLUMNS`."""
+    return _columns(layout)
+
+
+@cache
+def _columns(layout: StateLayout) -> tuple[str, ...]:
+    axes = layout.axes
+    cov = [
+        f"var_{a}" if i == j else f"cov_{a}{b}"
+        for i, a in enumerate(axes)
+        for j, b in enumerate(axes)
+        if j >= i
+    ]
+    return (
+        "frame",
+        "time",
+        "track_id",
+        "status",
+        *layout.names,
+        *cov,
+        "hits",
+        "misses",
+        "detection",
+    )
+
+
+@cache
+def _covariance_index(layout: StateLayout) -> tuple[tuple[int, int], ...]:
+    """The (row, column) of P of every covariance column of :func:`track_columns`."""
+    pos = layout.position
+    return tuple((a, b) for i, a in enumerate(pos) for b in pos[i:])
+
+
+def track_rows(
+    frame: int, time: float, tracks: Sequence[Track], layout: StateLayout | None = None
+) -> list[list[Any]]:
+    """The ``tracks.csv`` rows (:func:`track_columns` of ``layout``, default the tracks' own:
+    :data:`TRACK_COLUMNS` for ``[x, y, vx, vy]``) of the tracks after one frame.
 
     Floats in repr precision. Written a frame at a time, the rows can be streamed to a file
     (``tracker.io.atomic_open`` and ``csv.writer``) without keeping the tracks in memory.
     """
+    if layout is None:
+        layout = tracks_layout(tracks) or CV_2D
+    cov = _covariance_index(layout)
     rows = []
     for t in tracks:
         s, P = t.state, t.covariance
+        if len(s) != layout.dim:
+            raise InputError(
+                f"track {t.id} has {len(s)} state entries, the state {layout} {layout.dim}",
+                "tracks.csv",
+            )
         rows.append(
             [
                 frame,
@@ -175,15 +269,67 @@ def track_rows(frame: int, time: float, tracks: Sequence[Track]) -> list[list[An
                 t.id,
                 str(t.status),
                 *(repr(float(v)) for v in s),
-                repr(float(P[0, 0])),
-                repr(float(P[0, 1])),
-                repr(float(P[1, 1])),
+                *(repr(float(P[i, j])) for i, j in cov),
                 t.hits,
                 t.misses,
                 t.detection,
             ]
         )
     return rows
+
+
+def tracks_layout(tracks: Sequence[Track]) -> StateLayout | None:
+    """The state layout of a sequence of tracks (a TrackList's, else its first track's)."""
+    if isinstance(tracks, TrackList):
+        return tracks.layout
+    for t in tracks:
+        return getattr(t, "layout", CV_2D)
+    return None
+
+
+def metric_axes(truth: StateLayout, state: StateLayout) -> tuple[str, ...]:
+    """The axes on which the metrics compare the truth (state ``truth``) with the tracks
+    (state ``state``): those both have, in the order x, y, z (x-y in 2-D, x-y-z in 3-D; x-y for
+    a 2-D tracker of a 3-D truth). InputError when they share none."""
+    axes = tuple(a for a in AXES if a in truth.axes and a in state.axes)
+    if not axes:
+        raise InputError(
+            f"the tracker's state {state} and the truth's {truth} have no position axis in "
+            "common to compare",
+            "metrics",
+        )
+    return axes
+
+
+@cache
+def _position_index(layout: StateLayout, axes: tuple[str, ...]) -> list[int]:
+    return [layout.index(a, "tracks") for a in axes]
+
+
+def positions(tracks: Sequence[Track], axes: tuple[str, ...]) -> NDArray[np.float64]:
+    """(m, s): the positions of ``tracks`` along ``axes`` (each by its own state layout)."""
+    out = np.zeros((len(tracks), len(axes)))
+    for k, t in enumerate(tracks):
+        out[k] = t.state[_position_index(getattr(t, "layout", CV_2D), axes)]
+    return out
+
+
+def _state_keys(
+    state: StateLayout, truth_state: StateLayout, axes: tuple[str, ...]
+) -> dict[str, Any]:
+    """summary.json's record of the states: the tracker's state (``state``, its entry names),
+    the truth's (``truth_state``), the dimension of the truth's positions (``position_dim``)
+    and the axes the metrics compare (``metric_axes``). A run of the 2-D ``[x, y, vx, vy]`` on
+    a 2-D truth of the same state has none of these keys (its summary.json is as it always
+    was): a summary without them is of that state."""
+    if state == CV_2D and truth_state == CV_2D:
+        return {}
+    return {
+        "state": list(state.names),
+        "truth_state": list(truth_state.names),
+        "position_dim": len(truth_state.axes),
+        "metric_axes": list(axes),
+    }
 
 
 def _settings(scenario: Scenario) -> dict[str, Any]:

@@ -13,17 +13,21 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from tracker.filters.state import CV_2D
 from tracker.metrics import gospa
 from tracker.runner.build import build_tracker
 from tracker.runner.loop import track_frames
-from tracker.runner.result import RunResult
+from tracker.runner.result import RunResult, metric_axes, positions
 from tracker.simulation.frames import Frame
-from tracker.simulation.recorded import TRUTH_FILE, read_recording
+from tracker.simulation.recorded import (
+    TRUTH_FILE,
+    frames_truth_layout,
+    read_recording,
+    scenario_truth_layout,
+    truth_positions,
+)
 from tracker.simulation.scenario import Scenario
 from tracker.simulation.simulate import simulate
-from tracker.types import TrackStatus
 
 
 def run_frames(
@@ -37,8 +41,11 @@ def run_frames(
 ) -> RunResult:
     """Step a tracker built from ``scenario`` (``strategy``: a name or a variant label, see
     :func:`~tracker.runner.build.build_tracker`) through ``frames``, one step per sensor scan.
-    ``has_truth`` and ``seed`` are recorded in the result (its summary)."""
+    ``has_truth`` and ``seed`` are recorded in the result (its summary). The frame's GOSPA
+    compares the confirmed tracks with the truth on the axes both states have
+    (:func:`~tracker.runner.result.metric_axes`)."""
     tracker = build_tracker(scenario, strategy, **kwargs)
+    state = getattr(getattr(tracker, "motion", None), "state", CV_2D)
     result = RunResult(
         scenario,
         tracker.strategy.name,
@@ -47,12 +54,15 @@ def run_frames(
         has_truth=has_truth,
         seed=seed,
         options=strategy_options(tracker.strategy),
+        state=state,
     )
     c, p = scenario.gospa_c, scenario.gospa_p
+    truth_state = frames_truth_layout(frames) if frames else scenario_truth_layout(scenario)
+    axes = metric_axes(truth_state, state)
     for step in track_frames(tracker, scenario, frames):
         result.tracks.append(step.tracks)
-        est = np.array([t.position for t in step.tracks if t.status == TrackStatus.CONFIRMED])
-        result.gospa.append(gospa(step.frame.truth_states[:, :2], est.reshape(-1, 2), c, p).total)
+        est = positions([t for t in step.tracks if t.confirmed], axes)
+        result.gospa.append(gospa(truth_positions(step.frame, axes), est, c, p).total)
     return result
 
 

@@ -6,16 +6,29 @@ replayed by ``tracker run SCENARIO --detections FILE``.
     {"frame": 3, "time": 3.0, "sensor": "radar", "model": "H1", "z": [1.5, -2.25],
      "R": [[25.0, 0.0], [0.0, 25.0]], "origin": 2}
 
-``model`` is a name (``"H1"``, ``"H2"``, ``"H11"``), ``{"matrix": [[...]]}`` or
-``{"range_bearing": {"position": [x, y]}}``; ``origin`` is the truth id, -1 for clutter, or null
-(unknown; may be left out). ``truth.jsonl``, one record per truth object per frame::
+``model`` is a name (``"H1"``, ``"H2"``, ``"H11"``, ``"xyz"``), ``{"matrix": [[...]]}`` (H over
+``[x, y, vx, vy]``; with ``"state": [names]`` over that state, ``"state": null`` over any state
+of its width), ``{"range_bearing": {"position": [x, y]}}`` or
+``{"range_azimuth_elevation": {"position": [x, y, z]}}`` (either with ``"state": [names]`` when
+the model is on a state other than its default); ``origin`` is the truth id, -1 for clutter, or
+null (unknown; may be left out). ``truth.jsonl`` starts with the truth's state layout (the names
+of the entries of every ``state``, :class:`~tracker.filters.state.StateLayout`), then one record
+per truth object per frame::
 
-    {"frame": 3, "time": 3.0, "id": 2, "state": [x, y, vx, vy]}
+    {"state_layout": ["x", "y", "z", "vx", "vy", "vz"]}
+    {"frame": 3, "time": 3.0, "id": 2, "state": [x, y, z, vx, vy, vz]}
 
-A scenario with ``tracker.initial_tracks`` also has ``initial_tracks.jsonl``, one record per
-track started from the truth at the first frame (state and covariance)::
+A scenario with ``tracker.initial_tracks`` also has ``initial_tracks.jsonl``: the tracks' state
+layout, then one record per track started from the truth at the first frame (state and
+covariance)::
 
+    {"state_layout": ["x", "y", "vx", "vy"]}
     {"frame": 0, "time": 0.0, "target": 2, "x": [x, y, vx, vy], "P": [[...], ...]}
+
+A file without the ``state_layout`` line (written before states were named) has the 2-D state
+``[x, y, vx, vy]``. A replay checks the recorded layout against the scenario's
+(``Scenario.truth_state``; the initial tracks' against it or the tracker's motion state) and
+every state's length against the layout.
 
 A sensor with ``partial`` records each detection with its own model (the reduced one or the
 sensor's).
@@ -27,7 +40,8 @@ track counts a miss). The reader checks every line and raises
 :class:`~tracker.errors.DetectionError` naming ``file:line`` (and the detection's index within
 its scan): bad JSON, unknown or missing fields, wrong types and shapes, NaN or inf, R not
 symmetric positive definite, frames or times going backwards, a time that is not the scenario's
-time of that frame, a sensor the scenario does not have or that does not scan at that frame.
+time of that frame, a sensor the scenario does not have or that does not scan at that frame, a
+state layout that is not the scenario's, a state of another length than its layout's.
 """
 
 from __future__ import annotations
@@ -41,13 +55,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.errors import DetectionError, did_you_mean, shown
+from tracker.errors import DetectionError, InputError, did_you_mean, shown
 from tracker.filters.measurement import (
     NAMED_MODELS,
     LinearMeasurement,
     MeasurementModel,
+    RangeAzimuthElevation,
     RangeBearing,
 )
+from tracker.filters.state import CV_2D, StateLayout
 from tracker.io import atomic_open_all
 from tracker.linalg import PD_RTOL, is_positive_definite
 from tracker.simulation.frames import (
@@ -66,6 +82,34 @@ DETECTION_FIELDS = ("frame", "time", "sensor", "model", "z", "R", "origin")
 TRUTH_FIELDS = ("frame", "time", "id", "state")
 INITIAL_TRACKS_FILE = "initial_tracks.jsonl"
 INITIAL_TRACK_FIELDS = ("frame", "time", "target", "x", "P")
+#: The field of the first record of ``truth.jsonl`` and ``initial_tracks.jsonl``: the names of
+#: the entries of their states (a file without it has :data:`~tracker.filters.state.CV_2D`).
+LAYOUT_FIELD = "state_layout"
+#: The sensor models with a position of their own, by their key in a model record.
+POSITIONED_MODELS: dict[str, type] = {
+    "range_bearing": RangeBearing,
+    "range_azimuth_elevation": RangeAzimuthElevation,
+}
+
+
+# -- the truth of a frame ---------------------------------------------------------------------
+def truth_layout(frame: Frame) -> StateLayout:
+    """The entries of ``frame.truth_states`` (``Frame.truth_state``; the 2-D ``[x, y, vx, vy]``
+    of a frame that does not name its truth's state)."""
+    return getattr(frame, "truth_state", CV_2D)
+
+
+def truth_positions(frame: Frame, axes: tuple[str, ...] | None = None) -> NDArray[np.float64]:
+    """The truth positions of ``frame``, (N, s), along ``axes`` (default: every axis of the
+    truth's state, x-y or x-y-z)."""
+    layout = truth_layout(frame)
+    idx = [layout.index(a, "truth") for a in (layout.axes if axes is None else axes)]
+    return np.asarray(frame.truth_states, float).reshape(-1, layout.dim)[:, idx]
+
+
+def _default_state(cls: type) -> StateLayout | None:
+    """The state a model class is on unless it is given one."""
+    return cls.__dataclass_fields__["state"].default  # type: ignore[attr-defined]
 
 
 # -- writing ----------------------------------------------------------------------------------
@@ -75,10 +119,51 @@ def model_record(model: MeasurementModel) -> str | dict[str, Any]:
         named = NAMED_MODELS.get(model.name)
         if named is not None and named == model:
             return model.name
-        return {"matrix": model.H.tolist()}
-    if isinstance(model, RangeBearing):
-        return {"range_bearing": {"position": list(model.position)}}
+        rec: dict[str, Any] = {"matrix": model.H.tolist()}
+        if model.state != CV_2D:
+            rec["state"] = None if model.state is None else list(model.state.names)
+        return rec
+    for key, cls in POSITIONED_MODELS.items():
+        if isinstance(model, cls):
+            body: dict[str, Any] = {"position": list(model.position)}  # type: ignore[attr-defined]
+            if model.state != _default_state(cls):
+                body["state"] = list(model.state.names)  # type: ignore[union-attr]
+            return {key: body}
     raise TypeError(f"cannot record measurement model {model!r}")
+
+
+def layout_line(layout: StateLayout) -> str:
+    """The first line of ``truth.jsonl`` and ``initial_tracks.jsonl``: the state's entries."""
+    return f"{{{json.dumps(LAYOUT_FIELD)}: {json.dumps(list(layout.names))}}}\n"
+
+
+def frames_truth_layout(frames: list[Frame]) -> StateLayout:
+    """The one truth layout of ``frames`` (the 2-D one for no frames); ValueError when frames
+    disagree."""
+    layouts = {truth_layout(f) for f in frames}
+    if len(layouts) > 1:
+        raise ValueError(f"the frames have truth states of several layouts: {layouts}")
+    return layouts.pop() if layouts else CV_2D
+
+
+def initial_layout(frames: list[Frame]) -> StateLayout:
+    """The layout of the initial tracks of ``frames``: their own (an ``InitialTracks`` with a
+    ``state`` layout), else the truth's when their width is the truth's."""
+    for f in frames:
+        init = f.initial
+        if init is None:
+            continue
+        own = getattr(init, "state", None)
+        if isinstance(own, StateLayout):
+            return own
+        truth = truth_layout(f)
+        d = np.shape(init.x)[-1] if np.ndim(init.x) == 2 else truth.dim
+        if d == truth.dim:
+            return truth
+        if d == CV_2D.dim:
+            return CV_2D
+        raise ValueError(f"initial tracks of {d} entries name no state layout")
+    return frames_truth_layout(frames)
 
 
 def _floats(v: list[float]) -> str:
@@ -91,7 +176,9 @@ def _matrix(M: list[list[float]]) -> str:
 
 
 def truth_lines(frames: list[Frame]) -> Iterator[str]:
-    """One JSON line per truth object per frame."""
+    """The truth's state layout (:func:`layout_line`), then one JSON line per truth object per
+    frame."""
+    yield layout_line(frames_truth_layout(frames))
     for f in frames:
         head = f'{{"frame": {f.index}, "time": {f.time!r}, "id": '
         for tid, state in zip(f.truth_ids.tolist(), f.truth_states.tolist(), strict=True):
@@ -130,7 +217,9 @@ def detection_lines(frames: list[Frame]) -> Iterator[str]:
 
 
 def initial_track_lines(frames: list[Frame]) -> Iterator[str]:
-    """One JSON line per initial track (``tracker.initial_tracks``) of the frames."""
+    """The tracks' state layout (:func:`layout_line`, :func:`initial_layout`), then one JSON
+    line per initial track (``tracker.initial_tracks``) of the frames."""
+    yield layout_line(initial_layout(frames))
     for f in frames:
         if f.initial is None:
             continue
@@ -191,8 +280,12 @@ def _lines(path: Path) -> Iterator[tuple[int, str]]:
             yield lineno, text.rstrip("\r\n")
 
 
-def _records(path: Path, fields: tuple[str, ...], required: tuple[str, ...]) -> Iterator:
-    """(where, record) of every line, each a JSON object with known fields only."""
+def _records(
+    path: Path, fields: tuple[str, ...], required: tuple[str, ...], header: bool = False
+) -> Iterator:
+    """(where, record) of every line, each a JSON object with known fields only; with
+    ``header``, a first line ``{"state_layout": [...]}`` is yielded as it is (a record with
+    that field elsewhere is an error)."""
     for lineno, text in _lines(path):
         where = f"{path}:{lineno}"
         if not text.strip():
@@ -205,6 +298,16 @@ def _records(path: Path, fields: tuple[str, ...], required: tuple[str, ...]) -> 
             raise DetectionError("not valid JSON: nested too deeply", where) from None
         if not isinstance(rec, dict):
             raise DetectionError(f"expected a JSON object, got {type(rec).__name__}", where)
+        if header and LAYOUT_FIELD in rec:
+            if lineno != 1:
+                raise DetectionError(f"{LAYOUT_FIELD!r} belongs on the first line only", where)
+            extra = sorted(k for k in rec if k != LAYOUT_FIELD)
+            if extra:
+                raise DetectionError(
+                    f"the {LAYOUT_FIELD!r} line has no other field, got {shown(extra[0])}", where
+                )
+            yield where, rec
+            continue
         for key in rec:
             if key not in fields:
                 hint = did_you_mean(key, fields)
@@ -267,27 +370,93 @@ def _covariance(v: Any, n: int, where: str, what: str = "R") -> list[list[float]
     return R
 
 
+def _layout(v: Any, what: str, where: str) -> StateLayout:
+    """A state layout from a list of entry names."""
+    if not isinstance(v, list) or not all(isinstance(n, str) for n in v):
+        raise DetectionError(
+            f"{what} must be a list of entry names, got {json.dumps(v)[:60]}", where
+        )
+    try:
+        return StateLayout(tuple(v))
+    except InputError as exc:
+        raise DetectionError(f"{what}: {exc.detail}", where) from None
+
+
+def _built(make: Any, where: str) -> MeasurementModel:
+    """``make()``, its InputError (a state the model does not fit) as a DetectionError."""
+    try:
+        return make()
+    except InputError as exc:
+        raise DetectionError(f"model: {exc.detail}", where) from None
+
+
 def _model(v: Any, where: str) -> MeasurementModel:
     if isinstance(v, str):
         if v not in NAMED_MODELS:
             hint = did_you_mean(v, list(NAMED_MODELS))
             raise DetectionError(f"unknown model {shown(v)}{hint}", where)
         return NAMED_MODELS[v]
-    if isinstance(v, dict) and set(v) == {"matrix"}:
+    if isinstance(v, dict) and "matrix" in v and set(v) <= {"matrix", "state"}:
+        state: StateLayout | None = CV_2D
+        if "state" in v:
+            state = None if v["state"] is None else _layout(v["state"], "model.state", where)
         H = v["matrix"]
         if not isinstance(H, list) or not H or not all(isinstance(r, list) for r in H):
             raise DetectionError("model matrix must be a list of rows", where)
-        rows = [_vector(r, 4, f"model.matrix[{i}]", where) for i, r in enumerate(H)]
-        return LinearMeasurement(np.array(rows))
-    if isinstance(v, dict) and set(v) == {"range_bearing"}:
-        rb = v["range_bearing"]
-        if not isinstance(rb, dict) or set(rb) != {"position"}:
-            raise DetectionError("range_bearing needs exactly {'position': [x, y]}", where)
-        pos = _vector(rb["position"], 2, "model.range_bearing.position", where)
-        return RangeBearing(position=(pos[0], pos[1]))
+        width = len(H[0]) if state is None else state.dim
+        rows = [_vector(r, width, f"model.matrix[{i}]", where) for i, r in enumerate(H)]
+        return _built(lambda: LinearMeasurement(np.array(rows), state=state), where)
+    if isinstance(v, dict) and len(v) == 1 and next(iter(v)) in POSITIONED_MODELS:
+        key = next(iter(v))
+        cls = POSITIONED_MODELS[key]
+        n = len(cls.__dataclass_fields__["position"].default)  # type: ignore[attr-defined]
+        coords = ", ".join("xyz"[:n])
+        body = v[key]
+        if not isinstance(body, dict) or not {"position"} <= set(body) <= {"position", "state"}:
+            raise DetectionError(
+                f"{key} needs exactly {{'position': [{coords}]}} (and a 'state' of entry names "
+                "on a state other than its default)",
+                where,
+            )
+        pos = tuple(_vector(body["position"], n, f"model.{key}.position", where))
+        if "state" in body:
+            on = _layout(body["state"], f"model.{key}.state", where)
+            return _built(lambda: cls(position=pos, state=on), where)
+        return _built(lambda: cls(position=pos), where)
     raise DetectionError(
-        "model must be a name (H1, H2, H11), {'matrix': ...} or {'range_bearing': ...}", where
+        f"model must be a name ({', '.join(NAMED_MODELS)}), {{'matrix': ...}}, "
+        + " or ".join(f"{{{k!r}: ...}}" for k in POSITIONED_MODELS),
+        where,
     )
+
+
+def _file_layout(
+    records: Iterator, expected: tuple[StateLayout, ...], what: str
+) -> tuple[StateLayout, Iterator]:
+    """The state layout of a file of records (its first line ``{"state_layout": [...]}``, else
+    the 2-D ``[x, y, vx, vy]``) and the remaining records; DetectionError naming the first line
+    when the layout is none of ``expected``."""
+    first = next(records, None)
+    if first is None:
+        return expected[0], iter(())
+    where, rec = first
+    if LAYOUT_FIELD in rec:
+        layout = _layout(rec[LAYOUT_FIELD], LAYOUT_FIELD, where)
+        rest = records
+        said = f"{what} state {layout}"
+    else:
+        layout = CV_2D
+        rest = _chain(first, records)
+        said = f"{what} state {layout} (the file has no {LAYOUT_FIELD!r} line)"
+    if layout not in expected:
+        want = " or ".join(str(e) for e in dict.fromkeys(expected))
+        raise DetectionError(f"the recorded {said} is not the scenario's {want}", where)
+    return layout, rest
+
+
+def _chain(first: tuple[str, dict], rest: Iterator) -> Iterator:
+    yield first
+    yield from rest
 
 
 class _Order:
@@ -375,13 +544,20 @@ def read_detections(
 def read_truth(
     scenario: Scenario, path: str | Path
 ) -> list[tuple[NDArray[np.int64], NDArray[np.float64]]]:
-    """The recorded truth of every frame of ``scenario``: (ids (N,), states (N, 4))."""
+    """The recorded truth of every frame of ``scenario``: (ids (N,), states (N, d)) in the
+    scenario's truth layout (``Scenario.truth_state``), which the file's must be."""
     path = Path(path)
     order = _Order(scenario)
     ids: list[list[int]] = [[] for _ in range(scenario.frames)]
     states: list[list[list[float]]] = [[] for _ in range(scenario.frames)]
     seen: set[int] = set()
-    for where, rec in _records(path, TRUTH_FIELDS, TRUTH_FIELDS):
+    layout, records = _file_layout(
+        _records(path, TRUTH_FIELDS, TRUTH_FIELDS, header=True),
+        (scenario_truth_layout(scenario),),
+        "truth",
+    )
+    d = layout.dim
+    for where, rec in records:
         prev = order.frame
         frame, _ = order.check(rec, where)
         if frame != prev:
@@ -391,11 +567,17 @@ def read_truth(
             raise DetectionError(f"truth id {tid} appears twice in frame {frame}", where)
         seen.add(tid)
         ids[frame].append(tid)
-        states[frame].append(_vector(rec["state"], 4, "state", where))
+        states[frame].append(_vector(rec["state"], d, "state", where))
     return [
-        (np.array(i, np.int64), np.array(s, float).reshape(len(s), 4))
+        (np.array(i, np.int64), np.array(s, float).reshape(len(s), d))
         for i, s in zip(ids, states, strict=True)
     ]
+
+
+def scenario_truth_layout(scenario: Scenario) -> StateLayout:
+    """The layout of the scenario's truth states (``Scenario.truth_state``; the 2-D one of a
+    scenario that does not name it)."""
+    return getattr(scenario, "truth_state", CV_2D)
 
 
 def read_recording(
@@ -409,10 +591,11 @@ def read_recording(
         beside = detections.parent / TRUTH_FILE
         truth = beside if beside.exists() and beside != detections else None
     recorded = read_detections(scenario, detections)
+    layout = scenario_truth_layout(scenario)
     if truth is not None:
         truth_frames = read_truth(scenario, truth)
     else:
-        truth_frames = [(np.zeros(0, np.int64), np.zeros((0, 4)))] * scenario.frames
+        truth_frames = [(np.zeros(0, np.int64), np.zeros((0, layout.dim)))] * scenario.frames
     scans: list[list[AnyScan]] = [[] for _ in range(scenario.frames)]
     times = scenario.times.tolist()
     for i, s in enumerate(scenario.sensors):
@@ -438,6 +621,7 @@ def read_recording(
     initial = None
     if scenario.tracker.initial_tracks is not None:
         initial = read_initial_tracks(scenario, detections.parent / INITIAL_TRACKS_FILE)
+    named = {"truth_state": layout} if "truth_state" in Frame.__dataclass_fields__ else {}
     return [
         Frame(
             k,
@@ -446,6 +630,7 @@ def read_recording(
             truth_frames[k][1],
             tuple(scans[k]),
             initial if k == 0 else None,
+            **named,
         )
         for k in range(scenario.frames)
     ]
@@ -469,7 +654,8 @@ def _scan(
 def read_initial_tracks(scenario: Scenario, path: Path) -> InitialTracks:
     """The recorded initial tracks (``initial_tracks.jsonl`` beside the detections) of a
     scenario with ``tracker.initial_tracks``: every line at the first frame, distinct targets,
-    x finite, P symmetric positive definite."""
+    x finite, P symmetric positive definite, both of the file's state layout, which is the
+    scenario's truth state or its tracker's motion state."""
     if not path.exists():
         raise DetectionError(
             f"the scenario starts tracks from the truth (tracker.initial_tracks) and the "
@@ -480,7 +666,14 @@ def read_initial_tracks(scenario: Scenario, path: Path) -> InitialTracks:
     ids: list[int] = []
     xs: list[list[float]] = []
     Ps: list[list[list[float]]] = []
-    for where, rec in _records(path, INITIAL_TRACK_FIELDS, INITIAL_TRACK_FIELDS):
+    motion = getattr(scenario.tracker.motion, "state", CV_2D)
+    layout, records = _file_layout(
+        _records(path, INITIAL_TRACK_FIELDS, INITIAL_TRACK_FIELDS, header=True),
+        (scenario_truth_layout(scenario), motion),
+        "initial tracks'",
+    )
+    d = layout.dim
+    for where, rec in records:
         frame, _ = order.check(rec, where)
         if frame != 0:
             raise DetectionError(f"initial tracks start at frame 0, got frame {frame}", where)
@@ -488,8 +681,8 @@ def read_initial_tracks(scenario: Scenario, path: Path) -> InitialTracks:
         if tid in ids:
             raise DetectionError(f"target {tid} has two initial tracks", where)
         ids.append(tid)
-        xs.append(_vector(rec["x"], 4, "x", where))
-        Ps.append(_covariance(rec["P"], 4, where, "P"))
+        xs.append(_vector(rec["x"], d, "x", where))
+        Ps.append(_covariance(rec["P"], d, where, "P"))
     return InitialTracks(
-        np.array(ids, np.int64), np.array(xs, float).reshape(-1, 4), np.array(Ps).reshape(-1, 4, 4)
+        np.array(ids, np.int64), np.array(xs, float).reshape(-1, d), np.array(Ps).reshape(-1, d, d)
     )

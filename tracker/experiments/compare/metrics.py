@@ -1,7 +1,8 @@
 """The comparison's metrics of one (strategy, run): one row per frame and one value per run.
 
-Frame columns (:data:`FRAME_COLUMNS`), on the confirmed tracks against the truth positions, with
-the scenario's GOSPA cut-off ``c`` and order ``p`` (OSPA uses the same ``c`` and ``p``):
+Frame columns (:data:`FRAME_COLUMNS`), on the confirmed tracks against the truth positions (on
+the axes both states have, x-y in 2-D and x-y-z in 3-D: ``FrameRecord.axes``), with the
+scenario's GOSPA cut-off ``c`` and order ``p`` (OSPA uses the same ``c`` and ``p``):
 
 =========================  =================================================================
 gospa                      GOSPA (alpha = 2) [m]
@@ -47,6 +48,7 @@ from tracker.metrics import (
     ospa,
     own_track_counts,
 )
+from tracker.simulation.recorded import truth_positions
 from tracker.simulation.scenario import Scenario
 from tracker.simulation.simulate import Frame
 
@@ -141,7 +143,7 @@ def frame_columns(
     for frame, rec in zip(frames, records, strict=True):
         own_tracks = np.concatenate([own_tracks, rec.initial_tracks])
         own_targets = np.concatenate([own_targets, rec.initial_targets])
-        truth = frame.truth_states[:, :2]
+        truth = truth_positions(frame, rec.axes)
         est = rec.track_positions
         g = gospa(truth, est, c, p)
         hold = holders(truth, est, c, p)
@@ -219,7 +221,7 @@ def mot_values(
     """MOTA, MOTP, IDF1 of one run (motmetrics), matching within the GOSPA cut-off ``c``."""
     r = clear_mot(
         [f.truth_ids for f in frames],
-        [f.truth_states[:, :2] for f in frames],
+        [truth_positions(f, rec.axes) for f, rec in zip(frames, records, strict=True)],
         [rec.track_ids for rec in records],
         [rec.track_positions for rec in records],
         threshold=scenario.gospa_c,

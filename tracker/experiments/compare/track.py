@@ -14,9 +14,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.filters.state import StateLayout
 from tracker.runner.build import build_tracker
 from tracker.runner.loop import TrackedFrame, track_frames
+from tracker.runner.result import metric_axes, positions, tracks_layout
 from tracker.simulation.frames import UNKNOWN_ORIGIN, Frame
+from tracker.simulation.recorded import truth_layout
 from tracker.simulation.scenario import Scenario
 from tracker.types import CLUTTER
 
@@ -25,7 +28,9 @@ from tracker.types import CLUTTER
 class FrameRecord:
     """One frame as the metrics see it.
 
-    track_ids (m,), track_positions (m, 2): the confirmed tracks after the frame's last scan.
+    track_ids (m,), track_positions (m, s): the confirmed tracks after the frame's last scan,
+    their positions along ``axes`` (the axes the truth and the tracker's state have,
+    :func:`~tracker.runner.result.metric_axes`: x-y in 2-D, x-y-z in 3-D).
     detection_origins (k,): origin label of every detection of the frame (-1 clutter).
     update_origins (a,), update_tracks (a,): for every detection that updated or started a track
     in any scan of the frame, its origin label and the track's id.
@@ -42,6 +47,7 @@ class FrameRecord:
     live_tracks: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     initial_tracks: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     initial_targets: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
+    axes: tuple[str, ...] = ("x", "y")
 
 
 def _origins(labels: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -49,8 +55,9 @@ def _origins(labels: NDArray[np.int64]) -> NDArray[np.int64]:
     return np.where(labels == UNKNOWN_ORIGIN, CLUTTER, labels).astype(np.int64)
 
 
-def frame_record(step: TrackedFrame) -> FrameRecord:
-    """The record of one frame of the frame loop."""
+def frame_record(step: TrackedFrame, state: StateLayout | None = None) -> FrameRecord:
+    """The record of one frame of the frame loop; ``state``: the tracker's state layout
+    (default: that of the frame's tracks, else the truth's)."""
     u_origin: list[int] = []
     u_track: list[int] = []
     for scanned in step.scans:
@@ -62,9 +69,11 @@ def frame_record(step: TrackedFrame) -> FrameRecord:
     live = [t.id for scanned in step.scans for t in scanned.tracks]
     initial = step.frame.initial
     confirmed = [t for t in step.tracks if t.confirmed]
+    truth = truth_layout(step.frame)
+    axes = metric_axes(truth, state or tracks_layout(step.tracks) or truth)
     return FrameRecord(
         track_ids=np.array([t.id for t in confirmed], np.int64),
-        track_positions=np.array([t.position for t in confirmed], float).reshape(-1, 2),
+        track_positions=positions(confirmed, axes),
         detection_origins=_origins(
             np.concatenate([s.origin for s in step.frame.scans] or [np.zeros(0, np.int64)])
         ),
@@ -75,6 +84,7 @@ def frame_record(step: TrackedFrame) -> FrameRecord:
         initial_targets=(
             np.zeros(0, np.int64) if initial is None else np.asarray(initial.target_ids, np.int64)
         ),
+        axes=axes,
     )
 
 
@@ -82,4 +92,5 @@ def track_records(scenario: Scenario, frames: list[Frame], strategy: str) -> lis
     """Run a tracker built from ``scenario`` with ``strategy`` (a name or a variant label
     ``NAME:KEY=VALUE,...``, see :func:`~tracker.runner.build.build_tracker`) over ``frames``."""
     tracker = build_tracker(scenario, strategy)
-    return [frame_record(step) for step in track_frames(tracker, scenario, frames)]
+    state = getattr(getattr(tracker, "motion", None), "state", None)
+    return [frame_record(step, state) for step in track_frames(tracker, scenario, frames)]
