@@ -74,9 +74,12 @@ tracker:
   strategy: gnn-maha
   gate: 0.999
   motion: {model: cv, q: 5}
-  motions:  # for a comparison over motion models: --strategies gnn-assoll:motion=ct,filter=ukf
+  # for a comparison over motion models: --strategies gnn-assoll:motion=ct,filter=ukf; ct's
+  # q_omega chosen from {0.003, 0.01, 0.03} (and q from {0.5, 2, 5}, which changes little) on
+  # seeds 100-103, apart from the seeds a study reports
+  motions:
     cv: {model: cv, q: 5}
-    ct: {model: ct, q: 1, q_omega: 0.01}
+    ct: {model: ct, q: 5, q_omega: 0.01}
     ca: {model: ca, q: 2}
   lifecycle: {confirm: [3, 4], delete_misses: 4}
   initiation: {position_std: 100, velocity_std: 150}
