@@ -592,20 +592,17 @@ class Singer(_LinearModel):
 # Turns
 
 
-def _sinc(t: Any) -> Any:
-    """sin(t)/t, 1 at t = 0 (no cancellation: only t = 0 itself needs care)."""
-    t = np.asarray(t, dtype=float)
-    zero = t == 0.0
-    safe = np.where(zero, 1.0, t)
-    return np.where(zero, 1.0, np.sin(safe) / safe)
-
-
 def turn_terms(theta: Any) -> tuple[Any, Any, Any, Any]:
     """``(sin(theta)/theta, (1 - cos theta)/theta, cos theta, sin theta)`` for the turn angle
-    theta = omega dt, without 0/0: (1 - cos theta)/theta = sin(theta/2) sinc(theta/2)."""
+    theta = omega dt, without 0/0 or cancellation: (1 - cos theta)/theta =
+    2 sin^2(theta/2)/theta (1 and 0 at theta = 0)."""
     theta = np.asarray(theta, dtype=float)
-    half = 0.5 * theta
-    return _sinc(theta), np.sin(half) * _sinc(half), np.cos(theta), np.sin(theta)
+    s, c, h = np.sin(theta), np.cos(theta), np.sin(0.5 * theta)
+    zero = theta == 0.0
+    if not zero.any():
+        return s / theta, 2.0 * h * h / theta, c, s
+    safe = np.where(zero, 1.0, theta)
+    return np.where(zero, 1.0, s / safe), np.where(zero, 0.0, 2.0 * h * h / safe), c, s
 
 
 #: Below this |theta| the turn-rate derivatives are summed from their Taylor series.
@@ -777,10 +774,13 @@ class CoordinatedTurn(_Model):
         px, py, vx, vy, w = (x[..., i] for i in range(5))
         S, C, c, s = turn_terms(w * dt)
         S, C = dt * S, dt * C
-        return np.stack(
-            [px + S * vx - C * vy, py + C * vx + S * vy, c * vx - s * vy, s * vx + c * vy, w],
-            axis=-1,
-        )
+        out = np.empty(x.shape)
+        out[..., 0] = px + S * vx - C * vy
+        out[..., 1] = py + C * vx + S * vy
+        out[..., 2] = c * vx - s * vy
+        out[..., 3] = s * vx + c * vy
+        out[..., 4] = w
+        return out
 
     def jacobian(self, x: Array, dt: float) -> Array:
         """df/dx at ``x (..., 5)``, shape (..., 5, 5) (class docstring)."""
