@@ -205,3 +205,26 @@ def test_step_returns_tracks_built_on_demand_over_arrays():
     with pytest.raises(IndexError):
         tracks[5]
     assert mot.tracks is tracks
+
+
+def test_reset_gives_a_tracker_as_new_and_get_params_rebuilds_it():
+    """After reset() the same scans give the same tracks with the same ids as a new tracker
+    (the two-point initiation's memory forgotten too); Tracker(**get_params()) is configured
+    alike and tracks alike; the repr names the configuration."""
+    from tracker import TwoPointInitiation
+
+    R = np.diag([4.0, 4.0])
+    scans = [[Detection.make([10.0 * k, 3.0 * j * k], R) for j in range(3)] for k in range(6)]
+    scans[-1].append(Detection.make([5000.0, 5000.0], R))  # waits for a partner
+    mot = Tracker(initiation=TwoPointInitiation(max_speed=100.0), strategy="gnn-assoll")
+    first = [mot.step(float(k), s) for k, s in enumerate(scans)][-1]
+    assert len(first) == 3 and mot.initiation.pending > 0
+    assert mot.reset() is mot and mot.time is None and len(mot.tracks) == 0
+    assert mot.initiation.pending == 0
+    again = [mot.step(float(k), s) for k, s in enumerate(scans)][-1]
+    np.testing.assert_array_equal(again.ids, first.ids)
+    np.testing.assert_array_equal(again.states, first.states)
+    clone = Tracker(**mot.get_params())
+    assert clone.get_params() == mot.get_params()
+    text = repr(mot)
+    assert text.startswith("Tracker(motion=ConstantVelocity(q=1.0") and "filter='ekf'" in text

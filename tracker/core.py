@@ -22,10 +22,9 @@ from tracker.association.plan import ScanPlan, SoftUpdate
 from tracker.association.strategy import NEW_TRACK, AssociationParams, AssociationStrategy
 from tracker.errors import DetectionError, InputError
 from tracker.filters.gaussian import Filter, FilterBackend
-from tracker.filters.motion import ConstantVelocity, MotionModel
+from tracker.filters.motion import ConstantVelocity, MotionModel, check_motion_model
 from tracker.filters.pda import mixture_moments
 from tracker.filters.registry import make_filter
-from tracker.filters.state import require_tracking_state
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
 from tracker.linalg import is_positive_definite, symmetrize
@@ -311,14 +310,6 @@ class ScanDecision:
 UNUSED, CONFIRMED_HIT, TENTATIVE_HIT, STARTED = 0, 1, 2, 3
 
 
-def _motion_check():  # type: ignore[no-untyped-def]
-    """The motion model's own validation (:func:`tracker.filters.motion.check_motion_model`),
-    where the motion module has one."""
-    from tracker.filters import motion
-
-    return getattr(motion, "check_motion_model", None)
-
-
 def _require(obj: object, methods: tuple[str, ...], where: str, what: str) -> None:
     """InputError naming ``where`` unless ``obj`` has the callable ``methods`` of its part."""
     if not all(callable(getattr(obj, m, None)) for m in methods):
@@ -398,10 +389,7 @@ class Tracker:
             "motion",
             "a motion model such as ConstantVelocity(q=...)",
         )
-        check_motion = _motion_check()
-        if check_motion is not None:
-            check_motion(self.motion, "motion")
-        require_tracking_state(self.motion.state, "motion")
+        check_motion_model(self.motion, "motion")
         if isinstance(strategy, str):
             if strategy_options is not None and not isinstance(strategy_options, dict):
                 raise InputError(
@@ -441,11 +429,21 @@ class Tracker:
         ):
             raise InputError(f"must be a probability in (0, 1], got {birth_gate!r}", "birth_gate")
         self.birth_gate = float(birth_gate)
+        self._filter_spec = filter
+        self.layout = self.motion.state
+        self.reset()
+
+    def reset(self) -> Tracker:
+        """Forget every track, the time and the ids (the next track is id 0 again), the
+        hypotheses and an initiation's memory of earlier scans: the tracker is as new, with the
+        same configuration. Returns the tracker."""
         self.hypotheses: HypothesisManagement = make_hypotheses(self.strategy)
+        forget = getattr(self.initiation, "reset", None)
+        if callable(forget):
+            forget()
         self.time: float | None = None
         # the confirmed tracks of every hypothesis, once each (the pool: the first _n_pool
         # rows), then the tentative tracks
-        self.layout = self.motion.state
         self._tracks = TrackSet.empty(self.layout.dim)
         self._n_pool = 0
         # what ``step`` returned: the best hypothesis's tracks
@@ -455,6 +453,26 @@ class Tracker:
         self.last_pairs: ScanPairs | None = None
         self.last_decision: ScanDecision | None = None
         self.deleted_ids: list[int] = []
+        return self
+
+    def get_params(self) -> dict[str, object]:
+        """The configuration, as the keyword arguments that build an equal tracker:
+        ``Tracker(**tracker.get_params())`` (the strategy as its object)."""
+        return {
+            "motion": self.motion,
+            "strategy": self.strategy,
+            "params": self.params,
+            "lifecycle": self.lifecycle,
+            "initiation": self.initiation,
+            "filter_backend": self.filter_backend,
+            "start_tracks": self.start_tracks,
+            "birth_gate": self.birth_gate,
+            "filter": self._filter_spec,
+        }
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"Tracker({shown})"
 
     # -- one scan ---------------------------------------------------------------------------
     def step(
