@@ -32,7 +32,8 @@ functions in that process (nothing in the package is changed):
     assign     the hypotheses' plan (the confirmed tracks) and the strategy's assign (the
                tentative tracks)
     update     tracker.core.update_rows (every Kalman / UKF update of the scan and jpda's
-               mixture moments)
+               mixture moments; update_tracks, soft_update, pair_updates and mixture_moments
+               of an older export)
     births     tracker.core.start_tracks (one-point initiation)
     lifecycle  the track logic's update (confirmation, deletion)
     other      the rest of Tracker.step: validation, prediction, selections, pair index
@@ -310,12 +311,18 @@ def run_case(strategy: str, n_targets: int, scans: int, seed: int, state: str = 
         for obj, name, stage in (
             (core, "scan_pairs", "pairs"),
             (core, "update_rows", "update"),
+            # the update of an older export of the package (PYTHONPATH)
+            (core, "update_tracks", "update"),
+            (core, "soft_update", "update"),
+            (core, "pair_updates", "update"),
+            (core, "mixture_moments", "update"),
             (core, "start_tracks", "births"),
             (hyp_cls, "plan", "assign"),
             (strat_cls, "assign", "assign"),
             (life_cls, "update", "lifecycle"),
         ):
-            stack.enter_context(patched(obj, name, clock.wrap(stage, getattr(obj, name))))
+            if hasattr(obj, name):
+                stack.enter_context(patched(obj, name, clock.wrap(stage, getattr(obj, name))))
         for scan, true_xy in zip(load, truth, strict=True):
             clock.seconds.clear()
             n_tracks = len(tr.pool) + len(tr.tentative)
