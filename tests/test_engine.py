@@ -202,9 +202,10 @@ def test_small_components_enumerated_equal_the_ranked_ones(monkeypatch):
     for seed in range(3):
         scans = crossing_scans(seed)
         fast = snapshots(scans)
-        monkeypatch.setattr(clusters, "ENUMERATE_SMALL", False)
-        slow = snapshots(scans)
-        monkeypatch.setattr(clusters, "ENUMERATE_SMALL", True)
+        with monkeypatch.context() as m:  # every component through the general ranking
+            m.setattr(clusters, "_closed_form", lambda *a: None)
+            m.setattr(clusters, "_batched", lambda one, quiet: (one[:0], quiet))
+            slow = snapshots(scans)
         assert fast == slow
 
 

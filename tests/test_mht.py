@@ -413,14 +413,15 @@ def _dense_run(n_targets: int, side: float, scans: int, seed: int):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_batched_simple_clusters_equal_one_at_a_time(seed, monkeypatch):
-    """The batch of simple clusters (one cluster, at most one detection) and the plain-Python
-    enumeration of small components give what the one-component-at-a-time path gives: the
+    """The batch of simple clusters (one cluster, at most one detection) and the one-array
+    settling of one-target clusters give what the one-component-at-a-time path gives: the
     same tracks, hypotheses (rows) and log scores, to the bit, scan after scan."""
     import tracker.mht.clusters as clusters
+    import tracker.mht.split as split
 
     fast = _dense_run(60, 400.0, 10, seed)
-    monkeypatch.setattr(clusters, "BATCH_SIMPLE", False)
-    monkeypatch.setattr(clusters, "ENUMERATE_PYTHON", False)
+    monkeypatch.setattr(clusters, "_batched", lambda one, quiet: (one[:0], quiet[:0]))
+    monkeypatch.setattr(split, "one_target_clusters", lambda n, *a: [False] * n)
     slow = _dense_run(60, 400.0, 10, seed)
     assert fast == slow
     # the load has what the batch must match: merged components and several hypotheses
@@ -468,3 +469,179 @@ def test_sparse_best_assignment_equals_the_dense_one(seed):
     assert all(gated[j, t] for j, t in enumerate(got.tolist()) if t >= 0)
     assert total(got.tolist()) == pytest.approx(ref_total, abs=1e-9)
     assert total(ref.tolist()) == pytest.approx(ref_total, abs=1e-9)
+
+
+# -- N-scan pruning, hand-worked -------------------------------------------------------------
+
+
+def _two_histories(n_scan: int, n_dets: int, max_hypotheses: int = 10):
+    """One target (id 7) held by two pool rows, one per hypothesis: H0 (row 0, log score 0,
+    ancestors 1, 5, 2) and H1 (row 1, log score -0.5, ancestors 3, 5, 4). They differ 3 scans
+    back and agree 2 scans back (node 5). Both rows gate every one of ``n_dets`` detections at
+    the same cost, so each parent has the same children: every detection unexplained, or one
+    of them hits its row. Returns the plan's cluster and, per row of the new pool, its old
+    pool row."""
+    from tracker.mht.clusters import Cluster, Hypothesis
+    from tracker.mht.options import MhtOptions
+
+    options = MhtOptions(max_hypotheses=max_hypotheses, n_scan=n_scan, ratio=0.0)
+    ch = ClusterHypotheses(options, log_det=False, dim_term=False)
+    ch.clusters = [
+        Cluster(
+            [
+                Hypothesis(np.array([0]), 0.0, (1, 5, 2)),
+                Hypothesis(np.array([1]), -0.5, (3, 5, 4)),
+            ]
+        )
+    ]
+    ch._next_node = 100
+    track = np.repeat([0, 1], n_dets)
+    det_ = np.tile(np.arange(n_dets), 2)
+    pairs = ScanPairs(
+        n_tracks=2,
+        n_dets=n_dets,
+        track=track,
+        det=det_,
+        d2_maha=np.ones(track.size),
+        log_det_s=np.zeros(track.size),
+        dim=np.full(track.size, 2),
+        det_dim=np.full(n_dets, 2),
+    )
+    params = AssociationParams(p_d=0.9, beta_fd=0.01, beta_nt=0.01)
+    plan = ch.plan(pairs, params, np.array([7, 7], np.int64))
+    assert plan is not None and len(plan.clusters) == 1
+    return plan.clusters[0], plan.src
+
+
+@pytest.mark.parametrize("ranked", [False, True])
+@pytest.mark.parametrize("n_dets", [1, 2])
+def test_n_scan_pruning_keeps_the_children_of_parents_that_agree_n_scans_back(
+    n_dets, ranked, monkeypatch
+):
+    """N = 2: both parents have ancestor 5 two scans back, so the children of both survive
+    (n_dets + 1 each: none or one detection taken); their paths are the last two nodes: the
+    parent's own (2 or 4) and the child's."""
+    if ranked:
+        _ranked_path(monkeypatch)
+    cluster, _ = _two_histories(2, n_dets)
+    parents = [h.path[-2] for h in cluster.hypotheses]
+    assert sorted(parents) == [2] * (n_dets + 1) + [4] * (n_dets + 1)
+    assert all(len(h.path) == 2 for h in cluster.hypotheses)
+
+
+def _ranked_path(monkeypatch):
+    """Send every component through the general ranking (factored children, Murty)."""
+    import tracker.mht.clusters as clusters
+
+    monkeypatch.setattr(clusters, "_closed_form", lambda *a: None)
+    monkeypatch.setattr(clusters, "_batched", lambda one, quiet: (one[:0], quiet))
+
+
+@pytest.mark.parametrize("ranked", [False, True])
+@pytest.mark.parametrize("n_dets", [1, 2, 3])
+def test_n_scan_pruning_drops_the_children_of_a_parent_that_differs_n_scans_back(
+    n_dets, ranked, monkeypatch
+):
+    """N = 3: H1's ancestor three scans back (3) is not the best child's (H0's: 1), so only H0's
+    children survive, although H1's are within the ratio and the K of the cluster; their paths
+    are (5, 2, child). The same in closed form (the batch for one detection, enumeration for
+    more) and from the general ranking."""
+    if ranked:
+        _ranked_path(monkeypatch)
+    cluster, src = _two_histories(3, n_dets)
+    assert len(cluster.hypotheses) == n_dets + 1
+    assert all(h.path[:2] == (5, 2) for h in cluster.hypotheses)
+    assert all(src[h.rows].tolist() == [0] for h in cluster.hypotheses)
+    # the scores: H0's log score less half of each child's cost, best first
+    scores = [h.log_score for h in cluster.hypotheses]
+    assert scores == sorted(scores, reverse=True)
+
+
+@pytest.mark.parametrize("n_dets", [1, 2])
+def test_n_scan_pruning_at_n_zero_keeps_the_best_child_only(n_dets):
+    """N = 0 decides every scan at once: one hypothesis, the best child, without a path."""
+    cluster, src = _two_histories(0, n_dets)
+    assert len(cluster.hypotheses) == 1
+    assert cluster.hypotheses[0].path == ()
+    assert src[cluster.hypotheses[0].rows].tolist() == [0]
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_enumerated_children_equal_enumerated_hypotheses_to_the_bit(seed):
+    """The children that a component's enumeration hands out (plain Python) are each parent's
+    k best of :func:`~tracker.mht.children.enumerated_hypotheses` (numpy), the same costs to
+    the bit, also from 8 detections on (where numpy sums pairwise) and with P_D = 1."""
+    from tracker.mht.children import ScanCosts, ScanInput, enumerated_hypotheses
+    from tracker.mht.hypotheses import Hypothesis
+    from tracker.mht.sources import enumerated
+
+    rng = np.random.default_rng([seed, 77])
+    n_pool = int(rng.integers(1, 4))
+    n_d = int(rng.integers(2, 12))
+    gated = rng.random((n_pool, n_d)) < (2.0 / n_d)
+    track, det_ = np.nonzero(gated)
+    hit = rng.exponential(5.0, track.size) * 10.0 ** rng.uniform(-3, 3, track.size)
+    pairs = ScanPairs(
+        n_tracks=n_pool,
+        n_dets=n_d,
+        track=track,
+        det=det_,
+        d2_maha=hit,
+        log_det_s=np.zeros(track.size),
+        dim=np.full(track.size, 2),
+        det_dim=np.full(n_d, 2),
+    )
+    miss = math.inf if seed % 4 == 3 else float(rng.uniform(0.5, 5))
+    costs = ScanCosts(np.zeros((0, 0)), float(rng.uniform(5, 15)), math.inf, miss)
+    parents = [
+        Hypothesis(np.arange(n_pool), 0.0, ()),
+        Hypothesis(np.array([0]), -1.3, ()),
+    ]
+    k = int(rng.integers(1, 30))
+    dets = np.arange(n_d)
+    scan = ScanInput(pairs, hit, costs, np.zeros(n_pool, np.int64))
+    source = enumerated(parents, dets, np.arange(track.size), scan, k)
+    expected = []
+    for p, h in enumerate(parents):
+        m = np.full((n_d, len(h.rows)), np.inf)
+        mine = np.isin(track, h.rows)
+        m[det_[mine], np.searchsorted(h.rows, track[mine])] = hit[mine]
+        ranked = enumerated_hypotheses(AssoLLEntries(m, costs.false, costs.new, costs.miss), k)
+        if ranked is None:
+            assert source is None
+            return
+        for cost, labels in ranked:
+            td = [-1] * len(h.rows)
+            for j in np.flatnonzero(labels >= 0).tolist():
+                td[labels[j]] = j
+            expected.append((h.log_score - 0.5 * cost, p, td))
+    expected.sort(key=lambda c: -c[0])
+    got = []
+    while (child := source.pop()) is not None:
+        got.append(child)
+    assert got == [c for c in expected if c[0] > -math.inf]
+
+
+def _rounded(run):
+    return [
+        (
+            [(i, np.round(x, 6).tolist()) for i, x in tracks],
+            sorted(sorted(round(s, 9) for _, s in cl) for cl in clusters),
+            round(score, 9),
+        )
+        for tracks, clusters, score in run
+    ]
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_closed_form_and_enumerated_children_equal_the_ranked_ones(seed, monkeypatch):
+    """The children of small components in closed form (one detection) and by enumeration
+    (a few) give the same tracks and hypotheses as the general ranking (factored children,
+    Murty's method) to rounding, scan after scan on a crowded load."""
+    import tracker.mht.clusters as clusters
+
+    fast = _dense_run(40, 400.0, 8, seed)
+    monkeypatch.setattr(clusters, "_closed_form", lambda *a: None)
+    monkeypatch.setattr(clusters, "_batched", lambda one, quiet: (one[:0], quiet))
+    ranked = _dense_run(40, 400.0, 8, seed)
+    assert _rounded(fast) == _rounded(ranked)

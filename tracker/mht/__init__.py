@@ -2,11 +2,17 @@
 
 * :mod:`tracker.mht.options` -- the options of ``mht`` (K, children, N-scan, ratio).
 * :mod:`tracker.mht.strategy` -- the ``mht`` strategy object.
+* :mod:`tracker.mht.hypotheses` -- a cluster's hypotheses and links.
 * :mod:`tracker.mht.children` -- one hypothesis's children: independent clusters of the gating
   graph, the k best of each cluster, and the lazy best-first merge of their products.
+* :mod:`tracker.mht.sources` -- a component's children, best first, by kind of component
+  (one detection, enumerated, each parent's best above ``max_cluster``, lazily ranked).
+* :mod:`tracker.mht.pruning` -- K / children / ratio / N-scan pruning of a cluster's children.
+* :mod:`tracker.mht.batch` -- the children of a scan's simple clusters in one batch.
+* :mod:`tracker.mht.split` -- the clusters after the lifecycle: merged and split.
 * :mod:`tracker.mht.clusters` -- :class:`~tracker.mht.clusters.ClusterHypotheses`, the
-  confirmed tracks' hypotheses per cluster (merge, split, pruning), which
-  :class:`tracker.core.Tracker` runs for ``mht`` with K > 1.
+  confirmed tracks' hypotheses per cluster, which :class:`tracker.core.Tracker` runs for
+  ``mht`` with K > 1.
 
 docs/strategies.md describes the method.
 """

@@ -46,6 +46,18 @@ class ScanCosts(AssoLLEntries):
         return self.n_tracks
 
 
+@dataclass(frozen=True)
+class ScanInput:
+    """What the children of one scan are made from: the gated ``pairs`` of the pool and the
+    scan, every pair's track entry ``hit`` (d2_AssoLL), the scan's ``costs`` and the track
+    ``ids`` of the pool rows."""
+
+    pairs: ScanPairs
+    hit: NDArray[np.float64]
+    costs: ScanCosts
+    ids: NDArray[np.int64]
+
+
 def scan_costs(
     pairs: ScanPairs, params: AssociationParams, log_det: bool = True, dim_term: bool = True
 ) -> ScanCosts:
@@ -141,43 +153,58 @@ class FactoredChildren:
         return out
 
 
-def factor_children(
-    costs: ScanCosts,
-    rows: NDArray[np.intp],
-    k: int,
-    cache: dict[bytes, list[tuple[float, NDArray[np.intp]]]] | None = None,
-) -> FactoredChildren | None:
-    """The children of the hypothesis whose tracks are the pool ``rows``, clustered.
+Ranked = list[tuple[float, NDArray[np.intp]]]
 
-    ``k`` bounds the options ranked per cluster (a hypothesis never needs more children than
-    that). ``cache`` (per scan) shares the ranking of a general cluster between hypotheses that
-    hold the same tracks. Returns None when every child is impossible (P_D = 1 with a track
-    outside every gate, or a detection that can be neither false nor new).
-    """
+
+@dataclass(frozen=True)
+class _Gating:
+    """A hypothesis's gating graph with the scan's detections: its pairs (``pt``, ``pd``), its
+    gated tracks, the cluster of every detection and gated track, and per cluster its numbers
+    of tracks and detections."""
+
+    pt: NDArray[np.intp]
+    pd: NDArray[np.intp]
+    gated_tracks: NDArray[np.intp]
+    det_lab: NDArray[np.intp]
+    trk_lab: NDArray[np.intp]
+    n_trk: NDArray[np.intp]
+    n_det: NDArray[np.intp]
+
+
+def _gating(costs: ScanCosts, rows: NDArray[np.intp]) -> _Gating:
     n_d, n_pool = costs.n_dets, costs.n_pool
     member = np.zeros(n_pool, bool)
     member[rows] = True
     sel = member[costs.pair_track]
     pt, pd = costs.pair_track[sel], costs.pair_det[sel]
     gated_tracks = np.unique(pt)
-    n_isolated = len(rows) - len(gated_tracks)
-    base_cost = n_isolated * costs.miss if n_isolated else 0.0
-    if not math.isfinite(base_cost):
-        return None
-
     lab = component_labels(n_pool + n_d, pt, n_pool + pd)
     det_lab = lab[n_pool:]
     trk_lab = lab[gated_tracks]
     n_comp = int(lab.max()) + 1 if lab.size else 0
-    n_trk = np.bincount(trk_lab, minlength=n_comp)
-    n_det = np.bincount(det_lab, minlength=n_comp)
+    return _Gating(
+        pt,
+        pd,
+        gated_tracks,
+        det_lab,
+        trk_lab,
+        np.bincount(trk_lab, minlength=n_comp),
+        np.bincount(det_lab, minlength=n_comp),
+    )
 
-    # one-detection clusters with at most one track: options hit / false / new in closed form
-    single = (n_det[det_lab] == 1) & (n_trk[det_lab] <= 1)
+
+def _single_options(
+    costs: ScanCosts, g: _Gating
+) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.intp]] | None:
+    """The clusters of one detection and at most one track: their detections and their options
+    hit / false / new in closed form, costs and labels best first; None when one has no
+    possible option."""
+    n_d = costs.n_dets
+    single = (g.n_det[g.det_lab] == 1) & (g.n_trk[g.det_lab] <= 1)
     sj = np.flatnonzero(single)
     track_of = np.full(n_d, -1, np.intp)
-    one = single[pd]
-    track_of[pd[one]] = pt[one]
+    one = single[g.pd]
+    track_of[g.pd[one]] = g.pt[one]
     st = track_of[sj]
     has = st >= 0
     opt_cost = np.empty((len(sj), 3))
@@ -194,52 +221,86 @@ def factor_children(
     opt_lab = np.take_along_axis(opt_lab, order, axis=1)
     if len(sj) and not np.isfinite(opt_cost[:, 0]).all():
         return None
-    base_labels = np.full(n_d, FALSE_TRACK, np.intp)
-    base_labels[sj] = opt_lab[:, 0]
-    base_cost += math.fsum(opt_cost[:, 0].tolist())
+    return sj, opt_cost, opt_lab
 
-    # general clusters: Murty on each one's own truncated matrix
-    general = np.flatnonzero((n_det >= 1) & ~((n_det == 1) & (n_trk <= 1)))
+
+def _general_options(
+    costs: ScanCosts, g: _Gating, k: int, cache: dict[bytes, Ranked] | None
+) -> tuple[list[NDArray[np.intp]], list[NDArray[np.intp]], list[NDArray[np.float64]]] | None:
+    """The other clusters: per cluster its detections, and its k best options (enumerated, or
+    by Murty's method on its own truncated matrix) as labels and costs; None when one has no
+    possible option."""
+    general = np.flatnonzero((g.n_det >= 1) & ~((g.n_det == 1) & (g.n_trk <= 1)))
     g_dets: list[NDArray[np.intp]] = []
     g_labels: list[NDArray[np.intp]] = []
-    g_deltas: list[NDArray[np.float64]] = []
-    if general.size:
-        det_order = np.argsort(det_lab, kind="stable")
-        det_start = np.searchsorted(det_lab[det_order], general)
-        trk_order = np.argsort(trk_lab, kind="stable")
-        trk_start = np.searchsorted(trk_lab[trk_order], general)
-        for c, d0, t0 in zip(general.tolist(), det_start.tolist(), trk_start.tolist(), strict=True):
-            dets = det_order[d0 : d0 + int(n_det[c])]
-            tracks = gated_tracks[trk_order[t0 : t0 + int(n_trk[c])]]
-            key = tracks.tobytes() + b"|" + dets.tobytes()
-            ranked = cache.get(key) if cache is not None else None
+    g_costs: list[NDArray[np.float64]] = []
+    if not general.size:
+        return g_dets, g_labels, g_costs
+    det_order = np.argsort(g.det_lab, kind="stable")
+    det_start = np.searchsorted(g.det_lab[det_order], general)
+    trk_order = np.argsort(g.trk_lab, kind="stable")
+    trk_start = np.searchsorted(g.trk_lab[trk_order], general)
+    for c, d0, t0 in zip(general.tolist(), det_start.tolist(), trk_start.tolist(), strict=True):
+        dets = det_order[d0 : d0 + int(g.n_det[c])]
+        tracks = g.gated_tracks[trk_order[t0 : t0 + int(g.n_trk[c])]]
+        key = tracks.tobytes() + b"|" + dets.tobytes()
+        ranked = cache.get(key) if cache is not None else None
+        if ranked is None:
+            e = AssoLLEntries(costs.hit[np.ix_(dets, tracks)], costs.false, costs.new, costs.miss)
+            ranked = enumerated_hypotheses(e, k)
             if ranked is None:
-                e = AssoLLEntries(
-                    costs.hit[np.ix_(dets, tracks)], costs.false, costs.new, costs.miss
-                )
-                ranked = enumerated_hypotheses(e, k)
-                if ranked is None:
-                    ranked = ranked_hypotheses(e, k)
-                if cache is not None:
-                    cache[key] = ranked
-            if not ranked:
-                return None
-            local = np.stack([lab_ for _, lab_ in ranked])
-            labels = np.where(local >= 0, tracks[np.maximum(local, 0)], local)
-            cost = np.array([c_ for c_, _ in ranked])
-            base_labels[dets] = labels[0]
-            base_cost += float(cost[0])
-            g_dets.append(dets)
-            g_labels.append(labels)
-            g_deltas.append(cost - cost[0])
+                ranked = ranked_hypotheses(e, k)
+            if cache is not None:
+                cache[key] = ranked
+        if not ranked:
+            return None
+        local = np.stack([lab_ for _, lab_ in ranked])
+        g_dets.append(dets)
+        g_labels.append(np.where(local >= 0, tracks[np.maximum(local, 0)], local))
+        g_costs.append(np.array([c_ for c_, _ in ranked]))
+    return g_dets, g_labels, g_costs
 
+
+def factor_children(
+    costs: ScanCosts,
+    rows: NDArray[np.intp],
+    k: int,
+    cache: dict[bytes, Ranked] | None = None,
+) -> FactoredChildren | None:
+    """The children of the hypothesis whose tracks are the pool ``rows``, clustered.
+
+    ``k`` bounds the options ranked per cluster (a hypothesis never needs more children than
+    that). ``cache`` (per scan) shares the ranking of a general cluster between hypotheses that
+    hold the same tracks. Returns None when every child is impossible (P_D = 1 with a track
+    outside every gate, or a detection that can be neither false nor new).
+    """
+    g = _gating(costs, rows)
+    n_isolated = len(rows) - len(g.gated_tracks)
+    base_cost = n_isolated * costs.miss if n_isolated else 0.0
+    if not math.isfinite(base_cost):
+        return None
+    single = _single_options(costs, g)
+    if single is None:
+        return None
+    sj, opt_cost, opt_lab = single
+    base_labels = np.full(costs.n_dets, FALSE_TRACK, np.intp)
+    base_labels[sj] = opt_lab[:, 0]
+    base_cost += math.fsum(opt_cost[:, 0].tolist())
+    general = _general_options(costs, g, k, cache)
+    if general is None:
+        return None
+    g_dets, g_labels, g_costs = general
+    for dets, labels, cost in zip(g_dets, g_labels, g_costs, strict=True):
+        base_labels[dets] = labels[0]
+        base_cost += float(cost[0])
+    g_deltas = [cost - cost[0] for cost in g_costs]
     # clusters that have alternatives, sorted by the extra cost of their second option
     n_opt_single = np.isfinite(opt_cost).sum(axis=1)
     width = max([3] + [len(d) for d in g_deltas])
     deltas = np.full((len(sj) + len(g_deltas), width), np.inf)
     deltas[: len(sj), :3] = opt_cost - opt_cost[:, :1]
-    for g, d in enumerate(g_deltas):
-        deltas[len(sj) + g, : len(d)] = d
+    for i, d in enumerate(g_deltas):
+        deltas[len(sj) + i, : len(d)] = d
     n_options = np.concatenate([n_opt_single, [len(d) for d in g_deltas]]).astype(np.intp)
     alt = np.flatnonzero(n_options >= 2)
     alt = alt[np.argsort(deltas[alt, 1], kind="stable")]

@@ -1,0 +1,208 @@
+"""The children of the simple clusters of a scan in one batch of array operations: the
+clusters alone in their component with at most one detection (nearly every cluster of a
+sparse scan). Their children are those of :func:`tracker.mht.sources.one_detection` and
+:func:`tracker.mht.sources.all_missed`, in the same order and with the same floating-point
+operations, and they are pruned by the same :class:`tracker.mht.pruning.Pruning`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.mht.children import ScanInput
+from tracker.mht.hypotheses import Cluster, Hypothesis, Links, ancestor, scan_links
+from tracker.mht.options import MhtOptions
+from tracker.mht.pruning import KEEP, STOP, Pruning
+
+
+@dataclass(frozen=True)
+class SimpleBatch:
+    """The kept children of a batch of simple clusters, best first per cluster.
+
+    rows, dets : the old pool rows of every child (its parent's, in order) and the detection
+        each takes (-1: missed), concatenated; lengths the rows per child.
+    scores, paths : per child. first, count : per cluster, its first child and how many.
+    links : per cluster.
+    """
+
+    rows: NDArray[np.intp]
+    dets: NDArray[np.intp]
+    lengths: NDArray[np.intp]
+    scores: list[float]
+    paths: list[tuple[int, ...]]
+    first: NDArray[np.intp]
+    count: NDArray[np.intp]
+    links: list[Links]
+
+
+@dataclass(frozen=True)
+class _Parents:
+    """The batch's hypotheses (parents) flattened: ``flat`` in cluster order, per parent its
+    log score, number of rows, first row in ``rows``, slot and node N scans back."""
+
+    flat: list[Hypothesis]
+    score: NDArray[np.float64]
+    length: NDArray[np.intp]
+    rows: NDArray[np.intp]
+    start: NDArray[np.intp]
+    slot: NDArray[np.intp]
+    anc: NDArray[np.int64]
+
+
+def _parents(clusters: list[Cluster], slot_cl: NDArray[np.intp], n_scan: int) -> _Parents:
+    flat = [h for c in slot_cl.tolist() for h in clusters[c].hypotheses]
+    n_h = np.array([len(clusters[c].hypotheses) for c in slot_cl.tolist()], np.intp)
+    length = np.array([h.rows.size for h in flat], np.intp)
+    return _Parents(
+        flat,
+        np.array([h.log_score for h in flat], np.float64),
+        length,
+        np.concatenate([h.rows for h in flat]).astype(np.intp, copy=False),
+        np.cumsum(length) - length,
+        np.repeat(np.arange(slot_cl.size), n_h),
+        np.array([ancestor(h.path, n_scan) for h in flat], np.int64),
+    )
+
+
+def _children(
+    par: _Parents, has_det: NDArray[np.bool_], row_pair: NDArray[np.intp], s: ScanInput
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+    """Every possible child, best first per slot (ties in the order the children are listed:
+    parent, miss, pairs): its parent, its pair (-1: every track missed) and its log score. A
+    parent's tracks are all missed (and the detection false), or the detection hits one of the
+    parent's tracks in its gate (the others missed)."""
+    half_miss = 0.5 * s.costs.miss
+    with np.errstate(invalid="ignore"):
+        misses = np.where(par.length > 0, half_miss * par.length, 0.0)
+        false = np.where(has_det[par.slot], 0.5 * s.costs.false, 0.0)
+    miss_score = (par.score - misses) - false
+    e_h = np.repeat(np.arange(len(par.flat)), par.length)
+    e_pair = row_pair[par.rows]
+    got = e_pair >= 0
+    e_h, e_pair = e_h[got], e_pair[got]
+    e_len = par.length[e_h] - 1
+    with np.errstate(invalid="ignore"):
+        e_misses = np.where(e_len > 0, half_miss * e_len, 0.0)
+    hit_score = (par.score[e_h] - e_misses) - 0.5 * s.hit[e_pair]
+    c_h = np.concatenate([np.arange(len(par.flat)), e_h])
+    c_pair = np.concatenate([np.full(len(par.flat), -1, np.intp), e_pair])
+    c_score = np.concatenate([miss_score, hit_score])
+    possible = np.flatnonzero(c_score > -math.inf)  # impossible children (P_D 1, beta 0)
+    c_h, c_pair, c_score = c_h[possible], c_pair[possible], c_score[possible]
+    order = np.lexsort((c_pair, c_h, -c_score, par.slot[c_h]))
+    return c_h[order], c_pair[order], c_score[order]
+
+
+def _kept(
+    c_h: NDArray[np.intp], c_score: NDArray[np.float64], par: _Parents, options: MhtOptions
+) -> NDArray[np.intp]:
+    """The children that :class:`Pruning` keeps, slot by slot."""
+    c_slot = par.slot[c_h]
+    starts = np.flatnonzero(np.r_[True, c_slot[1:] != c_slot[:-1]]).tolist() + [c_h.size]
+    parent, score, anc = c_h.tolist(), c_score.tolist(), par.anc[c_h].tolist()
+    kept: list[int] = []
+    for a, b in zip(starts[:-1], starts[1:], strict=True):
+        pruning = Pruning(options)
+        for i in range(a, b):
+            verdict = pruning.offer(score[i], parent[i], anc[i])
+            if verdict == KEEP:
+                kept.append(i)
+            elif verdict == STOP:
+                break
+    return np.array(kept, np.intp)
+
+
+def _batch_links(
+    clusters: list[Cluster],
+    slot_cl: NDArray[np.intp],
+    has_det: NDArray[np.bool_],
+    pair_slot: NDArray[np.intp],
+    s: ScanInput,
+    scan: int,
+) -> list[Links]:
+    """The clusters' links, with those of ``scan`` where a detection gates several targets
+    (``pair_slot``: the slot of every pair's detection, -1: none)."""
+    m = slot_cl.size
+    mine = np.flatnonzero(pair_slot >= 0)
+    several = np.zeros(m, bool)
+    if mine.size:
+        pair_ids, slot_of = s.ids[s.pairs.track[mine]], pair_slot[mine]
+        last_id = np.full(m, -1, np.int64)
+        last_id[slot_of] = pair_ids
+        several[slot_of[pair_ids != last_id[slot_of]]] = True
+    links: list[Links] = []
+    for j, c in enumerate(slot_cl.tolist()):
+        cl_links = clusters[c].links
+        if not has_det[j]:
+            links.append(cl_links)
+        elif several[j]:
+            sel = mine[pair_slot[mine] == j]
+            links.append(scan_links([cl_links], s.ids[s.pairs.track[sel]], s.pairs.det[sel], scan))
+        else:
+            links.append(dict(cl_links))
+    return links
+
+
+def simple_children(
+    clusters: list[Cluster],
+    slot_cl: NDArray[np.intp],
+    slot_det: NDArray[np.intp],
+    s: ScanInput,
+    options: MhtOptions,
+    next_node: int,
+    scan: int,
+) -> tuple[SimpleBatch | None, int]:
+    """The kept children of the clusters ``slot_cl``, each alone in its component with at most
+    one detection (``slot_det``, -1: none), and the next free path node. None when one of them
+    has no possible child."""
+    m = slot_cl.size
+    n = options.n_scan
+    none = np.zeros(0, np.intp)
+    if m == 0:
+        return SimpleBatch(none, none, none, [], [], none, none, []), next_node
+    par = _parents(clusters, slot_cl, n)
+    # the pair of each row with its component's detection (one at most: one detection)
+    det_slot = np.full(s.pairs.n_dets, -1, np.intp)
+    has_det = slot_det >= 0
+    det_slot[slot_det[has_det]] = np.flatnonzero(has_det)
+    pair_slot = det_slot[s.pairs.det]
+    mine = np.flatnonzero(pair_slot >= 0)
+    row_pair = np.full(s.pairs.n_tracks, -1, np.intp)
+    row_pair[s.pairs.track[mine]] = mine
+    c_h, c_pair, c_score = _children(par, has_det, row_pair, s)
+    if np.unique(par.slot[c_h]).size < m:
+        return None, next_node
+    keep = _kept(c_h, c_score, par, options)
+    k_h, k_pair, k_score = c_h[keep], c_pair[keep], c_score[keep]
+    # the kept children's rows (their parents') and the detection of each (-1: missed)
+    lengths = par.length[k_h]
+    ends = np.cumsum(lengths)
+    idx = np.repeat(par.start[k_h] - (ends - lengths), lengths) + np.arange(int(ends[-1]))
+    c_rows = par.rows[idx]
+    hit_row = np.full(n_kept := k_h.size, -1, np.intp)
+    hit_det = np.full(n_kept, -1, np.intp)
+    hits = np.flatnonzero(k_pair >= 0)
+    hit_row[hits], hit_det[hits] = s.pairs.track[k_pair[hits]], s.pairs.det[k_pair[hits]]
+    c_dets = np.where(c_rows == np.repeat(hit_row, lengths), np.repeat(hit_det, lengths), -1)
+    if n:
+        nodes = range(next_node, next_node + n_kept)
+        paths = [
+            (par.flat[h].path + (node,))[-n:] for h, node in zip(k_h.tolist(), nodes, strict=True)
+        ]
+    else:
+        paths = [()] * n_kept
+    k_slot = par.slot[k_h]
+    batch = SimpleBatch(
+        c_rows,
+        c_dets.astype(np.intp),
+        lengths,
+        k_score.tolist(),
+        paths,
+        np.searchsorted(k_slot, np.arange(m)),
+        np.bincount(k_slot, minlength=m),
+        _batch_links(clusters, slot_cl, has_det, pair_slot, s, scan),
+    )
+    return batch, next_node + n_kept

@@ -1,0 +1,66 @@
+"""A cluster's hypotheses: :class:`Hypothesis` (pool rows, log score, recent ancestors) and
+:class:`Cluster` (ranked hypotheses and the links that hold its targets together)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+class Hypothesis(NamedTuple):
+    """One hypothesis of a cluster: its pool rows (sorted), its log score (the sum over scans of
+    ln P of its association events), and the node ids of its last N ancestors (``path[-1]`` is
+    itself) for N-scan pruning. (A named tuple: tens of thousands are made per scan at scale.)"""
+
+    rows: NDArray[np.intp]
+    log_score: float
+    path: tuple[int, ...]
+
+
+def ancestor(path: tuple[int, ...], n_scan: int) -> int:
+    """The node N scans back of a hypothesis whose ancestors are ``path`` (-1: none, when
+    N = 0 or the path is shorter)."""
+    return path[-n_scan] if n_scan and len(path) >= n_scan else -1
+
+
+Links = dict[tuple[int, int], int]
+
+
+@dataclass
+class Cluster:
+    """Ranked hypotheses (best first) over one set of targets.
+
+    ``links`` maps a pair of track ids (smaller first) to the last scan in which some
+    hypothesis's tracks of both gated one detection: what holds the cluster together.
+    """
+
+    hypotheses: list[Hypothesis]
+    links: Links = field(default_factory=dict)
+
+    @property
+    def rows(self) -> NDArray[np.intp]:
+        """Every pool row that some hypothesis holds."""
+        return np.unique(np.concatenate([h.rows for h in self.hypotheses]))
+
+
+def scan_links(
+    old: list[Links], pair_ids: NDArray[np.int64], pair_dets: NDArray[np.intp], scan: int
+) -> Links:
+    """The links of merged clusters (``old``, theirs), with those of ``scan``: the ids whose
+    tracks gate one detection (``pair_ids``, ``pair_dets``: the component's pairs)."""
+    out: Links = {}
+    for links in old:
+        out.update(links)
+    ids = pair_ids.tolist()
+    if len(set(ids)) > 1:
+        by_det: dict[int, set[int]] = {}
+        for d, i in zip(pair_dets.tolist(), ids, strict=True):
+            by_det.setdefault(d, set()).add(i)
+        for held in by_det.values():
+            srt = sorted(held)
+            for a, b in zip(srt, srt[1:], strict=False):
+                out[(a, b)] = scan
+    return out

@@ -1,0 +1,202 @@
+"""The clusters after the lifecycle (:meth:`tracker.mht.clusters.ClusterHypotheses.apply`):
+deleted rows leave every hypothesis, hypotheses that became equal merge (the more probable
+kept), and clusters split: a row that every hypothesis holds becomes a cluster of its own, and
+targets that no link of the last N scans joins become separate clusters."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.association.graph import component_labels
+from tracker.association.plan import ScanPlan
+from tracker.mht.hypotheses import Cluster, Hypothesis, Links
+
+
+@dataclass(frozen=True)
+class _Survivors:
+    """The plan's hypotheses flattened (``flat``; per cluster ``n_hyp``, first ``h_first``),
+    their rows' new indices (``new_rows``, -1: deleted; per hypothesis from ``r_first``), the
+    single surviving row of a one-row hypothesis (``single``, -1: none), and per cluster the
+    first hypothesis of every distinct surviving row (``distinct``, ``n_distinct``)."""
+
+    flat: list[Hypothesis]
+    n_hyp: list[int]
+    h_first: list[int]
+    r_first: list[int]
+    new_rows: list[int]
+    single: list[int]
+    views: list[NDArray[np.intp]]
+    distinct: list[int]
+    n_distinct: list[int]
+    one_target: list[bool]
+
+
+def one_target_clusters(
+    n_clusters: int, h_cluster: NDArray, h_len: NDArray, rows: NDArray, ids: NDArray
+) -> list[bool]:
+    """Per cluster: one target whose hypotheses hold at most one row each (nearly all of a
+    sparse scan), settled or kept from one array operation."""
+    id_min = np.full(n_clusters, np.iinfo(np.int64).max, np.int64)
+    id_max = np.full(n_clusters, np.iinfo(np.int64).min, np.int64)
+    r_cluster = np.repeat(h_cluster, h_len)
+    np.minimum.at(id_min, r_cluster, ids[rows])
+    np.maximum.at(id_max, r_cluster, ids[rows])
+    long = np.zeros(n_clusters, bool)
+    long[h_cluster[h_len > 1]] = True
+    return (~long & (id_min == id_max)).tolist()
+
+
+def _survivors(plan: ScanPlan, alive: NDArray[np.bool_]) -> _Survivors:
+    new_index = np.cumsum(alive) - 1
+    n_alive = int(alive.sum())
+    n_c = len(plan.clusters)
+    n_hyp = [len(cl.hypotheses) for cl in plan.clusters]
+    flat = [h for cl in plan.clusters for h in cl.hypotheses]
+    h_len = np.array([h.rows.size for h in flat], np.intp)
+    h_cluster = np.repeat(np.arange(n_c), n_hyp)
+    rows = np.concatenate([h.rows for h in flat]) if flat else np.zeros(0, np.intp)
+    one_target = one_target_clusters(n_c, h_cluster, h_len, rows, plan.ids)
+    single = np.full(len(flat), -1, np.intp)
+    one = h_len == 1
+    got = alive[rows[np.cumsum(h_len)[one] - 1]]
+    single[np.flatnonzero(one)[got]] = new_index[rows[np.cumsum(h_len)[one] - 1][got]]
+    # the first hypothesis of every distinct surviving row, per cluster (the more probable:
+    # hypotheses are best first), in hypothesis order
+    key = h_cluster * (n_alive + 2) + single + 1
+    _, first_of = np.unique(key, return_index=True)
+    distinct = np.sort(first_of)
+    return _Survivors(
+        flat,
+        n_hyp,
+        [0, *np.cumsum(n_hyp).tolist()],
+        [0, *np.cumsum(h_len).tolist()],
+        np.where(alive[rows], new_index[rows], -1).tolist(),
+        single.tolist(),
+        list(single.reshape(-1, 1)),  # one-element row arrays, made in one call
+        distinct.tolist(),
+        np.bincount(h_cluster[distinct], minlength=n_c).tolist(),
+        one_target,
+    )
+
+
+def _one_target(
+    sv: _Survivors, c: int, d: int, links: Links, oldest: int, settled: list[float]
+) -> Cluster | None:
+    """Cluster ``c`` of one target (its distinct hypotheses from ``d``): settled (None) when
+    every hypothesis holds the same row or none."""
+    if sv.n_distinct[c] == 1:
+        i = sv.distinct[d]
+        settled.append(sv.flat[i].log_score)
+        r = sv.single[i]
+        return Cluster([Hypothesis(np.array([r]), 0.0, ())]) if r >= 0 else None
+    empty = np.zeros(0, np.intp)
+    hyps = []
+    for i in sv.distinct[d : d + sv.n_distinct[c]]:
+        h = sv.flat[i]
+        hyps.append(Hypothesis(sv.views[i] if sv.single[i] >= 0 else empty, h.log_score, h.path))
+    return Cluster(hyps, {k: v for k, v in links.items() if v > oldest} if links else {})
+
+
+def _general(
+    sv: _Survivors,
+    c: int,
+    links: Links,
+    oldest: int,
+    row_ids: NDArray[np.int64],
+    settled: list[float],
+) -> list[Cluster]:
+    """Cluster ``c``'s surviving hypotheses, distinct, with its common rows split off and its
+    unlinked groups split apart."""
+    by_rows: dict[tuple[int, ...], Hypothesis] = {}
+    for i in range(sv.h_first[c], sv.h_first[c] + sv.n_hyp[c]):
+        kept_rows = tuple(x for x in sv.new_rows[sv.r_first[i] : sv.r_first[i + 1]] if x >= 0)
+        if kept_rows not in by_rows:  # hypotheses are best first: keep the more probable
+            by_rows[kept_rows] = sv.flat[i]
+    # rows held by every hypothesis are independent of the rest: clusters of their own
+    held = [set(r) for r in by_rows]
+    common = sorted(held[0].intersection(*held[1:]))
+    out = [Cluster([Hypothesis(np.array([r]), 0.0, ())]) for r in common]
+    hyps = [
+        Hypothesis(np.array([x for x in r if x not in common], np.intp), h.log_score, h.path)
+        if common
+        else Hypothesis(np.array(r, np.intp), h.log_score, h.path)
+        for r, h in by_rows.items()
+    ]
+    if all(len(h.rows) == 0 for h in hyps):
+        settled.append(hyps[0].log_score)
+        return out
+    kept_links = {k: v for k, v in links.items() if v > oldest}
+    return out + split_unlinked(hyps, row_ids, kept_links, settled)
+
+
+def settle(
+    plan: ScanPlan, alive: NDArray[np.bool_], n_new: int, n_scan: int, scan: int
+) -> tuple[list[Cluster], list[float]]:
+    """The plan's clusters with the rows that survived the lifecycle (``alive`` over the plan's
+    new pool), split; ``n_new`` tracks confirmed in this scan follow the surviving rows and
+    join as clusters of their own. Returns the clusters and the log scores of the clusters
+    that dissolved into single tracks, in order."""
+    n_alive = int(alive.sum())
+    row_ids = plan.ids[alive]
+    oldest = scan - max(n_scan, 1)
+    sv = _survivors(plan, alive)
+    clusters: list[Cluster] = []
+    settled: list[float] = []
+    d0 = 0
+    for c, cl in enumerate(plan.clusters):
+        d, d0 = d0, d0 + sv.n_distinct[c]
+        if sv.one_target[c]:
+            one = _one_target(sv, c, d, cl.links, oldest, settled)
+            if one is not None:
+                clusters.append(one)
+        else:
+            clusters.extend(_general(sv, c, cl.links, oldest, row_ids, settled))
+    clusters.extend(Cluster([Hypothesis(np.array([n_alive + i]), 0.0, ())]) for i in range(n_new))
+    return clusters, settled
+
+
+def split_unlinked(
+    hyps: list[Hypothesis], row_ids: NDArray[np.int64], links: Links, settled: list[float]
+) -> list[Cluster]:
+    """The cluster ``hyps`` split into the groups of targets that no link of the last N
+    scans joins (N of N-scan pruning, at least 1).
+
+    Older associations are the same in every hypothesis (N-scan pruning), so two such groups
+    share no detection in any hypothesis that their products could use twice. Each group
+    keeps the distinct projections of the hypotheses onto its tracks, each scored by the
+    best hypothesis it comes from (max-marginal, relative to the best): the best hypothesis
+    of every group is the projection of the best one, and the log score is kept (the best's
+    goes to ``settled``).
+    """
+    ids = np.unique(row_ids[np.concatenate([h.rows for h in hyps])])
+    if ids.size <= 1:
+        return [Cluster(hyps, links)]
+    index = {int(t): i for i, t in enumerate(ids.tolist())}
+    u = [index[a] for a, b in links if a in index and b in index]
+    v = [index[b] for a, b in links if a in index and b in index]
+    group = component_labels(ids.size, np.array(u, np.intp), np.array(v, np.intp))
+    n_groups = int(group.max()) + 1
+    if n_groups == 1:
+        return [Cluster(hyps, links)]
+    best = hyps[0].log_score
+    settled.append(best)
+    out = []
+    # the group of every row of every hypothesis, once
+    row_group = [group[np.searchsorted(ids, row_ids[h.rows])] for h in hyps]
+    for g in range(n_groups):
+        members = ids[group == g]
+        proj: dict[bytes, Hypothesis] = {}
+        for h, h_group in zip(hyps, row_group, strict=True):
+            rows = h.rows[h_group == g]
+            key = rows.tobytes()
+            if key not in proj:
+                proj[key] = Hypothesis(rows, h.log_score - best, h.path)
+        kept = list(proj.values())
+        if all(len(h.rows) == 0 for h in kept):
+            continue
+        mine = set(members.tolist())
+        out.append(Cluster(kept, {k: t for k, t in links.items() if k[0] in mine}))
+    return out
