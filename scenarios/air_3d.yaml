@@ -55,6 +55,9 @@ tracker:
   strategy: gnn-maha
   gate: 0.999
   motion: {model: cv, q: 5}
+  motions:  # --strategies gnn-assoll:motion=ct,filter=ukf: [x, y, vx, vy, omega, z, vz]
+    cv: {model: cv, q: 5}
+    ct: {model: ct, q: 5, q_omega: 0.001, q_z: 1}
   lifecycle: {confirm: [3, 4], delete_misses: 4}
-  initiation: {position_std: 1000, velocity_std: 300}
+  initiation: {position_std: 1000, velocity_std: 300, turn_rate_std: 0.05}
 metrics: {gospa: {c: 1000, p: 2}}

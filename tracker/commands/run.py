@@ -18,6 +18,7 @@ def run(args: argparse.Namespace) -> int:
     print the summary; the exit status."""
     from tracker.errors import InputError
     from tracker.runner import run_recorded, run_scenario
+    from tracker.runner.variants import parse_variant
     from tracker.simulation.scenario import load_scenario
 
     seed = seed_value(args.seed)
@@ -35,6 +36,8 @@ def run(args: argparse.Namespace) -> int:
                 f"the picture is a PNG file: give a name ending in .png, got {args.plot!r}",
                 "--plot",
             )
+    if args.strategy is not None:  # a bad name or option before any work is done
+        parse_variant(args.strategy, where="--strategy")
     scenario = load_scenario(args.scenario)
     if args.detections:
         result = run_recorded(
@@ -94,7 +97,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="simulate a scenario file and track it")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument(
-        "--strategy", choices=strategy_names(), help="association strategy (default: the file's)"
+        "--strategy",
+        metavar="NAME[:KEY=VALUE,...]",
+        help=f"association strategy ({', '.join(strategy_names())}), optionally with its options"
+        " and the tracker's motion=M (of the file's tracker.motions) and filter=ekf|ukf"
+        " (default: the file's)",
     )
     source = p.add_mutually_exclusive_group()
     source.add_argument("--seed", help="simulation seed, 0 to 2^128 - 1 (default: the file's)")

@@ -193,21 +193,7 @@ def plot_run(result: RunResult, path: str | Path, title: str | None = None) -> P
         xy, t = pic.detections, pic.times
         dots = ax.scatter(xy[:, 0], xy[:, 1], c=t, s=9, cmap="viridis", alpha=0.8, linewidths=0)
         fig.colorbar(dots, ax=ax, shrink=0.8, label="detection time [s]")
-    for k, a in enumerate(pic.truth.values()):
-        label = "truth" if k == 0 else None
-        ax.plot(a[:, 0], a[:, 1], color="black", lw=0.9, ls="--", label=label, zorder=4)
-    if len(pic.tentative):
-        a = pic.tentative
-        ax.scatter(
-            a[:, 0],
-            a[:, 1],
-            marker="x",
-            s=6,
-            color="0.55",
-            lw=0.5,
-            alpha=0.6,
-            label="tentative tracks",
-        )
+    _draw_truth_and_tentative(ax, pic.truth, pic.tentative)
     truth, confirmed, skipped = pic.truth, pic.confirmed, pic.skipped
     colours = plt.get_cmap("tab10")
     for k, (tid, path_xy) in enumerate(sorted(confirmed.items())):
@@ -258,14 +244,14 @@ def plot_run(result: RunResult, path: str | Path, title: str | None = None) -> P
     return out
 
 
-def _draw_altitude(ax: Any, pic: Picture, colours: Any) -> None:
-    """The altitude panel of a 3-D run: z over time of the truth and the tracks, each confirmed
-    track in its colour of the x-y panel."""
-    for k, a in enumerate(pic.truth_altitude.values()):
+def _draw_truth_and_tentative(ax: Any, truth: dict, tentative: np.ndarray) -> None:
+    """The truth's lines (dashed, black) and the tentative tracks' points (grey crosses) of a
+    panel, each as two columns (x, y; or time, altitude)."""
+    for k, a in enumerate(truth.values()):
         label = "truth" if k == 0 else None
         ax.plot(a[:, 0], a[:, 1], color="black", lw=0.9, ls="--", label=label, zorder=4)
-    if len(pic.tentative_altitude):
-        a = pic.tentative_altitude
+    if len(tentative):
+        a = tentative
         ax.scatter(
             a[:, 0],
             a[:, 1],
@@ -276,6 +262,12 @@ def _draw_altitude(ax: Any, pic: Picture, colours: Any) -> None:
             alpha=0.6,
             label="tentative tracks",
         )
+
+
+def _draw_altitude(ax: Any, pic: Picture, colours: Any) -> None:
+    """The altitude panel of a 3-D run: z over time of the truth and the tracks, each confirmed
+    track in its colour of the x-y panel."""
+    _draw_truth_and_tentative(ax, pic.truth_altitude, pic.tentative_altitude)
     order = {tid: k for k, tid in enumerate(sorted(pic.confirmed))}
     for tid, a in sorted(pic.confirmed_altitude.items()):
         k = order.setdefault(tid, len(order))
