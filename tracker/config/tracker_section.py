@@ -56,7 +56,7 @@ class TrackerSpec:
     :class:`Scenario`), one number for every sensor, or a mapping sensor name -> number.
     ``motion`` is the tracker's motion model (its own, not the truth's) and ``filter`` the
     name of its Gaussian filter (``"ekf"`` or ``"ukf"``,
-    :func:`tracker.filters.gaussian.make_filter`).
+    :func:`tracker.filters.registry.make_filter`).
     """
 
     strategy: str = "gnn-maha"

@@ -14,7 +14,7 @@ extended or unscented Kalman filter one track at a time with
   kappa)`` for the unscented filter's nonlinear models.
 
 The tracker selects this path with ``filter_backend="filterpy"``
-(:func:`~tracker.filters.gaussian.make_filter`). The module functions :func:`predict` and
+(:func:`~tracker.filters.registry.make_filter`). The module functions :func:`predict` and
 :func:`update_one` are the Kalman / extended Kalman steps of one track for callers that step
 tracks one by one.
 
