@@ -225,6 +225,17 @@ def _one_of(q: object, V: object, model: str) -> None:
         raise InputError(f"{model} needs exactly one of q or V", "motion")
 
 
+def _check_q_or_V(model: Any, name: str) -> None:
+    """Exactly one of ``model.q`` (a spectral density) or ``model.V`` (a k x k covariance for
+    the k ``model.axes``), checked and stored as a float or a symmetric array."""
+    _one_of(model.q, model.V, name)
+    axes = _axes(model.axes)
+    if model.q is not None:
+        object.__setattr__(model, "q", _density(model.q))
+    if model.V is not None:
+        object.__setattr__(model, "V", _covariance(model.V, len(axes), axes))
+
+
 def _array_key(a: Array | None) -> tuple[Any, ...] | None:
     return None if a is None else (a.shape, a.tobytes())
 
@@ -345,12 +356,7 @@ class ConstantVelocity(_LinearModel):
     )
 
     def __post_init__(self) -> None:
-        _one_of(self.q, self.V, "ConstantVelocity")
-        axes = _axes(self.axes)
-        if self.q is not None:
-            object.__setattr__(self, "q", _density(self.q))
-        if self.V is not None:
-            object.__setattr__(self, "V", _covariance(self.V, len(axes), axes))
+        _check_q_or_V(self, "ConstantVelocity")
 
     @property
     def state(self) -> StateLayout:
@@ -416,12 +422,7 @@ class ConstantAcceleration(_LinearModel):
     )
 
     def __post_init__(self) -> None:
-        _one_of(self.q, self.V, "ConstantAcceleration")
-        axes = _axes(self.axes)
-        if self.q is not None:
-            object.__setattr__(self, "q", _density(self.q))
-        if self.V is not None:
-            object.__setattr__(self, "V", _covariance(self.V, len(axes), axes))
+        _check_q_or_V(self, "ConstantAcceleration")
 
     @property
     def state(self) -> StateLayout:
