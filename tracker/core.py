@@ -25,6 +25,7 @@ from tracker.filters.gaussian import Filter, FilterBackend
 from tracker.filters.motion import ConstantVelocity, MotionModel, check_motion_model
 from tracker.filters.pda import mixture_moments
 from tracker.filters.registry import make_filter
+from tracker.filters.state import StateLayout
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
 from tracker.linalg import is_positive_definite, symmetrize
@@ -203,9 +204,9 @@ def update_rows(
     hard = hit >= n_soft
     hit, k = hit[hard], k[hard]
     alt = None if soft is None else soft.pairs
+    src = rows[:n_soft]  # the soft rows' predicted rows
     if alt is not None and alt.size:
         assert alt.chol is not None and alt.white is not None
-        src = rows[:n_soft]
         track = np.concatenate([src[alt.track], rows[hit]])
         dets = np.concatenate([alt.det, det[hit]])
         chol = np.concatenate([alt.chol, pairs.chol[k]])
@@ -218,7 +219,6 @@ def update_rows(
         x_k, P_k = predicted.x[:0], predicted.P[:0]
     m = 0 if alt is None else alt.size
     if soft is not None and n_soft:
-        src = rows[:n_soft]
         tracks.x[:n_soft], tracks.P[:n_soft] = mixture_moments(
             predicted.x[src],
             predicted.P[src],
@@ -430,8 +430,13 @@ class Tracker:
             raise InputError(f"must be a probability in (0, 1], got {birth_gate!r}", "birth_gate")
         self.birth_gate = float(birth_gate)
         self._filter_spec = filter
-        self.layout = self.motion.state
         self.reset()
+
+    @property
+    def layout(self) -> StateLayout:
+        """The tracks' state: the motion model's (:attr:`MotionModel.state
+        <tracker.filters.motion.MotionModel>`)."""
+        return self.motion.state
 
     def reset(self) -> Tracker:
         """Forget every track, the time and the ids (the next track is id 0 again), the
