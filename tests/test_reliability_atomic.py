@@ -153,8 +153,11 @@ def test_sigint_during_run_leaves_the_previous_files(tmp_path):
     atomic_write_text(out / "tracks.csv", "frame,time\n0,0.0\n")
     atomic_write_text(out / "summary.json", '{"old": true}\n')
     before = listing(out)
+    # the package is imported before the command's main() begins: a signal in that first half
+    # second ends Python's way (a traceback); the child says when main() is about to run
+    start = "import sys, tracker.cli; print('ready', flush=True); sys.exit(tracker.cli.main())"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tracker.cli", "run", str(scen), "--out", str(out)],
+        [sys.executable, "-c", start, "run", str(scen), "--out", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -162,14 +165,12 @@ def test_sigint_during_run_leaves_the_previous_files(tmp_path):
         # background job ignores SIGINT, and an ignored signal stays ignored across exec)
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    # send the signal once the child's Python has its SIGINT handler (the caught-signals mask of
-    # /proc), and the run is under way: before, SIGINT would kill it outright (status -2)
+    assert proc.stdout is not None and proc.stdout.readline() == "ready\n"
     masks = _signal_masks(proc.pid)
-    deadline = time.monotonic() + 60
-    while proc.poll() is None and time.monotonic() < deadline and not _catches_sigint(masks):
-        time.sleep(0.05)
-        masks = _signal_masks(proc.pid)
-    time.sleep(2.0)
+    assert _catches_sigint(masks), masks
+    # a moment into the run: the commands' first imports (scipy, filterpy, numba), where an
+    # interruption waits for the import to end (tracker.commands.interrupts), or the tracking
+    time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, (err, masks)

@@ -1,17 +1,20 @@
 """The ``tracker`` command line: ``tracker run | simulate | compare | paper``.
 
 Errors a user can cause print one line (``tracker: error: <where>: <what>``) on stderr and exit
-with status 2; no traceback reaches the user.
+with status 2; no traceback reaches the user. Ctrl-C prints ``tracker: interrupted`` and exits
+with 130 (raised once no module is being imported: :mod:`tracker.commands.interrupts`).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 from collections.abc import Sequence
 
 from tracker.commands import COMMAND_MODULES
+from tracker.commands.interrupts import interrupt_after_imports, restore
 from tracker.errors import TrackerError
 from tracker.version import __version__
 
@@ -40,6 +43,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     input, printed in one line without a traceback)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = interrupt_after_imports([signal.SIGINT])
     try:
         return int(args.func(args))
     except TrackerError as exc:
@@ -59,6 +63,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+    finally:
+        restore(previous)
 
 
 if __name__ == "__main__":

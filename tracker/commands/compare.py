@@ -8,6 +8,7 @@ import signal
 import sys
 from typing import Any
 
+from tracker.commands.interrupts import interrupt_after_imports, restore
 from tracker.commands.values import seed as seed_value
 from tracker.commands.values import whole
 from tracker.errors import InputError
@@ -29,15 +30,6 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, signum: int) -> None:
         super().__init__(signum)
         self.signum = signum
-
-
-def _raise_interrupted(signum: int, frame: object) -> None:
-    raise Interrupted(signum)
-
-
-def _interrupt_on(*signums: int) -> dict[int, Any]:
-    """Turn ``signums`` into :class:`Interrupted`; returns the handlers to restore."""
-    return {s: signal.signal(s, _raise_interrupted) for s in signums}
 
 
 def _seconds(text: str) -> float:
@@ -67,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     workers = whole(args.workers, "--workers", 1, MAX_WORKERS)
     if args.dask and workers is not None:
         raise InputError("give --workers (local processes) or --dask (a cluster), not both")
-    previous = _interrupt_on(signal.SIGTERM, *_HANGUP)
+    previous = interrupt_after_imports((signal.SIGTERM, *_HANGUP), Interrupted)
     try:
         outcome = compare(
             args.scenario,
@@ -93,8 +85,7 @@ def run(args: argparse.Namespace) -> int:
         )
         return 128 + (exc.signum if isinstance(exc, Interrupted) else signal.SIGINT)
     finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        restore(previous)
     if not args.quiet:
         s = outcome.settings
         print(
