@@ -17,7 +17,7 @@ from conftest import random_spd
 from scipy import stats
 
 from tracker import Detection
-from tracker.association.assoll import GnnAssoLL, assoll_entries
+from tracker.association.assoll import GnnAssoLL, assoll_entries, pair_costs
 from tracker.association.pairs import scan_pairs
 from tracker.association.strategy import FALSE_TRACK, NEW_TRACK, AssociationParams
 from tracker.errors import InputError, ScenarioError
@@ -122,6 +122,18 @@ def _one_track(pos_var=1.0):
     return np.zeros((1, 4)), np.diag([pos_var, pos_var, 1.0, 1.0])[None]
 
 
+def test_pair_costs_at_p_d_one_are_the_pairs_likelihood_term_bit_for_bit(rng):
+    """gnn-assoll's track entries at P_D = 1 and the likelihood of the track logic and of JPDA
+    (ScanPairs.neg_log_likelihood2) are one computation: equal bit for bit; at P_D < 1 the
+    entries exceed it by -2 ln P_D."""
+    x, P, dets = _mixed_scan(rng)
+    pairs = scan_pairs(x, P, make_scan(0.0, dets), 0.999)
+    nll2 = pairs.neg_log_likelihood2()
+    assert pairs.size > 10
+    assert pair_costs(pairs, 1.0).tobytes() == nll2.tobytes()
+    np.testing.assert_allclose(pair_costs(pairs, 0.8) - nll2, -2 * math.log(0.8), rtol=1e-12)
+
+
 def test_log_det_stops_an_uncertain_detection_stealing():
     """Paper, "stealing": detection b (R = 100 I) is nearer in d2_Maha than detection a
     (R = I), but its ln|S| is larger. Hand values: a: S = 2 I, d2 = 9/2, ln|S| = 2 ln 2;
@@ -205,19 +217,22 @@ def test_new_track_label_unaffected_by_terms():
 
 @pytest.mark.parametrize(("log_det", "dim_term"), TERMS)
 def test_mht_uses_the_same_term_choice(rng, log_det, dim_term):
-    """The MHT's scan costs (every hypothesis's children) take the chosen terms too."""
+    """The MHT's hypotheses of the confirmed tracks (ClusterHypotheses, whose every child's
+    track entries are pair_costs with its terms) and its ranking of the tentative tracks
+    (gnn-assoll) take the chosen terms too."""
     from tracker import Tracker
-    from tracker.mht.children import scan_costs
 
     x, P, dets = _mixed_scan(rng)
     params = AssociationParams(p_d=0.8, beta_fd=1e-3, beta_nt=2e-4, gate_probability=0.999)
     pairs = scan_pairs(x, P, make_scan(0.0, dets), params.gate_probability)
     tr = Tracker(strategy="mht", strategy_options={"log_det": log_det, "dim_term": dim_term})
-    o = tr.strategy.options
-    costs = scan_costs(pairs, params, o.log_det, o.dim_term)
+    h = tr.strategy.make_hypotheses()
+    hit = pair_costs(pairs, params.p_d, h.log_det, h.dim_term)
     ref = _reference(x, P, dets, params.gate_probability, params.p_d, log_det, dim_term)
-    ok = np.isfinite(ref)
-    assert np.array_equal(np.isfinite(costs.hit), ok)
-    np.testing.assert_allclose(costs.hit[ok], ref[ok], rtol=1e-9, atol=1e-9)
+    assert pairs.size == np.isfinite(ref).sum()
+    np.testing.assert_allclose(hit, ref[pairs.det, pairs.track], rtol=1e-9, atol=1e-9)
+    [got] = tr.strategy.assign(pairs, params)
+    [want] = GnnAssoLL(log_det=log_det, dim_term=dim_term).assign(pairs, params)
+    assert got.det_track.tolist() == want.det_track.tolist() and got.cost == want.cost
     with pytest.raises(InputError, match="log_det must be true or false"):
         Tracker(strategy="mht", strategy_options={"log_det": "no"})

@@ -8,6 +8,7 @@ from conftest import random_spd
 from scipy import stats
 
 from tracker.association.distances import (
+    asso_ll_from_maha,
     asso_ll_sq,
     gate_threshold,
     mahalanobis_sq,
@@ -56,6 +57,60 @@ def test_one_dimensional_closed_form():
 
 def test_p_d_zero_is_impossible():
     assert asso_ll_sq([0.1], [[1.0]], 0.0) == math.inf
+
+
+@pytest.mark.parametrize(
+    ("log_det", "dim_term", "expected"),
+    [
+        # dz = 0.7, s = 2, P_D = 0.5: 0.245 + ln 2 + ln 2pi + 2 ln 2, then without each term
+        (True, True, 4.162318608089182),
+        (False, True, 3.4691714275292362),
+        (True, False, 2.324441541679836),
+        (False, False, 1.6312943611198905),
+    ],
+)
+def test_the_pair_term_with_each_term_left_out_by_hand(log_det, dim_term, expected):
+    got = asso_ll_from_maha(
+        np.array([0.49 / 2]), np.array([math.log(2.0)]), 1, 0.5, log_det=log_det, dim_term=dim_term
+    )
+    assert float(got[0]) == pytest.approx(expected, rel=1e-14)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize(("log_det", "dim_term"), [(True, False), (False, True), (False, False)])
+def test_the_pair_term_without_a_term_equals_scipy_logpdf_less_that_term(rng, n, log_det, dim_term):
+    """d2_AssoLL from d2_Maha (numpy's solve) and ln|S| (slogdet), less ln|S| or n ln 2pi,
+    against -2 x scipy's log density less the same term, and -2 ln P_D."""
+    S = random_spd(rng, n, (12,))
+    dz = rng.normal(size=(12, n)) * 2
+    d2 = np.array([dz[k] @ np.linalg.solve(S[k], dz[k]) for k in range(12)])
+    log_det_s = np.linalg.slogdet(S)[1]
+    full = np.array(
+        [-2 * stats.multivariate_normal(np.zeros(n), S[k]).logpdf(dz[k]) for k in range(12)]
+    )
+    ref = full - 2 * math.log(0.7)
+    ref -= 0.0 if log_det else log_det_s
+    ref -= 0.0 if dim_term else n * math.log(2 * math.pi)
+    got = asso_ll_from_maha(d2, log_det_s, n, 0.7, log_det=log_det, dim_term=dim_term)
+    np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-10)
+    if not (log_det or dim_term):
+        np.testing.assert_allclose(got, d2 - 2 * math.log(0.7), rtol=1e-12)
+
+
+def test_the_pair_term_broadcasts_p_d_and_writes_into_out():
+    d2, log_det_s, dims = np.array([1.0, 4.0]), np.array([0.5, -0.25]), np.array([1, 2])
+    # one P_D per row of a (3, 2) result, P_D = 0 impossible
+    got = asso_ll_from_maha(d2, log_det_s, dims, np.array([[1.0], [0.25], [0.0]]))
+    two_pi = math.log(2 * math.pi)
+    row = [1.5 + two_pi, 3.75 + 2 * two_pi]
+    np.testing.assert_allclose(got[0], row, rtol=1e-15)
+    np.testing.assert_allclose(got[1], np.add(row, 2 * math.log(4.0)), rtol=1e-15)
+    assert np.isinf(got[2]).all()
+    out = np.full(2, np.nan)
+    assert asso_ll_from_maha(d2, log_det_s, dims, 0.25, out=out) is out
+    np.testing.assert_allclose(out, got[1], rtol=1e-15)
+    alone = asso_ll_from_maha(d2, log_det_s, dims, log_det=False, dim_term=False)
+    assert alone is not d2 and alone.tolist() == [1.0, 4.0]
 
 
 def test_not_positive_definite_gives_nan():

@@ -132,3 +132,20 @@ def test_fifty_cycles_stay_with_filterpy_and_positive_definite(rng):
             np.testing.assert_allclose(x[i], kf.x, rtol=1e-9, atol=1e-9)
             np.testing.assert_allclose(P[i], kf.P, rtol=1e-9, atol=1e-12)
         assert np.linalg.eigvalsh(P).min() > 0
+
+
+@pytest.mark.parametrize("dense_max", [1 << 16, 0])
+def test_mixture_moments_hand_worked(dense_max, monkeypatch):
+    """Two tracks of one entry: track 0 is 1/2 N(0, 1) + 1/2 N(2, 1/2), whose mean is 1 and
+    variance 1/2 (1 + 1) + 1/2 (1/2 + 1) = 1.75; track 1 has no alternative and keeps N(5, 3)
+    (the sums as a dense product and as segment sums)."""
+    from tracker.filters import pda
+
+    monkeypatch.setattr(pda, "DENSE_WEIGHTS_MAX", dense_max)
+    x, P = np.array([[0.0], [5.0]]), np.array([[[1.0]], [[3.0]]])
+    xj, Pj = np.array([[2.0]]), np.array([[[0.5]]])
+    x_new, P_new = pda.mixture_moments(
+        x, P, np.array([0.5, 1.0]), np.array([0]), np.array([0.5]), xj, Pj
+    )
+    np.testing.assert_allclose(x_new, [[1.0], [5.0]], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(P_new, [[[1.75]], [[3.0]]], rtol=0, atol=1e-15)

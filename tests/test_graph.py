@@ -1,6 +1,6 @@
 """Connected components of gating graphs (tracker.association.graph), against a breadth-first
 search written here, on both paths (union-find below SMALL_GRAPH_SIZE nodes + 2 x edges, scipy
-above)."""
+above); their edges grouped by component (tracker.components)."""
 
 from __future__ import annotations
 
@@ -69,3 +69,33 @@ def test_stars_and_isolated_nodes_by_hand():
     u = np.array([3, 0, 5], np.intp)
     v = np.array([0, 4, 2], np.intp)
     np.testing.assert_array_equal(component_labels(7, u, v), [0, 1, 2, 0, 0, 2, 3])
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_edge_groups_hold_each_components_edges_with_local_nodes(seed):
+    """tracker.components.edge_groups on a random bipartite graph: one group per component
+    with edges among the chosen ones, in component order, holding exactly those edges in their
+    order, with the component's distinct left and right nodes and each edge's local indices."""
+    from tracker.components import edge_groups
+
+    rng = np.random.default_rng([seed, 5])
+    n_left, n_right, m = (
+        int(rng.integers(1, 30)),
+        int(rng.integers(1, 30)),
+        int(rng.integers(0, 60)),
+    )
+    u = rng.integers(0, n_left, m).astype(np.intp)
+    v = rng.integers(0, n_right, m).astype(np.intp)
+    comp = bfs_labels(n_left + n_right, u, n_left + v)[u]
+    among = np.flatnonzero(rng.random(m) < 0.7)
+    groups = list(edge_groups(comp, among, u, v))
+    wanted = sorted(set(comp[among].tolist()))
+    assert [int(comp[g.edges[0]]) for g in groups] == wanted
+    for g in groups:
+        mine = [e for e in among.tolist() if comp[e] == comp[g.edges[0]]]
+        assert g.edges.tolist() == mine
+        assert g.left.tolist() == sorted(set(u[mine].tolist()))
+        assert g.right.tolist() == sorted(set(v[mine].tolist()))
+        np.testing.assert_array_equal(g.left[g.left_of], u[mine])
+        np.testing.assert_array_equal(g.right[g.right_of], v[mine])
+    assert list(edge_groups(comp, among[:0], u, v)) == []

@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 from conftest import random_spd
 from filterpy.kalman import KalmanFilter
+from oracles import PdaAlternatives, pda_update
 from scipy.stats import multivariate_normal
 
-from tracker.association import jpda
+from tracker.association import jpda, jpda_slots
 from tracker.association.jpda import EXACT_MAX, jpda_marginals, jpda_marginals_from_pairs
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import AssociationParams
 from tracker.errors import InputError
-from tracker.filters.pda import PdaAlternatives, pda_update
 from tracker.linalg import LOG_2PI
 
 # --------------------------------------------------------------------------------------------
@@ -111,10 +111,10 @@ def assert_marginals(result, pairs, ref, atol=1e-12):
 
 @pytest.mark.parametrize("seed", range(12))
 @pytest.mark.parametrize("p_d_kind", ["scalar", "per-track", "one"])
-@pytest.mark.parametrize("slots_from", [jpda.SLOTS_FROM, 0])
+@pytest.mark.parametrize("slots_from", [jpda_slots.SLOTS_FROM, 0])
 def test_exact_marginals_equal_enumeration(seed, p_d_kind, slots_from, monkeypatch):
     """slots_from = 0: every cluster shares slots between columns (the net of EHM)."""
-    monkeypatch.setattr(jpda, "SLOTS_FROM", slots_from)
+    monkeypatch.setattr(jpda_slots, "SLOTS_FROM", slots_from)
     rng = np.random.default_rng([seed, 101])
     n_t = int(rng.integers(1, 7))
     n_d = int(rng.integers(1, 9))
@@ -259,9 +259,9 @@ def test_shared_slots_and_numbering_do_not_change_the_marginals(seed, monkeypatc
     track, det, ll = _chain_scan(rng, n_t, n_d)
     p_d = rng.uniform(0.6, 0.95, n_t)
     args = (n_t, n_d, track, det, ll, p_d, 0.02, 0.01)
-    monkeypatch.setattr(jpda, "SLOTS_FROM", 100)
+    monkeypatch.setattr(jpda_slots, "SLOTS_FROM", 100)
     ref = jpda_marginals(*args)
-    monkeypatch.setattr(jpda, "SLOTS_FROM", 0)
+    monkeypatch.setattr(jpda_slots, "SLOTS_FROM", 0)
     shared = jpda_marginals(*args)
     pt, pd_ = rng.permutation(n_t), rng.permutation(n_d)  # new index of each old one
     order = rng.permutation(track.size)
@@ -732,8 +732,8 @@ def test_possible_stars_equal_enumeration(seed, monkeypatch):
     hypothesis possible: the closed form relative to "no pair"): each cluster equals its own
     enumeration, and its log-normaliser is ln(w_0 + sum_e w_e) of the star's hypotheses."""
     called = []
-    original = jpda._possible_stars
-    monkeypatch.setattr(jpda, "_possible_stars", lambda *a: called.append(1) or original(*a))
+    original = jpda.possible_star_marginals
+    monkeypatch.setattr(jpda, "possible_star_marginals", lambda g: called.append(1) or original(g))
     rng = np.random.default_rng([seed, 3131])
     beta = 0.02
     scans, refs = [], []
@@ -775,3 +775,60 @@ def test_possible_stars_of_extreme_likelihoods():
     np.testing.assert_allclose(res.none[2], 1.0, rtol=1e-15)
     # ln Z of the first star: w_0 = ln 0.5 + 2 ln 1, plus 800 + ln(1 + e^-800 + e^-1)
     np.testing.assert_allclose(res.log_norm[0], math.log(0.5) + 800 + math.log1p(1 / e), rtol=1e-15)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_stars_beside_a_wider_cluster_equal_their_enumeration(seed, monkeypatch):
+    """The same stars (1 x 1 ones included, every hypothesis possible) alone in a scan, where
+    their weights are taken relative to "no pair", and beside a dense 3 x 3 cluster, where they
+    are absolute: both equal each star's enumeration, and ln Z its enumerated ln(sum of
+    weights)."""
+    called = []
+    original = jpda.possible_star_marginals
+    monkeypatch.setattr(jpda, "possible_star_marginals", lambda g: called.append(1) or original(g))
+    rng = np.random.default_rng([seed, 4242])
+    beta_fd, beta_nt = 0.004, 0.011
+    beta = beta_fd + beta_nt
+    stars = []
+    for s in range(12):
+        a, b = (1, int(rng.integers(1, 4))) if s % 2 else (int(rng.integers(1, 4)), 1)
+        pairs, dens = random_scan(rng, a, b, 1.0, cover=False)
+        stars.append((pairs, dens, rng.uniform(0.5, 0.95, a)))
+    wide, wide_dens = random_scan(rng, 3, 3, 1.0, cover=False)
+    scans = [(p, p_d) for p, _, p_d in stars]
+    for with_wide in (False, True):
+        called.clear()
+        args, offsets = side_by_side(scans + [(wide, np.full(3, 0.9))] if with_wide else scans)
+        result = jpda_marginals(*args, beta_fd, beta_nt)
+        assert bool(called) != with_wide  # the relative form alone, the absolute one beside
+        for (t0, d0, offset), (pairs, dens, p_d) in zip(offsets, stars, strict=False):
+            pair, miss, none, _ = brute_force(pairs.n_tracks, pairs.n_dets, dens, p_d, beta)
+            expected = [pair[i, j] for i, j in zip(pairs.track, pairs.det, strict=True)]
+            got = result.pair[offset : offset + pairs.size]
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(
+                result.miss[t0 : t0 + pairs.n_tracks], miss, rtol=0, atol=1e-12
+            )
+            np.testing.assert_allclose(
+                result.none[d0 : d0 + pairs.n_dets], none, rtol=0, atol=1e-12
+            )
+            # Z: "no pair" and each pair alone, in the linear domain
+            w0 = float(np.prod(1.0 - p_d)) * beta**pairs.n_dets
+            z = w0 + sum(w0 * p_d[i] * w / ((1.0 - p_d[i]) * beta) for (i, _), w in dens.items())
+            assert result.log_norm[result.track_cluster[t0]] == pytest.approx(
+                math.log(z), rel=1e-12
+            )
+
+
+def test_limits_name_their_argument_at_both_entries():
+    """exact_max, k and max_cluster are checked the same way by jpda_marginals and
+    jpda_marginals_from_pairs; the error names the argument."""
+    pairs, _ = random_scan(np.random.default_rng(5), 2, 2, 1.0, cover=False)
+    params = AssociationParams(p_d=0.9, beta_fd=0.01, beta_nt=0.01)
+    for key, bad in (("exact_max", 21), ("exact_max", -1), ("k", 0), ("max_cluster", True)):
+        with pytest.raises(InputError) as direct:
+            jpda_marginals(1, 1, [0], [0], [0.0], 0.9, 0.1, 0.1, **{key: bad})
+        with pytest.raises(InputError) as from_pairs:
+            jpda_marginals_from_pairs(pairs, params, **{key: bad})
+        assert direct.value.where == from_pairs.value.where == key
+        assert str(direct.value) == str(from_pairs.value)

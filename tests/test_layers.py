@@ -19,8 +19,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "tracker"
 #: lower rank. The package root (the public API) re-exports from the library below the CLI.
 LAYERS: list[set[str]] = [
     {"errors", "version"},
-    {"linalg", "io", "yamlio", "lazy"},
-    {"nodes", "filters", "metrics"},
+    {"linalg", "io", "yamlio", "lazy", "components", "pose"},
+    {"nodes", "filters", "metrics", "formats"},
     {"types"},
     {"trackset"},
     {"scan"},

@@ -215,6 +215,31 @@ def test_range_bearing_does_not_fit_a_1d_state():
     assert "'range-bearing'" in msg and "[x, vx]" in msg and "lacks 'y'" in msg
 
 
+@pytest.mark.parametrize(
+    ("make", "n"),
+    [
+        (lambda p: RangeBearing(p), 2),
+        (lambda p: RangeAzimuthElevation(p), 3),
+    ],
+)
+def test_sensor_position_needs_one_finite_number_an_axis(make, n):
+    """A sensor's position has as many finite numbers as the entries it measures: 2 for
+    range-bearing, 3 for range-azimuth-elevation (a list is stored as a tuple of floats)."""
+    assert make([1, 2, 3][:n]).position == (1.0, 2.0, 3.0)[:n]
+    for bad in ([0.0] * (n - 1), [0.0] * (n + 1), [0.0] * (n - 1) + [math.inf]):
+        with pytest.raises(InputError, match=f"sensor position must be {n} finite numbers"):
+            make(bad)
+
+
+def test_range_bearing_residual_wraps_the_bearing_only():
+    """z - z_pred with the bearing difference taken the short way round: from -pi + 0.1 to
+    pi - 0.1 is -0.2 rad, not 2 pi - 0.2; the range difference is kept as it is."""
+    d = RangeBearing().residual(
+        np.array([[10.0, math.pi - 0.1]]), np.array([[4.0, -math.pi + 0.1]])
+    )
+    np.testing.assert_allclose(d, [[6.0, -0.2]], rtol=0, atol=1e-12)
+
+
 # -- range-azimuth-elevation ------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("sensor", "target", "expected"),

@@ -11,13 +11,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracles import scan_costs
 from scipy import stats
 
 from tracker import AssociationParams, ConstantVelocity, Detection, Tracker, TrackStatus
 from tracker.association.assoll import AssoLLEntries, ranked_hypotheses
 from tracker.association.pairs import ScanPairs
 from tracker.errors import InputError
-from tracker.mht.children import ChildQueue, factor_children, scan_costs
+from tracker.mht.children import ChildQueue, factor_children
 from tracker.mht.clusters import ClusterHypotheses
 from tracker.runner import run_scenario
 from tracker.simulation.scenario import load_scenario, scenario_from_text
@@ -54,22 +55,23 @@ def confirmed_pair(params, **options) -> Tracker:
     return tr
 
 
-def brute_force_confirmed(tracks, t0, scans, params):
+def brute_force_confirmed(tracks, t0, scans, params, history=False):
     """ln P of every joint hypothesis of the confirmed ``tracks`` [(x, P)] at ``t0`` over
     ``scans``, from eq_joint_association_probability with filterpy's Kalman filter and
     scipy.stats densities: a detection hits one track or is explained by none (density
-    beta_FD + beta_NT: false, or a target not yet confirmed); a track without one is missed."""
+    beta_FD + beta_NT: false, or a target not yet confirmed); a track without one is missed.
+    Best first; with ``history``, (ln P, the track of each detection (None: none) per scan)."""
     from filterpy.kalman import KalmanFilter
 
     motion = ConstantVelocity(q=Q_MOTION)
     H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
-    branches = [(0.0, [(np.asarray(x), np.asarray(P)) for x, P in tracks])]
+    branches = [(0.0, [(np.asarray(x), np.asarray(P)) for x, P in tracks], ())]
     t_prev = t0
     for t, dets in scans:
         F, Q = motion.F(t - t_prev), motion.Q(t - t_prev)
         t_prev = t
         out = []
-        for lp, trs in branches:
+        for lp, trs, past in branches:
             pred = [(F @ x, F @ P @ F.T + Q) for x, P in trs]
             options = [[None, *range(len(pred))]] * len(dets)
             for theta in itertools.product(*options):
@@ -90,9 +92,11 @@ def brute_force_confirmed(tracks, t0, scans, params):
                     kf.x, kf.P, kf.H, kf.R = x.copy(), P.copy(), H, dets[j].R
                     kf.update(dets[j].z)
                     new[a] = (kf.x.copy(), kf.P.copy())
-                out.append((lp + step, new))
+                out.append((lp + step, new, (*past, theta)))
         branches = out
-    return sorted((lp for lp, _ in branches), reverse=True)
+    if history:
+        return sorted(((lp, past) for lp, _, past in branches), key=lambda b: -b[0])
+    return sorted((lp for lp, _, _ in branches), reverse=True)
 
 
 SCANS_AB = [
@@ -115,6 +119,46 @@ def test_two_scan_mht_equals_brute_force():
     got = [h.log_score for h in cluster.hypotheses]
     assert len(got) == 49
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
+    assert tr.hypotheses.log_score == pytest.approx(ref[0], rel=1e-10)
+
+
+@pytest.mark.parametrize("n_scan", [1, 2])
+def test_n_scan_pruning_keeps_the_brute_force_hypotheses_that_agree_n_scans_back(n_scan):
+    """N-scan pruning alone (K and ratio keep every hypothesis): after N + 1 scans the cluster
+    holds the brute-force hypotheses whose first scan's associations are those of the best
+    hypothesis (7 per later scan: each detection hits one of the two tracks or neither), with
+    their ln P; without N-scan pruning it would hold all 7^(N + 1)."""
+    params = AssociationParams(p_d=0.8, beta_fd=2e-3, beta_nt=1e-3, gate_probability=1.0)
+    scans = [*SCANS_AB, (4.0, [det(4.2, 1.5), det(3.9, 4.4)])][: n_scan + 1]
+    tr = confirmed_pair(params, max_hypotheses=1000, ratio=0.0, n_scan=n_scan)
+    before = [(x.copy(), P.copy()) for x, P in zip(tr.pool.x, tr.pool.P, strict=True)]
+    for t, dets in scans:
+        tr.step(t, dets)
+    ref = brute_force_confirmed(before, 1.0, scans, params, history=True)
+    assert len(ref) == 7 ** (n_scan + 1)
+    first = ref[0][1][0]
+    expected = [lp for lp, past in ref if past[0] == first]
+    assert len(expected) == 7**n_scan
+    (cluster,) = tr.hypotheses.clusters
+    got = [h.log_score for h in cluster.hypotheses]
+    np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
+    assert tr.hypotheses.log_score == pytest.approx(ref[0][0], rel=1e-10)
+
+
+def test_two_clusters_sharing_one_detection_equal_brute_force():
+    """Two confirmed targets in clusters of their own, one detection between them: the clusters
+    merge, and the merged cluster holds the three brute-force hypotheses (the detection hits
+    either track or neither), with their ln P."""
+    params = AssociationParams(p_d=0.8, beta_fd=2e-3, beta_nt=1e-3, gate_probability=1.0)
+    tr = confirmed_pair(params, max_hypotheses=10, ratio=0.0, n_scan=3)
+    assert len(tr.hypotheses.clusters) == 2
+    before = [(x.copy(), P.copy()) for x, P in zip(tr.pool.x, tr.pool.P, strict=True)]
+    scans = [(2.0, [det(2.2, 2.5)])]
+    tr.step(*scans[0])
+    ref = brute_force_confirmed(before, 1.0, scans, params)
+    assert len(ref) == 3
+    (cluster,) = tr.hypotheses.clusters
+    np.testing.assert_allclose([h.log_score for h in cluster.hypotheses], ref, rtol=1e-9)
     assert tr.hypotheses.log_score == pytest.approx(ref[0], rel=1e-10)
 
 
@@ -412,19 +456,16 @@ def _dense_run(n_targets: int, side: float, scans: int, seed: int):
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_batched_simple_clusters_equal_one_at_a_time(seed, monkeypatch):
-    """The batch of simple clusters (one cluster, at most one detection) and the one-array
-    settling of one-target clusters give what the one-component-at-a-time path gives: the
-    same tracks, hypotheses (rows) and log scores, to the bit, scan after scan."""
-    import tracker.mht.clusters as clusters
+def test_one_target_settling_equals_the_general_one(seed, monkeypatch):
+    """The one-array settling of one-target clusters gives what the general settling gives:
+    the same tracks, hypotheses (rows) and log scores, to the bit, scan after scan."""
     import tracker.mht.split as split
 
     fast = _dense_run(60, 400.0, 10, seed)
-    monkeypatch.setattr(clusters, "_batched", lambda one, quiet: (one[:0], quiet[:0]))
     monkeypatch.setattr(split, "one_target_clusters", lambda n, *a: [False] * n)
     slow = _dense_run(60, 400.0, 10, seed)
     assert fast == slow
-    # the load has what the batch must match: merged components and several hypotheses
+    # the load has what the settling must match: merged components and several hypotheses
     assert max(len(cl) for _, scan, _ in slow for cl in scan) > 1
 
 
@@ -573,7 +614,7 @@ def test_enumerated_children_equal_enumerated_hypotheses_to_the_bit(seed):
     the bit, also from 8 detections on (where numpy sums pairwise) and with P_D = 1."""
     from tracker.mht.children import ScanCosts, ScanInput, enumerated_hypotheses
     from tracker.mht.hypotheses import Hypothesis
-    from tracker.mht.sources import enumerated
+    from tracker.mht.sources import Component, enumerated
 
     rng = np.random.default_rng([seed, 77])
     n_pool = int(rng.integers(1, 4))
@@ -600,7 +641,7 @@ def test_enumerated_children_equal_enumerated_hypotheses_to_the_bit(seed):
     k = int(rng.integers(1, 30))
     dets = np.arange(n_d)
     scan = ScanInput(pairs, hit, costs, np.zeros(n_pool, np.int64))
-    source = enumerated(parents, dets, np.arange(track.size), scan, k)
+    source = enumerated(Component(parents, dets, np.arange(track.size)), scan, k)
     expected = []
     for p, h in enumerate(parents):
         m = np.full((n_d, len(h.rows)), np.inf)

@@ -636,3 +636,15 @@ def test_check_motion_model_says_what_is_wrong(model, message):
     with pytest.raises(InputError, match=message) as exc:
         check_motion_model(model, "tracker.motion")
     assert exc.value.where == "tracker.motion"
+
+
+def test_constant_velocity_and_acceleration_are_values_of_their_own_class():
+    """The two models share their parameters (q or V, axes) but not their identity: equal
+    parameters of different models are different values, and each names itself."""
+    cv, ca = ConstantVelocity(q=1.0), ConstantAcceleration(q=1.0)
+    assert cv != ca and cv == ConstantVelocity(q=1.0) and hash(cv) == hash(ConstantVelocity(q=1.0))
+    assert repr(cv) == "ConstantVelocity(q=1.0, V=None, axes='xy')"
+    assert repr(ca) == "ConstantAcceleration(q=1.0, V=None, axes='xy')"
+    assert (cv.state.dim, ca.state.dim) == (4, 6)
+    with pytest.raises(InputError, match="ConstantAcceleration needs exactly one of q or V"):
+        ConstantAcceleration()

@@ -5,7 +5,7 @@ import pytest
 from conftest import random_spd
 from scipy import stats
 
-import tracker.association.pairs as pairs_mod
+import tracker.association.candidates as candidates_mod
 from tracker import Detection
 from tracker.association.pairs import scan_pairs
 from tracker.filters.measurement import H1, H2, H11, LinearMeasurement, RangeBearing
@@ -76,6 +76,22 @@ def test_pairs_keep_the_factor_and_whitened_innovation_of_each_pair(rng):
         np.testing.assert_allclose(L[:n, :n] @ y[:n], m.residual(dets[j].z, m.h(x[i])), atol=1e-9)
         np.testing.assert_array_equal(L[n:, n:], np.eye(2 - n))
         assert not y[n:].any()
+
+
+def test_neg_log_likelihood2_is_minus_twice_scipy_logpdf_per_pair(rng):
+    """-2 ln N(z_j; h(x_i^-), S_ij) of every gated pair of a scan mixing 1-D, 2-D and
+    range-bearing detections, against scipy's Gaussian density of the residual."""
+    x, P, dets = _mixed_case(rng)
+    pairs = scan_pairs(x, P, make_scan(0.0, dets), 0.9999)
+    got = pairs.neg_log_likelihood2()
+    assert pairs.size > 10 and got.shape == (pairs.size,)
+    for k, (i, j) in enumerate(zip(pairs.track, pairs.det, strict=True)):
+        m = dets[j].model
+        H = m.jacobian(x[i])
+        S = H @ P[i] @ H.T + dets[j].R
+        dz = m.residual(dets[j].z, m.h(x[i]))
+        ref = -2.0 * stats.multivariate_normal(np.zeros(m.dim), S).logpdf(dz)
+        assert got[k] == pytest.approx(ref, rel=1e-10, abs=1e-10)
 
 
 def test_pair_index_finds_every_pair_and_only_those(rng):
@@ -220,9 +236,9 @@ def test_tree_candidates_give_the_all_pairs_result(seed, gate, monkeypatch):
     x, P, dets = _wide_scene(rng, 150, 250, models)
     scan = make_scan(0.0, dets)
     calls = []
-    tree = pairs_mod._tree_candidates
+    tree = candidates_mod.tree_candidates
     monkeypatch.setattr(
-        pairs_mod, "_tree_candidates", lambda *a: calls.append(a[0].name) or tree(*a)
+        candidates_mod, "tree_candidates", lambda *a: calls.append(a[0].name) or tree(*a)
     )
     ref = scan_pairs(x, P, scan, gate, candidates="all-pairs")
     assert not calls
@@ -232,7 +248,7 @@ def test_tree_candidates_give_the_all_pairs_result(seed, gate, monkeypatch):
     assert np.isin(np.arange(3), ref.track).all()  # the huge tracks have pairs
     assert np.isin(np.arange(len(dets) - 3, len(dets)), ref.det).all()  # the huge detections
     _assert_same_pairs(got, ref)
-    monkeypatch.setattr(pairs_mod, "TREE_MIN_PAIRS", 0)  # auto: every linear group is above it
+    monkeypatch.setattr(candidates_mod, "TREE_MIN_PAIRS", 0)  # auto: every linear group is above it
     _assert_same_pairs(scan_pairs(x, P, scan, gate), ref)
     assert len(calls) == 8
 
@@ -301,10 +317,10 @@ def test_tree_candidates_of_empty_scans_and_degenerate_tracks(rng):
 def test_auto_keeps_all_pairs_below_the_crossover(rng, monkeypatch):
     x, P, dets = _mixed_case(rng)
     scan = make_scan(0.0, [d for d in dets if d.model.name != "range-bearing"])
-    assert len(x) * scan.size < pairs_mod.TREE_MIN_PAIRS
+    assert len(x) * scan.size < candidates_mod.TREE_MIN_PAIRS
 
     def no_tree(*a):
         raise AssertionError("tree used below the crossover")
 
-    monkeypatch.setattr(pairs_mod, "_tree_candidates", no_tree)
+    monkeypatch.setattr(candidates_mod, "tree_candidates", no_tree)
     scan_pairs(x, P, scan, 0.99)

@@ -58,6 +58,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.association.distances import asso_ll_from_maha, neg2_log
 from tracker.association.gnn import solve_rectangular
 from tracker.association.murty import k_best_assignments
 from tracker.association.options import check_bool, check_choice
@@ -69,15 +70,9 @@ from tracker.association.strategy import (
     Assignment,
     AssociationParams,
 )
-from tracker.errors import InputError
-from tracker.linalg import LOG_2PI
+from tracker.errors import InputError, NoHypothesisError
 
 MatrixForm = Literal["truncated", "full"]
-
-
-def neg2_log(p: float) -> float:
-    """-2 ln p, +inf for p = 0 (an impossible event)."""
-    return math.inf if p <= 0.0 else -2.0 * math.log(p)
 
 
 @dataclass(frozen=True)
@@ -109,17 +104,14 @@ class AssoLLEntries:
 def pair_costs(
     pairs: ScanPairs, p_d: float, log_det: bool = True, dim_term: bool = True
 ) -> NDArray[np.float64]:
-    """The track entry of every gated pair (M,): d2_Maha + ln|S| + n ln 2pi - 2 ln P_D.
+    """The track entry of every gated pair (M,): d2_AssoLL = d2_Maha + ln|S| + n ln 2pi
+    - 2 ln P_D (eq_inno_based_distance, :func:`~tracker.association.distances.asso_ll_from_maha`).
 
-    ``log_det=False`` leaves out ln|S|, ``dim_term=False`` leaves out n ln 2pi (ablations; the
-    defaults give d2_AssoLL of eq_inno_based_distance).
+    ``log_det=False`` leaves out ln|S|, ``dim_term=False`` leaves out n ln 2pi (ablations).
     """
-    cost = pairs.d2_maha + neg2_log(p_d)
-    if log_det:
-        cost = cost + pairs.log_det_s
-    if dim_term:
-        cost = cost + pairs.dim * LOG_2PI
-    return cost
+    return asso_ll_from_maha(
+        pairs.d2_maha, pairs.log_det_s, pairs.dim, p_d, log_det=log_det, dim_term=dim_term
+    )
 
 
 def assoll_entries(
@@ -286,23 +278,11 @@ def ranked_hypotheses(e: AssoLLEntries, k: int = 1, form: MatrixForm = "truncate
     return out
 
 
-def no_hypothesis_error(e: AssoLLEntries, tracks: str = "its {n} tracks") -> InputError:
-    """The error for a scan in which every joint hypothesis has probability zero.
-
-    ``tracks`` names the tracks of the matrix (``{n}`` is their number).
-    """
-    if not math.isfinite(e.miss):
-        who = tracks.format(n=e.n_tracks)
-        reason = (
-            f"p_d = 1 makes a missed track impossible, and this scan cannot give every one of "
-            f"{who} its own detection inside the gate ({e.n_dets} detections); use p_d < 1"
-        )
-        return InputError(reason, "tracker.p_d")
-    reason = (
-        "beta_fd = beta_nt = 0 makes false and new-track detections impossible, and a detection "
-        "of this scan lies in no track's gate; use beta_fd > 0 or beta_nt > 0"
-    )
-    return InputError(reason, "tracker.beta_fd")
+def no_hypothesis_error(e: AssoLLEntries, tracks: str = "its {n} tracks") -> NoHypothesisError:
+    """The error for a scan in which every joint hypothesis has probability zero (P_D = 1 when
+    -2 ln(1 - P_D) is infinite, else beta_FD = beta_NT = 0). ``tracks`` names the tracks of
+    the matrix (``{n}`` is their number)."""
+    return NoHypothesisError(not math.isfinite(e.miss), e.n_tracks, e.n_dets, tracks)
 
 
 @dataclass(frozen=True)
@@ -329,12 +309,23 @@ class GnnAssoLL:
         check_bool(self, "log_det")
         check_bool(self, "dim_term")
 
+    def make_hypotheses(self) -> None:
+        """One hypothesis: the best assignment of every scan."""
+        return None
+
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
         """The k best joint hypotheses of the scan, best first, by -2 ln P(theta)
         (eq_joint_association_probability); k = 1 with the truncated form is solved per
         connected component of the gated pairs, larger k by Murty on the truncated matrix.
         Raises InputError when no hypothesis is possible."""
         miss = neg2_log(1.0 - params.p_d)
+        if pairs.log_false is not None:  # each detection's own beta_FD, from its score
+            if not (k == 1 and self.form == "truncated" and math.isfinite(miss)):
+                raise InputError(
+                    "detection scores (a score model) need k = 1, the truncated form and p_d < 1",
+                    "score_model",
+                )
+            return [_best_with_scores(pairs, params, miss, self.log_det, self.dim_term)]
         if k == 1 and self.form == "truncated" and math.isfinite(miss):
             return [self._best(pairs, params, miss)]
         e = assoll_entries(pairs, params, self.log_det, self.dim_term)
@@ -376,3 +367,35 @@ class GnnAssoLL:
             + (pairs.n_tracks - n_hit) * miss
         )
         return Assignment(det_track, cost)
+
+
+def _best_with_scores(
+    pairs: ScanPairs, params: AssociationParams, miss: float, log_det: bool, dim_term: bool
+) -> Assignment:
+    """:meth:`GnnAssoLL._best` with each detection's own false cost -2 ln beta_FD,j
+    (:meth:`ScanPairs.false_costs`, tracker.lifecycle.confidence): an unassigned detection costs
+    the cheaper of its false cost and -2 ln beta_NT and is labelled by it."""
+    false = pairs.false_costs(params.beta_fd)
+    new = neg2_log(params.beta_nt)
+    either = np.minimum(false, new)
+    if pairs.n_dets and not np.isfinite(either).all():
+        j = int(np.argmax(~np.isfinite(either)))
+        raise InputError(
+            f"detection {j} can be neither false nor new (beta_fd = beta_nt = 0)", "beta_fd"
+        )
+    labels = np.where(false <= new, FALSE_TRACK, NEW_TRACK).astype(np.intp)
+    if pairs.size == 0:
+        return Assignment(labels, math.fsum(either.tolist()) + pairs.n_tracks * miss)
+    hit = pair_costs(pairs, params.p_d, log_det, dim_term)
+    det_track, edge = assigned_pairs_by_component(
+        pairs.n_dets, pairs.n_tracks, pairs.det, pairs.track, hit - miss, either
+    )
+    free = det_track < 0
+    det_track[free] = labels[free]
+    n_hit = int(np.count_nonzero(~free))
+    cost = (
+        math.fsum(hit[edge[edge >= 0]].tolist())
+        + math.fsum(either[free].tolist())
+        + (pairs.n_tracks - n_hit) * miss
+    )
+    return Assignment(det_track, cost)

@@ -15,8 +15,8 @@ leaves only part of the rows to augment:
 
 The result is an optimal assignment; costs of equal value apart, it is the assignment any
 exact solver returns. Costs must be finite (at most ``MAX_ABS_COST`` in magnitude); an
-impossible pair has no place in a dense problem. On the paper's matrices it is about 3x faster than
-``linear_sum_assignment`` per problem at N = 10, 30 and 50 (``benchmarks/bench_paper.py``).
+impossible pair has no place in a dense problem. On the paper's matrices at N = 10, 30 and 50,
+its time per problem against ``linear_sum_assignment``'s: benchmarks/README.md, "bench_paper.py".
 
 numba is an optional dependency (the ``fast`` extra). Without it, :func:`assign_batch`
 falls back to ``linear_sum_assignment`` problem by problem, with the same results.

@@ -3,8 +3,12 @@ the chi-square gate.
 
 All functions broadcast over leading dimensions: ``dz`` has shape ``(..., n)`` and ``S`` has shape
 ``(..., n, n)``. They work from a Cholesky factor of ``S`` and triangular solves
-(:mod:`tracker.linalg`), never from an explicit inverse; :func:`pair_distances` gives both
-distances of every track x measurement pair of a grid (closed form for n <= 2).
+(:mod:`tracker.linalg`), never from an explicit inverse. :func:`asso_ll_from_maha` is the one
+place where d2_AssoLL is summed from d2_Maha and ln|S|: :func:`asso_ll_sq`,
+:func:`pair_distances` (both distances of every track x measurement pair of a grid, closed form
+for n <= 2), the gated pairs of a scan (:meth:`ScanPairs.neg_log_likelihood2
+<tracker.association.pairs.ScanPairs.neg_log_likelihood2>`) and the association-LL matrix's
+track entries (:func:`tracker.association.assoll.pair_costs`) all call it.
 """
 
 from __future__ import annotations
@@ -18,6 +22,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from tracker.lazy import gammaincinv
 from tracker.linalg import LOG_2PI, log_det_from_cholesky, whitened_innovation
+
+
+def neg2_log(p: float) -> float:
+    """-2 ln p, +inf for p = 0 (an impossible event)."""
+    return math.inf if p <= 0.0 else -2.0 * math.log(p)
 
 
 def mahalanobis_sq(dz: ArrayLike, S: ArrayLike) -> NDArray[np.float64]:
@@ -38,18 +47,55 @@ def mahalanobis_sq(dz: ArrayLike, S: ArrayLike) -> NDArray[np.float64]:
     return np.sum(y * y, axis=-1)
 
 
-def asso_ll_sq(dz: ArrayLike, S: ArrayLike, p_d: ArrayLike = 1.0) -> NDArray[np.float64]:
-    """Association log-likelihood distance (paper eq_inno_based_distance, eq_d_Asso_LL).
+def asso_ll_from_maha(
+    d2_maha: NDArray[np.float64],
+    log_det_s: NDArray[np.float64],
+    dim: int | NDArray[np.intp],
+    p_d: ArrayLike = 1.0,
+    *,
+    log_det: bool = True,
+    dim_term: bool = True,
+    out: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """d2_AssoLL from d2_Maha and ln|S| (paper eq_inno_based_distance, eq_d_Asso_LL):
 
-    d2_AssoLL = d2_Maha + ln|S| + n ln(2 pi) - 2 ln P_D = -2 ln( N(z; h(x^-), S) V_z P_D )
-    with V_z = 1 unit. ``p_d`` broadcasts over the leading dimensions; P_D = 0 gives +inf (the
-    pair is impossible).
+        d2_AssoLL = d2_Maha + ln|S| + n ln(2 pi) - 2 ln P_D = -2 ln( N(z; h(x^-), S) V_z P_D )
+
+    with V_z = 1 unit. It is the entry of the association-LL matrix for "detection j hits track
+    i" (eq_large_assignment_matrix, as a cost -2 x the log factor), and with P_D = 1 it is
+    -2 ln N(z; h(x^-), S), the likelihood of JPDA and of the track logic.
+
+    ``d2_maha``, ``log_det_s`` and ``dim`` (the measurement dimension n, an int or one per
+    entry) have one shape; ``p_d`` is a number or an array that broadcasts against them
+    (P_D = 0 gives +inf: the pair is impossible). ``log_det=False`` leaves out ln|S| and
+    ``dim_term=False`` leaves out n ln(2 pi) (the ablations of ``gnn-assoll``); with both left
+    out the entry is d2_Maha - 2 ln P_D. ``out``: an array of the result's shape to write into,
+    none of the inputs. The terms are added in the order d2_Maha, -2 ln P_D, ln|S|,
+    n ln(2 pi), so that every caller gets the same bits.
+    """
+    total = d2_maha
+    if not isinstance(p_d, float | int):
+        with np.errstate(divide="ignore"):
+            total = np.add(total, -2.0 * np.log(np.asarray(p_d, dtype=float)), out=out)
+    elif p_d != 1.0:  # -2 ln 1 = 0 is not added
+        total = np.add(total, neg2_log(p_d), out=out)
+    if log_det:
+        total = np.add(total, log_det_s, out=out)
+    if dim_term:
+        total = np.add(total, dim * LOG_2PI, out=out)
+    if total is d2_maha:  # d2_Maha alone: a copy (x + -0.0 is x)
+        total = np.add(total, -0.0, out=out)
+    return total
+
+
+def asso_ll_sq(dz: ArrayLike, S: ArrayLike, p_d: ArrayLike = 1.0) -> NDArray[np.float64]:
+    """Association log-likelihood distance d2_AssoLL of innovations ``dz`` with covariances
+    ``S`` (paper eq_inno_based_distance, eq_d_Asso_LL; :func:`asso_ll_from_maha`). ``p_d``
+    broadcasts over the leading dimensions; P_D = 0 gives +inf (the pair is impossible).
     """
     y, L = whitened_innovation(dz, S)
-    n = np.shape(dz)[-1]
-    with np.errstate(divide="ignore"):
-        log_pd = np.log(np.asarray(p_d, dtype=float))
-    return np.sum(y * y, axis=-1) + log_det_from_cholesky(L) + n * LOG_2PI - 2.0 * log_pd
+    d2 = np.sum(y * y, axis=-1)
+    return asso_ll_from_maha(d2, log_det_from_cholesky(L), np.shape(dz)[-1], p_d)
 
 
 def pair_distances(
@@ -81,27 +127,52 @@ def pair_distances(
     )
     maha, asso = out if out is not None else (np.empty(shape), np.empty(shape))
     if n == 1:
-        s = HPHt[..., :, None, 0, 0] + R[..., None, :, 0, 0]
-        d = np.subtract(z[..., None, :, 0], z_pred[..., :, None, 0], out=maha)
-        d *= d
-        d /= s
-        np.log(s, out=asso)
-        asso += d
-        asso += LOG_2PI
-        return maha, asso
-    if n != 2:
+        log_det_s = _grid_maha_1d(z_pred, HPHt, z, R, maha)
+    elif n == 2:
+        log_det_s = _grid_maha_2d(z_pred, HPHt, z, R, maha, asso, work)
+    else:
         dz = z[..., None, :, :] - z_pred[..., :, None, :]
         y, L = whitened_innovation(dz, HPHt[..., :, None, :, :] + R[..., None, :, :, :])
         np.sum(y * y, axis=-1, out=maha)
-        np.add(maha, log_det_from_cholesky(L) + n * LOG_2PI, out=asso)
-        return maha, asso
+        log_det_s = log_det_from_cholesky(L)
+    asso_ll_from_maha(maha, log_det_s, n, out=asso)
+    return maha, asso
+
+
+def _grid_maha_1d(
+    z_pred: NDArray[np.float64],
+    HPHt: NDArray[np.float64],
+    z: NDArray[np.float64],
+    R: NDArray[np.float64],
+    maha: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """n = 1 of :func:`pair_distances`: dz^2 / s into ``maha``; returns ln s (s = S_ij)."""
+    s = HPHt[..., :, None, 0, 0] + R[..., None, :, 0, 0]
+    d = np.subtract(z[..., None, :, 0], z_pred[..., :, None, 0], out=maha)
+    d *= d
+    d /= s
+    return np.log(s, out=s)
+
+
+def _grid_maha_2d(
+    z_pred: NDArray[np.float64],
+    HPHt: NDArray[np.float64],
+    z: NDArray[np.float64],
+    R: NDArray[np.float64],
+    maha: NDArray[np.float64],
+    det: NDArray[np.float64],
+    work: Sequence[NDArray[np.float64]] | None,
+) -> NDArray[np.float64]:
+    """n = 2 of :func:`pair_distances`: (s11 dz0^2 - 2 s01 dz0 dz1 + s00 dz1^2) / |S| into
+    ``maha``, with |S| in ``det`` and the six arrays ``work`` (or new ones) as scratch; returns
+    ln|S| (in the last of ``work``)."""
     s00, s01, s11, d0, d1, t = work if work is not None else (None,) * 6
     s00 = np.add(HPHt[..., :, None, 0, 0], R[..., None, :, 0, 0], out=s00)
     s01 = np.add(HPHt[..., :, None, 0, 1], R[..., None, :, 0, 1], out=s01)
     s11 = np.add(HPHt[..., :, None, 1, 1], R[..., None, :, 1, 1], out=s11)
     d0 = np.subtract(z[..., None, :, 0], z_pred[..., :, None, 0], out=d0)
     d1 = np.subtract(z[..., None, :, 1], z_pred[..., :, None, 1], out=d1)
-    det = np.multiply(s00, s11, out=asso)
+    np.multiply(s00, s11, out=det)
     t = np.multiply(s01, s01, out=t)
     det -= t
     np.multiply(d0, d0, out=maha)
@@ -114,10 +185,7 @@ def pair_distances(
     t *= s00
     maha += t
     maha /= det
-    np.log(det, out=asso)
-    asso += maha
-    asso += 2.0 * LOG_2PI
-    return maha, asso
+    return np.log(det, out=t)
 
 
 def gate_threshold(gate_probability: float, dim: int | ArrayLike) -> NDArray[np.float64] | float:

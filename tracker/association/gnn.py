@@ -57,6 +57,10 @@ class GnnMahalanobis:
     def __post_init__(self) -> None:
         check_number(self, "non_assignment_cost", low=0.0, low_open=True, optional=True)
 
+    def make_hypotheses(self) -> None:
+        """One hypothesis: the best assignment of every scan."""
+        return None
+
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
         """The best assignment of the gated pairs by summed d2_Maha (eq_maha_distance), as a
         list of one whatever ``k``: an unassigned detection costs the gate threshold of its

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from tracker.association.assoll import GnnAssoLL, neg2_log, pair_costs
 from tracker.association.jpda import (
     EXACT_MAX,
+    EXACT_MAX_LIMIT,
     K_BEST,
     MAX_CLUSTER,
     JpdaMarginals,
@@ -46,9 +47,6 @@ from tracker.association.strategy import (
     track_detection,
 )
 from tracker.errors import OptionError
-
-#: Widest cluster the options accept for exact marginals (2^20 states per row).
-EXACT_MAX_LIMIT = 20
 
 
 @dataclass(frozen=True)
@@ -101,9 +99,7 @@ class JpdaHypotheses:
 
     strategy: JpdaStrategy
 
-    def plan(
-        self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
-    ) -> ScanPlan | None:
+    def plan(self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]) -> ScanPlan:
         """The scan's plan: the best hypothesis for the track logic, and the marginals (``pair``,
         ``miss``) of every confirmed track's alternatives for its soft update; detections left
         unassigned are claimed when P(no confirmed track) < ``none_threshold``."""
@@ -141,15 +137,16 @@ def star_best_labels(
 ) -> NDArray[np.intp] | None:
     """The labels of ``gnn-assoll``'s best hypothesis (:class:`GnnAssoLL`) when every cluster of
     the marginals ``m`` is a star or has no pair (width <= 1), else None (also for P_D = 1 or
-    beta_FD = beta_NT = 0, where GnnAssoLL explains what is impossible).
+    beta_FD = beta_NT = 0, where GnnAssoLL explains what is impossible, and with detection
+    scores, whose per-detection densities GnnAssoLL handles).
 
     A star's hypotheses are "no pair" and one per edge, so its best is the edge of least
     truncated-matrix cost d2_AssoLL - (-2 ln(1 - P_D)) (the first on a tie) if that is below an
     unassigned detection's cost min(-2 ln beta_FD, -2 ln beta_NT), else no pair; an unassigned
     detection is labelled false or new as GnnAssoLL labels it.
     """
-    if m.width.size and int(m.width.max()) > 1:
-        return None
+    if (m.width.size and int(m.width.max()) > 1) or pairs.log_false is not None:
+        return None  # (per-detection densities: GnnAssoLL's own path)
     miss = neg2_log(1.0 - params.p_d)
     false, new = neg2_log(params.beta_fd), neg2_log(params.beta_nt)
     either = min(false, new)

@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -65,53 +66,27 @@ __all__ = ["k_best_assignments"]
 _INF = math.inf
 
 
+@dataclass(slots=True, eq=False)
 class _Node:
     """A solved subproblem.
 
     ``sub`` is the cost matrix cut down to the free rows ``rows`` and the available columns
     ``cols`` (global indices), with the subproblem's forbidden entries set to ``+inf``;
     ``sig[a]`` is the optimal column of local row ``a`` as a local index and ``col4row`` the full
-    assignment (fixed rows included). The duals ``u`` (rows), ``v`` (columns) and ``ud`` (dummy
-    rows) are filled in when the node is partitioned; until then ``parent`` and
-    ``cols_in_parent`` locate the parent's column duals, the warm start.
+    assignment (fixed rows included). The column duals ``v``, the warm start of the children's,
+    are filled in when the node is partitioned; until then ``parent`` and ``cols_in_parent``
+    locate the parent's, its own warm start.
     """
 
-    __slots__ = (
-        "cost",
-        "sub",
-        "rows",
-        "cols",
-        "sig",
-        "col4row",
-        "parent",
-        "cols_in_parent",
-        "u",
-        "v",
-        "ud",
-    )
-
-    def __init__(
-        self,
-        cost: float,
-        sub: NDArray[np.float64],
-        rows: NDArray[np.intp],
-        cols: NDArray[np.intp],
-        sig: NDArray[np.intp],
-        col4row: NDArray[np.intp],
-        parent: _Node | None,
-        cols_in_parent: NDArray[np.intp] | None,
-    ) -> None:
-        self.cost = cost
-        self.sub = sub
-        self.rows = rows
-        self.cols = cols
-        self.sig = sig
-        self.col4row = col4row
-        self.parent = parent
-        self.cols_in_parent = cols_in_parent
-        self.u: NDArray[np.float64] | None = None
-        self.v: NDArray[np.float64] | None = None
-        self.ud = 0.0
+    cost: float
+    sub: NDArray[np.float64]
+    rows: NDArray[np.intp]
+    cols: NDArray[np.intp]
+    sig: NDArray[np.intp]
+    col4row: NDArray[np.intp]
+    parent: _Node | None
+    cols_in_parent: NDArray[np.intp] | None
+    v: NDArray[np.float64] | None = None
 
 
 def _validate(cost: ArrayLike, k: int) -> NDArray[np.float64]:
@@ -221,7 +196,7 @@ def _partition(
         d0 = node.parent.v[node.cols_in_parent]
         node.parent = node.cols_in_parent = None  # no longer needed: let the ancestors go
     u, v, ud = _duals(sub, sig, d0)
-    node.u, node.v, node.ud = u, v, ud
+    node.v = v
     is_unused = np.ones(a, dtype=bool)
     is_unused[sig] = False
     unused = is_unused.nonzero()[0]
@@ -321,12 +296,26 @@ def k_best_assignments(cost: ArrayLike, k: int) -> list[tuple[float, NDArray[np.
     if sig is None:
         return []
     root = _Node(_exact_cost(c, sig), c, np.arange(n), np.arange(m), sig, sig.copy(), None, None)
+    results = _ranked(c, root, k)
+    # Rounding in the solver could in principle swap two assignments whose costs agree to the
+    # last bits; a final stable sort keeps the promised order.
+    results.sort(key=lambda item: item[0])
+    return results
+
+
+def _bound_slack(c: NDArray[np.float64]) -> float:
+    """Slack subtracted from the lower bounds so that rounding in the duals never lets a bound
+    exceed the exact cost (which would break the ordering); it only makes the bounds a little
+    looser."""
     finite = np.abs(c[np.isfinite(c)])
     scale = float(finite.max()) if finite.size else 0.0
-    # Slack subtracted from the bounds so that rounding in the duals never lets a bound exceed
-    # the exact cost (which would break the ordering); it only makes the bounds a little looser.
-    tol = 64.0 * np.finfo(np.float64).eps * (n + 1) * (scale + 1.0)
+    return float(64.0 * np.finfo(np.float64).eps * (c.shape[0] + 1) * (scale + 1.0))
 
+
+def _ranked(c: NDArray[np.float64], root: _Node, k: int) -> list[tuple[float, NDArray[np.intp]]]:
+    """The ``k`` best assignments of ``c`` (fewer if fewer exist) from its solved ``root``, in
+    the order they leave the priority queue."""
+    tol = _bound_slack(c)
     results: list[tuple[float, NDArray[np.intp]]] = []
     # Heap entries: (key, kind, serial, payload). kind 0 is a solved node keyed by its exact
     # cost, kind 1 an unsolved child keyed by its lower bound; on equal keys solved nodes win.
@@ -349,7 +338,4 @@ def k_best_assignments(cost: ArrayLike, k: int) -> list[tuple[float, NDArray[np.
             if child is not None:
                 heapq.heappush(heap, (child.cost, 0, serial, child))
                 serial += 1
-    # Rounding in the solver could in principle swap two assignments whose costs agree to the
-    # last bits; a final stable sort keeps the promised order.
-    results.sort(key=lambda item: item[0])
     return results

@@ -10,11 +10,12 @@ matters, as in the truncated association-LL matrix). Pairs outside the gate are 
 the problem falls apart into the connected components of the graph whose edges are the gated
 pairs, and the optimum is the union of the components' optima. A star (a component of one
 detection or of one track) is decided in closed form (its pair that saves most against leaving
-its detection unassigned, if one saves), vectorised over all of them; each wider component is
-one small dense problem (scipy.optimize.linear_sum_assignment), and a component of more than
+its detection unassigned, if one saves), vectorised over all of them; each wider component
+(:func:`tracker.components.edge_groups`) is one small dense problem
+(scipy.optimize.linear_sum_assignment), and a component of more than
 ``DENSE_COMPONENT_MAX`` detections a sparse one (scipy's min_weight_full_bipartite_matching on
-its pairs). No N_D x N_T array is formed: at 10,000 targets the scan's dense matrix had 2 x 10^8
-entries, its components have a few each.
+its pairs). No N_D x N_T array is formed: at 10,000 targets the scan's dense matrix would have
+2 x 10^8 entries, its components have a few each.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.graph import component_labels
+from tracker.components import EdgeGroup, edge_groups
 from tracker.lazy import (
     csr_matrix,
     linear_sum_assignment,
@@ -85,45 +87,48 @@ def assigned_pairs_by_component(
         np.bincount(labels[n_dets:], minlength=n_comp),
     )
     star = width[comp] == 1
-    take = star_optimum(comp, cost - unassigned[det], n_comp, star)
-    out[det[take]] = track[take]
-    edge_of[det[take]] = ok[take]
-    # wider components: one small dense problem each, edges grouped by component
-    rest = np.flatnonzero(~star)
-    if rest.size:
-        order = rest[np.argsort(comp[rest], kind="stable")]
-        bounds = np.flatnonzero(np.diff(comp[order])) + 1
-        for group in np.split(order, bounds):
-            d_u, d_loc = np.unique(det[group], return_inverse=True)
-            t_u, t_loc = np.unique(track[group], return_inverse=True)
-            nd, nt = d_u.size, t_u.size
-            if nd > DENSE_COMPONENT_MAX:  # a sparse solve: no nd x (nt + nd) matrix
-                lab = sparse_best_assignment(
-                    nd,
-                    nt,
-                    d_loc.astype(np.intp),
-                    t_loc.astype(np.intp),
-                    cost[group],
-                    unassigned[d_u],
-                )
-                rows = np.flatnonzero(lab >= 0)
-                # the pair of each assigned (row, column): sorted keys of the group's pairs
-                keys = d_loc * nt + t_loc
-                by_key = np.argsort(keys)
-                at = by_key[np.searchsorted(keys[by_key], rows * nt + lab[rows])]
-                out[d_u[rows]] = t_u[lab[rows]]
-                edge_of[d_u[rows]] = ok[group[at]]
-                continue
-            mat = np.full((nd, nt + nd), np.inf)
-            mat[d_loc, t_loc] = cost[group]
-            mat[np.arange(nd), nt + np.arange(nd)] = unassigned[d_u]
-            which = np.full((nd, nt), -1, np.intp)
-            which[d_loc, t_loc] = group
-            rows, cols = linear_sum_assignment(mat)
-            hit = cols < nt
-            out[d_u[rows[hit]]] = t_u[cols[hit]]
-            edge_of[d_u[rows[hit]]] = ok[which[rows[hit], cols[hit]]]
+    picked = [star_optimum(comp, cost - unassigned[det], n_comp, star)]
+    # wider components: one small dense problem each, a sparse one above DENSE_COMPONENT_MAX
+    for group in edge_groups(comp, np.flatnonzero(~star), det, track):
+        if group.left.size > DENSE_COMPONENT_MAX:
+            picked.append(_sparse_component_optimum(group, cost, unassigned))
+        else:
+            picked.append(_dense_component_optimum(group, cost, unassigned))
+    for take in picked:
+        out[det[take]] = track[take]
+        edge_of[det[take]] = ok[take]
     return out, edge_of
+
+
+def _dense_component_optimum(
+    group: EdgeGroup, cost: NDArray[np.float64], unassigned: NDArray[np.float64]
+) -> NDArray[np.intp]:
+    """The pairs (indices into ``cost``) of the optimum of one component, from one dense
+    nd x (nt + nd) problem: its pairs, and one private column per detection (unassigned)."""
+    nd, nt = group.left.size, group.right.size
+    mat = np.full((nd, nt + nd), np.inf)
+    mat[group.left_of, group.right_of] = cost[group.edges]
+    mat[np.arange(nd), nt + np.arange(nd)] = unassigned[group.left]
+    which = np.full((nd, nt), -1, np.intp)
+    which[group.left_of, group.right_of] = group.edges
+    rows, cols = linear_sum_assignment(mat)
+    hit = cols < nt
+    return which[rows[hit], cols[hit]]
+
+
+def _sparse_component_optimum(
+    group: EdgeGroup, cost: NDArray[np.float64], unassigned: NDArray[np.float64]
+) -> NDArray[np.intp]:
+    """The pairs (indices into ``cost``) of the optimum of one component from
+    :func:`sparse_best_assignment`: no nd x (nt + nd) matrix."""
+    nd, nt = group.left.size, group.right.size
+    d_loc, t_loc = group.left_of.astype(np.intp), group.right_of.astype(np.intp)
+    lab = sparse_best_assignment(nd, nt, d_loc, t_loc, cost[group.edges], unassigned[group.left])
+    rows = np.flatnonzero(lab >= 0)
+    # the pair of each assigned (row, column): sorted keys of the group's pairs
+    keys = d_loc * nt + t_loc
+    by_key = np.argsort(keys)
+    return group.edges[by_key[np.searchsorted(keys[by_key], rows * nt + lab[rows])]]
 
 
 def star_optimum(

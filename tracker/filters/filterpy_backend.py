@@ -18,12 +18,13 @@ The tracker selects this path with ``filter_backend="filterpy"``
 :func:`update_one` are the Kalman / extended Kalman steps of one track for callers that step
 tracks one by one.
 
-filterpy is imported where it is used: it loads scipy.stats, which would add about half a second
-to ``import tracker`` for every user of the batched path.
+filterpy is imported where it is used: it loads scipy.stats, which ``import tracker`` and the
+batched path do not need.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -41,6 +42,24 @@ from tracker.linalg import symmetrize
 Array = NDArray[np.float64]
 
 
+def _each_row(
+    kf: Any, x: Array, P: Array, step: Callable[[Any, int], object]
+) -> tuple[Array, Array]:
+    """Every row i of ``x (K, d)``, ``P (K, d, d)`` through the filterpy object ``kf``: its x
+    and P set to the row's, ``step(kf, i)``, its x and P read back. Returns (x, P), P
+    symmetrised."""
+    k, d = x.shape
+    x_out = np.empty((k, d))
+    P_out = np.empty((k, d, d))
+    for i in range(k):
+        kf.x = np.array(x[i], dtype=float)
+        kf.P = np.array(P[i], dtype=float)
+        step(kf, i)
+        x_out[i] = np.ravel(kf.x)
+        P_out[i] = kf.P
+    return x_out, symmetrize(P_out)
+
+
 def predict(
     x: NDArray[np.float64], P: NDArray[np.float64], F: NDArray[np.float64], Q: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -50,16 +69,8 @@ def predict(
     n, dim_x = x.shape
     Fs = np.broadcast_to(F, (n, dim_x, dim_x))
     Qs = np.broadcast_to(Q, (n, dim_x, dim_x))
-    x_out = np.empty_like(x)
-    P_out = np.empty_like(P)
     kf = KalmanFilter(dim_x=dim_x, dim_z=1)
-    for i in range(n):
-        kf.x = x[i].copy()
-        kf.P = P[i].copy()
-        kf.predict(F=Fs[i], Q=Qs[i])
-        x_out[i] = kf.x
-        P_out[i] = kf.P
-    return x_out, symmetrize(P_out)
+    return _each_row(kf, x, P, lambda kf, i: kf.predict(F=Fs[i], Q=Qs[i]))
 
 
 def update_one(
@@ -70,27 +81,30 @@ def update_one(
     model: MeasurementModel,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """One track, one detection: filterpy KalmanFilter (linear) or ExtendedKalmanFilter update."""
-    kf = _kalman_update(x, P, z, R, model)
+    kf = _kalman_object(model, x.shape[0])
+    kf.x = x.copy()
+    kf.P = P.copy()
+    _kalman_update(kf, z, R, model)
     return np.asarray(kf.x, float).reshape(x.shape[0]), symmetrize(np.asarray(kf.P, float))
 
 
-def _kalman_update(x: Array, P: Array, z: Array, R: Array, model: MeasurementModel) -> Any:
-    """:func:`update_one`'s filterpy object after its update (its x, P and
-    log_likelihood)."""
+def _kalman_object(model: MeasurementModel, dim_x: int) -> Any:
+    """filterpy's ``KalmanFilter`` for a linear ``model``, its ``ExtendedKalmanFilter``
+    otherwise."""
     from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
     from filterpy.kalman import KalmanFilter
 
-    dim_x = x.shape[0]
-    kf: Any
     if model.linear:
-        kf = KalmanFilter(dim_x=dim_x, dim_z=model.dim)
-        kf.x = x.copy()
-        kf.P = P.copy()
-        kf.update(np.asarray(z, float), R=R, H=np.asarray(model.jacobian(x)))
+        return KalmanFilter(dim_x=dim_x, dim_z=model.dim)
+    return FilterpyEKF(dim_x=dim_x, dim_z=model.dim)
+
+
+def _kalman_update(kf: Any, z: Array, R: Array, model: MeasurementModel) -> None:
+    """The update of :func:`_kalman_object`'s ``kf`` (its x and P set) with ``z``, ``R``: H the
+    model's Jacobian; for the extended filter its h and residual too."""
+    if model.linear:
+        kf.update(np.asarray(z, float), R=R, H=np.asarray(model.jacobian(kf.x)))
     else:
-        kf = FilterpyEKF(dim_x=dim_x, dim_z=model.dim)
-        kf.x = x.copy()
-        kf.P = P.copy()
         kf.update(
             np.asarray(z, float),
             HJacobian=lambda s: np.asarray(model.jacobian(np.ravel(s))),
@@ -98,7 +112,6 @@ def _kalman_update(x: Array, P: Array, z: Array, R: Array, model: MeasurementMod
             R=R,
             residual=model.residual,
         )
-    return kf
 
 
 @lru_cache(maxsize=1)
@@ -140,6 +153,23 @@ def _not_used(*args: object) -> Array:
     raise AssertionError("filterpy's UnscentedKalmanFilter stepped where it should not be")
 
 
+def _unscented_object(model: MeasurementModel, points: Any) -> Any:
+    """filterpy's ``UnscentedKalmanFilter`` that updates with ``model``: hx = h, residual_z =
+    residual and the mean of :func:`~tracker.filters.unscented.unscented_transform`."""
+    from filterpy.kalman import UnscentedKalmanFilter as FilterpyUKF
+
+    return FilterpyUKF(
+        dim_x=points.n,
+        dim_z=model.dim,
+        dt=0.0,
+        hx=lambda s: np.asarray(model.h(s), float),
+        fx=_not_used,
+        points=points,
+        z_mean_fn=_wrapped_mean(model),
+        residual_z=model.residual,
+    )
+
+
 @dataclass(frozen=True)
 class FilterpyFilter:
     """The :class:`~tracker.filters.gaussian.Filter` ``method`` (an
@@ -178,39 +208,23 @@ class FilterpyFilter:
         if motion.linear:
             return predict(x, P, np.asarray(motion.F(dt), float), Q)
         x = np.asarray(x, float)
-        n, d = x.shape
-        x_out = np.empty_like(x)
-        P_out = np.empty((n, d, d))
+        d = x.shape[1]
         kf: Any
         if isinstance(self.method, UnscentedKalmanFilter):
             from filterpy.kalman import UnscentedKalmanFilter as FilterpyUKF
 
-            kf = FilterpyUKF(
-                dim_x=d,
-                dim_z=1,
-                dt=dt,
-                hx=_not_used,
-                fx=motion.f,
-                points=_merwe_points(self.method, d),
-            )
+            points = _merwe_points(self.method, d)
+            kf = FilterpyUKF(dim_x=d, dim_z=1, dt=dt, hx=_not_used, fx=motion.f, points=points)
             kf.Q = Q
-            for i in range(n):
-                kf.x = x[i].copy()
-                kf.P = np.array(P[i], float)
-                kf.predict(dt=dt)
-                x_out[i] = kf.x
-                P_out[i] = kf.P
-        else:
-            kf = _motion_ekf_class()(dim_x=d, dim_z=1)
-            kf.motion, kf.dt, kf.Q = motion, dt, Q
-            for i in range(n):
-                kf.x = x[i].copy()
-                kf.P = np.array(P[i], float)
-                kf.F = np.asarray(motion.jacobian(x[i], dt), float)
-                kf.predict()
-                x_out[i] = np.ravel(kf.x)
-                P_out[i] = kf.P
-        return x_out, symmetrize(P_out)
+            return _each_row(kf, x, P, lambda kf, i: kf.predict(dt=dt))
+
+        def ekf_step(kf: Any, i: int) -> None:
+            kf.F = np.asarray(motion.jacobian(x[i], dt), float)
+            kf.predict()
+
+        kf = _motion_ekf_class()(dim_x=d, dim_z=1)
+        kf.motion, kf.dt, kf.Q = motion, dt, Q
+        return _each_row(kf, x, P, ekf_step)
 
     def project(self, model: MeasurementModel, x: Array, P: Array) -> tuple[Array, Array]:
         """The method's batched projection (class docstring)."""
@@ -226,12 +240,18 @@ class FilterpyFilter:
         L: Array,
         y: Array,
     ) -> tuple[Array, Array]:
-        """:meth:`update_rows` (``L`` and ``y`` are not used)."""
-        x_new, P_new, _ = self._update_rows(model, x, P, z, R, likelihood=False)
+        """:meth:`update_rows` without the likelihoods (``L`` and ``y`` are not used)."""
+        x_new, P_new, _ = self.update_rows(model, x, P, z, R, likelihood=False)
         return x_new, P_new
 
     def update_rows(
-        self, model: MeasurementModel, x: Array, P: Array, z: Array, R: Array
+        self,
+        model: MeasurementModel,
+        x: Array,
+        P: Array,
+        z: Array,
+        R: Array,
+        likelihood: bool = True,
     ) -> tuple[Array, Array, Array]:
         """Per row ``x (K, d)``, ``P (K, d, d)`` with its detection ``z (K, n)``,
         ``R (K, n, n)``: filterpy ``KalmanFilter.update`` (linear model, H = its Jacobian),
@@ -241,57 +261,32 @@ class FilterpyFilter:
         points of (x, P)) under the unscented one.
 
         Returns ``(x^+ (K, d), P^+ (K, d, d), log_likelihood (K,))``, the last filterpy's
-        ``log_likelihood``, ln N(z; z_hat, S) of the row's detection.
+        ``log_likelihood``, ln N(z; z_hat, S) of the row's detection; nan unless
+        ``likelihood`` (filterpy computes it through scipy.stats, the larger part of the
+        update's time).
         """
-        return self._update_rows(model, x, P, z, R, likelihood=True)
-
-    def _update_rows(
-        self,
-        model: MeasurementModel,
-        x: Array,
-        P: Array,
-        z: Array,
-        R: Array,
-        likelihood: bool,
-    ) -> tuple[Array, Array, Array]:
-        """:meth:`update_rows`; the log-likelihoods are nan unless ``likelihood`` (filterpy
-        computes them through scipy.stats, the larger part of the update's time)."""
         x = np.asarray(x, float)
-        P = np.asarray(P, float)
         z = np.asarray(z, float)
         R = np.broadcast_to(np.asarray(R, float), (x.shape[0], model.dim, model.dim))
-        k, d = x.shape
-        x_out = np.empty_like(x)
-        P_out = np.empty((k, d, d))
-        ll = np.full(k, np.nan)
+        ll = np.full(x.shape[0], np.nan)
+        kf: Any
         if model.linear or not isinstance(self.method, UnscentedKalmanFilter):
-            for i in range(k):
-                kf = _kalman_update(x[i], P[i], z[i], R[i], model)
-                x_out[i] = np.ravel(kf.x)
-                P_out[i] = kf.P
+            kf = _kalman_object(model, x.shape[1])
+
+            def step(kf: Any, i: int) -> None:
+                _kalman_update(kf, z[i], R[i], model)
                 if likelihood:
                     ll[i] = kf.log_likelihood
-            return x_out, symmetrize(P_out), ll
-        from filterpy.kalman import UnscentedKalmanFilter as FilterpyUKF
 
-        points = _merwe_points(self.method, d)
-        ukf = FilterpyUKF(
-            dim_x=d,
-            dim_z=model.dim,
-            dt=0.0,
-            hx=lambda s: np.asarray(model.h(s), float),
-            fx=_not_used,
-            points=points,
-            z_mean_fn=_wrapped_mean(model),
-            residual_z=model.residual,
-        )
-        for i in range(k):
-            ukf.x = x[i].copy()
-            ukf.P = P[i].copy()
-            ukf.sigmas_f = points.sigma_points(ukf.x, ukf.P)
-            ukf.update(z[i], R=R[i])
-            x_out[i] = ukf.x
-            P_out[i] = ukf.P
-            if likelihood:
-                ll[i] = ukf.log_likelihood
-        return x_out, symmetrize(P_out), ll
+        else:
+            points = _merwe_points(self.method, x.shape[1])
+            kf = _unscented_object(model, points)
+
+            def step(kf: Any, i: int) -> None:
+                kf.sigmas_f = points.sigma_points(kf.x, kf.P)
+                kf.update(z[i], R=R[i])
+                if likelihood:
+                    ll[i] = kf.log_likelihood
+
+        x_new, P_new = _each_row(kf, x, np.asarray(P, float), step)
+        return x_new, P_new, ll

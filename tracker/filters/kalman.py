@@ -63,7 +63,7 @@ def update(
     HP = H @ P
     S = symmetrize(HP @ np.swapaxes(H, -1, -2) + R)
     L = cholesky_lower(S)
-    return _update(x, P, H, R, L, solve_lower(L, dz), HP)
+    return update_factored(x, P, H, R, L, solve_lower(L, dz), HP)
 
 
 def update_factored(
@@ -73,30 +73,19 @@ def update_factored(
     R: NDArray[np.float64],
     L: NDArray[np.float64],
     y: NDArray[np.float64],
+    HP: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """:func:`update` from a factor already at hand: ``L`` the lower Cholesky factor of
     S = H P H^T + R and ``y = L^-1 dz`` the whitened innovation (as the gate computed them,
-    :class:`~tracker.association.pairs.ScanPairs`).
+    :class:`~tracker.association.pairs.ScanPairs`); ``HP``, H P when the caller has it.
 
     With W = L^-1 H P: K^T = S^-1 H P = L^-T W and K dz = W^T L^-1 dz = W^T y, so neither S nor
-    its factor is formed again.
+    its factor is formed again. For n = 2 the two triangular solves are written out on the rows
+    of H P (the operations of :func:`~tracker.linalg.forward_solve_matrix` and
+    :func:`~tracker.linalg.backward_solve_transposed`, in their order).
     """
-    return _update(x, P, H, R, L, y, H @ P)
-
-
-def _update(
-    x: NDArray[np.float64],
-    P: NDArray[np.float64],
-    H: NDArray[np.float64],
-    R: NDArray[np.float64],
-    L: NDArray[np.float64],
-    y: NDArray[np.float64],
-    HP: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`update_factored` with ``HP = H P`` at hand. For n = 2 the two triangular solves
-    are written out on the rows of H P (the operations of
-    :func:`~tracker.linalg.forward_solve_matrix` and
-    :func:`~tracker.linalg.backward_solve_transposed`, in their order)."""
+    if HP is None:
+        HP = H @ P
     if L.shape[-1] == 2 and (HP.ndim == 2 or L.shape[:-2] == HP.shape[:-2]):
         l00, l10, l11 = L[..., 0, 0, None], L[..., 1, 0, None], L[..., 1, 1, None]
         shape = L.shape[:-2] + HP.shape[-2:]

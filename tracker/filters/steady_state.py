@@ -43,6 +43,39 @@ def _position_block(H: NDArray[np.float64]) -> NDArray[np.float64]:
     return T
 
 
+def _whitened_axes(R_eff: NDArray[np.float64], V: NDArray[np.float64]) -> tuple[NDArray, ...]:
+    """The lower Cholesky factor L of ``R_eff`` (entries l00, l10, l11) and the eigen-
+    decomposition of W = L^-1 V L^-T (the angle theta of its eigenvectors and the eigenvalues
+    q (..., 2)), the 2x2 closed forms of :func:`steady_state_prediction_cov`."""
+    l00 = np.sqrt(R_eff[..., 0, 0])
+    l10 = R_eff[..., 1, 0] / l00
+    l11 = np.sqrt(R_eff[..., 1, 1] - l10 * l10)
+    # W = L^-1 V L^-T
+    i00, i10, i11 = 1.0 / l00, -l10 / (l00 * l11), 1.0 / l11
+    v00, v01, v11 = V[..., 0, 0], 0.5 * (V[..., 0, 1] + V[..., 1, 0]), V[..., 1, 1]
+    w00 = i00 * i00 * v00
+    w01 = i00 * (i10 * v00 + i11 * v01)
+    w11 = i10 * i10 * v00 + 2.0 * i10 * i11 * v01 + i11 * i11 * v11
+    # eigen-decomposition of the symmetric 2x2 W
+    theta = 0.5 * np.arctan2(2.0 * w01, w00 - w11)
+    mean = 0.5 * (w00 + w11)
+    q1 = mean + np.hypot(0.5 * (w00 - w11), w01)
+    q2 = (w00 * w11 - w01 * w01) / q1
+    return l00, l10, l11, theta, np.stack([q1, q2], axis=-1)
+
+
+def _axis_solution(q: NDArray[np.float64], dt: float) -> tuple[NDArray, NDArray, NDArray]:
+    """The entries a, b, c of P^- = [[a, b], [b, c]] of one position-velocity axis with unit
+    measurement variance and acceleration variance q (:func:`steady_state_prediction_cov`)."""
+    lam = np.sqrt(q) * dt * dt
+    s_minus_1 = 0.5 * (0.5 * lam + np.sqrt(lam * (2.0 + 0.25 * lam)))
+    s = 1.0 + s_minus_1
+    a = s_minus_1 * (s + 1.0)
+    b = lam * s / dt
+    c = a * b / (s * s * dt) + 0.5 * q * dt * dt
+    return a, b, c
+
+
 def steady_state_prediction_cov(
     dt: float, V: NDArray[np.float64], R: NDArray[np.float64], H: NDArray[np.float64] = H1.H
 ) -> NDArray[np.float64]:
@@ -74,28 +107,8 @@ def steady_state_prediction_cov(
     R = np.asarray(R, dtype=float)
     Ti = np.linalg.inv(T)
     R_eff = Ti @ R @ Ti.T
-    # L: lower Cholesky of R_eff (2x2 closed form)
-    l00 = np.sqrt(R_eff[..., 0, 0])
-    l10 = R_eff[..., 1, 0] / l00
-    l11 = np.sqrt(R_eff[..., 1, 1] - l10 * l10)
-    # W = L^-1 V L^-T
-    i00, i10, i11 = 1.0 / l00, -l10 / (l00 * l11), 1.0 / l11
-    v00, v01, v11 = V[..., 0, 0], 0.5 * (V[..., 0, 1] + V[..., 1, 0]), V[..., 1, 1]
-    w00 = i00 * i00 * v00
-    w01 = i00 * (i10 * v00 + i11 * v01)
-    w11 = i10 * i10 * v00 + 2.0 * i10 * i11 * v01 + i11 * i11 * v11
-    # eigen-decomposition of the symmetric 2x2 W
-    theta = 0.5 * np.arctan2(2.0 * w01, w00 - w11)
-    mean = 0.5 * (w00 + w11)
-    q1 = mean + np.hypot(0.5 * (w00 - w11), w01)
-    q2 = (w00 * w11 - w01 * w01) / q1
-    q = np.stack([q1, q2], axis=-1)
-    lam = np.sqrt(q) * dt * dt
-    s_minus_1 = 0.5 * (0.5 * lam + np.sqrt(lam * (2.0 + 0.25 * lam)))
-    s = 1.0 + s_minus_1
-    a = s_minus_1 * (s + 1.0)
-    b = lam * s / dt
-    c = a * b / (s * s * dt) + 0.5 * q * dt * dt
+    l00, l10, l11, theta, q = _whitened_axes(R_eff, V)
+    a, b, c = _axis_solution(q, dt)
     L = np.zeros(R_eff.shape)
     L[..., 0, 0], L[..., 1, 0], L[..., 1, 1] = l00, l10, l11
     M = L @ _rotation_2d(theta)

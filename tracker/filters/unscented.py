@@ -34,7 +34,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.errors import InputError
-from tracker.filters import kalman
 from tracker.filters.gaussian import ExtendedKalmanFilter
 from tracker.filters.measurement import MeasurementModel
 from tracker.filters.motion import MotionModel
@@ -42,7 +41,8 @@ from tracker.linalg import cholesky_lower, forward_solve_matrix, symmetrize
 
 Array = NDArray[np.float64]
 
-#: The Kalman filter's projection, which the unscented filter uses for a linear model.
+#: The Kalman filter, whose prediction, projection and update the unscented filter uses for a
+#: linear model.
 _KALMAN = ExtendedKalmanFilter()
 
 #: A difference of two stacks of vectors, a - b, broadcast over leading dimensions (a
@@ -199,7 +199,7 @@ class UnscentedKalmanFilter:
     def predict(self, motion: MotionModel, x: Array, P: Array, dt: float) -> tuple[Array, Array]:
         """The prediction of the class docstring."""
         if motion.linear:
-            return kalman.predict(x, P, motion.F(dt), motion.Q(dt))
+            return _KALMAN.predict(motion, x, P, dt)
         X = self.sigma_points(x, P)
         Wm, Wc = self.weights(X.shape[-1])
         x_pred, P_pred, _ = unscented_transform(np.asarray(motion.f(X, dt), dtype=float), Wm, Wc)
@@ -236,7 +236,7 @@ class UnscentedKalmanFilter:
     ) -> tuple[Array, Array]:
         """The update of the class docstring, for every row (rows may repeat a track)."""
         if model.linear:
-            return kalman.update_factored(x, P, model.jacobian(x), R, L, y)
+            return _KALMAN.update(model, x, P, z, R, L, y)
         X, Wc, _, _, dev = self._measured(model, x, P)
         dx = X - np.asarray(x, dtype=float)[..., None, :]
         Pzx = np.swapaxes(dev * Wc[:, None], -1, -2) @ dx  # (K, n, d) = Pxz^T

@@ -10,8 +10,9 @@ connected components, and ``gamma`` is the union of the components' optimal assi
 minimum is the sum of the components' minima, plus ``c^p / 2`` for every point with no
 neighbour closer than ``c``. So :func:`gospa_sparse` finds the close pairs with k-d trees
 (scipy ``cKDTree.sparse_distance_matrix``), decides the components of one pair in closed form
-(the pair is assigned: ``d^p < c^p``), vectorised, and solves each larger component as one small
-dense problem (:func:`scipy.optimize.linear_sum_assignment`). Memory and work grow with the
+(the pair is assigned: ``d^p < c^p``), vectorised, and solves each larger component
+(:func:`tracker.components.edge_groups`) as one small dense problem
+(:func:`scipy.optimize.linear_sum_assignment`). Memory and work grow with the
 points and their close pairs, not with ``n x m``: at 10,000 targets and tracks the dense matrix
 would have 10^8 entries, the close pairs are about 10^4. The result is that of
 :func:`~tracker.metrics.gospa.gospa` (tests/test_metrics_gospa.py compares them).
@@ -22,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from tracker.components import edge_groups
 from tracker.lazy import cKDTree, connected_components, coo_matrix, linear_sum_assignment
 from tracker.metrics.gospa import GospaResult, _as_point_sets, _check_cutoff_order
 
@@ -55,21 +57,15 @@ def gospa_sparse(truth: ArrayLike, estimates: ArrayLike, c: float, p: float = 2)
         single = edges[comp] == 1  # one truth, one estimate: assigned (d^p < c^p)
         parts = [d[single] ** p]
         assigned += int(np.count_nonzero(single))
-        rest = np.flatnonzero(~single)
-        if rest.size:
-            order = rest[np.argsort(comp[rest], kind="stable")]
-            bounds = np.flatnonzero(np.diff(comp[order])) + 1
-            for group in np.split(order, bounds):
-                t_u, t_loc = np.unique(i[group], return_inverse=True)
-                e_u, e_loc = np.unique(j[group], return_inverse=True)
-                # min(d, c)^p; a pair not listed is at least c away: it costs c^p, as leaving
-                # both unassigned does, and is never counted as localisation
-                mat = np.full((t_u.size, e_u.size), cp)
-                mat[t_loc, e_loc] = d[group] ** p
-                rows, cols = linear_sum_assignment(mat)
-                got = mat[rows, cols] < cp
-                parts.append(mat[rows, cols][got])
-                assigned += int(np.count_nonzero(got))
+        for group in edge_groups(comp, np.flatnonzero(~single), i, j):
+            # min(d, c)^p; a pair not listed is at least c away: it costs c^p, as leaving both
+            # unassigned does, and is never counted as localisation
+            mat = np.full((group.left.size, group.right.size), cp)
+            mat[group.left_of, group.right_of] = d[group.edges] ** p
+            rows, cols = linear_sum_assignment(mat)
+            got = mat[rows, cols] < cp
+            parts.append(mat[rows, cols][got])
+            assigned += int(np.count_nonzero(got))
         localisation = float(np.sum(np.concatenate(parts)))
     missed = 0.5 * cp * (n - assigned)
     false = 0.5 * cp * (m - assigned)

@@ -1,8 +1,8 @@
-"""The children of the simple clusters of a scan in one batch of array operations: the
-clusters alone in their component with at most one detection (nearly every cluster of a
-sparse scan). Their children are those of :func:`tracker.mht.sources.one_detection` and
-:func:`tracker.mht.sources.all_missed`, in the same order and with the same floating-point
-operations, and they are pruned by the same :class:`tracker.mht.pruning.Pruning`."""
+"""The children of a scan's components of at most one detection in one batch of array
+operations (nearly every component of a sparse scan): a parent's tracks are all missed (and the
+detection, if any, unexplained: false), or the detection hits one of the parent's tracks in its
+gate (the others missed). Pruned by :class:`tracker.mht.pruning.Pruning`, as every component's
+children are."""
 
 from __future__ import annotations
 
@@ -13,34 +13,26 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.children import ScanInput
-from tracker.mht.hypotheses import Cluster, Hypothesis, Links, ancestor, scan_links
+from tracker.mht.hypotheses import Hypothesis, Links, ancestor, scan_links
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import KEEP, STOP, Pruning
+from tracker.mht.scan_plan import KeptChildren
 
 
 @dataclass(frozen=True)
-class SimpleBatch:
-    """The kept children of a batch of simple clusters, best first per cluster.
+class SimpleSlots:
+    """The components of the batch: per slot the hypotheses of its (merged) clusters, best
+    first (``parents``), its clusters' links (``links``) and its detection (``det``, -1:
+    none)."""
 
-    rows, dets : the old pool rows of every child (its parent's, in order) and the detection
-        each takes (-1: missed), concatenated; lengths the rows per child.
-    scores, paths : per child. first, count : per cluster, its first child and how many.
-    links : per cluster.
-    """
-
-    rows: NDArray[np.intp]
-    dets: NDArray[np.intp]
-    lengths: NDArray[np.intp]
-    scores: list[float]
-    paths: list[tuple[int, ...]]
-    first: NDArray[np.intp]
-    count: NDArray[np.intp]
-    links: list[Links]
+    parents: list[list[Hypothesis]]
+    links: list[list[Links]]
+    det: NDArray[np.intp]
 
 
 @dataclass(frozen=True)
 class _Parents:
-    """The batch's hypotheses (parents) flattened: ``flat`` in cluster order, per parent its
+    """The batch's hypotheses (parents) flattened: ``flat`` in slot order, per parent its
     log score, number of rows, first row in ``rows``, slot and node N scans back."""
 
     flat: list[Hypothesis]
@@ -52,9 +44,9 @@ class _Parents:
     anc: NDArray[np.int64]
 
 
-def _parents(clusters: list[Cluster], slot_cl: NDArray[np.intp], n_scan: int) -> _Parents:
-    flat = [h for c in slot_cl.tolist() for h in clusters[c].hypotheses]
-    n_h = np.array([len(clusters[c].hypotheses) for c in slot_cl.tolist()], np.intp)
+def _parents(slot_parents: list[list[Hypothesis]], n_scan: int) -> _Parents:
+    flat = [h for hyps in slot_parents for h in hyps]
+    n_h = np.array([len(hyps) for hyps in slot_parents], np.intp)
     length = np.array([h.rows.size for h in flat], np.intp)
     return _Parents(
         flat,
@@ -62,7 +54,7 @@ def _parents(clusters: list[Cluster], slot_cl: NDArray[np.intp], n_scan: int) ->
         length,
         np.concatenate([h.rows for h in flat]).astype(np.intp, copy=False),
         np.cumsum(length) - length,
-        np.repeat(np.arange(slot_cl.size), n_h),
+        np.repeat(np.arange(len(slot_parents)), n_h),
         np.array([ancestor(h.path, n_scan) for h in flat], np.int64),
     )
 
@@ -116,16 +108,11 @@ def _kept(
 
 
 def _batch_links(
-    clusters: list[Cluster],
-    slot_cl: NDArray[np.intp],
-    has_det: NDArray[np.bool_],
-    pair_slot: NDArray[np.intp],
-    s: ScanInput,
-    scan: int,
+    slots: SimpleSlots, pair_slot: NDArray[np.intp], s: ScanInput, scan: int
 ) -> list[Links]:
-    """The clusters' links, with those of ``scan`` where a detection gates several targets
-    (``pair_slot``: the slot of every pair's detection, -1: none)."""
-    m = slot_cl.size
+    """The slots' links: their clusters', with those of ``scan`` where a detection gates several
+    targets (``pair_slot``: the slot of every pair's detection, -1: none)."""
+    m = slots.det.size
     mine = np.flatnonzero(pair_slot >= 0)
     several = np.zeros(m, bool)
     if mine.size:
@@ -134,47 +121,39 @@ def _batch_links(
         last_id[slot_of] = pair_ids
         several[slot_of[pair_ids != last_id[slot_of]]] = True
     links: list[Links] = []
-    for j, c in enumerate(slot_cl.tolist()):
-        cl_links = clusters[c].links
-        if not has_det[j]:
-            links.append(cl_links)
-        elif several[j]:
+    for j, (old, d) in enumerate(zip(slots.links, slots.det.tolist(), strict=True)):
+        if d < 0:
+            links.append(old[0])
+        elif several[j] or len(old) > 1:
             sel = mine[pair_slot[mine] == j]
-            links.append(scan_links([cl_links], s.ids[s.pairs.track[sel]], s.pairs.det[sel], scan))
+            links.append(scan_links(old, s.ids[s.pairs.track[sel]], s.pairs.det[sel], scan))
         else:
-            links.append(dict(cl_links))
+            links.append(dict(old[0]))
     return links
 
 
 def simple_children(
-    clusters: list[Cluster],
-    slot_cl: NDArray[np.intp],
-    slot_det: NDArray[np.intp],
-    s: ScanInput,
-    options: MhtOptions,
-    next_node: int,
-    scan: int,
-) -> tuple[SimpleBatch | None, int]:
-    """The kept children of the clusters ``slot_cl``, each alone in its component with at most
-    one detection (``slot_det``, -1: none), and the next free path node. None when one of them
-    has no possible child."""
-    m = slot_cl.size
+    slots: SimpleSlots, s: ScanInput, options: MhtOptions, next_node: int, scan: int
+) -> tuple[KeptChildren, list[Links]] | None:
+    """The kept children of the ``slots`` (their path nodes numbered from ``next_node``, one
+    per child) and the slots' links. None when one of them has no possible child."""
+    m = slots.det.size
     n = options.n_scan
     none = np.zeros(0, np.intp)
     if m == 0:
-        return SimpleBatch(none, none, none, [], [], none, none, []), next_node
-    par = _parents(clusters, slot_cl, n)
+        return KeptChildren(none, none, none, [], [], none, none), []
+    par = _parents(slots.parents, n)
     # the pair of each row with its component's detection (one at most: one detection)
     det_slot = np.full(s.pairs.n_dets, -1, np.intp)
-    has_det = slot_det >= 0
-    det_slot[slot_det[has_det]] = np.flatnonzero(has_det)
+    has_det = slots.det >= 0
+    det_slot[slots.det[has_det]] = np.flatnonzero(has_det)
     pair_slot = det_slot[s.pairs.det]
     mine = np.flatnonzero(pair_slot >= 0)
     row_pair = np.full(s.pairs.n_tracks, -1, np.intp)
     row_pair[s.pairs.track[mine]] = mine
     c_h, c_pair, c_score = _children(par, has_det, row_pair, s)
     if np.unique(par.slot[c_h]).size < m:
-        return None, next_node
+        return None
     keep = _kept(c_h, c_score, par, options)
     k_h, k_pair, k_score = c_h[keep], c_pair[keep], c_score[keep]
     # the kept children's rows (their parents') and the detection of each (-1: missed)
@@ -195,7 +174,7 @@ def simple_children(
     else:
         paths = [()] * n_kept
     k_slot = par.slot[k_h]
-    batch = SimpleBatch(
+    kept = KeptChildren(
         c_rows,
         c_dets.astype(np.intp),
         lengths,
@@ -203,6 +182,5 @@ def simple_children(
         paths,
         np.searchsorted(k_slot, np.arange(m)),
         np.bincount(k_slot, minlength=m),
-        _batch_links(clusters, slot_cl, has_det, pair_slot, s, scan),
     )
-    return batch, next_node + n_kept
+    return kept, _batch_links(slots, pair_slot, s, scan)

@@ -2,9 +2,9 @@
 
 A hypothesis's truncated association matrix (tracker.association.assoll) falls apart into
 independent clusters: the connected components of the gating graph between its tracks and the
-scan's detections (``scipy.sparse.csgraph.connected_components``). A joint hypothesis of the scan
-is one option per cluster, and its cost (-2 ln P, eq_joint_association_probability) is the sum
-of the clusters' costs plus ``-2 ln(1 - P_D)`` per track with no detection in its gate. So
+scan's detections (:func:`tracker.association.graph.component_labels`). A joint hypothesis of
+the scan is one option per cluster, and its cost (-2 ln P, eq_joint_association_probability) is
+the sum of the clusters' costs plus ``-2 ln(1 - P_D)`` per track with no detection in its gate. So
 :func:`factor_children` ranks the options of every cluster on its own -- the small clusters of one
 detection in closed form, vectorised, the others by Murty's method on their own truncated matrix
 (:func:`tracker.association.assoll.ranked_hypotheses`) -- and :class:`ChildQueue` enumerates the
@@ -24,10 +24,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.assoll import AssoLLEntries, assoll_entries, ranked_hypotheses
+from tracker.association.assoll import AssoLLEntries, ranked_hypotheses
 from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
-from tracker.association.strategy import FALSE_TRACK, NEW_TRACK, AssociationParams
+from tracker.association.strategy import FALSE_TRACK, NEW_TRACK
 
 
 @dataclass(frozen=True)
@@ -56,14 +56,6 @@ class ScanInput:
     hit: NDArray[np.float64]
     costs: ScanCosts
     ids: NDArray[np.int64]
-
-
-def scan_costs(
-    pairs: ScanPairs, params: AssociationParams, log_det: bool = True, dim_term: bool = True
-) -> ScanCosts:
-    """The scan's costs: :func:`~tracker.association.assoll.assoll_entries` of the pool."""
-    e = assoll_entries(pairs, params, log_det, dim_term)
-    return ScanCosts(e.hit, e.false, e.new, e.miss, pair_track=pairs.track, pair_det=pairs.det)
 
 
 #: A cluster with at most this many joint hypotheses (before the one-track-one-detection rule)

@@ -1,12 +1,14 @@
-"""The children of a component's parents, handed out best first, from each kind of component:
-none of the detections in a gate (every track missed), one detection (closed form), few
-enough label vectors to enumerate, more detections than ``max_cluster`` (each parent's best
-assignment), and the rest (:func:`tracker.mht.children.factor_children` merged lazily)."""
+"""The children of a component's parents, handed out best first, from each kind of component
+of more than one detection: few enough label vectors to enumerate, more detections than
+``max_cluster`` (each parent's best assignment), and the rest
+(:func:`tracker.mht.children.factor_children` merged lazily). The components of at most one
+detection take their children in one batch (:mod:`tracker.mht.batch`)."""
 
 from __future__ import annotations
 
 import itertools
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,14 +27,21 @@ from tracker.mht.hypotheses import Hypothesis
 
 Child = tuple[float, int, object]
 """A child: (log score, parent index, its detections: the detection of each of the parent's
-rows (-1: missed) when the source is ``direct``, else (pool rows hit, local indices of their
-detections))."""
+rows (-1: missed) from a :class:`ListedChildren`, (pool rows hit, local indices of their
+detections) from a :class:`RankedChildren`)."""
+
+
+class Component(NamedTuple):
+    """One component of the scan: the hypotheses of its (merged) clusters, best first
+    (``parents``), its detections (sorted) and the indices of its gated pairs (``sel``)."""
+
+    parents: list[Hypothesis]
+    dets: NDArray[np.intp]
+    sel: NDArray[np.intp]
 
 
 class ChildSource:
     """Children of a component's parents, in non-increasing log score."""
-
-    direct = False
 
     def pop(self) -> Child | None: ...
 
@@ -40,64 +49,21 @@ class ChildSource:
         """The child last popped is kept: make its successors available."""
 
     def track_det(self, child: Child, parent: Hypothesis, dets: NDArray[np.intp]) -> object:
-        """The detection of each of the parent's rows (-1: missed)."""
-        if self.direct:
-            return child[2]
-        hit: tuple[NDArray[np.intp], NDArray[np.intp]] = child[2]  # type: ignore[assignment]
-        hit_rows, hit_dets = hit
-        out = np.full(len(parent.rows), -1, np.intp)
-        out[np.searchsorted(parent.rows, hit_rows)] = dets[hit_dets]
-        return out
-
-
-def _misses(count: int, costs: ScanCosts) -> float:
-    """The log-score change of ``count`` missed tracks (0 for none, also when P_D = 1)."""
-    return 0.5 * costs.miss * count if count else 0.0
+        """The detection of each of the parent's rows (-1: missed); ``dets`` are the
+        component's."""
+        return child[2]
 
 
 class ListedChildren(ChildSource):
-    """Children enumerated in full, then handed out best first (impossible ones left out)."""
+    """Children listed in full, then handed out best first (impossible ones left out)."""
 
-    def __init__(self, out: list[Child], direct: bool = False) -> None:
+    def __init__(self, out: list[Child]) -> None:
         out = [c for c in out if c[0] > -math.inf]  # impossible children (P_D = 1, beta = 0)
         out.sort(key=lambda c: -c[0])
         self._children = iter(out)
-        self.direct = direct
 
     def pop(self) -> Child | None:
         return next(self._children, None)
-
-
-def all_missed(parents: list[Hypothesis], costs: ScanCosts) -> ListedChildren:
-    """The one child of each parent of a cluster with no detection in any gate: every track
-    missed."""
-    none = np.zeros(0, np.intp)
-    return ListedChildren(
-        [
-            (h.log_score - _misses(len(h.rows), costs), p, (none, none))
-            for p, h in enumerate(parents)
-        ]
-    )
-
-
-def one_detection(parents: list[Hypothesis], sel: NDArray[np.intp], s: ScanInput) -> ListedChildren:
-    """Every child of a component with one detection, in closed form: the detection hits one of
-    the parent's tracks in its gate (the parent's other tracks missed), or no confirmed track
-    explains it (all missed)."""
-    costs = s.costs
-    out: list[Child] = []
-    none = np.zeros(0, np.intp)
-    zero = np.zeros(1, np.intp)
-    gated = list(zip(s.pairs.track[sel].tolist(), s.hit[sel].tolist(), strict=True))
-    for p, h in enumerate(parents):
-        n_rows = len(h.rows)
-        out.append((h.log_score - _misses(n_rows, costs) - 0.5 * costs.false, p, (none, none)))
-        held = set(h.rows.tolist())
-        for r, c in gated:
-            if r in held:  # a hit replaces one miss: d2_AssoLL instead of -2 ln(1 - P_D)
-                score = h.log_score - _misses(n_rows - 1, costs) - 0.5 * c
-                out.append((score, p, (np.array([r]), zero)))
-    return ListedChildren(out)
 
 
 def pairwise_sum(terms: list[float]) -> float:
@@ -165,14 +131,13 @@ def _parent_options(
     return options
 
 
-def enumerated(
-    parents: list[Hypothesis], dets: NDArray[np.intp], sel: NDArray[np.intp], s: ScanInput, k: int
-) -> ListedChildren | None:
+def enumerated(comp: Component, s: ScanInput, k: int) -> ListedChildren | None:
     """Every parent's k best children by enumerating its label vectors (each detection takes
     one of the parent's gated tracks or is false; a track taken twice is no hypothesis), the
     costs and order of :func:`~tracker.mht.children.enumerated_hypotheses`; None when a parent
     has more than ``ENUMERATE_MAX`` of them. The scan costs of the mht have no new-track
     alternative (a detection that no confirmed track explains costs ``false``)."""
+    parents, dets, sel = comp
     costs = s.costs
     det_list = dets.tolist()
     local_det = {d: i for i, d in enumerate(det_list)}
@@ -202,16 +167,15 @@ def enumerated(
                 if lab >= 0:
                     td[lab] = det_list[j]
             out.append((h.log_score - 0.5 * cost, p, td))
-    return ListedChildren(out, direct=True)
+    return ListedChildren(out)
 
 
-def best_only(
-    parents: list[Hypothesis], dets: NDArray[np.intp], sel: NDArray[np.intp], s: ScanInput
-) -> ListedChildren:
+def best_only(comp: Component, s: ScanInput) -> ListedChildren:
     """One child per parent for a cluster too large for the k-best ranking (more detections
     than ``max_cluster``): the parent's best assignment of the scan
     (:func:`~tracker.association.sparse_assignment.sparse_best_assignment` on its gated pairs,
     in coordinate form)."""
+    parents, dets, sel = comp
     costs = s.costs
     pair_row, pair_det, pair_hit = s.pairs.track[sel], s.pairs.det[sel], s.hit[sel]
     local_det = np.searchsorted(dets, pair_det)  # dets are sorted
@@ -241,7 +205,7 @@ def best_only(
         td = np.full(len(h.rows), -1, np.intp)
         td[det_track[assigned]] = dets[assigned]
         out.append((h.log_score - 0.5 * cost, p, td))
-    return ListedChildren(out, direct=True)
+    return ListedChildren(out)
 
 
 class RankedChildren(ChildSource):
@@ -265,15 +229,9 @@ class RankedChildren(ChildSource):
         self._last: object = None
 
     @classmethod
-    def of(
-        cls,
-        parents: list[Hypothesis],
-        dets: NDArray[np.intp],
-        sel: NDArray[np.intp],
-        s: ScanInput,
-        k: int,
-    ) -> RankedChildren:
+    def of(cls, comp: Component, s: ScanInput, k: int) -> RankedChildren:
         """The component's costs over its own rows and detections (local indices)."""
+        parents, dets, sel = comp
         pairs, costs = s.pairs, s.costs
         rows = np.unique(np.concatenate([h.rows for h in parents]))
         local_row = np.full(pairs.n_tracks, -1, np.intp)
@@ -302,3 +260,10 @@ class RankedChildren(ChildSource):
 
     def expand(self) -> None:
         self.queue.expand(self._last)  # type: ignore[arg-type]
+
+    def track_det(self, child: Child, parent: Hypothesis, dets: NDArray[np.intp]) -> object:
+        hit: tuple[NDArray[np.intp], NDArray[np.intp]] = child[2]  # type: ignore[assignment]
+        hit_rows, hit_dets = hit
+        out = np.full(len(parent.rows), -1, np.intp)
+        out[np.searchsorted(parent.rows, hit_rows)] = dets[hit_dets]
+        return out

@@ -1,0 +1,111 @@
+"""The plan of an mht scan (:class:`~tracker.association.plan.ScanPlan`) from the kept children
+of every slot (a component with a detection in some gate, or a cluster with none): the new
+pool, one row per distinct (old pool row, detection) among the children, the children as
+hypotheses over it (the new clusters), and the labels of the best children."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.association.plan import ScanPlan
+from tracker.association.strategy import FALSE_TRACK
+from tracker.mht.children import ScanInput
+from tracker.mht.hypotheses import Cluster, Hypothesis, Links
+
+Kept = tuple[list[Hypothesis], list[NDArray[np.intp]]]
+"""A component's kept children: hypotheses over the old pool rows, and the detection of each
+of their rows (-1: missed)."""
+
+
+@dataclass(frozen=True)
+class KeptChildren:
+    """Kept children, best first per slot.
+
+    rows, dets : the old pool rows of every child (its parent's, in order) and the detection
+        each takes (-1: missed), concatenated; lengths the rows per child.
+    scores, paths : per child. first, count : per slot, its first child and how many.
+    """
+
+    rows: NDArray[np.intp]
+    dets: NDArray[np.intp]
+    lengths: NDArray[np.intp]
+    scores: list[float]
+    paths: list[tuple[int, ...]]
+    first: NDArray[np.intp]
+    count: NDArray[np.intp]
+
+
+def _all_children(
+    batch: KeptChildren, batch_slot: NDArray[np.intp], general: dict[int, Kept], n_slots: int
+) -> KeptChildren:
+    """The children of every slot: the batch's (of the slots ``batch_slot``), then those of the
+    other slots (``general``) after them."""
+    ch_rows, ch_dets, ch_len = [batch.rows], [batch.dets], [batch.lengths]
+    scores, paths = batch.scores, batch.paths
+    first = np.zeros(n_slots, np.intp)
+    count = np.zeros(n_slots, np.intp)
+    first[batch_slot] = batch.first
+    count[batch_slot] = batch.count
+    n_child = len(batch.scores)
+    for slot, (hyps, track_dets) in general.items():
+        first[slot], count[slot] = n_child, len(hyps)
+        n_child += len(hyps)
+        for h, td in zip(hyps, track_dets, strict=True):
+            ch_rows.append(h.rows)
+            ch_dets.append(td)
+            scores.append(h.log_score)
+            paths.append(h.path)
+        ch_len.append(np.array([len(h.rows) for h in hyps], np.intp))
+    return KeptChildren(
+        np.concatenate(ch_rows).astype(np.intp, copy=False),
+        np.concatenate(ch_dets).astype(np.intp, copy=False),
+        np.concatenate(ch_len).astype(np.intp, copy=False),
+        scores,
+        paths,
+        first,
+        count,
+    )
+
+
+def scan_plan(
+    batch: KeptChildren,
+    batch_slot: NDArray[np.intp],
+    general: dict[int, Kept],
+    links: list[Links | None],
+    s: ScanInput,
+) -> ScanPlan:
+    """The plan of the scan: every slot's kept children (the batch's, then the others') over
+    the new pool, one row per distinct (pool row, detection), and the best child's labels;
+    ``links`` are the slots' new clusters' links."""
+    n_slots = len(links)
+    kept = _all_children(batch, batch_slot, general, n_slots)
+    base = s.pairs.n_dets + 1
+    child_keys = kept.rows * base + kept.dets + 1
+    keys = np.unique(child_keys)
+    src, det = keys // base, keys % base - 1
+    new_rows = np.searchsorted(keys, child_keys)  # sorted per child, as its old rows are
+    # the best child of every slot
+    best_child = np.zeros(len(kept.scores), bool)
+    best_child[kept.first] = True
+    best_rows = new_rows[np.repeat(best_child, kept.lengths)]
+    best = np.zeros(len(keys), bool)
+    best[best_rows] = True
+    hit_rows = best_rows[det[best_rows] >= 0]
+    det_label = np.full(s.pairs.n_dets, FALSE_TRACK, np.intp)
+    det_label[det[hit_rows]] = hit_rows
+    ends = np.cumsum(kept.lengths).tolist()
+    views = list(new_rows.reshape(-1, 1))  # one-element row arrays, made in one call
+    per_child = [
+        views[a] if b - a == 1 else new_rows[a:b]
+        for a, b in zip([0, *ends[:-1]], ends, strict=True)
+    ]
+    scores, paths = kept.scores, kept.paths
+    new_clusters = []
+    for slot, (a, n) in enumerate(zip(kept.first.tolist(), kept.count.tolist(), strict=True)):
+        hyps = [Hypothesis(per_child[i], scores[i], paths[i]) for i in range(a, a + n)]
+        new_clusters.append(Cluster(hyps, links[slot]))  # type: ignore[arg-type]
+    src = src.astype(np.intp)
+    return ScanPlan(src, det.astype(np.intp), det_label, new_clusters, best, s.ids[src])
