@@ -236,11 +236,12 @@ def test_young_confirmed_track_counts_only_scans_since_birth() -> None:
 
 
 def test_history_parameter_errors_name_the_key() -> None:
-    with pytest.raises(InputError, match="tracker.lifecycle.confirm"):
+    """Library errors name the library's arguments (a scenario names its own keys)."""
+    with pytest.raises(InputError, match="^confirm_m: "):
         HistoryLogic(3, 2)
-    with pytest.raises(InputError, match="tracker.lifecycle.delete"):
+    with pytest.raises(InputError, match="^delete_misses: "):
         HistoryLogic(delete_misses=4, delete_window=3)
-    with pytest.raises(InputError, match="tracker.lifecycle.tentative_delete"):
+    with pytest.raises(InputError, match="^tentative_misses: "):
         HistoryLogic(tentative_misses=0)
 
 
@@ -344,11 +345,11 @@ def test_wald_thresholds() -> None:
     direct = ScoreLogic.from_params(params, confirm_threshold=12.5, delete_drop=6.0, alpha=0.01)
     assert (direct.confirm_threshold, direct.delete_drop) == (12.5, 6.0)
     assert (direct.p_d, direct.beta_fd, direct.beta_nt) == (0.8, 2e-5, 3e-7)
-    with pytest.raises(InputError, match="tracker.lifecycle.alpha"):
+    with pytest.raises(InputError, match="^alpha: "):
         wald_thresholds(0.6, 0.5)
-    with pytest.raises(InputError, match="tracker.lifecycle.beta"):
+    with pytest.raises(InputError, match="^beta: "):
         wald_thresholds(0.1, 0.0)
-    with pytest.raises(InputError, match="tracker.beta_fd"):
+    with pytest.raises(InputError, match="^beta_fd: "):
         ScoreLogic.from_params(AssociationParams(beta_fd=0.0))
 
 

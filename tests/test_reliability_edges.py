@@ -86,12 +86,12 @@ def test_p_d_one_gnn_maha_misses_the_track():
 @pytest.mark.parametrize("strategy", ["gnn-assoll", "mht", "jpda"])
 def test_p_d_one_without_a_hypothesis_raises_and_changes_nothing(strategy):
     """P_D = 1 makes a missed track impossible: a scan that cannot detect every track has no
-    hypothesis of positive probability. The step raises InputError naming tracker.p_d and
+    hypothesis of positive probability. The step raises NoHypothesisError naming p_d and
     leaves the tracker as it was; the caller can repeat the scan with P_D < 1 (or skip it)."""
     pd1 = AssociationParams(p_d=1.0, beta_fd=1e-8, beta_nt=1e-5)
     t = two_tracks(strategy, pd1)
     before = snapshot(t)
-    with pytest.raises(InputError, match=r"^tracker.p_d: p_d = 1 makes a missed track impossible"):
+    with pytest.raises(InputError, match=r"^p_d: p_d = 1 makes a missed track impossible"):
         t.step(3.0, [D(0.5, 0.0)])
     assert snapshot(t) == before
     tracks = t.step(3.0, [D(0.5, 0.0)], AssociationParams(p_d=0.99, beta_fd=1e-8, beta_nt=1e-5))
@@ -112,7 +112,7 @@ def test_no_false_and_no_new_tracks_raises_when_a_detection_is_in_no_gate(strate
     t = two_tracks(strategy)
     before = snapshot(t)
     zero = AssociationParams(p_d=0.9, beta_fd=0.0, beta_nt=0.0)
-    with pytest.raises(InputError, match=r"^tracker.beta_fd: "):
+    with pytest.raises(InputError, match=r"^beta_fd: "):
         t.step(3.0, [D(0.5, 0.0), D(3000.0, 0.0)], zero)
     assert snapshot(t) == before
 

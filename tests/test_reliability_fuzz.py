@@ -103,7 +103,7 @@ def test_random_scans_through_every_strategy(strategy, case):
             t.step(float(time), dets)
         except InputError as exc:
             # the documented no-hypothesis cases only; the tracker is unchanged and usable
-            assert exc.where in ("tracker.p_d", "tracker.beta_fd"), exc
+            assert exc.where in ("p_d", "beta_fd"), exc
             assert p_d == 1.0 or beta_fd == beta_nt == 0.0
             continue
         valid_assignment(t, len(dets))

@@ -94,14 +94,14 @@ def test_bad_detection_is_rejected_with_its_index(z, R, message):
         (lambda: Detection.make([1.0, 2.0], np.eye(2), "H111"), "model", "did you mean 'H11'"),
         (lambda: Detection.make([1.0, 2.0], np.eye(2), 42), "detection.model", "measurement model"),
         (lambda: Tracker(motion="cv"), "motion", "a motion model"),
-        (lambda: Tracker(strategy=None), "strategy", "a strategy name or object"),
+        (lambda: Tracker(strategy=None), "strategy", "a strategy name or an object with assign"),
         (lambda: Tracker(params={"p_d": 0.9}), "params", "AssociationParams"),
         (lambda: Tracker(lifecycle="history"), "lifecycle", "a track logic"),
         (lambda: Tracker(strategy_options=[("k", 1)]), "strategy_options", "a dict"),
         (lambda: ConstantVelocity(q=-1), "q", "finite and >= 0"),
         (lambda: ConstantVelocity(V=[[1.0, 0.0]]), "V", "2x2"),
-        (lambda: AssociationParams(p_d="x"), "tracker.p_d", "must be a number"),
-        (lambda: OnePointInitiation(velocity_std="a"), "tracker.initiation.velocity_std", "> 0"),
+        (lambda: AssociationParams(p_d="x"), "p_d", "must be a number"),
+        (lambda: OnePointInitiation(velocity_std="a"), "velocity_std", "> 0"),
     ],
 )
 def test_mistakes_are_caught_where_they_are_made(make, where, message):

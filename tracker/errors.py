@@ -8,6 +8,7 @@ line and exits with status 2.
 
 from __future__ import annotations
 
+import copy
 import difflib
 from collections.abc import Iterable
 
@@ -24,6 +25,15 @@ class InputError(TrackerError, ValueError):
         self.detail = message
         super().__init__(f"{where}: {message}" if where else message)
 
+    def relocated(self, where: str, detail: str | None = None) -> InputError:
+        """The same error (same type and attributes) placed at ``where``, e.g. a library
+        argument's scenario key path; ``detail`` replaces the message."""
+        moved = copy.copy(self)
+        moved.where = where
+        moved.detail = self.detail if detail is None else detail
+        moved.args = (f"{where}: {moved.detail}",)
+        return moved
+
 
 class ScenarioError(InputError):
     """A scenario file that cannot be loaded or does not validate."""
@@ -31,6 +41,36 @@ class ScenarioError(InputError):
 
 class DetectionError(InputError):
     """A detection handed to the tracker that cannot be used (NaN, wrong shape, R not PD)."""
+
+
+class NoHypothesisError(InputError):
+    """A scan in which every joint association hypothesis has probability zero.
+
+    ``impossible_miss`` tells which events the parameters rule out: a missed track (P_D = 1,
+    and some track has no detection of its own inside its gate), else a detection that is
+    neither false nor a new track (beta_FD = beta_NT = 0, and some detection lies in no gate).
+    ``tracks`` names the tracks involved (``{n}`` is their number); ``where`` is the parameter
+    to change.
+    """
+
+    def __init__(
+        self, impossible_miss: bool, n_tracks: int, n_dets: int, tracks: str = "its {n} tracks"
+    ) -> None:
+        if impossible_miss:
+            reason = (
+                "p_d = 1 makes a missed track impossible, and this scan cannot give every one of "
+                f"{tracks.format(n=n_tracks)} its own detection inside the gate ({n_dets}"
+                " detections); use p_d < 1"
+            )
+            where = "p_d"
+        else:
+            reason = (
+                "beta_fd = beta_nt = 0 makes false and new-track detections impossible, and a"
+                " detection of this scan lies in no track's gate; use beta_fd > 0 or beta_nt > 0"
+            )
+            where = "beta_fd"
+        super().__init__(reason, where)
+        self.impossible_miss = impossible_miss
 
 
 class OptionError(InputError):

@@ -1,16 +1,17 @@
 """What the confirmed tracks become in one scan: the plan that a hypothesis management hands to
-the engine (docs/architecture.md, "One scan"; :class:`tracker.core.HypothesisManagement`).
+the engine (docs/architecture.md, "One scan"), and the :class:`HypothesisManagement` protocol.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.pairs import ScanPairs
+from tracker.association.params import AssociationParams
 
 
 @dataclass(frozen=True)
@@ -62,3 +63,24 @@ class ScanPlan:
         if self.claimed is not None:
             free &= ~self.claimed
         return np.flatnonzero(free)
+
+
+class HypothesisManagement(Protocol):
+    """The hypotheses of the confirmed tracks (a pool of distinct track rows) over the scans.
+
+    ``plan(pairs, params, ids)``: the scan's :class:`ScanPlan` for the gated pairs of the pool
+    rows (``ids`` their track ids); raises :class:`~tracker.errors.NoHypothesisError` when no
+    hypothesis is possible. ``apply(plan, alive, n_new)`` keeps the plan's rows that survived
+    the lifecycle (``alive``) and ``n_new`` tracks confirmed in the scan; ``best_rows(n_pool)``
+    the pool rows of the best hypothesis.
+    """
+
+    def plan(self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]) -> ScanPlan:
+        """The scan's plan for the gated pairs of the pool rows."""
+
+    def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
+        """Keep the plan's rows that survived the lifecycle and the ``n_new`` tracks confirmed in
+        the scan."""
+
+    def best_rows(self, n_pool: int) -> NDArray[np.intp]:
+        """The pool rows of the best hypothesis, in pool order."""

@@ -1,4 +1,5 @@
-"""The pluggable association strategy: its Protocol, the hypothesis it returns, its parameters.
+"""The pluggable association strategy: its Protocol, the hypothesis it returns, and the
+hypothesis management of a strategy that keeps one hypothesis.
 
 A strategy turns the gated pairs of a scan (:class:`~tracker.association.pairs.ScanPairs`) into
 ranked joint hypotheses. Each hypothesis labels every detection with the index of the track it
@@ -17,75 +18,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.pairs import ScanPairs
-from tracker.errors import InputError
+from tracker.association.params import AssociationParams
+from tracker.association.plan import HypothesisManagement, ScanPlan
+
+__all__ = [
+    "FALSE_TRACK",
+    "NEW_TRACK",
+    "AssociationParams",
+    "AssociationStrategy",
+    "Assignment",
+    "OneHypothesis",
+    "track_detection",
+]
 
 #: Label of a detection declared a false detection (clutter) by the hypothesis.
 FALSE_TRACK = -1
 #: Label of a detection that starts a new (tentative) track.
 NEW_TRACK = -2
-
-
-@dataclass(frozen=True)
-class AssociationParams:
-    """Parameters of the joint association probability (paper eq_joint_association_probability).
-
-    p_d : detection probability P_D of an established track.
-    beta_fd : false-detection density beta_FD: expected false detections per scan per unit of
-        measurement-space volume (per m^2 for a 2-D position sensor).
-    beta_nt : new-track density beta_NT (P_D included, as in the paper and Reid): expected
-        detections of new targets per scan per unit volume.
-    gate_probability : P_G of the chi-square gate on d2_Maha.
-
-    The defaults (1e-6 each) are one false detection and about one new target per scan per
-    km^2 of a 2-D position sensor; :meth:`from_rates` derives both from the rates and the
-    surveillance region of an application.
-    """
-
-    @classmethod
-    def from_rates(
-        cls,
-        volume: float,
-        false_per_scan: float,
-        births_per_scan: float,
-        p_d: float = 0.9,
-        gate_probability: float = 0.999,
-    ) -> AssociationParams:
-        """Densities from a stated model: ``false_per_scan`` false detections and
-        ``births_per_scan`` new targets per scan, uniform over a region of measurement-space
-        ``volume`` (e.g. 4e6 m^2 for [-1000, 1000]^2 m): beta_FD = false / V and
-        beta_NT = P_D births / V (a new target is detected with probability P_D)."""
-        if not (np.isfinite(volume) and volume > 0):
-            raise InputError(f"volume must be finite and > 0, got {volume}", "volume")
-        for key, v in (("false_per_scan", false_per_scan), ("births_per_scan", births_per_scan)):
-            if not (np.isfinite(v) and v >= 0):
-                raise InputError(f"{key} must be finite and >= 0, got {v}", key)
-        return cls(
-            p_d=p_d,
-            beta_fd=false_per_scan / volume,
-            beta_nt=p_d * births_per_scan / volume,
-            gate_probability=gate_probability,
-        )
-
-    p_d: float = 0.9
-    beta_fd: float = 1e-6
-    beta_nt: float = 1e-6
-    gate_probability: float = 0.999
-
-    def __post_init__(self) -> None:
-        for key in ("p_d", "beta_fd", "beta_nt", "gate_probability"):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
-                raise InputError(f"{key} must be a number, got {v!r}", f"tracker.{key}")
-        if not 0.0 < self.p_d <= 1.0:
-            raise InputError(f"p_d must be in (0, 1], got {self.p_d}", "tracker.p_d")
-        for key in ("beta_fd", "beta_nt"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v >= 0.0):
-                raise InputError(f"{key} must be finite and >= 0, got {v}", f"tracker.{key}")
-        if not 0.0 < self.gate_probability <= 1.0:
-            raise InputError(
-                f"gate probability must be in (0, 1], got {self.gate_probability}", "tracker.gate"
-            )
 
 
 @dataclass(frozen=True)
@@ -126,3 +75,42 @@ class AssociationStrategy(Protocol):
     def assign(self, pairs: ScanPairs, params: AssociationParams, k: int = 1) -> list[Assignment]:
         """Up to ``k`` joint hypotheses of the scan's gated ``pairs``, best first (at least one, or
         InputError when none is possible)."""
+
+    def make_hypotheses(self) -> HypothesisManagement | None:
+        """How the confirmed tracks' hypotheses are kept over the scans: None for one
+        hypothesis, the best assignment of every scan (:class:`OneHypothesis`); the mht's
+        per-cluster hypotheses, jpda's soft plan."""
+
+
+@dataclass(frozen=True)
+class OneHypothesis:
+    """One hypothesis for all confirmed tracks: the strategy's best assignment of a scan (the
+    hypothesis management of a strategy whose ``make_hypotheses`` gives None).
+
+    The best joint hypothesis of independent clusters is the union of their best ones, so one
+    assignment over the whole scan is the per-cluster K = 1 case of hypothesis management
+    (:mod:`tracker.mht.clusters`), solved in one call. Every confirmed track is its own cluster.
+    """
+
+    strategy: AssociationStrategy
+
+    def plan(self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]) -> ScanPlan:
+        """The plan of the strategy's best assignment of the scan (every pool row kept, in
+        order)."""
+        best = self.strategy.assign(pairs, params, k=1)[0]
+        src = np.arange(pairs.n_tracks, dtype=np.intp)
+        best_mask = np.ones(pairs.n_tracks, bool)
+        return ScanPlan(src, best.track_detection(pairs.n_tracks), best.det_track, [], best_mask)
+
+    def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
+        """Nothing to keep: the pool is the one hypothesis."""
+
+    def best_rows(self, n_pool: int) -> NDArray[np.intp]:
+        """Every pool row: the pool is the one hypothesis."""
+        return np.arange(n_pool, dtype=np.intp)
+
+
+def hypotheses_of(strategy: AssociationStrategy) -> HypothesisManagement:
+    """The hypothesis management ``strategy`` declares (:class:`OneHypothesis` for None)."""
+    made = strategy.make_hypotheses()
+    return OneHypothesis(strategy) if made is None else made

@@ -67,6 +67,7 @@ INITIATION_KEYS = (
     "velocity_std",
     "acceleration_std",
     "turn_rate_std",
+    "velocity_mean",
     "max_speed",
 )
 #: One-point prior standard deviations of the entries other than positions and velocities
@@ -138,7 +139,7 @@ def parse_lifecycle(
         try:
             out = ScoreLogic.from_params(params_like, confirm, drop, alpha, beta)
         except InputError as exc:  # e.g. beta_fd = 0 from the tracker section
-            raise node.error(f"{exc.detail} ({exc.where})") from None
+            raise node.error(f"{exc.detail} (tracker.{exc.where})") from None
     if node.has("max_position_variance"):
         limit = node.child("max_position_variance").number(0.0, low_open=True)
         out = CovarianceLimit(out, limit, position)
@@ -153,13 +154,17 @@ def parse_initiation(node: Node) -> Initiation:
     method = node.child("method", "one-point").string(METHODS)
     sp = node.child("position_std", 1000.0).number(0.0, low_open=True)
     sv = node.child("velocity_std", 10.0).number(0.0, low_open=True)
-    extra = {k: node.child(k).number(0.0, low_open=True) for k in EXTRA_STD if node.has(k)}
+    extra: dict[str, Any] = {
+        k: node.child(k).number(0.0, low_open=True) for k in EXTRA_STD if node.has(k)
+    }
+    if node.has("velocity_mean"):
+        extra["velocity_mean"] = tuple(node.child("velocity_mean").array((None,)).tolist())
     if method == "one-point":
         if node.has("max_speed"):
             raise node.error("'max_speed' is a two-point initiation key", "max_speed")
         known = {f.name for f in dataclasses.fields(OnePointInitiation)}
         for key in extra:
-            if key not in known:  # pragma: no cover - an older initiation
+            if key not in known:  # pragma: no cover - an initiation without this field
                 raise node.error(f"this version's one-point initiation has no {key}", key)
         return OnePointInitiation(sp, sv, **extra)
     if extra:

@@ -164,7 +164,7 @@ def parse_motion_model(
     if model == "cv":
         axes = _axes(node, axes_default)
         kw = _cv_noise(node, len(axes), "covariance")
-        if axes == "xy":  # the paper's model, exactly as before axes existed
+        if axes == "xy":  # the paper's model: ConstantVelocity's default axes
             motion = _build(node, lambda: ConstantVelocity(**kw))
         else:
             motion = _build(node, lambda: ConstantVelocity(**kw, axes=axes))

@@ -74,8 +74,8 @@ def misses_in_window(history: NDArray[np.uint64], age: NDArray[np.int64], n: int
 class HistoryLogic:
     """M-of-N confirmation; window or consecutive-miss tentative deletion; K-of-L deletion.
 
-    ``HistoryLogic(confirm_m, confirm_n, delete_misses)`` keeps its meaning: confirm on M of N,
-    delete a confirmed track after ``delete_misses`` consecutive misses.
+    ``HistoryLogic(confirm_m, confirm_n, delete_misses)`` confirms on M of N and deletes a
+    confirmed track after ``delete_misses`` consecutive misses.
     """
 
     confirm_m: int = 2
@@ -88,19 +88,19 @@ class HistoryLogic:
         if not 1 <= self.confirm_m <= self.confirm_n <= HISTORY_BITS:
             raise InputError(
                 f"need 1 <= M <= N <= {HISTORY_BITS}, got M={self.confirm_m}, N={self.confirm_n}",
-                "tracker.lifecycle.confirm",
+                "confirm_m",
             )
         window = self.deletion_window
         if not 1 <= self.delete_misses <= window <= HISTORY_BITS:
             raise InputError(
                 f"need 1 <= K <= L <= {HISTORY_BITS} for deletion on K misses of the last L "
                 f"scans, got K={self.delete_misses}, L={window}",
-                "tracker.lifecycle.delete",
+                "delete_misses",
             )
         if self.tentative_misses is not None and self.tentative_misses < 1:
             raise InputError(
                 f"tentative consecutive misses must be >= 1, got {self.tentative_misses}",
-                "tracker.lifecycle.tentative_delete",
+                "tentative_misses",
             )
 
     @property
@@ -181,13 +181,11 @@ class CovarianceLimit:
     def __post_init__(self) -> None:
         v = self.max_position_variance
         if not (np.isfinite(v) and v > 0):
-            raise InputError(
-                f"must be finite and > 0, got {v}", "tracker.lifecycle.max_position_variance"
-            )
+            raise InputError(f"must be finite and > 0, got {v}", "max_position_variance")
         if not callable(getattr(self.logic, "update", None)):
             raise InputError(
                 f"expected a track logic with an update method, got {type(self.logic).__name__}",
-                "tracker.lifecycle",
+                "logic",
             )
 
     def update(

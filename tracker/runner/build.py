@@ -8,6 +8,8 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+from tracker.association.params import AssociationParams
+from tracker.config.tracker_section import TrackerSpec
 from tracker.core import Tracker
 from tracker.errors import InputError, did_you_mean
 from tracker.runner.variants import parse_variant
@@ -15,8 +17,20 @@ from tracker.simulation.scenario import Scenario
 
 
 def build_tracker(scenario: Scenario, strategy: str | None = None, **kwargs: Any) -> Tracker:
-    """A Tracker configured from the scenario's tracker section; ``strategy`` overrides its
-    strategy (``kwargs`` go to :class:`~tracker.core.Tracker`, e.g. ``filter_backend``).
+    """A Tracker configured from the scenario's tracker section (:func:`tracker_from_spec`
+    with the first sensor's P_D, beta_FD, beta_NT and the gate)."""
+    return tracker_from_spec(scenario.tracker, scenario.association_params(), strategy, **kwargs)
+
+
+def tracker_from_spec(
+    spec: TrackerSpec,
+    params: AssociationParams,
+    strategy: str | None = None,
+    **kwargs: Any,
+) -> Tracker:
+    """A Tracker configured from a tracker section ``spec`` (a scenario's or a ``tracker
+    track`` configuration's) with ``params``; ``strategy`` overrides its strategy (``kwargs``
+    go to :class:`~tracker.core.Tracker`, e.g. ``filter_backend``).
 
     Strategy options: without ``strategy``, the scenario's ``tracker.options``. With a name or
     a variant ``NAME:KEY=VALUE,...``, the variant's options are added to the scenario's when
@@ -27,10 +41,9 @@ def build_tracker(scenario: Scenario, strategy: str | None = None, **kwargs: Any
     variant's ``motion=NAME`` (a model of the scenario's ``tracker.motions``) and
     ``filter=NAME``.
 
-    Its ``params`` are those of the first sensor; the frame loop
+    For a scenario ``params`` are those of the first sensor; the frame loop
     (:func:`tracker.runner.loop.track_frames`) gives every scan its sensor's.
     """
-    spec = scenario.tracker
     name, options = spec.strategy, dict(spec.strategy_options)
     motion = spec.motion
     filter_name = getattr(spec, "filter", "ekf")
@@ -55,7 +68,7 @@ def build_tracker(scenario: Scenario, strategy: str | None = None, **kwargs: Any
         motion=motion,
         strategy=name,
         strategy_options=options,
-        params=scenario.association_params(),
+        params=params,
         lifecycle=spec.lifecycle,
         initiation=copy.deepcopy(spec.initiation),  # an initiation may keep per-tracker memory
         start_tracks=spec.start_tracks,

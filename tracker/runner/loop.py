@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from tracker.association.strategy import AssociationParams
 from tracker.core import Tracker
+from tracker.errors import InputError
 from tracker.simulation.frames import AnyScan, Frame, MixedScan, SensorScan
 from tracker.simulation.scenario import Scenario
 from tracker.types import Detection, Track
@@ -67,11 +68,31 @@ def track_frames(
         if frame.initial is not None:
             initial_ids = tracker.start_confirmed(frame.time, frame.initial.x, frame.initial.P)
         scans = tuple(
-            TrackedScan(scan, tracker.step(scan.time, _scan_input(scan), params.get(scan.sensor)))
-            for scan in frame.scans
+            TrackedScan(scan, _step(tracker, scan, params.get(scan.sensor))) for scan in frame.scans
         )
         tracks = scans[-1].tracks if scans else tracker.tracks
         yield TrackedFrame(frame, scans, tracks, initial_ids)
+
+
+#: The scenario keys of the parameters a step's error may name (the library names its own
+#: arguments: AssociationParams' p_d, beta_fd, beta_nt, gate_probability).
+SCENARIO_KEYS = {
+    "p_d": "tracker.p_d",
+    "beta_fd": "tracker.beta_fd",
+    "beta_nt": "tracker.beta_nt",
+    "gate_probability": "tracker.gate",
+}
+
+
+def _step(tracker: Tracker, scan: AnyScan, params: AssociationParams | None) -> Sequence[Track]:
+    """One step; an error that names a parameter is placed at its scenario key, with the scan."""
+    try:
+        return tracker.step(scan.time, _scan_input(scan), params, getattr(scan, "pose", None))
+    except InputError as exc:
+        if exc.where not in SCENARIO_KEYS:
+            raise
+        detail = f"{exc.detail} (the scan of sensor {scan.sensor!r} at t = {scan.time:g} s)"
+        raise exc.relocated(SCENARIO_KEYS[exc.where], detail) from None
 
 
 def _scan_input(scan: AnyScan) -> SensorScan | Sequence[Detection]:

@@ -1,0 +1,215 @@
+"""The steps of one scan that every strategy shares (docs/architecture.md, "One scan"):
+validate and predict (1-2), start tracks from detections (4c), update rows of tracks with
+their detections (5). :class:`tracker.core.Tracker` calls them in that order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.association.pairs import ScanPairs
+from tracker.association.plan import SoftUpdate
+from tracker.core.protocols import Initiation
+from tracker.errors import DetectionError, InputError
+from tracker.filters.gaussian import Filter
+from tracker.filters.motion import MotionModel
+from tracker.filters.pda import mixture_moments
+from tracker.pose import Pose
+from tracker.scan import ArrayScan, Scan, make_scan, to_world
+from tracker.trackset import TrackSet
+from tracker.types import Detection
+
+
+def check_scan_time(previous: float | None, time: float) -> None:
+    """Scan times must be finite and must not decrease (dt = 0 is allowed)."""
+    if not math.isfinite(time):
+        raise DetectionError(f"scan time must be finite, got {time}", "scan")
+    if previous is not None and time < previous:
+        raise DetectionError(
+            f"scan time {time} is before the previous scan time {previous}", "scan"
+        )
+
+
+def predict_tracks(tracks: TrackSet, motion: MotionModel, dt: float, filter: Filter) -> None:
+    """Predict every track by ``dt`` in place (docs/architecture.md, "One scan", step 2)."""
+    if not len(tracks):
+        return
+    tracks.x, tracks.P = filter.predict(motion, tracks.x, tracks.P, dt)
+
+
+def prepare_scan(
+    tracks: TrackSet,
+    previous_time: float | None,
+    time: float,
+    detections: Sequence[Detection] | ArrayScan,
+    motion: MotionModel,
+    filter: Filter,
+    pose: Pose | None = None,
+) -> tuple[Scan, TrackSet]:
+    """Validate a scan (its measurement models bound to the motion model's state) and predict
+    a copy of ``tracks`` to its time (docs/architecture.md, "One scan", steps 1-2). ``tracks``
+    itself is left as it is, so a scan that raises later (a bad detection, no possible
+    hypothesis, a failing track logic) changes nothing. With a sensor ``pose`` the detections
+    are moved from the sensor's frame into the world frame first (:func:`tracker.scan.to_world`).
+    """
+    if pose is not None and not isinstance(pose, Pose):
+        raise InputError(f"must be a tracker.pose.Pose, got {type(pose).__name__}", "pose")
+    check_scan_time(previous_time, time)
+    scan = make_scan(time, detections, motion.state)
+    if pose is not None:
+        scan = to_world(scan, pose)
+    predicted = tracks.copy(arrays=False)  # the prediction assigns new x and P
+    if previous_time is not None:
+        predict_tracks(predicted, motion, time - previous_time, filter)
+        check_finite(predicted, "prediction")
+    return scan, predicted
+
+
+def check_finite(tracks: TrackSet, what: str) -> None:
+    """InputError naming the first track whose state or covariance is not finite: none is ever
+    kept or returned (an overflow of a huge motion noise or dt, or of R)."""
+    if np.isfinite(tracks.x).all() and np.isfinite(tracks.P).all():
+        return
+    bad = ~(np.isfinite(tracks.x).all(axis=1) & np.isfinite(tracks.P).all(axis=(1, 2)))
+    if bad.any():
+        raise InputError(
+            f"the {what} of track {int(tracks.id[np.argmax(bad)])} is not finite (its covariance"
+            " overflowed: check the magnitudes of the motion model, dt and R)",
+            "scan",
+        )
+
+
+def initiate_tracks(
+    initiation: Initiation, scan: Scan, det_index: NDArray[np.intp], first_id: int
+) -> TrackSet:
+    """Tentative tracks from the detections ``det_index`` that the initiation starts, with ids
+    ``first_id, first_id + 1, ...`` in detection order."""
+    det_index = np.asarray(det_index, dtype=np.intp)
+    x0, P0, started = initiation.initiate(scan, det_index)
+    started = np.asarray(started, dtype=bool)
+    det = det_index[started]
+    ids = np.arange(first_id, first_id + det.size, dtype=np.int64)
+    born = TrackSet.new(ids, x0[started], P0[started], scan.time, det)
+    take_detection_extras(born, scan)
+    return born
+
+
+def take_detection_extras(tracks: TrackSet, scan: Scan) -> None:
+    """Every track with a detection of ``scan`` (``tracks.detection >= 0``) takes its
+    attributes and score; new arrays are assigned (a shallow copy keeps the old ones)."""
+    if scan.score is None and scan.attributes is None:
+        return
+    hit = np.flatnonzero(tracks.detection >= 0)
+    det = tracks.detection[hit]
+    if scan.score is not None:
+        score = tracks.detection_score.copy()
+        score[hit] = scan.score[det]
+        tracks.detection_score = score
+    if scan.attributes is not None:
+        given = np.empty(scan.size, object)
+        given[:] = scan.attributes  # one object per detection (a mapping is not a sequence)
+        attributes = tracks.attributes.copy()
+        attributes[hit] = given[det]
+        tracks.attributes = attributes
+
+
+def update_pairs(
+    filter: Filter,
+    x: NDArray[np.float64],
+    P: NDArray[np.float64],
+    scan: Scan,
+    track: NDArray[np.intp],
+    det: NDArray[np.intp],
+    chol: NDArray[np.float64],
+    white: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The update of row ``track[k]`` of ``x, P`` (predicted) with detection ``det[k]`` for
+    every k, from the gate's factor of S (``chol[k]``) and whitened innovation (``white[k]``)
+    of that pair (:meth:`Filter.update <tracker.filters.gaussian.Filter.update>`; S is not
+    formed again), one call per measurement model of the scan: ``(x_k (K, d), P_k (K, d, d))``.
+    A track may appear in several pairs (jpda's alternatives)."""
+    groups = scan.groups
+    pos = np.empty(scan.size, np.intp)  # of each detection in its group
+    for g in groups:
+        pos[g.index] = np.arange(g.index.size)
+    if len(groups) == 1:  # one model: every pair at once
+        g = groups[0]
+        n, j = g.model.dim, pos[det]
+        return filter.update(
+            g.model, x[track], P[track], g.z[j], g.R[j], chol[:, :n, :n], white[:, :n]
+        )
+    x_new = np.empty((track.size, x.shape[1]))
+    P_new = np.empty((track.size, *P.shape[1:]))
+    group = np.empty(scan.size, np.intp)
+    for gi, g in enumerate(groups):
+        group[g.index] = gi
+    for gi, g in enumerate(groups):
+        sel = np.flatnonzero(group[det] == gi)
+        if sel.size == 0:
+            continue
+        t, n, j = track[sel], g.model.dim, pos[det[sel]]
+        x_new[sel], P_new[sel] = filter.update(
+            g.model, x[t], P[t], g.z[j], g.R[j], chol[sel, :n, :n], white[sel, :n]
+        )
+    return x_new, P_new
+
+
+def update_rows(
+    filter: Filter,
+    predicted: TrackSet,
+    scan: Scan,
+    pairs: ScanPairs,
+    rows: NDArray[np.intp],
+    det: NDArray[np.intp],
+    soft: SoftUpdate | None,
+    tracks: TrackSet,
+) -> NDArray[np.float64]:
+    """Step 5 of the scan: every row ``a`` of ``tracks`` (the predicted row ``rows[a]``) is
+    updated with its detection ``det[a]`` (-1: none, it keeps its prediction), except the
+    first ``soft.miss.size`` rows under a soft plan (jpda: the confirmed tracks' rows), which
+    take the moments of the mixture of their alternatives
+    (:func:`tracker.filters.pda.mixture_moments`). Every (row, detection) pair involved goes
+    through one :func:`update_pairs` call. Writes ``tracks.x``,
+    ``tracks.P`` in place; returns ln N(z; h(x^-), S) of each row's detection at the
+    prediction (the paper's p(z | theta, Z^{k-1})), nan for a row without one."""
+    assert pairs.chol is not None and pairs.white is not None
+    hit = np.flatnonzero(det >= 0)
+    k = pairs.index(rows[hit], det[hit])
+    if np.any(k < 0):
+        raise InputError("a track was assigned a detection outside its gate", "strategy")
+    loglik = np.full(det.size, np.nan)
+    loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[k]
+    n_soft = 0 if soft is None else soft.miss.size
+    hard = hit >= n_soft
+    hit, k = hit[hard], k[hard]
+    alt = None if soft is None else soft.pairs
+    src = rows[:n_soft]  # the soft rows' predicted rows
+    if alt is not None and alt.size:
+        assert alt.chol is not None and alt.white is not None
+        track = np.concatenate([src[alt.track], rows[hit]])
+        dets = np.concatenate([alt.det, det[hit]])
+        chol = np.concatenate([alt.chol, pairs.chol[k]])
+        white = np.concatenate([alt.white, pairs.white[k]])
+    else:
+        track, dets, chol, white = rows[hit], det[hit], pairs.chol[k], pairs.white[k]
+    if track.size:
+        x_k, P_k = update_pairs(filter, predicted.x, predicted.P, scan, track, dets, chol, white)
+    else:
+        x_k, P_k = predicted.x[:0], predicted.P[:0]
+    m = 0 if alt is None else alt.size
+    if soft is not None and n_soft:
+        tracks.x[:n_soft], tracks.P[:n_soft] = mixture_moments(
+            predicted.x[src],
+            predicted.P[src],
+            soft.miss,
+            soft.pairs.track,
+            soft.beta,
+            x_k[:m],
+            P_k[:m],
+        )
+    tracks.x[hit], tracks.P[hit] = x_k[m:], P_k[m:]
+    return loglik
