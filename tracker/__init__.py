@@ -19,7 +19,14 @@ from tracker.association.strategy import (
     AssociationStrategy,
 )
 from tracker.core import Tracker
-from tracker.errors import DetectionError, InputError, OptionError, ScenarioError, TrackerError
+from tracker.errors import (
+    DetectionError,
+    InputError,
+    NoHypothesisError,
+    OptionError,
+    ScenarioError,
+    TrackerError,
+)
 from tracker.filters.gaussian import ExtendedKalmanFilter, Filter
 from tracker.filters.measurement import (
     H1,
@@ -54,6 +61,7 @@ from tracker.lifecycle import (
 )
 from tracker.metrics import GospaResult, gospa, ospa
 from tracker.mht.strategy import MhtStrategy
+from tracker.pose import Pose
 from tracker.strategies import make_strategy, register_strategy, strategy_names
 from tracker.types import CLUTTER, Detection, Track, TrackStatus
 from tracker.version import __version__ as __version__
@@ -78,6 +86,8 @@ __all__ = [
     "CovarianceLimit",
     "Detection",
     "DetectionError",
+    "NoHypothesisError",
+    "Pose",
     "ExtendedKalmanFilter",
     "Filter",
     "GnnAssoLL",

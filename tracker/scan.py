@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tracker.errors import DetectionError, InputError
-from tracker.filters.measurement import MeasurementModel
+from tracker.filters.measurement import LinearMeasurement, MeasurementModel
 from tracker.filters.state import CV_2D, StateLayout
 from tracker.linalg import PD_RTOL, is_positive_definite
+from tracker.pose import Pose
 from tracker.types import Detection
 
 
@@ -34,12 +36,16 @@ class DetectionGroup:
 @dataclass(frozen=True)
 class Scan:
     """The ``size`` detections of one scan at ``time``, grouped by measurement model, for
-    tracks of the state ``state``."""
+    tracks of the state ``state``. ``score (size,)``: each detection's confidence (nan for
+    none), None when no detection has one; ``attributes``: each detection's attributes, None
+    when no detection has any."""
 
     time: float
     size: int
     groups: tuple[DetectionGroup, ...]
     state: StateLayout = CV_2D
+    score: NDArray[np.float64] | None = None
+    attributes: tuple[Mapping[str, Any] | None, ...] | None = None
 
     @property
     def dims(self) -> NDArray[np.intp]:
@@ -64,7 +70,10 @@ class ArrayScan(Protocol):
 
     @property
     def R(self) -> NDArray[np.float64]:
-        """Their noise covariances, shape (m, n, n), symmetric positive definite."""
+        """Their noise covariances, shape (m, n, n), symmetric positive definite.
+
+        An array scan may also have ``score (m,)`` (the detector's confidences) and
+        ``attributes`` (m mappings, or None each); both are optional."""
 
 
 #: Largest magnitude of an entry of z or R (in the measurement's units). The Kalman equations
@@ -172,11 +181,43 @@ def make_array_scan(time: float, scan: ArrayScan, state: StateLayout = CV_2D) ->
             f"(m, {n}) and (m, {n}, {n})",
             "scan",
         )
+    score, attributes = _extras(m, getattr(scan, "score", None), getattr(scan, "attributes", None))
     if m == 0:
         return Scan(float(time), 0, (), state)
     model = bind_model(model, state, "scan")
     group = _validated_group(model, np.arange(m, dtype=np.intp), z, R)
-    return Scan(float(time), m, (group,), state)
+    return Scan(float(time), m, (group,), state, score, attributes)
+
+
+def _extras(
+    m: int, score: object, attributes: object
+) -> tuple[NDArray[np.float64] | None, tuple[Mapping[str, Any] | None, ...] | None]:
+    """An array scan's optional scores (m,) and attributes (m mappings or None), checked."""
+    out_score = None
+    if score is not None:
+        try:
+            out_score = np.asarray(score, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise DetectionError("score must be an array of numbers", "scan.score") from None
+        if out_score.shape != (m,):
+            raise DetectionError(
+                f"score has {out_score.size} entries for {m} detections", "scan.score"
+            )
+    out_attributes: tuple[Mapping[str, Any] | None, ...] | None = None
+    if attributes is not None:
+        out_attributes = tuple(attributes)  # type: ignore[call-overload, arg-type]
+        if len(out_attributes) != m:
+            raise DetectionError(
+                f"attributes has {len(out_attributes)} entries for {m} detections",
+                "scan.attributes",
+            )
+        for j, a in enumerate(out_attributes):
+            if a is not None and not isinstance(a, Mapping):
+                raise DetectionError(
+                    f"attributes must be mappings or None, got {type(a).__name__}",
+                    f"detection {j}",
+                )
+    return out_score, out_attributes
 
 
 def make_scan(
@@ -236,4 +277,39 @@ def make_scan(
         groups.append(
             _validated_group(bound, np.array(idx, dtype=np.intp), z_arr, R_arr, owned=True)
         )
-    return Scan(float(time), len(dets), tuple(groups), state)
+    scores = [d.score for d in dets]
+    attributes = tuple(d.attributes for d in dets)
+    return Scan(
+        float(time),
+        len(dets),
+        tuple(groups),
+        state,
+        None if all(math.isnan(v) for v in scores) else np.array(scores, dtype=float),
+        None if all(a is None for a in attributes) else attributes,
+    )
+
+
+def to_world(scan: Scan, pose: Pose) -> Scan:
+    """The scan's detections moved from the sensor frame into the world frame by ``pose``
+    (:meth:`Pose.to_world <tracker.pose.Pose.to_world>`): every group's model must measure the
+    position of the state, all of its ``pose.dim`` axes in order (H1 for x-y, xyz), else a
+    DetectionError names its first detection."""
+    groups = []
+    d = scan.state.dim
+    for g in scan.groups:
+        H = getattr(g.model, "H", None)
+        axes = list(scan.state.position[: pose.dim])
+        if (
+            not isinstance(g.model, LinearMeasurement)
+            or g.model.dim != pose.dim
+            or len(axes) != pose.dim
+            or not np.array_equal(np.asarray(H), np.eye(d)[axes])
+        ):
+            raise DetectionError(
+                f"a {pose.dim}-D pose moves detections of the position (H1 for x-y, xyz for"
+                f" x-y-z); model {g.model.name!r} is not one",
+                f"detection {int(g.index[0])}",
+            )
+        z, R = pose.to_world(g.z, g.R)
+        groups.append(DetectionGroup(g.model, g.index, z, R))
+    return replace(scan, groups=tuple(groups))

@@ -17,8 +17,8 @@ from numpy.typing import NDArray
 from tracker.filters.state import CV_2D, StateLayout
 from tracker.types import Track, TrackStatus
 
-#: The codes of ``TrackSet.status`` (the TrackStatus integers as plain ints: comparing an
-#: array with these is several times faster than with the enum members)
+#: The codes of ``TrackSet.status`` (the TrackStatus integers as plain ints, which numpy
+#: compares without the enum's overhead)
 TENTATIVE, CONFIRMED, DELETED = (
     int(s) for s in (TrackStatus.TENTATIVE, TrackStatus.CONFIRMED, TrackStatus.DELETED)
 )
@@ -29,7 +29,8 @@ class TrackSet:
     """Arrays over N tracks. ``history`` holds the hit/miss bits of the last 64 scans (bit 0 is
     the latest scan, 1 = hit); ``score`` is the track's log-likelihood ratio where a score logic
     keeps one (nan otherwise); ``detection`` the scan index of the detection that last updated it
-    in the current scan (-1 if none)."""
+    in the current scan (-1 if none); ``attributes`` (objects) and ``detection_score`` the
+    attributes and the confidence of the last detection it took (None and nan for none)."""
 
     id: NDArray[np.int64]
     x: NDArray[np.float64]
@@ -44,6 +45,8 @@ class TrackSet:
     max_score: NDArray[np.float64]
     birth_time: NDArray[np.float64]
     detection: NDArray[np.intp]
+    attributes: NDArray[np.object_]
+    detection_score: NDArray[np.float64]
 
     @classmethod
     def empty(cls, dim: int = CV_2D.dim) -> TrackSet:
@@ -65,8 +68,11 @@ class TrackSet:
         time: float,
         detection: NDArray[np.intp],
         score: NDArray[np.float64] | None = None,
+        attributes: NDArray[np.object_] | None = None,
+        detection_score: NDArray[np.float64] | None = None,
     ) -> TrackSet:
-        """Tentative tracks born from a detection at ``time`` (their first hit)."""
+        """Tentative tracks born from a detection at ``time`` (their first hit), with that
+        detection's ``attributes`` and ``detection_score`` (None and nan by default)."""
         n = len(ids)
         s = np.full(n, np.nan) if score is None else np.asarray(score, float)
         return cls(
@@ -83,6 +89,12 @@ class TrackSet:
             max_score=s.copy(),
             birth_time=np.full(n, float(time)),
             detection=np.asarray(detection, np.intp),
+            attributes=np.full(n, None, object) if attributes is None else attributes,
+            detection_score=(
+                np.full(n, np.nan)
+                if detection_score is None
+                else np.asarray(detection_score, float)
+            ),
         )
 
     def __len__(self) -> int:
@@ -143,6 +155,8 @@ class TrackSet:
             detection=int(self.detection[i]),
             birth_time=float(self.birth_time[i]),
             layout=layout,
+            attributes=self.attributes[i],
+            detection_score=float(self.detection_score[i]),
         )
 
 
@@ -153,9 +167,8 @@ class TrackList(Sequence[Track]):
     """The live tracks after a scan, as ``Tracker.step`` returns them: a sequence of
     :class:`~tracker.types.Track`, each built when it is first asked for, over arrays of the
     whole set (``ids``, ``states``, ``covariances``, ``statuses``, read-only) for callers that
-    want all tracks at array speed. At 10,000 tracks a scan no longer builds 10,000 objects
-    that a caller may never look at; iterating, indexing, ``len`` and ``sorted`` work as on the
-    list it replaces."""
+    want all tracks at array speed. A scan builds no Track a caller does not ask for;
+    iterating, indexing, ``len`` and ``sorted`` work as on a list."""
 
     def __init__(self, tracks: TrackSet, time: float, layout: StateLayout = CV_2D) -> None:
         self._set = tracks
@@ -185,6 +198,21 @@ class TrackList(Sequence[Track]):
     def positions(self) -> NDArray[np.float64]:
         """(N, s): every track's position along the state's axes (x, y or x, y, z)."""
         return self._set.x[:, list(self.layout.position)]
+
+    @property
+    def detections(self) -> NDArray[np.intp]:
+        """(N,): the index in the scan of the detection that updated each track (-1: none)."""
+        return self._set.detection
+
+    @property
+    def attributes(self) -> NDArray[np.object_]:
+        """(N,) objects: the attributes of the detection each track last took (None: none)."""
+        return self._set.attributes
+
+    @property
+    def detection_scores(self) -> NDArray[np.float64]:
+        """(N,): the confidence of the detection each track last took (nan: none)."""
+        return self._set.detection_score
 
     @property
     def statuses(self) -> NDArray[np.int8]:

@@ -8,7 +8,10 @@ units.
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from numbers import Real
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -59,6 +62,13 @@ class Detection:
     origin : int | None
         The truth id it came from, ``CLUTTER`` (-1) for a false detection, None when unknown.
         Simulations fill it in so that metrics can score association; the tracker never reads it.
+    score : float
+        The detector's confidence (higher is surer; nan: none). A tracker with a score model
+        (:mod:`tracker.lifecycle.confidence`) turns it into this detection's false-detection
+        density; without one it is carried along only.
+    attributes : Mapping or None
+        Anything else the detector reports (a box's size and heading, a class): the tracker never
+        reads it; the track that takes the detection reports it (``Track.attributes``).
     """
 
     z: NDArray[np.float64]
@@ -67,6 +77,8 @@ class Detection:
     time: float = float("nan")
     sensor: str = ""
     origin: int | None = None
+    score: float = float("nan")
+    attributes: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         """Shapes and the model are checked here, where a mistake is made (values, finiteness
@@ -98,6 +110,15 @@ class Detection:
             )
         object.__setattr__(self, "z", z)
         object.__setattr__(self, "R", R)
+        score = self.score
+        if isinstance(score, bool) or not isinstance(score, Real):
+            raise InputError(f"score must be a number, got {score!r}", "detection.score")
+        object.__setattr__(self, "score", float(score))
+        if self.attributes is not None and not isinstance(self.attributes, Mapping):
+            raise InputError(
+                f"attributes must be a mapping (e.g. a dict), got {type(self.attributes).__name__}",
+                "detection.attributes",
+            )
 
     @classmethod
     def make(
@@ -108,6 +129,8 @@ class Detection:
         time: float = float("nan"),
         sensor: str = "",
         origin: int | None = None,
+        score: float = float("nan"),
+        attributes: Mapping[str, Any] | None = None,
     ) -> Detection:
         """A detection from array-likes: ``Detection.make([x, y], 25 * np.eye(2))`` is a 2-D
         position (H1) with R = 25 m^2 per axis; ``Detection.make([x], [[25.0]], H11)`` (or
@@ -115,8 +138,9 @@ class Detection:
         position; ``RangeBearing(position=(px, py))`` as the model a range-bearing sensor and
         ``RangeAzimuthElevation(position=(px, py, pz))`` a 3-D radar. Shapes are checked
         here; the tracker checks the values (finite, R
-        symmetric positive definite) when the detection is stepped, naming its index."""
-        return cls(z, R, model, time, sensor, origin)  # type: ignore[arg-type]
+        symmetric positive definite) when the detection is stepped, naming its index.
+        ``score`` is the detector's confidence, ``attributes`` anything else it reports."""
+        return cls(z, R, model, time, sensor, origin, score, attributes)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,7 +151,9 @@ class Track:
     of ``layout`` (the motion model's state). ``hits`` and ``misses``
     count scans with and without an assigned detection since birth; ``consecutive_misses`` the
     current run of misses; ``score`` the track's log-likelihood ratio (score logic) or nan.
-    ``detection`` is the index, within the scan, of the detection that updated it (-1 if none).
+    ``detection`` is the index, within the scan, of the detection that updated it (-1 if none);
+    ``attributes`` and ``detection_score`` those of the last detection it took (None and nan
+    before any detection with them).
     """
 
     id: int
@@ -144,6 +170,8 @@ class Track:
     birth_time: float = float("nan")
     extra: dict = field(default_factory=dict)
     layout: StateLayout = CV_2D
+    attributes: Mapping[str, Any] | None = None
+    detection_score: float = float("nan")
 
     @property
     def position(self) -> NDArray[np.float64]:

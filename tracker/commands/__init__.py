@@ -7,6 +7,7 @@
 COMMAND_MODULES = (
     "tracker.commands.run",
     "tracker.commands.simulate",
+    "tracker.commands.track",
     "tracker.commands.compare",
     "tracker.commands.paper",
 )

@@ -79,11 +79,9 @@ def wald_thresholds(alpha: float, beta: float) -> tuple[float, float]:
     """
     for key, v in (("alpha", alpha), ("beta", beta)):
         if not (math.isfinite(v) and 0.0 < v < 1.0):
-            raise InputError(f"must be in (0, 1), got {v}", f"tracker.lifecycle.{key}")
+            raise InputError(f"must be in (0, 1), got {v}", key)
     if not alpha + beta < 1.0:
-        raise InputError(
-            f"need alpha + beta < 1, got alpha={alpha}, beta={beta}", "tracker.lifecycle.alpha"
-        )
+        raise InputError(f"need alpha + beta < 1, got alpha={alpha}, beta={beta}", "alpha")
     return math.log((1.0 - beta) / alpha), math.log(beta / (1.0 - alpha))
 
 
@@ -97,6 +95,10 @@ class ScoreLogic:
 
     A track arriving with score nan (born this scan) starts at ``initial_score``; every other
     track adds ``hit_increment`` (finite log-likelihood) or ``miss_increment`` (nan = missed).
+    With detection scores (a tracker with a score model, :mod:`tracker.lifecycle.confidence`)
+    the tracker adds each detection's l = ln g_T(s) / g_F(s) to its log-likelihood and gives a
+    track born from it l in place of nan: both increments are then those of the
+    per-detection density beta_FD exp(-l).
     """
 
     p_d: float
@@ -107,25 +109,21 @@ class ScoreLogic:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.p_d) and 0.0 < self.p_d <= 1.0):
-            raise InputError(f"p_d must be in (0, 1], got {self.p_d}", "tracker.p_d")
+            raise InputError(f"p_d must be in (0, 1], got {self.p_d}", "p_d")
         if not (math.isfinite(self.beta_fd) and self.beta_fd > 0.0):
             raise InputError(
                 f"the score logic needs a finite beta_fd > 0, got {self.beta_fd}",
-                "tracker.beta_fd",
+                "beta_fd",
             )
         if not (math.isfinite(self.beta_nt) and self.beta_nt >= 0.0):
-            raise InputError(
-                f"beta_nt must be finite and >= 0, got {self.beta_nt}", "tracker.beta_nt"
-            )
+            raise InputError(f"beta_nt must be finite and >= 0, got {self.beta_nt}", "beta_nt")
         if not math.isfinite(self.confirm_threshold):
             raise InputError(
                 f"must be finite, got {self.confirm_threshold}",
-                "tracker.lifecycle.confirm_threshold",
+                "confirm_threshold",
             )
         if not (math.isfinite(self.delete_drop) and self.delete_drop > 0.0):
-            raise InputError(
-                f"must be finite and > 0, got {self.delete_drop}", "tracker.lifecycle.delete_drop"
-            )
+            raise InputError(f"must be finite and > 0, got {self.delete_drop}", "delete_drop")
 
     @classmethod
     def from_params(
@@ -161,9 +159,7 @@ class ScoreLogic:
         if params is None:
             return self.p_d, self.beta_fd, self.beta_nt
         if not params.beta_fd > 0.0:
-            raise InputError(
-                f"the score logic needs beta_fd > 0, got {params.beta_fd}", "tracker.beta_fd"
-            )
+            raise InputError(f"the score logic needs beta_fd > 0, got {params.beta_fd}", "beta_fd")
         return float(params.p_d), float(params.beta_fd), float(params.beta_nt)
 
     def advance(
@@ -181,7 +177,10 @@ class ScoreLogic:
             hit_increment(np.where(hit, log_likelihood, 0.0), p_d, beta_fd),
             miss_increment(p_d),
         )
-        score = np.where(new, initial_score(beta_nt, beta_fd), tracks.score + inc)
+        # a track born this scan (age 1) may come with the log score ratio of its detection
+        # (tracker.lifecycle.confidence) in place of a likelihood: its initial score's factor
+        born_ratio = np.where(new & hit & (tracks.age == 1), log_likelihood, 0.0)
+        score = np.where(new, initial_score(beta_nt, beta_fd) + born_ratio, tracks.score + inc)
         tracks.score = score
         tracks.max_score = np.where(new, score, np.fmax(tracks.max_score, score))
 

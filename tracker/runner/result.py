@@ -163,9 +163,10 @@ class RunResult:
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         layout = self.layout
-        w.writerow(track_columns(layout))
+        extras = any(has_detection_extras(tracks) for tracks in self.tracks)
+        w.writerow(track_columns(layout, extras))
         for frame, tracks in zip(self.frames, self.tracks, strict=True):
-            w.writerows(track_rows(frame.index, frame.time, tracks, layout))
+            w.writerows(track_rows(frame.index, frame.time, tracks, layout, extras))
         return buf.getvalue()
 
     def write(self, out_dir: str | Path) -> None:
@@ -204,13 +205,32 @@ TRACK_COLUMNS = (
 )
 
 
-def track_columns(layout: StateLayout = CV_2D) -> tuple[str, ...]:
+#: The columns of ``tracks.csv`` that follow :func:`track_columns` when detections carry a
+#: score or attributes: those of the detection each track last took (the attributes as JSON).
+EXTRA_COLUMNS = ("detection_score", "attributes")
+
+
+def track_columns(layout: StateLayout = CV_2D, extras: bool = False) -> tuple[str, ...]:
     """The columns of ``tracks.csv`` for tracks of the state ``layout``: ``frame``, ``time``,
     ``track_id``, ``status``, one column per state entry (its name), the position covariance
     by its upper triangle (``var_x``, ``cov_xy``, ``cov_xz``, ``var_y``, ``cov_yz``, ``var_z``
-    for the axes the state has), ``hits``, ``misses``, ``detection``. For ``[x, y, vx, vy]``
-    these are :data:`TRACK_COLUMNS`."""
-    return _columns(layout)
+    for the axes the state has), ``hits``, ``misses``, ``detection``, and with ``extras``
+    :data:`EXTRA_COLUMNS`. For ``[x, y, vx, vy]`` these are :data:`TRACK_COLUMNS`."""
+    return _columns(layout) + (EXTRA_COLUMNS if extras else ())
+
+
+def has_detection_extras(tracks: Sequence[Track]) -> bool:
+    """Whether a track of ``tracks`` took a detection with a score or attributes."""
+    return any(t.attributes is not None or t.detection_score == t.detection_score for t in tracks)
+
+
+def _extra_cells(t: Track) -> list[str]:
+    """A track's :data:`EXTRA_COLUMNS` cells: the score ('' for none), the attributes as
+    JSON ('' for none; a value JSON cannot hold is written as its str)."""
+    score = "" if t.detection_score != t.detection_score else repr(float(t.detection_score))
+    if t.attributes is None:
+        return [score, ""]
+    return [score, json.dumps(dict(t.attributes), default=str, sort_keys=True)]
 
 
 @cache
@@ -243,10 +263,15 @@ def _covariance_index(layout: StateLayout) -> tuple[tuple[int, int], ...]:
 
 
 def track_rows(
-    frame: int, time: float, tracks: Sequence[Track], layout: StateLayout | None = None
+    frame: int,
+    time: float,
+    tracks: Sequence[Track],
+    layout: StateLayout | None = None,
+    extras: bool = False,
 ) -> list[list[Any]]:
     """The ``tracks.csv`` rows (:func:`track_columns` of ``layout``, default the tracks' own:
-    :data:`TRACK_COLUMNS` for ``[x, y, vx, vy]``) of the tracks after one frame.
+    :data:`TRACK_COLUMNS` for ``[x, y, vx, vy]``; with ``extras``, :data:`EXTRA_COLUMNS`) of
+    the tracks after one frame.
 
     Floats in repr precision. Written a frame at a time, the rows can be streamed to a file
     (``tracker.io.atomic_open`` and ``csv.writer``) without keeping the tracks in memory.
@@ -273,6 +298,7 @@ def track_rows(
                 t.hits,
                 t.misses,
                 t.detection,
+                *(_extra_cells(t) if extras else ()),
             ]
         )
     return rows

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from tracker.filters.measurement import MeasurementModel
 from tracker.filters.state import CV_2D, StateLayout
+from tracker.pose import Pose
 from tracker.types import Detection
 
 #: Origin value of a recorded detection whose origin is unknown (``Detection.origin`` None).
@@ -26,7 +27,9 @@ UNKNOWN_ORIGIN = -2
 class SensorScan:
     """One sensor's detections at ``time``: ``z (m, n)``, ``R (m, n, n)``, ``origin (m,)``.
 
-    ``origin`` holds the truth id, ``CLUTTER`` (-1), or ``UNKNOWN_ORIGIN`` (-2).
+    ``origin`` holds the truth id, ``CLUTTER`` (-1), or ``UNKNOWN_ORIGIN`` (-2). ``pose``: the
+    sensor's pose in the world frame for a sensor on a moving platform (z and R are then in
+    the sensor's frame), None for a fixed sensor (z and R in the world frame).
     """
 
     sensor: str
@@ -35,6 +38,7 @@ class SensorScan:
     z: NDArray[np.float64]
     R: NDArray[np.float64]
     origin: NDArray[np.int64]
+    pose: Pose | None = None
 
     def __post_init__(self) -> None:
         for arr in (self.z, self.R, self.origin):

@@ -25,10 +25,9 @@ covariance)::
     {"state_layout": ["x", "y", "vx", "vy"]}
     {"frame": 0, "time": 0.0, "target": 2, "x": [x, y, vx, vy], "P": [[...], ...]}
 
-A file without the ``state_layout`` line (written before states were named) has the 2-D state
-``[x, y, vx, vy]``. A replay checks the recorded layout against the scenario's
-(``Scenario.truth_state``; the initial tracks' against it or the tracker's motion state) and
-every state's length against the layout.
+A file without the ``state_layout`` line has the 2-D state ``[x, y, vx, vy]``. A replay checks
+the recorded layout against the scenario's (``Scenario.truth_state``; the initial tracks' against
+it or the tracker's motion state) and every state's length against the layout.
 
 A sensor with ``partial`` records each detection with its own model (the reduced one or the
 sensor's).
@@ -49,6 +48,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -167,7 +167,7 @@ def initial_layout(frames: list[Frame]) -> StateLayout:
 
 
 def _floats(v: list[float]) -> str:
-    """A JSON list of floats in repr precision (what json.dumps writes, faster)."""
+    """A JSON list of floats in repr precision (what json.dumps writes)."""
     return "[" + ", ".join(map(repr, v)) + "]"
 
 
@@ -602,7 +602,10 @@ def read_recording(
         for k in s.scan_frames.tolist():
             zs, Rs, origins, reduced = recorded.get((k, i), ([], [], [], []))
             if s.partial is None:
-                scans[k].append(_scan(s.name, times[k], s.model, zs, Rs, origins))
+                scan = _scan(s.name, times[k], s.model, zs, Rs, origins)
+                if s.platform is not None:  # in the sensor's frame, at the platform's pose
+                    scan = replace(scan, pose=s.platform.pose_at(times[k]))
+                scans[k].append(scan)
                 continue
             red = np.array(reduced, bool)
             idx = (np.flatnonzero(~red), np.flatnonzero(red))

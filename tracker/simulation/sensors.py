@@ -56,6 +56,7 @@ from tracker.filters.measurement import (
 )
 from tracker.filters.state import CV_2D, CV_3D, StateLayout
 from tracker.nodes import Node
+from tracker.pose import Pose
 from tracker.simulation.covariance import CovarianceSpec, FixedCovariance, parse_covariance
 
 TWO_PI = 2.0 * math.pi
@@ -236,6 +237,52 @@ class PartialSpec:
     model: LinearMeasurement
 
 
+@dataclass(frozen=True)
+class Platform:
+    """A sensor on a vehicle driving at constant ``speed`` [m/s] and ``turn_rate`` [rad/s]
+    from ``start`` (x, y or x, y, z [m]) at ``heading`` [rad] at time 0: a straight line, or a
+    circle of radius speed / turn_rate. The sensor's x axis points along the heading; a 3-D
+    platform keeps its altitude and turns about the vertical."""
+
+    start: tuple[float, ...]
+    heading: float
+    speed: float
+    turn_rate: float = 0.0
+
+    def pose_at(self, time: float) -> Pose:
+        """The sensor's pose at ``time``."""
+        h0, w, v = self.heading, self.turn_rate, self.speed
+        h = h0 + w * time
+        if w == 0.0:
+            dx, dy = v * time * math.cos(h0), v * time * math.sin(h0)
+        else:
+            dx, dy = (v / w) * (math.sin(h) - math.sin(h0)), -(v / w) * (math.cos(h) - math.cos(h0))
+        x, y = self.start[0] + dx, self.start[1] + dy
+        if len(self.start) == 3:
+            return Pose.level(x, y, self.start[2], h)
+        return Pose.planar(x, y, h)
+
+
+def _platform(node: Node, model: MeasurementModel, state: StateLayout) -> Platform:
+    """A sensor's ``platform`` mapping: start, heading [deg], speed [m/s], turn_rate [deg/s]."""
+    node.mapping(("start", "heading", "speed", "turn_rate"))
+    s = len(state.axes)
+    if not (
+        isinstance(model, LinearMeasurement) and model.dim == s and model.name in ("H1", "xyz")
+    ):
+        raise node.error(
+            f"a sensor on a platform measures the position in its own frame (H1 for a 2-D"
+            f" scenario, xyz for a 3-D one), got model {model.name!r}"
+        )
+    start = node.child("start").array((s,))
+    return Platform(
+        start=tuple(float(v) for v in start),
+        heading=math.radians(node.child("heading", 0.0).number()),
+        speed=node.child("speed", 0.0).number(),
+        turn_rate=math.radians(node.child("turn_rate", 0.0).number()),
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class SensorSpec:
     """A sensor: measurement model, P_D, field of view, clutter, noise and scan schedule.
@@ -253,6 +300,7 @@ class SensorSpec:
     scan_frames: NDArray[np.intp]
     fov: FieldOfView | None = None
     partial: PartialSpec | None = None
+    platform: Platform | None = None
 
     @property
     def clutter_rate(self) -> float:
@@ -451,8 +499,13 @@ def parse_sensor(
     s: Node, index: int, times: NDArray[np.float64], state: StateLayout = CV_2D
 ) -> SensorSpec:
     """One item of the ``sensors`` list, in a scenario whose truth has the state ``state``."""
-    s.mapping(("name", "model", "p_d", "fov", "clutter", "noise", "scan", "partial"))
+    s.mapping(("name", "model", "p_d", "fov", "clutter", "noise", "scan", "partial", "platform"))
     model = parse_model(s.child("model", "H1"), state)
+    platform = _platform(s.child("platform"), model, state) if s.has("platform") else None
+    if platform is not None:
+        for key in ("fov", "partial"):
+            if s.has(key):
+                raise s.error(f"a sensor on a platform has no '{key}' (the world frame's)", key)
     fov = _fov(s.child("fov"), model, state) if s.has("fov") else None
     cl = s.child("clutter", {}).mapping(("rate", "over", "uniform"))
     over = cl.child("over", "fov" if fov is not None else "region").string(["region", "fov"])
@@ -485,6 +538,7 @@ def parse_sensor(
         scan_frames=_schedule(s.child("scan", {}), times),
         fov=fov,
         partial=_partial(s.child("partial"), model) if s.has("partial") else None,
+        platform=platform,
     )
 
 

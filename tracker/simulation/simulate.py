@@ -109,18 +109,22 @@ def sensor_scan(
     x = states[detected]
     m_t = x.shape[0]
     noise = sensor.noise
+    pose = None if sensor.platform is None else sensor.platform.pose_at(time)
+    h = bound.h(x) if pose is None else pose.to_sensor(bound.h(x))  # the noise: sensor frame
     if isinstance(noise, FixedCovariance):
         L0 = noise._chol  # type: ignore[attr-defined]
-        z_t = bound.h(x) + rng.standard_normal((m_t, n)) @ L0.T
+        z_t = h + rng.standard_normal((m_t, n)) @ L0.T
     else:
         R_t, L = noise.sample(rng, m_t)
-        z_t = bound.h(x) + np.einsum("mij,mj->mi", L, rng.standard_normal((m_t, n)))
+        z_t = h + np.einsum("mij,mj->mi", L, rng.standard_normal((m_t, n)))
     if isinstance(model, RangeBearing):
         z_t[:, 1] = wrap_angle(z_t[:, 1])
     elif isinstance(model, RangeAzimuthElevation):
         _fold_elevation(z_t)
     n_c = int(rng.poisson(sensor.clutter.rate))
     z_c = _clutter(sensor, region, rng, n_c, state)
+    if pose is not None:
+        z_c = pose.to_sensor(z_c)
     z = np.concatenate([z_t, z_c]) if n_c else z_t
     origin = np.concatenate([ids[detected], np.full(n_c, CLUTTER, np.int64)])
     m = m_t + n_c
@@ -129,7 +133,7 @@ def sensor_scan(
         R = np.broadcast_to(noise.matrix, (m, n, n))
     else:
         R = np.concatenate([R_t, noise.sample(rng, n_c)[0]])[order]
-    scan = SensorScan(sensor.name, time, model, z[order], R, origin[order])
+    scan = SensorScan(sensor.name, time, model, z[order], R, origin[order], pose)
     if sensor.partial is None:
         return scan
     assert partial_rng is not None, "a sensor with partial needs its stream"

@@ -1,0 +1,117 @@
+"""``tracker track``: a directory of detection sequences tracked with a configuration file,
+results in KITTI's tracking format; bad configurations and files are one-line errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tracker.cli import main
+from tracker.config.sequences import load_sequence_config
+from tracker.formats.kitti import read_kitti_tracking
+from tracker.runner.sequences import build_sequence_tracker, frame_scans, read_sequence
+
+CONFIG = """\
+name: two_cars
+detections:
+  format: ab3dmot
+  type: Car
+  dt: 0.1
+  min_score: 0.0
+  noise: {R: [[0.04, 0], [0, 0.09]]}
+tracker:
+  strategy: gnn-assoll
+  p_d: 0.9
+  beta_fd: 1.0e-3
+  beta_nt: 1.0e-3
+  motion: {q: 1.0}
+  lifecycle: {confirm: [2, 3], delete_misses: 3}
+  initiation: {position_std: 1.0, velocity_std: 5.0}
+"""
+
+
+def _line(frame: int, x: float, z: float, score: float, kind: int = 2) -> str:
+    """An AB3DMOT detection line: frame,type,x1,y1,x2,y2,score,h,w,l,x,y,z,rot_y,alpha."""
+    return f"{frame},{kind},100,150,200,250,{score},1.5,1.6,4.0,{x},1.7,{z},0.3,-1.2\n"
+
+
+@pytest.fixture
+def data(tmp_path: Path) -> tuple[Path, Path]:
+    det = tmp_path / "det"
+    det.mkdir()
+    lines = []
+    for k in range(12):
+        lines.append(_line(k, -3.0, 10.0 + 0.5 * k, 5.0))  # a car ahead, 5 m/s
+        if k != 6:  # a gap: the track coasts through it
+            lines.append(_line(k, 4.0, 30.0 - 0.2 * k, 3.0))
+        lines.append(_line(k, 20.0, 5.0, -1.0))  # below min_score: dropped
+        lines.append(_line(k, -20.0, 8.0, 6.0, kind=1))  # a pedestrian: not the type
+    (det / "0003.txt").write_text("".join(lines))
+    cfg = tmp_path / "car.yaml"
+    cfg.write_text(CONFIG)
+    return det, cfg
+
+
+def test_boxes_become_scans_of_the_type_and_score(data):
+    det, cfg = data
+    config = load_sequence_config(cfg)
+    boxes = read_sequence(config, det / "0003.txt")
+    scans = list(frame_scans(boxes, config))
+    assert [f for f, _ in scans] == list(range(12))
+    frame6 = scans[6][1]
+    np.testing.assert_array_equal(frame6.z, [[-3.0, 13.0]])
+    assert frame6.attributes[0]["hwl"] == [1.5, 1.6, 4.0] and frame6.attributes[0]["y"] == 1.7
+    assert all(len(s.score) == (1 if f == 6 else 2) for f, s in scans)
+
+
+def test_track_writes_kitti_results_with_each_tracks_box(data, tmp_path, capsys):
+    det, cfg = data
+    out = tmp_path / "out"
+    assert main(["track", str(det), "--config", str(cfg), "--out", str(out)]) == 0
+    assert "1 sequences, 12 frames" in capsys.readouterr().out
+    res = read_kitti_tracking(out / "data" / "0003.txt")
+    ids = sorted(set(res.track_id.tolist()))
+    assert len(ids) == 2  # two cars, one id each, the gap bridged
+    # the confirmed and updated tracks of each frame: both cars from frame 1 (2 of 3), one at 6
+    per_frame = np.bincount(res.frame, minlength=12)
+    np.testing.assert_array_equal(per_frame, [0, 2, 2, 2, 2, 2, 1, 2, 2, 2, 2, 2])
+    near = res.take(np.flatnonzero(res.track_id == res.track_id[res.xyz[:, 0] < 0][0]))
+    np.testing.assert_allclose(near.xyz[:, 2], 10.0 + 0.5 * near.frame, atol=0.4)
+    np.testing.assert_allclose(near.xyz[:, 1], 1.7)  # camera y from the detection's box
+    np.testing.assert_allclose(near.hwl, [[1.5, 1.6, 4.0]] * len(near))
+    np.testing.assert_allclose(near.score, 5.0)
+
+
+def test_configuration_errors_name_file_line_and_key(data, tmp_path, capsys):
+    det, cfg = data
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(CONFIG.replace("  format: ab3dmot", "  format: ab3dmt"))
+    assert main(["track", str(det), "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:3: detections.format" in err and "did you mean 'ab3dmot'" in err
+    bad.write_text(CONFIG.replace("  beta_fd: 1.0e-3\n", ""))
+    assert main(["track", str(det), "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "give tracker.beta_fd" in capsys.readouterr().err
+    (det / "0004.txt").write_text("0,2,1,2,3\n")
+    assert main(["track", str(det), "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    assert f"{det / '0004.txt'}:1" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").rglob("*.txt"))
+
+
+def test_the_tracker_is_the_configurations(data):
+    _, cfg = data
+    t = build_sequence_tracker(load_sequence_config(cfg))
+    assert t.strategy.name == "gnn-assoll"
+    assert (t.params.p_d, t.params.beta_fd) == (0.9, 1e-3)
+
+
+def test_the_shipped_kitti_configuration_loads():
+    path = (
+        Path(__file__).resolve().parents[1] / "scenarios" / "realdata" / "kitti_pointrcnn_car.yaml"
+    )
+    config = load_sequence_config(path)
+    t = build_sequence_tracker(config)
+    assert config.score_model is not None and t.score_model is config.score_model
+    assert config.format == "ab3dmot" and config.type == "Car"
