@@ -1,6 +1,7 @@
 """The scipy functions the package calls, imported on their first call rather than at
-``import tracker``: scipy.optimize, scipy.sparse and scipy.spatial take about 0.4 s to import,
-which a ``tracker --help`` or a library user who only builds a Tracker should not pay.
+``import tracker``: scipy.optimize, scipy.sparse and scipy.spatial are imported on their first
+call, so that a ``tracker --help`` or a library user who only builds a Tracker does not pay for
+them (import times: benchmarks/README.md, "Import time and small graphs").
 
 Each name here is a thin function with the signature of the scipy function it stands for; the
 scipy module is imported once, on the first call (``functools.cache``), and every later call

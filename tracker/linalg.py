@@ -4,8 +4,8 @@ of small symmetric matrices, triangular solves, log-determinants, the positive-d
 Everything broadcasts over leading dimensions: a matrix argument has shape ``(..., n, n)`` and a
 vector ``(..., n)``. Inverses are never formed: a quadratic form or a gain comes from a Cholesky
 factor and triangular solves. For the small ``n`` of tracking (1 to 6) the factorisation is
-unrolled over the matrix dimension and vectorised over the leading dimensions, which is several
-times faster than ``numpy.linalg.cholesky`` on a stack of tiny matrices; larger ``n`` uses LAPACK.
+unrolled over the matrix dimension and vectorised over the leading dimensions, a few numpy calls
+for the whole stack (benchmarks/README.md, "bench_small.py"); larger ``n`` uses LAPACK.
 
 A matrix that is not positive definite gives ``nan`` in the element-wise routines, so a caller can
 locate the offending element; :func:`is_positive_definite` is the validating test.

@@ -12,8 +12,8 @@ detections of other models (1-D x, sheared H2) have no position in the plane and
 
 A scenario in 3-D (a truth or a tracker state with a z) gets a second panel beside the x-y
 one: the altitude z over time of the truth (dashed black) and of the tracks (the confirmed
-ones in their colours of the x-y panel, the tentative ones as grey crosses). A 2-D scenario is
-drawn as it always was, one x-y panel.
+ones in their colours of the x-y panel, the tentative ones as grey crosses). A 2-D scenario has
+the x-y panel alone.
 """
 
 from __future__ import annotations

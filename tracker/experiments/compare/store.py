@@ -135,7 +135,7 @@ def read_run(out: Path, run: int, settings: CompareSettings) -> dict[str, Any] |
     if set(strategies) != set(settings.strategies):
         return None
     wanted = set(settings.run_metrics)
-    for entry in strategies.values():  # a run made before a metric existed is made again
+    for entry in strategies.values():  # a run file without every run metric is computed again
         values = entry.get("values") if isinstance(entry, dict) else None
         if not isinstance(values, dict) or not wanted <= set(values):
             return None

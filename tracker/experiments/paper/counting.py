@@ -22,8 +22,8 @@ def count_correct(mat: NDArray[np.float64], n: int, solver: str = "auto") -> int
 
     ``solver`` "jv": the compiled batch solver (:mod:`tracker.association.batch_assignment`),
     one call for the whole batch; "scipy": ``linear_sum_assignment`` per problem, each
-    column-reduced first (c_ij - min_i c_ij: the optimal assignment is the same and the
-    shortest augmenting path search needs about 20 % less time); "auto": jv if numba is
+    column-reduced first (c_ij - min_i c_ij: the optimal assignment is the same and scipy's
+    search is shorter; benchmarks/README.md, "bench_paper.py"); "auto": jv if numba is
     installed. Every solver returns the optimal assignment, so the counts are the same.
     """
     if resolve_solver(solver) == "jv":

@@ -18,7 +18,7 @@ from tracker.experiments.paper.settings import PaperSettings
 
 def cell_fields(cell: Cell) -> dict[str, Any]:
     """The fields naming a cell in the JSON records; ``reading`` only for a mixed cell of the
-    other reading (a record without it is the paper's reading, as before the option existed)."""
+    other reading (a record without it is of the paper's reading)."""
     d: dict[str, Any] = {
         "table": cell.table,
         "covariance": cell.covariance,

@@ -7,8 +7,9 @@ Common random numbers: one scenario draw (ground truth, R, V, arbitrary P^-, noi
 tables and distances, and the N = 10 and N = 30 scenarios are the first N tracks of the N = 50
 scenario; every cell is still an unbiased estimate, and differences between cells are paired.
 
-Speed: about half of the run time is the assignment (42 problems per scenario, 4.2 million at
-paper scale), solved one chunk of scenarios per call by the compiled batch solver;
+Speed: the assignment is the run's largest stage (42 problems per scenario, 4.2 million at
+paper scale; shares: benchmarks/README.md, "bench_paper.py"), solved one chunk of scenarios per
+call by the compiled batch solver;
 :func:`run_block` computes and solves the matrices chunk by chunk into reused buffers.
 
 With ``breakdown``, the same solver returns the assignments themselves, which
