@@ -277,13 +277,18 @@ def make_scan(
         groups.append(
             _validated_group(bound, np.array(idx, dtype=np.intp), z_arr, R_arr, owned=True)
         )
+    score, attributes = _detection_extras(dets)
+    return Scan(float(time), len(dets), tuple(groups), state, score, attributes)
+
+
+def _detection_extras(
+    dets: Sequence[Detection],
+) -> tuple[NDArray[np.float64] | None, tuple[Mapping[str, Any] | None, ...] | None]:
+    """The detections' scores (None when none has one) and attributes (None when none has
+    any)."""
     scores = [d.score for d in dets]
     attributes = tuple(d.attributes for d in dets)
-    return Scan(
-        float(time),
-        len(dets),
-        tuple(groups),
-        state,
+    return (
         None if all(math.isnan(v) for v in scores) else np.array(scores, dtype=float),
         None if all(a is None for a in attributes) else attributes,
     )
