@@ -832,3 +832,20 @@ def test_limits_name_their_argument_at_both_entries():
             jpda_marginals_from_pairs(pairs, params, **{key: bad})
         assert direct.value.where == from_pairs.value.where == key
         assert str(direct.value) == str(from_pairs.value)
+
+
+def test_cluster_size_warning_names_the_line_that_asked_for_the_plan():
+    """The ClusterSizeWarning of a cluster above max_cluster points at the caller of the jpda
+    strategy's plan (in a tracker: the engine's scan), not inside the marginals."""
+    import inspect
+
+    from tracker.association.jpda_strategy import JpdaStrategy
+    from tracker.errors import ClusterSizeWarning
+
+    pairs, _ = random_scan(np.random.default_rng(17), 3, 5, 1.0, cover=False)
+    hypotheses = JpdaStrategy(exact_max=0, max_cluster=2).make_hypotheses()
+    params = AssociationParams(p_d=0.9, beta_fd=0.01, beta_nt=0.01)
+    with pytest.warns(ClusterSizeWarning) as record:
+        line = inspect.currentframe().f_lineno + 1
+        hypotheses.plan(pairs, params, np.arange(3))
+    assert (record[0].filename, record[0].lineno) == (__file__, line)

@@ -50,11 +50,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tracker.association.jpda_exact import exact_marginals
 from tracker.association.jpda_graph import ClusterGraph, cluster_graph
-from tracker.association.jpda_kbest import approximate_marginals
 from tracker.association.jpda_result import JpdaMarginals, MarginalArrays
-from tracker.association.jpda_slots import slot_layout
 from tracker.association.jpda_stars import possible_star_marginals, star_marginals
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import AssociationParams
@@ -243,6 +240,24 @@ def _lone_marginals(g: ClusterGraph, lone: NDArray[np.bool_], out: MarginalArray
     out.log_norm[g.d_lab[lone_d]] = g.log_none
 
 
+def _wide_marginals(
+    g: ClusterGraph, wide: NDArray[np.bool_], limits: JpdaLimits, out: MarginalArrays
+) -> NDArray[np.intp]:
+    """The marginals of the clusters ``wide`` (neither lone nor stars), exact up to
+    ``exact_max`` slots, else from the k best, written into ``out``; returns every cluster's
+    width. The exact net and the k best are imported by the first scan that needs them, so
+    that ``import tracker`` does not load them."""
+    from tracker.association.jpda_exact import exact_marginals
+    from tracker.association.jpda_kbest import approximate_marginals
+    from tracker.association.jpda_slots import slot_layout
+
+    lay = slot_layout(g)
+    exact = lay.width <= limits.exact_max
+    exact_marginals(g, lay, wide & exact, limits.log_domain, out)
+    approximate_marginals(g, lay, wide & ~exact, limits.k, limits.max_cluster, out)
+    return lay.width
+
+
 def _marginals(g: ClusterGraph, limits: JpdaLimits) -> JpdaMarginals:
     """The marginals of the clusters of ``g``, each kind by its method (module docstring)."""
     if limits.exact_max >= 1 and g.only_possible_stars:
@@ -253,12 +268,9 @@ def _marginals(g: ClusterGraph, limits: JpdaLimits) -> JpdaMarginals:
     star = g.star & (limits.exact_max >= 1)
     if star.any():
         star_marginals(g, star, out)
-    if (~lone & ~star).any():
-        lay = slot_layout(g)
-        exact = ~lone & (lay.width <= limits.exact_max)
-        exact_marginals(g, lay, exact & ~star, limits.log_domain, out)
-        approximate_marginals(g, lay, ~lone & ~exact, limits.k, limits.max_cluster, out)
-        width = np.where(lone, 0, lay.width)
+    wide = ~lone & ~star
+    if wide.any():
+        width = np.where(lone, 0, _wide_marginals(g, wide, limits, out))
     else:
         width = np.where(lone, 0, 1)
     # pairs of an impossible cluster carry NaN like the rest of it

@@ -34,9 +34,9 @@ from tracker.errors import ClusterSizeWarning
 
 _NEG_INF = -math.inf
 
-#: The frame the warning names: the caller of the jpda strategy's plan (the engine's scan), six
+#: The frame the warning names: the caller of the jpda strategy's plan (the engine's scan), seven
 #: frames up through jpda_marginals_from_pairs.
-_WARNING_STACKLEVEL = 6
+_WARNING_STACKLEVEL = 7
 
 
 @dataclass(frozen=True, eq=False)
