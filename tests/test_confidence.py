@@ -145,3 +145,61 @@ def test_jpda_and_mht_take_each_detections_unassigned_density():
     assert shift[0] == pytest.approx(2 * np.log(lam / (params.beta_fd + params.beta_nt)))
     plain = pair_costs(pairs, params.p_d)
     assert plain[0] == pytest.approx(-2 * ln_n - 2 * np.log(params.p_d), rel=1e-12)
+
+
+@pytest.mark.parametrize("strategy", ["gnn-assoll", "mht", "jpda"])
+def test_a_tracks_evidence_is_the_sum_of_its_detections_log_ratios(strategy):
+    """Evidence: l(s) of the birth detection plus l(s) of every detection taken, nothing for a
+    miss (l(s) = -1 + 0.5 s by hand); a far detection's l goes to the track born from it."""
+    from tracker import AssociationParams, Detection, Tracker
+    from tracker.lifecycle.score import ScoreLogic
+
+    params = AssociationParams(p_d=0.9, beta_fd=1e-4, beta_nt=1e-6)
+    logic = ScoreLogic.from_params(params, confirm_threshold=50.0, delete_drop=50.0)
+    t = Tracker(
+        strategy=strategy, params=params, lifecycle=logic, score_model=LogisticScore(0.5, -1.0)
+    )
+    R = np.eye(2)
+    t.step(0.0, [Detection.make([5.0, 5.0], R, score=4.0)])
+    t.step(1.0, [Detection.make([5.2, 5.1], R, score=2.0)])
+    t.step(2.0, [])
+    tracks = t.step(
+        3.0, [Detection.make([5.3, 4.9], R, score=6.0), Detection.make([500.0, 0.0], R, score=8.0)]
+    )
+    by_x = sorted(tracks, key=lambda tr: tr.position[0])
+    assert by_x[0].evidence == pytest.approx((-1 + 2.0) + (-1 + 1.0) + (-1 + 3.0), abs=1e-12)
+    assert by_x[1].evidence == pytest.approx(-1 + 4.0, abs=1e-12)
+    np.testing.assert_allclose(tracks.evidence, [tr.evidence for tr in tracks])
+
+
+def test_confirm_evidence_holds_back_a_track_of_low_scores():
+    """Two tracks with the same detections' positions: the one whose scores give l < 0 reaches
+    the kinematic threshold but not the evidence threshold; the other is confirmed. Without a
+    score model the threshold is refused."""
+    from tracker import AssociationParams, Detection, Tracker
+    from tracker.lifecycle.score import ScoreLogic
+
+    params = AssociationParams(p_d=0.9, beta_fd=1e-4, beta_nt=1e-6)
+    logic = ScoreLogic.from_params(
+        params, confirm_threshold=-10.0, delete_drop=50.0, confirm_evidence=1.5
+    )
+    t = Tracker(
+        strategy="gnn-assoll", params=params, lifecycle=logic, score_model=LogisticScore(1.0, -2.0)
+    )
+    R = 0.01 * np.eye(2)
+    for k in range(3):  # l = +1 per scan for the car at x 0, -1 for the object at x 50
+        tracks = t.step(
+            float(k),
+            [Detection.make([0.0, 0.0], R, score=3.0), Detection.make([50.0, 0.0], R, score=1.0)],
+        )
+        car, other = sorted(tracks, key=lambda tr: tr.position[0])
+        assert car.score >= -10.0 and other.score >= -10.0  # both above the kinematic threshold
+        assert car.evidence == pytest.approx(k + 1.0) and other.evidence == pytest.approx(-k - 1.0)
+        assert car.status.name == ("CONFIRMED" if k + 1.0 >= 1.5 else "TENTATIVE")
+        assert other.status.name == "TENTATIVE"
+    with pytest.raises(InputError) as err:
+        Tracker(strategy="gnn-assoll", params=params, lifecycle=logic)
+    assert err.value.where == "lifecycle.confirm_evidence"
+    with pytest.raises(InputError) as err:
+        ScoreLogic.from_params(params, confirm_evidence=float("nan"))
+    assert err.value.where == "confirm_evidence"

@@ -115,3 +115,39 @@ def test_the_shipped_kitti_configuration_loads():
     t = build_sequence_tracker(config)
     assert config.score_model is not None and t.score_model is config.score_model
     assert config.format == "ab3dmot" and config.type == "Car"
+
+
+def test_from_birth_reports_a_confirmed_track_from_its_first_detection(data, tmp_path):
+    """confirm [2, 3]: both cars are confirmed at frame 1; ``from_birth`` also writes frame 0,
+    and never a track that was not confirmed (a lone box at frame 11)."""
+    det, cfg = data
+    with (det / "0003.txt").open("a") as f:
+        f.write(_line(11, 30.0, 40.0, 1.0))
+    birth = tmp_path / "birth.yaml"
+    birth.write_text(CONFIG.replace("tracker:\n", "output: {from_birth: true}\ntracker:\n"))
+    counts = {}
+    for name, path in (("plain", cfg), ("birth", birth)):
+        out = tmp_path / name
+        assert main(["track", str(det), "--config", str(path), "--out", str(out)]) == 0
+        res = read_kitti_tracking(out / "data" / "0003.txt")
+        assert not np.any(res.xyz[:, 0] > 25.0)  # the lone box's track
+        counts[name] = np.bincount(res.frame, minlength=12)
+    np.testing.assert_array_equal(counts["plain"], [0, 2, 2, 2, 2, 2, 1, 2, 2, 2, 2, 2])
+    np.testing.assert_array_equal(counts["birth"], [2, 2, 2, 2, 2, 2, 1, 2, 2, 2, 2, 2])
+
+
+def test_output_and_evidence_keys_are_checked(data, tmp_path, capsys):
+    det, cfg = data
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(CONFIG.replace("tracker:\n", "output: {from_birth: 1}\ntracker:\n"))
+    assert main(["track", str(det), "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert f"{bad}:8: output.from_birth: expected true or false" in capsys.readouterr().err
+    bad.write_text(
+        CONFIG.replace(
+            "  lifecycle: {confirm: [2, 3], delete_misses: 3}",
+            "  lifecycle: {logic: score, confirm_evidence: 1.0}",
+        )
+    )
+    assert main(["track", str(det), "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:" in err and "confirm_evidence needs detections.score_model" in err

@@ -117,6 +117,12 @@ class Node:
         """The value as a number in [0, 1] ((0, 1] with ``open_low``)."""
         return self.number(0.0, 1.0, low_open=open_low)
 
+    def boolean(self) -> bool:
+        """The value as true or false; an error otherwise (a number is not a bool)."""
+        if not isinstance(self.value, bool):
+            raise self.error(f"expected true or false, got {_kind(self.value)}")
+        return self.value
+
     def integer(self, low: int | None = None, high: int | None = None) -> int:
         """The value as an integer (not a bool) within [low, high]; an error otherwise."""
         v = self.value

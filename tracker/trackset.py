@@ -30,7 +30,9 @@ class TrackSet:
     the latest scan, 1 = hit); ``score`` is the track's log-likelihood ratio where a score logic
     keeps one (nan otherwise); ``detection`` the scan index of the detection that last updated it
     in the current scan (-1 if none); ``attributes`` (objects) and ``detection_score`` the
-    attributes and the confidence of the last detection it took (None and nan for none)."""
+    attributes and the confidence of the last detection it took (None and nan for none);
+    ``evidence`` the sum of l = ln g_T(s) / g_F(s) over the scores of the detections it took
+    (a tracker with a score model, :mod:`tracker.lifecycle.confidence`; 0 without one)."""
 
     id: NDArray[np.int64]
     x: NDArray[np.float64]
@@ -47,6 +49,7 @@ class TrackSet:
     detection: NDArray[np.intp]
     attributes: NDArray[np.object_]
     detection_score: NDArray[np.float64]
+    evidence: NDArray[np.float64]
 
     @classmethod
     def empty(cls, dim: int = CV_2D.dim) -> TrackSet:
@@ -95,6 +98,7 @@ class TrackSet:
                 if detection_score is None
                 else np.asarray(detection_score, float)
             ),
+            evidence=np.zeros(n),
         )
 
     def __len__(self) -> int:
@@ -157,6 +161,7 @@ class TrackSet:
             layout=layout,
             attributes=self.attributes[i],
             detection_score=float(self.detection_score[i]),
+            evidence=float(self.evidence[i]),
         )
 
 
@@ -213,6 +218,12 @@ class TrackList(Sequence[Track]):
     def detection_scores(self) -> NDArray[np.float64]:
         """(N,): the confidence of the detection each track last took (nan: none)."""
         return self._set.detection_score
+
+    @property
+    def evidence(self) -> NDArray[np.float64]:
+        """(N,): each track's score evidence, the sum of l over its detections' scores (0
+        without a score model; :attr:`TrackSet.evidence`)."""
+        return self._set.evidence
 
     @property
     def statuses(self) -> NDArray[np.int8]:

@@ -153,7 +153,8 @@ class Track:
     current run of misses; ``score`` the track's log-likelihood ratio (score logic) or nan.
     ``detection`` is the index, within the scan, of the detection that updated it (-1 if none);
     ``attributes`` and ``detection_score`` those of the last detection it took (None and nan
-    before any detection with them).
+    before any detection with them); ``evidence`` the sum of l = ln g_T(s) / g_F(s) over the
+    scores of its detections (a tracker with a score model; 0 without one).
     """
 
     id: int
@@ -172,6 +173,7 @@ class Track:
     layout: StateLayout = CV_2D
     attributes: Mapping[str, Any] | None = None
     detection_score: float = float("nan")
+    evidence: float = 0.0
 
     @property
     def position(self) -> NDArray[np.float64]:

@@ -19,6 +19,7 @@ Score logic::
       beta: 1.0e-3                 # false-deletion probability
       confirm_threshold: 14.0      # optional, overrides ln((1 - beta) / alpha)
       delete_drop: 7.0             # optional, overrides ln((1 - alpha) / beta)
+      confirm_evidence: 2.0        # optional: also needs the detections' summed score ratio
       max_position_variance: 1.0e4
 
 Initiation::
@@ -56,6 +57,7 @@ SCORE_KEYS = (
     "logic",
     "confirm_threshold",
     "delete_drop",
+    "confirm_evidence",
     "alpha",
     "beta",
     "max_position_variance",
@@ -133,11 +135,12 @@ def parse_lifecycle(
         beta = opt("beta", low=0.0, high=1.0, low_open=True, high_open=True)
         confirm = opt("confirm_threshold")
         drop = opt("delete_drop", low=0.0, low_open=True)
+        evidence = opt("confirm_evidence")
         if alpha is not None and beta is not None and not alpha + beta < 1.0:
             raise node.error(f"needs alpha + beta < 1, got {alpha} + {beta}", "alpha")
 
         try:
-            out = ScoreLogic.from_params(params_like, confirm, drop, alpha, beta)
+            out = ScoreLogic.from_params(params_like, confirm, drop, alpha, beta, evidence)
         except InputError as exc:  # e.g. beta_fd = 0 from the tracker section
             raise node.error(f"{exc.detail} (tracker.{exc.where})") from None
     if node.has("max_position_variance"):

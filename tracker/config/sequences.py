@@ -11,6 +11,7 @@ file per sequence, KITTI's layout) becomes scans, and the tracker that tracks th
       score_model: {logistic: {slope: 0.9, intercept: -3.0}}   # optional (docs/lifecycle.md)
     output:
       report: updated            # confirmed tracks updated in the frame, or every confirmed
+      from_birth: false          # true: a confirmed track also from its first detection on
     tracker: {...}               # the scenario file's tracker section (docs/scenarios.md)
 
 A box becomes a 2-D position detection (H1) of its bird's-eye centre: the camera frame's x
@@ -54,6 +55,7 @@ class SequenceConfig:
     R: NDArray[np.float64]
     score_model: ScoreModel | None
     report: Literal["updated", "confirmed"]
+    from_birth: bool
     tracker: TrackerSpec
     params: AssociationParams
     source: str
@@ -90,7 +92,7 @@ def parse_sequence_config(data: Any, marks: dict, file: str) -> SequenceConfig:
         ("format", "type", "dt", "min_score", "noise", "score_model")
     )
     noise = det.child("noise").mapping(("R",))
-    out = root.child("output", {}).mapping(("report",))
+    out = root.child("output", {}).mapping(("report", "from_birth"))
     min_score = det.child("min_score", None)
     tracker_node = root.child("tracker", {})
     spec = parse_tracker(tracker_node, [SENSOR])
@@ -103,6 +105,11 @@ def parse_sequence_config(data: Any, marks: dict, file: str) -> SequenceConfig:
     lifecycle = parse_lifecycle(
         tracker_node.child("lifecycle", {}), params, spec.motion.state.position
     )
+    score_model = _score_model(det.child("score_model", None))
+    if score_model is None and getattr(lifecycle, "confirm_evidence", None) is not None:
+        raise tracker_node.child("lifecycle").error(
+            "confirm_evidence needs detections.score_model", "confirm_evidence"
+        )
     return SequenceConfig(
         name=root.child("name", Path(file).stem).string(),
         format=det.child("format", "ab3dmot").string(FORMATS),  # type: ignore[arg-type]
@@ -110,8 +117,9 @@ def parse_sequence_config(data: Any, marks: dict, file: str) -> SequenceConfig:
         dt=det.child("dt", 0.1).number(0.0, low_open=True),
         min_score=None if min_score.value is None else min_score.number(),
         R=noise.child("R").covariance(2),
-        score_model=_score_model(det.child("score_model", None)),
+        score_model=score_model,
         report=out.child("report", "updated").string(REPORTS),  # type: ignore[arg-type]
+        from_birth=out.child("from_birth", False).boolean(),
         tracker=replace(spec, lifecycle=lifecycle),
         params=params,
         source=file,

@@ -142,3 +142,16 @@ def score_model(model: ScoreModel | None) -> ScoreModel | None:
     if model is not None:
         require(model, ("log_ratio",), "score_model", "a score model such as LogisticScore(...)")
     return model
+
+
+def evidence_has_scores(lifecycle: TrackLogic, model: ScoreModel | None) -> None:
+    """A track logic that confirms on score evidence (``confirm_evidence``, possibly inside a
+    wrapper's ``logic``) needs a score model: without one every track's evidence stays 0."""
+    logic: object = lifecycle
+    while logic is not None:
+        if getattr(logic, "confirm_evidence", None) is not None and model is None:
+            raise InputError(
+                "confirm_evidence needs detection scores and a score model (score_model=...)",
+                "lifecycle.confirm_evidence",
+            )
+        logic = getattr(logic, "logic", None)

@@ -121,6 +121,7 @@ class Tracker:
         self.start_tracks: StartTracks = checks.start_tracks(start_tracks)
         self.birth_gate = checks.birth_gate(birth_gate)
         self.score_model = checks.score_model(score_model)
+        checks.evidence_has_scores(self.lifecycle, self.score_model)
         self._filter_spec = filter
         self.reset()
 
@@ -225,7 +226,7 @@ class Tracker:
         # 5. update every kept and born row; 6. lifecycle, and the new pool
         tracks, loglik = self._update(predicted, scan, pairs, plan, t_det, born)
         if log_false is not None:  # the score logic's increments with each detection's l
-            _add_score_ratio(loglik, tracks.detection, -log_false, len(tracks) - len(born))
+            _add_score_ratio(tracks, loglik, -log_false, len(tracks) - len(born))
         self.lifecycle.update(tracks, loglik, params)
         self._keep(tracks, plan, len(born), n_tent)
         self.time, self._next_id = time, self._next_id + len(born)
@@ -379,14 +380,20 @@ class Tracker:
 
 
 def _add_score_ratio(
+    tracks: TrackSet,
     loglik: NDArray[np.float64],
-    detection: NDArray[np.intp],
     ratio: NDArray[np.float64],
     n_kept: int,
 ) -> None:
-    """In place: every kept row with a detection j adds l_j = ``ratio[j]`` to its
-    log-likelihood, every row born from detection j (the rows from ``n_kept`` on) takes l_j
-    (:class:`~tracker.lifecycle.score.ScoreLogic`)."""
+    """Every kept row with a detection j adds l_j = ``ratio[j]`` to its log-likelihood
+    (in place) and to its evidence, every row born from detection j (the rows from ``n_kept``
+    on) takes l_j as both (:class:`~tracker.lifecycle.score.ScoreLogic`); the evidence is a
+    new array (a shallow copy keeps the old one)."""
+    detection = tracks.detection
     hit = np.flatnonzero(detection[:n_kept] >= 0)
     loglik[hit] += ratio[detection[hit]]
     loglik[n_kept:] = ratio[detection[n_kept:]]
+    evidence = tracks.evidence.copy()
+    evidence[hit] += ratio[detection[hit]]
+    evidence[n_kept:] = ratio[detection[n_kept:]]
+    tracks.evidence = evidence

@@ -92,6 +92,9 @@ class ScoreLogic:
     p_d, beta_fd, beta_nt : the association parameters (``AssociationParams``); beta_fd > 0.
     confirm_threshold : confirm a tentative track when its score >= this.
     delete_drop : delete a track when max_score - score > this (> 0).
+    confirm_evidence : None, or confirm only a track whose score evidence (the sum of l over
+        its detections' scores, :attr:`TrackSet.evidence <tracker.trackset.TrackSet>`) is also
+        >= this: the class test of docs/lifecycle.md ("Detection scores").
 
     A track arriving with score nan (born this scan) starts at ``initial_score``; every other
     track adds ``hit_increment`` (finite log-likelihood) or ``miss_increment`` (nan = missed).
@@ -106,6 +109,7 @@ class ScoreLogic:
     beta_nt: float
     confirm_threshold: float
     delete_drop: float
+    confirm_evidence: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.p_d) and 0.0 < self.p_d <= 1.0):
@@ -124,6 +128,10 @@ class ScoreLogic:
             )
         if not (math.isfinite(self.delete_drop) and self.delete_drop > 0.0):
             raise InputError(f"must be finite and > 0, got {self.delete_drop}", "delete_drop")
+        if self.confirm_evidence is not None and not math.isfinite(self.confirm_evidence):
+            raise InputError(
+                f"must be finite or None, got {self.confirm_evidence}", "confirm_evidence"
+            )
 
     @classmethod
     def from_params(
@@ -133,6 +141,7 @@ class ScoreLogic:
         delete_drop: float | None = None,
         alpha: float | None = None,
         beta: float | None = None,
+        confirm_evidence: float | None = None,
     ) -> ScoreLogic:
         """The logic for ``params`` (p_d, beta_fd, beta_nt).
 
@@ -148,6 +157,7 @@ class ScoreLogic:
             beta_nt=float(params.beta_nt),
             confirm_threshold=t_confirm if confirm_threshold is None else float(confirm_threshold),
             delete_drop=-t_delete if delete_drop is None else float(delete_drop),
+            confirm_evidence=None if confirm_evidence is None else float(confirm_evidence),
         )
 
     @property
@@ -205,5 +215,7 @@ class ScoreLogic:
             drop = top - score
         dead = live & ((score == -np.inf) | (drop > self.delete_drop))
         confirm = (status == TENTATIVE) & ~dead & (score >= self.confirm_threshold)
+        if self.confirm_evidence is not None:
+            confirm &= tracks.evidence >= self.confirm_evidence
         status[confirm] = CONFIRMED
         status[dead] = DELETED

@@ -31,6 +31,7 @@ from tracker.formats.kitti import (
     write_kitti_tracking,
 )
 from tracker.runner.build import tracker_from_spec
+from tracker.trackset import TENTATIVE
 
 #: The attributes of a detection of a box: the fields that are not its bird's-eye centre.
 BOX_FIELDS = ("type", "box2d", "hwl", "y", "rot_y", "alpha", "truncated", "occluded")
@@ -97,15 +98,23 @@ class SequenceResult:
 
 
 def track_sequence(tracker: Tracker, boxes: KittiBoxes, config: SequenceConfig) -> SequenceResult:
-    """Track one sequence from a fresh ``tracker`` (reset first); its result boxes."""
+    """Track one sequence from a fresh ``tracker`` (reset first); its result boxes. With
+    ``config.from_birth`` the frames of a track before its confirmation are kept too, and
+    written only if it is confirmed later (a delayed decision: the files are written at the
+    end)."""
     tracker.reset()
     parts: list[_Reported] = []
+    confirmed: list[NDArray[np.int64]] = []
     frames = 0
     start = clock.perf_counter()
     for frame, scan in frame_scans(boxes, config):
         tracks = tracker.step(frame * config.dt, scan)
         frames += 1
-        keep = tracks.confirmed_mask & (tracks.attributes != None)  # noqa: E711 (elementwise)
+        shown = tracks.confirmed_mask
+        confirmed.append(tracks.ids[shown])
+        if config.from_birth:
+            shown = shown | (tracks.statuses == TENTATIVE)
+        keep = shown & (tracks.attributes != None)  # noqa: E711 (elementwise)
         if config.report == "updated":
             keep &= tracks.detections >= 0
         if keep.any():
@@ -118,8 +127,20 @@ def track_sequence(tracker: Tracker, boxes: KittiBoxes, config: SequenceConfig) 
                     tracks.detection_scores[keep],
                 )
             )
+    if config.from_birth:
+        parts = _of_tracks(parts, np.concatenate([np.zeros(0, np.int64), *confirmed]))
     seconds = clock.perf_counter() - start
     return SequenceResult(_result_boxes(parts), frames, seconds)
+
+
+def _of_tracks(parts: Sequence[_Reported], ids: NDArray[np.int64]) -> list[_Reported]:
+    """The rows of ``parts`` whose track id is one of ``ids``."""
+    out = []
+    for p in parts:
+        k = np.isin(p.ids, ids)
+        if k.any():
+            out.append(_Reported(p.frame, p.ids[k], p.positions[k], p.attributes[k], p.scores[k]))
+    return out
 
 
 @dataclass(frozen=True)
