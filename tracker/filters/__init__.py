@@ -10,6 +10,8 @@
   a filter by name.
 * :mod:`~tracker.filters.kalman` -- batched predict / Joseph-form update.
 * :mod:`~tracker.filters.pda` -- the moments of a track's mixture of alternatives (PDA).
+* :mod:`~tracker.filters.imm` -- the interacting multiple model filter, batched (model set:
+  :mod:`~tracker.filters.imm_models`; likelihoods: :mod:`~tracker.filters.imm_likelihood`).
 * :mod:`~tracker.filters.filterpy_backend` -- the same filters through filterpy's objects.
 * :mod:`~tracker.filters.steady_state` -- the closed-form steady-state P^- of the CV filter.
 """
