@@ -11,6 +11,7 @@ import pytest
 from tracker.cli import main
 from tracker.config.sequences import load_sequence_config
 from tracker.formats.kitti import read_kitti_tracking
+from tracker.formats.motchallenge import read_motchallenge
 from tracker.runner.sequences import build_sequence_tracker, frame_scans, read_sequence
 
 CONFIG = """\
@@ -151,3 +152,75 @@ def test_output_and_evidence_keys_are_checked(data, tmp_path, capsys):
     assert main(["track", str(det), "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert f"{bad}:" in err and "confirm_evidence needs detections.score_model" in err
+
+
+def test_fill_gaps_writes_predictions_between_detections_only(data, tmp_path):
+    """The far car misses frame 6: fill_gaps writes its prediction there (about where it
+    was going, 4.0, 30 - 0.2 * 6); a third car seen in frames 0-7 only gets no row after 7."""
+    det, cfg = data
+    lines = (det / "0003.txt").read_text().splitlines(keepends=True)
+    third = [_line(k, -10.0, 20.0, 5.0) for k in range(8)]
+    by_frame = sorted(lines + third, key=lambda line: int(line.split(",")[0]))
+    (det / "0003.txt").write_text("".join(by_frame))
+    filled = tmp_path / "fill.yaml"
+    filled.write_text(CONFIG.replace("tracker:\n", "output: {fill_gaps: true}\ntracker:\n"))
+    counts = {}
+    for name, path in (("plain", cfg), ("fill", filled)):
+        out = tmp_path / name
+        assert main(["track", str(det), "--config", str(path), "--out", str(out)]) == 0
+        res = read_kitti_tracking(out / "data" / "0003.txt")
+        counts[name] = np.bincount(res.frame, minlength=12)
+        if name == "fill":
+            far = res.take(np.flatnonzero((res.frame == 6) & (res.xyz[:, 0] > 0)))
+            np.testing.assert_allclose(far.xyz[0, [0, 2]], [4.0, 30.0 - 1.2], atol=0.3)
+    np.testing.assert_array_equal(counts["plain"], [0, 3, 3, 3, 3, 3, 2, 3, 2, 2, 2, 2])
+    np.testing.assert_array_equal(counts["fill"], [0, 3, 3, 3, 3, 3, 3, 3, 2, 2, 2, 2])
+
+
+def test_fill_gaps_needs_the_updated_report(data, tmp_path, capsys):
+    det, _ = data
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        CONFIG.replace("tracker:\n", "output: {report: confirmed, fill_gaps: true}\ntracker:\n")
+    )
+    assert main(["track", str(det), "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert f"{bad}:8: output: fill_gaps needs report: updated" in capsys.readouterr().err
+
+
+MOT_CONFIG = (
+    CONFIG.replace("  format: ab3dmot", "  format: motchallenge")
+    .replace("  noise: {R: [[0.04, 0], [0, 0.09]]}", "  noise: {R: [[4.0, 0], [0, 4.0]]}")
+    .replace("  motion: {q: 1.0}", "  motion: {q: 100.0}")
+    .replace("velocity_std: 5.0}", "velocity_std: 50.0}")
+)
+
+
+def test_motchallenge_sequences_are_tracked_by_their_box_centres(tmp_path, capsys):
+    """MOTChallenge's layout SEQ/det/det.txt, frames from 1: two walkers become two tracks;
+    each result box has its track's centre and its detection's size, written to
+    OUT/data/SEQ.txt; a bad line names file:line."""
+    seq = tmp_path / "det" / "MOT-01" / "det"
+    seq.mkdir(parents=True)
+    lines = []
+    for f in range(1, 11):
+        lines.append(f"{f},-1,{100 + 4 * f},200,40,100,0.9,-1,-1,-1\n")  # centre 120 + 4f, 250
+        lines.append(f"{f},-1,600,{300 - 3 * f},30,80,0.8,-1,-1,-1\n")  # centre 615, 340 - 3f
+    (seq / "det.txt").write_text("".join(lines))
+    cfg = tmp_path / "mot.yaml"
+    cfg.write_text(MOT_CONFIG)
+    out = tmp_path / "out"
+    assert main(["track", str(tmp_path / "det"), "--config", str(cfg), "--out", str(out)]) == 0
+    res = read_motchallenge(out / "data" / "MOT-01.txt")
+    assert len(set(res.track_id.tolist())) == 2
+    np.testing.assert_array_equal(np.bincount(res.frame, minlength=11), [0, 0] + [2] * 9)
+    left = res.box[:, 0] < 400
+    centre = res.box[:, :2] + 0.5 * res.box[:, 2:]
+    np.testing.assert_allclose(res.box[left, 2:], [[40.0, 100.0]] * left.sum())
+    np.testing.assert_allclose(res.box[~left, 2:], [[30.0, 80.0]] * (~left).sum())
+    np.testing.assert_allclose(centre[left, 0], 120 + 4 * res.frame[left], atol=2.0)
+    np.testing.assert_allclose(centre[~left, 1], 340 - 3 * res.frame[~left], atol=2.0)
+    np.testing.assert_allclose(res.conf[left], 0.9)
+    (seq / "det.txt").write_text("".join(lines[:3]) + "4,-1,100,200,40\n")
+    assert main(["track", str(tmp_path / "det"), "--config", str(cfg), "--out", str(out)]) == 2
+    assert f"{seq / 'det.txt'}:4" in capsys.readouterr().err
+    assert read_motchallenge(out / "data" / "MOT-01.txt").frame.size == res.frame.size

@@ -1,7 +1,7 @@
 """``tracker track DETECTIONS_DIR --config FILE --out DIR``: track a directory of recorded
-detection sequences (KITTI's layout, one ``NNNN.txt`` per sequence) and write the results in
-KITTI's tracking format, ``DIR/data/NNNN.txt`` (:mod:`tracker.runner.sequences`;
-docs/realdata.md).
+detection sequences (KITTI's layout, one ``NNNN.txt`` per sequence, or MOTChallenge's,
+``SEQ/det/det.txt``) and write the results in the format's results layout, ``DIR/data/NAME.txt``
+(:mod:`tracker.runner.sequences`; docs/realdata.md).
 """
 
 from __future__ import annotations
@@ -37,23 +37,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``track`` sub-command to the parser."""
     p = sub.add_parser(
         "track",
-        help="track recorded detection sequences (KITTI's layout) with a configuration file",
+        help="track recorded detection sequences (KITTI's or MOTChallenge's) with a configuration",
         description=(
-            "Track every sequence file NNNN.txt of DETECTIONS (or those of --seqs) with the"
-            " tracker of --config, and write the confirmed tracks' boxes in KITTI's tracking"
-            " format to OUT/data/NNNN.txt (docs/realdata.md)."
+            "Track every sequence of DETECTIONS (NNNN.txt files, or MOTChallenge's"
+            " SEQ/det/det.txt; or those of --seqs) with the tracker of --config, and write the"
+            " confirmed tracks' boxes in the format's results layout to OUT/data/NAME.txt"
+            " (docs/realdata.md)."
         ),
     )
-    p.add_argument("detections", metavar="DETECTIONS", help="directory of NNNN.txt files")
+    p.add_argument("detections", metavar="DETECTIONS", help="directory of sequences")
     p.add_argument("--config", required=True, metavar="FILE", help="configuration YAML file")
-    p.add_argument("--out", required=True, help="directory for data/NNNN.txt")
+    p.add_argument("--out", required=True, help="directory for data/NAME.txt")
     p.add_argument(
         "--format",
-        choices=("ab3dmot", "kitti"),
+        choices=("ab3dmot", "kitti", "motchallenge"),
         default=None,
         help="layout of the detection files (default: the configuration's)",
     )
-    p.add_argument("--seqs", nargs="+", metavar="NNNN", help="only these sequences")
+    p.add_argument("--seqs", nargs="+", metavar="NAME", help="only these sequences")
     p.add_argument(
         "--strategy",
         metavar="NAME[:KEY=VALUE,...]",

@@ -3,8 +3,9 @@ file per sequence, KITTI's layout) becomes scans, and the tracker that tracks th
 
     name: kitti_pointrcnn_car
     detections:
-      format: ab3dmot            # ab3dmot (comma separated PointRCNN boxes) or kitti
-      type: Car                  # the boxes of this class only
+      format: ab3dmot            # ab3dmot (comma separated PointRCNN boxes), kitti, or
+                                 # motchallenge (image boxes tracked by their centres, px)
+      type: Car                  # the boxes of this class only (KITTI's formats)
       dt: 0.1                    # s between frames
       min_score: null            # boxes below are dropped before tracking (null: none)
       noise: {R: [[0.1, 0], [0, 0.2]]}   # bird's-eye (x, z) covariance of a box centre, m^2
@@ -12,6 +13,7 @@ file per sequence, KITTI's layout) becomes scans, and the tracker that tracks th
     output:
       report: updated            # confirmed tracks updated in the frame, or every confirmed
       from_birth: false          # true: a confirmed track also from its first detection on
+      fill_gaps: false           # true: also its predictions between two of its detections
     tracker: {...}               # the scenario file's tracker section (docs/scenarios.md)
 
 A box becomes a 2-D position detection (H1) of its bird's-eye centre: the camera frame's x
@@ -36,7 +38,7 @@ from tracker.lifecycle.confidence import BinnedScore, LogisticScore, ScoreModel
 from tracker.nodes import Node
 from tracker.yamlio import load_yaml
 
-FORMATS = ("ab3dmot", "kitti")
+FORMATS = ("ab3dmot", "kitti", "motchallenge")
 REPORTS = ("updated", "confirmed")
 TOP_KEYS = ("name", "description", "detections", "output", "tracker")
 #: The sensor name of the detections (``tracker.p_d`` etc. may be given per this name).
@@ -48,7 +50,7 @@ class SequenceConfig:
     """A validated ``tracker track`` configuration (module docstring)."""
 
     name: str
-    format: Literal["ab3dmot", "kitti"]
+    format: Literal["ab3dmot", "kitti", "motchallenge"]
     type: str
     dt: float
     min_score: float | None
@@ -56,6 +58,7 @@ class SequenceConfig:
     score_model: ScoreModel | None
     report: Literal["updated", "confirmed"]
     from_birth: bool
+    fill_gaps: bool
     tracker: TrackerSpec
     params: AssociationParams
     source: str
@@ -92,7 +95,7 @@ def parse_sequence_config(data: Any, marks: dict, file: str) -> SequenceConfig:
         ("format", "type", "dt", "min_score", "noise", "score_model")
     )
     noise = det.child("noise").mapping(("R",))
-    out = root.child("output", {}).mapping(("report", "from_birth"))
+    out = root.child("output", {}).mapping(("report", "from_birth", "fill_gaps"))
     min_score = det.child("min_score", None)
     tracker_node = root.child("tracker", {})
     spec = parse_tracker(tracker_node, [SENSOR])
@@ -106,6 +109,10 @@ def parse_sequence_config(data: Any, marks: dict, file: str) -> SequenceConfig:
         tracker_node.child("lifecycle", {}), params, spec.motion.state.position
     )
     score_model = _score_model(det.child("score_model", None))
+    report = out.child("report", "updated").string(REPORTS)
+    fill_gaps = out.child("fill_gaps", False).boolean()
+    if fill_gaps and report != "updated":
+        raise out.error("fill_gaps needs report: updated (report: confirmed writes every frame)")
     if score_model is None and getattr(lifecycle, "confirm_evidence", None) is not None:
         raise tracker_node.child("lifecycle").error(
             "confirm_evidence needs detections.score_model", "confirm_evidence"
@@ -118,8 +125,9 @@ def parse_sequence_config(data: Any, marks: dict, file: str) -> SequenceConfig:
         min_score=None if min_score.value is None else min_score.number(),
         R=noise.child("R").covariance(2),
         score_model=score_model,
-        report=out.child("report", "updated").string(REPORTS),  # type: ignore[arg-type]
+        report=report,  # type: ignore[arg-type]
         from_birth=out.child("from_birth", False).boolean(),
+        fill_gaps=fill_gaps,
         tracker=replace(spec, lifecycle=lifecycle),
         params=params,
         source=file,

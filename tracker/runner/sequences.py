@@ -30,16 +30,25 @@ from tracker.formats.kitti import (
     read_kitti_tracking,
     write_kitti_tracking,
 )
+from tracker.formats.motchallenge import MotBoxes, write_motchallenge_results
 from tracker.runner.build import tracker_from_spec
-from tracker.trackset import TENTATIVE
+from tracker.runner.mot_sequences import (
+    mot_frame_scans,
+    mot_result_boxes,
+    mot_sequence_files,
+    read_mot_sequence,
+)
+from tracker.trackset import TENTATIVE, TrackList
 
 #: The attributes of a detection of a box: the fields that are not its bird's-eye centre.
 BOX_FIELDS = ("type", "box2d", "hwl", "y", "rot_y", "alpha", "truncated", "occluded")
 
 
-def read_sequence(config: SequenceConfig, path: Path) -> KittiBoxes:
-    """The boxes of one sequence file in the configured format, of the configured type and at
-    least ``min_score``."""
+def read_sequence(config: SequenceConfig, path: Path) -> KittiBoxes | MotBoxes:
+    """The boxes of one sequence file in the configured format, of the configured type (KITTI's
+    formats) and at least ``min_score``."""
+    if config.format == "motchallenge":
+        return read_mot_sequence(path, config.min_score)
     boxes = (read_ab3dmot_detections if config.format == "ab3dmot" else read_kitti_tracking)(path)
     keep = boxes.type == config.type
     if config.min_score is not None:
@@ -59,8 +68,13 @@ class BoxScan:
     attributes: tuple[dict[str, Any], ...]
 
 
-def frame_scans(boxes: KittiBoxes, config: SequenceConfig) -> Iterator[tuple[int, BoxScan]]:
-    """(frame, its scan) for every frame 0 .. the last frame with a box."""
+def frame_scans(
+    boxes: KittiBoxes | MotBoxes, config: SequenceConfig
+) -> Iterator[tuple[int, BoxScan]]:
+    """(frame, its scan) for every frame 0 (MOTChallenge: 1) .. the last frame with a box."""
+    if isinstance(boxes, MotBoxes):
+        yield from mot_frame_scans(boxes, config.R, BoxScan)
+        return
     groups = boxes.frame_groups()
     last = max(groups, default=-1)
     empty = np.zeros(0, np.intp)
@@ -92,31 +106,31 @@ def _attributes(boxes: KittiBoxes, rows: NDArray[np.intp]) -> tuple[dict[str, An
 class SequenceResult:
     """The result boxes of one sequence and how long its tracking took."""
 
-    boxes: KittiBoxes
+    boxes: KittiBoxes | MotBoxes
     frames: int
     seconds: float
 
 
-def track_sequence(tracker: Tracker, boxes: KittiBoxes, config: SequenceConfig) -> SequenceResult:
-    """Track one sequence from a fresh ``tracker`` (reset first); its result boxes. With
-    ``config.from_birth`` the frames of a track before its confirmation are kept too, and
-    written only if it is confirmed later (a delayed decision: the files are written at the
-    end)."""
+def track_sequence(
+    tracker: Tracker, boxes: KittiBoxes | MotBoxes, config: SequenceConfig
+) -> SequenceResult:
+    """Track one sequence from a fresh ``tracker`` (reset first); its result boxes.
+
+    Two delayed decisions (the files are written at the end) are the configuration's:
+    ``from_birth`` keeps the frames of a track before its confirmation and writes them if it
+    is confirmed later; ``fill_gaps`` keeps a track's frames without a detection (its
+    predicted position) and writes them if it takes a detection later.
+    """
     tracker.reset()
     parts: list[_Reported] = []
-    confirmed: list[NDArray[np.int64]] = []
+    confirmed: list[NDArray[np.int64]] = [np.zeros(0, np.int64)]
     frames = 0
     start = clock.perf_counter()
     for frame, scan in frame_scans(boxes, config):
         tracks = tracker.step(frame * config.dt, scan)
         frames += 1
-        shown = tracks.confirmed_mask
-        confirmed.append(tracks.ids[shown])
-        if config.from_birth:
-            shown = shown | (tracks.statuses == TENTATIVE)
-        keep = shown & (tracks.attributes != None)  # noqa: E711 (elementwise)
-        if config.report == "updated":
-            keep &= tracks.detections >= 0
+        confirmed.append(tracks.ids[tracks.confirmed_mask])
+        keep = _shown(tracks, config)
         if keep.any():
             parts.append(
                 _Reported(
@@ -125,33 +139,71 @@ def track_sequence(tracker: Tracker, boxes: KittiBoxes, config: SequenceConfig) 
                     tracks.positions[keep],
                     tracks.attributes[keep],
                     tracks.detection_scores[keep],
+                    tracks.detections[keep] >= 0,
                 )
             )
-    if config.from_birth:
-        parts = _of_tracks(parts, np.concatenate([np.zeros(0, np.int64), *confirmed]))
+    ever_confirmed = np.concatenate(confirmed) if config.from_birth else None
+    parts = _written(parts, ever_confirmed, config.fill_gaps)
     seconds = clock.perf_counter() - start
+    if isinstance(boxes, MotBoxes):
+        return SequenceResult(_mot_result(parts), frames, seconds)
     return SequenceResult(_result_boxes(parts), frames, seconds)
 
 
-def _of_tracks(parts: Sequence[_Reported], ids: NDArray[np.int64]) -> list[_Reported]:
-    """The rows of ``parts`` whose track id is one of ``ids``."""
-    out = []
-    for p in parts:
-        k = np.isin(p.ids, ids)
-        if k.any():
-            out.append(_Reported(p.frame, p.ids[k], p.positions[k], p.attributes[k], p.scores[k]))
-    return out
+def _shown(tracks: TrackList, config: SequenceConfig) -> NDArray[np.bool_]:
+    """The tracks of a frame that may be written: the confirmed ones (and the tentative ones,
+    ``from_birth``) that have a detection's box; with ``report: updated`` only those updated
+    in the frame, unless ``fill_gaps`` keeps the others for :func:`_written` to decide."""
+    shown = tracks.confirmed_mask
+    if config.from_birth:
+        shown = shown | (tracks.statuses == TENTATIVE)
+    keep = shown & (tracks.attributes != None)  # noqa: E711 (elementwise)
+    if config.report == "updated" and not config.fill_gaps:
+        keep &= tracks.detections >= 0
+    return keep
 
 
 @dataclass(frozen=True)
 class _Reported:
-    """The reported tracks of one frame: ids, bird's-eye positions, attributes, scores."""
+    """The reported tracks of one frame: ids, bird's-eye positions, attributes, scores, and
+    whether each took a detection in the frame."""
 
     frame: int
     ids: NDArray[np.int64]
     positions: NDArray[np.float64]
     attributes: NDArray[np.object_]
     scores: NDArray[np.float64]
+    updated: NDArray[np.bool_]
+
+    def take(self, rows: NDArray[np.bool_]) -> _Reported:
+        return _Reported(
+            self.frame,
+            self.ids[rows],
+            self.positions[rows],
+            self.attributes[rows],
+            self.scores[rows],
+            self.updated[rows],
+        )
+
+
+def _written(
+    parts: Sequence[_Reported], confirmed: NDArray[np.int64] | None, fill_gaps: bool
+) -> list[_Reported]:
+    """The rows of ``parts`` to write: of a track among ``confirmed`` (None: every track),
+    and with ``fill_gaps`` a row without a detection only before its track's last detection."""
+    if not parts or (confirmed is None and not fill_gaps):
+        return list(parts)
+    ids = np.concatenate([p.ids for p in parts])
+    keep = np.ones(ids.size, dtype=bool) if confirmed is None else np.isin(ids, confirmed)
+    if fill_gaps:
+        frame = np.concatenate([np.full(p.ids.size, p.frame, np.int64) for p in parts])
+        updated = np.concatenate([p.updated for p in parts])
+        track, row_track = np.unique(ids, return_inverse=True)
+        last = np.full(track.size, -1, np.int64)
+        np.maximum.at(last, row_track[updated], frame[updated])
+        keep &= frame <= last[row_track]
+    cuts = np.cumsum([p.ids.size for p in parts])[:-1]
+    return [p.take(k) for p, k in zip(parts, np.split(keep, cuts), strict=True) if k.any()]
 
 
 def _result_boxes(parts: Sequence[_Reported]) -> KittiBoxes:
@@ -176,6 +228,19 @@ def _result_boxes(parts: Sequence[_Reported]) -> KittiBoxes:
         truncated=column("truncated"),
         occluded=column("occluded"),
         score=np.concatenate([p.scores for p in parts]),
+    )
+
+
+def _mot_result(parts: Sequence[_Reported]) -> MotBoxes:
+    """The MOTChallenge result boxes of every reported track (:mod:`.mot_sequences`)."""
+    if not parts:
+        return MotBoxes.empty()
+    return mot_result_boxes(
+        np.concatenate([np.full(p.ids.size, p.frame, np.int64) for p in parts]),
+        np.concatenate([p.ids for p in parts]),
+        np.concatenate([p.positions for p in parts]),
+        [a for p in parts for a in p.attributes.tolist()],
+        np.concatenate([p.scores for p in parts]),
     )
 
 
@@ -210,10 +275,22 @@ def track_directory(
     out: str | Path,
     names: Sequence[str] | None = None,
 ) -> dict[str, SequenceResult]:
-    """Track every sequence of ``directory`` (or ``names``) and write ``out/data/NNNN.txt``
-    (all files together, atomically); the results by sequence name."""
-    results = {}
-    for path in sequence_files(Path(directory), names):
-        results[path.stem] = track_sequence(tracker, read_sequence(config, path), config)
-    write_kitti_tracking(out, {name: r.boxes for name, r in results.items()})
+    """Track every sequence of ``directory`` (or ``names``) and write ``out/data/NAME.txt``
+    in the format's results layout (all files together, atomically); the results by name."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise InputError("not a directory", str(directory))
+    if config.format == "motchallenge":
+        files = mot_sequence_files(directory, names)
+    else:
+        files = {p.stem: p for p in sequence_files(directory, names)}
+    results = {
+        name: track_sequence(tracker, read_sequence(config, path), config)
+        for name, path in files.items()
+    }
+    found = {name: r.boxes for name, r in results.items()}
+    if config.format == "motchallenge":
+        write_motchallenge_results(Path(out) / "data", found)  # type: ignore[arg-type]
+    else:
+        write_kitti_tracking(out, found)  # type: ignore[arg-type]
     return results
