@@ -8,8 +8,10 @@ the tracker takes are built on first use, so that simulating many frames stays c
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,7 +31,10 @@ class SensorScan:
 
     ``origin`` holds the truth id, ``CLUTTER`` (-1), or ``UNKNOWN_ORIGIN`` (-2). ``pose``: the
     sensor's pose in the world frame for a sensor on a moving platform (z and R are then in
-    the sensor's frame), None for a fixed sensor (z and R in the world frame).
+    the sensor's frame), None for a fixed sensor (z and R in the world frame). ``score (m,)``
+    the detections' confidences (a sensor with ``scores``, or a recording with them; nan for
+    none) and ``attributes`` one mapping (or None) per detection, both None when the scan has
+    none.
     """
 
     sensor: str
@@ -39,9 +44,12 @@ class SensorScan:
     R: NDArray[np.float64]
     origin: NDArray[np.int64]
     pose: Pose | None = None
+    score: NDArray[np.float64] | None = None
+    attributes: tuple[Mapping[str, Any] | None, ...] | None = None
 
     def __post_init__(self) -> None:
-        for arr in (self.z, self.R, self.origin):
+        extras = () if self.score is None else (self.score,)
+        for arr in (self.z, self.R, self.origin, *extras):
             if arr.flags.writeable:
                 arr.setflags(write=False)
 
@@ -56,8 +64,12 @@ class SensorScan:
         model, time, sensor = self.model, self.time, self.sensor
         origin = [None if o == UNKNOWN_ORIGIN else o for o in self.origin.tolist()]
         z, R = self.z, self.R
+        m = len(origin)
+        score = [float("nan")] * m if self.score is None else self.score.tolist()
+        attributes = [None] * m if self.attributes is None else list(self.attributes)
         return tuple(
-            Detection(z[k], R[k], model, time, sensor, origin[k]) for k in range(len(origin))
+            Detection(z[k], R[k], model, time, sensor, origin[k], score[k], attributes[k])
+            for k in range(m)
         )
 
 

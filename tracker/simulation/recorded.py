@@ -11,7 +11,9 @@ replayed by ``tracker run SCENARIO --detections FILE``.
 of its width), ``{"range_bearing": {"position": [x, y]}}`` or
 ``{"range_azimuth_elevation": {"position": [x, y, z]}}`` (either with ``"state": [names]`` when
 the model is on a state other than its default); ``origin`` is the truth id, -1 for clutter, or
-null (unknown; may be left out). ``truth.jsonl`` starts with the truth's state layout (the names
+null (unknown; may be left out). A detection may also have ``"score"`` (its confidence, a
+number) and ``"attributes"`` (a JSON object: anything else it reports); a scan's detections
+without them get nan and null. ``truth.jsonl`` starts with the truth's state layout (the names
 of the entries of every ``state``, :class:`~tracker.filters.state.StateLayout`), then one record
 per truth object per frame::
 
@@ -78,7 +80,9 @@ from tracker.simulation.scenario import Scenario
 
 TRUTH_FILE = "truth.jsonl"
 DETECTIONS_FILE = "detections.jsonl"
-DETECTION_FIELDS = ("frame", "time", "sensor", "model", "z", "R", "origin")
+DETECTION_FIELDS = ("frame", "time", "sensor", "model", "z", "R", "origin", "score", "attributes")
+#: The fields every detection record has.
+DETECTION_REQUIRED = DETECTION_FIELDS[:6]
 TRUTH_FIELDS = ("frame", "time", "id", "state")
 INITIAL_TRACKS_FILE = "initial_tracks.jsonl"
 INITIAL_TRACK_FIELDS = ("frame", "time", "target", "x", "P")
@@ -185,6 +189,14 @@ def truth_lines(frames: list[Frame]) -> Iterator[str]:
             yield f'{head}{tid}, "state": {_floats(state)}}}\n'
 
 
+def _extras_text(score: float, attributes: Any) -> str:
+    """The optional fields of a detection record: its score and attributes, where it has them."""
+    out = "" if math.isnan(score) else f', "score": {score!r}'
+    if attributes is not None:
+        out += f', "attributes": {json.dumps(dict(attributes), sort_keys=True)}'
+    return out
+
+
 def _mixed_lines(f: Frame, scan: MixedScan) -> Iterator[str]:
     """The lines of a scan that mixes models, in scan order, each with its own model."""
     for d in scan.detections:
@@ -192,7 +204,8 @@ def _mixed_lines(f: Frame, scan: MixedScan) -> Iterator[str]:
         yield (
             f'{{"frame": {f.index}, "time": {scan.time!r}, "sensor": {json.dumps(scan.sensor)},'
             f' "model": {json.dumps(model_record(d.model))}, "z": {_floats(d.z.tolist())},'
-            f' "R": {_matrix(d.R.tolist())}, "origin": {origin}}}\n'
+            f' "R": {_matrix(d.R.tolist())}, "origin": {origin}'
+            f"{_extras_text(d.score, d.attributes)}}}\n"
         )
 
 
@@ -211,9 +224,15 @@ def detection_lines(frames: list[Frame]) -> Iterator[str]:
                 R_text = [_matrix(scan.R[0].tolist())] * scan.size
             else:
                 R_text = [_matrix(R) for R in scan.R.tolist()]
-            for z, R, o in zip(scan.z.tolist(), R_text, scan.origin.tolist(), strict=True):
-                origin = "null" if o == UNKNOWN_ORIGIN else str(o)
-                yield f'{head}{_floats(z)}, "R": {R}, "origin": {origin}}}\n'
+            if scan.score is None and scan.attributes is None:
+                for z, R, o in zip(scan.z.tolist(), R_text, scan.origin.tolist(), strict=True):
+                    origin = "null" if o == UNKNOWN_ORIGIN else str(o)
+                    yield f'{head}{_floats(z)}, "R": {R}, "origin": {origin}}}\n'
+                continue
+            for d, R in zip(scan.detections, R_text, strict=True):
+                origin = "null" if d.origin is None else str(d.origin)
+                extras = _extras_text(d.score, d.attributes)
+                yield f'{head}{_floats(d.z.tolist())}, "R": {R}, "origin": {origin}{extras}}}\n'
 
 
 def initial_track_lines(frames: list[Frame]) -> Iterator[str]:
@@ -488,11 +507,8 @@ class _Order:
         return frame, time
 
 
-def read_detections(
-    scenario: Scenario, path: str | Path
-) -> dict[tuple[int, int], tuple[list, list, list, list]]:
-    """The recorded detections by (frame, sensor index): (z rows, R matrices, origins, whether
-    each is a reduced detection of a sensor with ``partial``)."""
+def read_detections(scenario: Scenario, path: str | Path) -> dict[tuple[int, int], _Rows]:
+    """The recorded detections by (frame, sensor index), as :class:`_Rows`."""
     path = Path(path)
     sensors = {s.name: i for i, s in enumerate(scenario.sensors)}
     scheduled = np.zeros((len(scenario.sensors), scenario.frames), bool)
@@ -500,8 +516,8 @@ def read_detections(
         scheduled[i, s.scan_frames] = True
     order = _Order(scenario)
     model_cache: dict[str, MeasurementModel] = {}
-    out: dict[tuple[int, int], tuple[list, list, list, list]] = {}
-    for where, rec in _records(path, DETECTION_FIELDS, DETECTION_FIELDS[:-1]):
+    out: dict[tuple[int, int], _Rows] = {}
+    for where, rec in _records(path, DETECTION_FIELDS, DETECTION_REQUIRED):
         frame, _ = order.check(rec, where)
         name = rec["sensor"]
         if not isinstance(name, str) or name not in sensors:
@@ -523,7 +539,8 @@ def read_detections(
             raise DetectionError(
                 f"model {key[:60]} is not sensor {name!r}'s model in the scenario", where
             )
-        zs, Rs, origins, reduced = out.setdefault((frame, i), ([], [], [], []))
+        rows = out.setdefault((frame, i), _Rows())
+        zs, Rs, origins, reduced = rows.z, rows.R, rows.origin, rows.reduced
         at = f"{where}: detection {len(zs)} (frame {frame}, sensor {name!r})"
         reduced.append(model != sensor.model)
         model = allowed[reduced[-1]]
@@ -538,7 +555,48 @@ def read_detections(
         Rs.append(_covariance(rec["R"], n, at))
         o = rec.get("origin")
         origins.append(UNKNOWN_ORIGIN if o is None else _int(o, "origin", at, -1))
+        rows.add_extras(rec, at)
     return out
+
+
+class _Rows:
+    """One scan's recorded detections, field by field: z rows, R matrices, origins, whether
+    each is a reduced detection of a sensor with ``partial``, scores (nan: none) and attributes
+    (None: none); ``has_score`` / ``has_attributes``: whether any detection has them."""
+
+    def __init__(self) -> None:
+        self.z: list = []
+        self.R: list = []
+        self.origin: list = []
+        self.reduced: list = []
+        self.score: list[float] = []
+        self.attributes: list[dict | None] = []
+        self.has_score = self.has_attributes = False
+
+    def add_extras(self, rec: dict, at: str) -> None:
+        score = rec.get("score")
+        self.score.append(math.nan if score is None else _float(score, "score", at))
+        self.has_score |= score is not None
+        attributes = rec.get("attributes")
+        if attributes is not None and not isinstance(attributes, dict):
+            got = json.dumps(attributes)[:40]
+            raise DetectionError(f"attributes must be a JSON object, got {got}", at)
+        self.attributes.append(attributes)
+        self.has_attributes |= attributes is not None
+
+    def scan(self, sensor: str, time: float, model: MeasurementModel, ix: list[int]) -> SensorScan:
+        """The scan of the detections ``ix`` (in scan order) of one model."""
+        n = model.dim
+        return SensorScan(
+            sensor,
+            time,
+            model,
+            np.array([self.z[j] for j in ix], float).reshape(len(ix), n),
+            np.array([self.R[j] for j in ix], float).reshape(len(ix), n, n),
+            np.array([self.origin[j] for j in ix], np.int64),
+            score=np.array([self.score[j] for j in ix], float) if self.has_score else None,
+            attributes=(tuple(self.attributes[j] for j in ix) if self.has_attributes else None),
+        )
 
 
 def read_truth(
@@ -600,27 +658,21 @@ def read_recording(
     times = scenario.times.tolist()
     for i, s in enumerate(scenario.sensors):
         for k in s.scan_frames.tolist():
-            zs, Rs, origins, reduced = recorded.get((k, i), ([], [], [], []))
+            rows = recorded.get((k, i), _Rows())
             if s.partial is None:
-                scan = _scan(s.name, times[k], s.model, zs, Rs, origins)
+                scan = rows.scan(s.name, times[k], s.model, list(range(len(rows.z))))
                 if s.platform is not None:  # in the sensor's frame, at the platform's pose
                     scan = replace(scan, pose=s.platform.pose_at(times[k]))
                 scans[k].append(scan)
                 continue
-            red = np.array(reduced, bool)
+            red = np.array(rows.reduced, bool)
             idx = (np.flatnonzero(~red), np.flatnonzero(red))
             parts = tuple(
-                _scan(
-                    s.name,
-                    times[k],
-                    model,
-                    [zs[j] for j in ix.tolist()],
-                    [Rs[j] for j in ix.tolist()],
-                    [origins[j] for j in ix.tolist()],
-                )
+                rows.scan(s.name, times[k], model, ix.tolist())
                 for model, ix in zip((s.model, s.partial.model), idx, strict=True)
             )
-            scans[k].append(MixedScan(s.name, times[k], parts, idx, np.array(origins, np.int64)))
+            origins = np.array(rows.origin, np.int64)
+            scans[k].append(MixedScan(s.name, times[k], parts, idx, origins))
     initial = None
     if scenario.tracker.initial_tracks is not None:
         initial = read_initial_tracks(scenario, detections.parent / INITIAL_TRACKS_FILE)
@@ -637,21 +689,6 @@ def read_recording(
         )
         for k in range(scenario.frames)
     ]
-
-
-def _scan(
-    sensor: str, time: float, model: MeasurementModel, zs: list, Rs: list, origins: list
-) -> SensorScan:
-    """A scan of one model from the recorded rows."""
-    n = model.dim
-    return SensorScan(
-        sensor,
-        time,
-        model,
-        np.array(zs, float).reshape(len(zs), n),
-        np.array(Rs, float).reshape(len(Rs), n, n),
-        np.array(origins, np.int64),
-    )
 
 
 def read_initial_tracks(scenario: Scenario, path: Path) -> InitialTracks:

@@ -11,6 +11,7 @@ One sensor::
       noise: {R: [100, 1.0e-4]}                          # or {random: {...}} per detection
       scan: {every: 2, offset: 1}                        # or {frames: [...]}, {times: [...]}
       partial: {rows: [0], probability: 0.5}             # linear models: some detections 1-D
+      scores: {target: [6.0, 2.0], clutter: [2.0, 2.0]}  # optional: normal confidences
 
 A target is detectable only inside the field of view (everywhere when there is none). Clutter is
 Poisson with mean ``rate`` per scan, uniform over the surveillance region (``over: region``) or the
@@ -32,6 +33,14 @@ With ``partial`` (linear models), each detection of a scan, target or clutter, i
 reports only the ``rows`` of its measurement with the given probability (z[rows] with the
 R[rows, rows] block, as the model H[rows]: the first component of a 2-D Gaussian measurement is a
 1-D Gaussian measurement), so that detections of two dimensions compete in one scan.
+
+With ``scores`` every detection carries a confidence: a normal draw N(mean, std^2) of the
+``target`` pair for a target's detection, of the ``clutter`` pair for clutter (a detector's
+score, for trackers with a score model: docs/realdata.md). With one std for both, the exact
+log ratio is linear, l(s) = (mu_T - mu_F) s / std^2 + (mu_F^2 - mu_T^2) / (2 std^2), a
+``LogisticScore``. The scores come from a random stream of their own, so a scenario with them has
+the same truth and detections as the scenario without them (a paired comparison of trackers
+that read the scores and trackers that do not).
 
 ``measurement_volume`` is the volume of the clutter's support in the sensor's measurement
 space; the tracker's default beta_FD and beta_NT of the sensor are densities per that volume.
@@ -238,6 +247,40 @@ class PartialSpec:
 
 
 @dataclass(frozen=True)
+class ScoreSpec:
+    """Normal detection confidences: N(target_mean, target_std^2) for a target's detection,
+    N(clutter_mean, clutter_std^2) for clutter (module docstring)."""
+
+    target_mean: float
+    target_std: float
+    clutter_mean: float
+    clutter_std: float
+
+    def sample(
+        self, rng: np.random.Generator, n_target: int, n_clutter: int
+    ) -> NDArray[np.float64]:
+        """Scores of ``n_target`` target detections, then ``n_clutter`` clutter ones."""
+        u = rng.standard_normal(n_target + n_clutter)
+        mean = np.repeat([self.target_mean, self.clutter_mean], [n_target, n_clutter])
+        std = np.repeat([self.target_std, self.clutter_std], [n_target, n_clutter])
+        return mean + std * u
+
+
+def _scores(node: Node) -> ScoreSpec:
+    """``{target: [mean, std], clutter: [mean, std]}``."""
+    node.mapping(("target", "clutter"))
+    pairs = []
+    for key in ("target", "clutter"):
+        c = node.child(key)
+        items = c.items()
+        if len(items) != 2:
+            raise c.error(f"needs [mean, std], got {len(items)} values")
+        pairs.append((items[0].number(), items[1].number(0.0, low_open=True)))
+    (mt, st), (mc, sc) = pairs
+    return ScoreSpec(mt, st, mc, sc)
+
+
+@dataclass(frozen=True)
 class Platform:
     """A sensor on a vehicle driving at constant ``speed`` [m/s] and ``turn_rate`` [rad/s]
     from ``start`` (x, y or x, y, z [m]) at ``heading`` [rad] at time 0: a straight line, or a
@@ -301,6 +344,7 @@ class SensorSpec:
     fov: FieldOfView | None = None
     partial: PartialSpec | None = None
     platform: Platform | None = None
+    scores: ScoreSpec | None = None
 
     @property
     def clutter_rate(self) -> float:
@@ -499,7 +543,20 @@ def parse_sensor(
     s: Node, index: int, times: NDArray[np.float64], state: StateLayout = CV_2D
 ) -> SensorSpec:
     """One item of the ``sensors`` list, in a scenario whose truth has the state ``state``."""
-    s.mapping(("name", "model", "p_d", "fov", "clutter", "noise", "scan", "partial", "platform"))
+    s.mapping(
+        (
+            "name",
+            "model",
+            "p_d",
+            "fov",
+            "clutter",
+            "noise",
+            "scan",
+            "partial",
+            "platform",
+            "scores",
+        )
+    )
     model = parse_model(s.child("model", "H1"), state)
     platform = _platform(s.child("platform"), model, state) if s.has("platform") else None
     if platform is not None:
@@ -539,6 +596,7 @@ def parse_sensor(
         fov=fov,
         partial=_partial(s.child("partial"), model) if s.has("partial") else None,
         platform=platform,
+        scores=_scores(s.child("scores")) if s.has("scores") else None,
     )
 
 

@@ -89,6 +89,7 @@ def sensor_scan(
     rng: np.random.Generator,
     partial_rng: np.random.Generator | None = None,
     state: StateLayout = CV_2D,
+    score_rng: np.random.Generator | None = None,
 ) -> AnyScan:
     """One scan of ``sensor`` of the targets ``ids (N,)`` in ``states (N, d)`` (the truth's
     layout ``state``).
@@ -96,9 +97,12 @@ def sensor_scan(
     Draw order: one uniform per target (detected if < P_D and inside the field of view); for a
     random R the covariances of the targets' detections; their measurement noise; the clutter
     count (Poisson); the clutter measurements; the random order of the scan's detections; for a
-    random R the clutter's covariances. With ``partial``, ``partial_rng`` (the sensor's own
-    stream for it) chooses which detections are reduced (:func:`partial_scan`, a
-    :class:`MixedScan`). The scan carries the sensor's model as the scenario names it.
+    random R the clutter's covariances. With ``scores``, ``score_rng`` (the sensor's own stream
+    for them) draws one normal per detection (targets', then clutter's, before the random
+    order), so that the detections are those of the same scenario without scores. With
+    ``partial``, ``partial_rng`` (the sensor's own stream for it) chooses which detections are
+    reduced (:func:`partial_scan`, a :class:`MixedScan`). The scan carries the sensor's model
+    as the scenario names it.
     """
     model = sensor.model
     bound = model.for_state(state)
@@ -133,7 +137,11 @@ def sensor_scan(
         R = np.broadcast_to(noise.matrix, (m, n, n))
     else:
         R = np.concatenate([R_t, noise.sample(rng, n_c)[0]])[order]
-    scan = SensorScan(sensor.name, time, model, z[order], R, origin[order], pose)
+    score = None
+    if sensor.scores is not None:
+        assert score_rng is not None, "a sensor with scores needs its stream"
+        score = sensor.scores.sample(score_rng, m_t, n_c)[order]
+    scan = SensorScan(sensor.name, time, model, z[order], R, origin[order], pose, score)
     if sensor.partial is None:
         return scan
     assert partial_rng is not None, "a sensor with partial needs its stream"
@@ -154,6 +162,7 @@ def partial_scan(scan: SensorScan, partial: PartialSpec, rng: np.random.Generato
         scan.z[full_idx],
         scan.R[full_idx],
         scan.origin[full_idx],
+        score=None if scan.score is None else scan.score[full_idx],
     )
     red = SensorScan(
         scan.sensor,
@@ -162,6 +171,7 @@ def partial_scan(scan: SensorScan, partial: PartialSpec, rng: np.random.Generato
         scan.z[red_idx][:, rows],
         scan.R[red_idx][:, rows][:, :, rows],
         scan.origin[red_idx],
+        score=None if scan.score is None else scan.score[red_idx],
     )
     return MixedScan(scan.sensor, scan.time, (full, red), (full_idx, red_idx), scan.origin)
 
@@ -317,6 +327,10 @@ def simulate(scenario: Scenario, seed: int | None = None) -> list[Frame]:
         streams.stream(seed, streams.partial_key(i)) if s.partial is not None else None
         for i, s in enumerate(scenario.sensors)
     ]
+    score_rngs = [
+        streams.stream(seed, streams.score_key(i)) if s.scores is not None else None
+        for i, s in enumerate(scenario.sensors)
+    ]
     schedule = np.zeros((len(scenario.sensors), scenario.frames), bool)
     for i, s in enumerate(scenario.sensors):
         schedule[i, s.scan_frames] = True
@@ -333,9 +347,14 @@ def simulate(scenario: Scenario, seed: int | None = None) -> list[Frame]:
         alive = (pop.birth <= k) & (pop.death > k)
         a_ids, a_x = pop.ids[alive], x[alive]
         scans = tuple(
-            sensor_scan(s, scenario.region, time, a_ids, a_x, rng, p_rng, layout)
-            for s, rng, p_rng, on in zip(
-                scenario.sensors, sensor_rngs, partial_rngs, schedule[:, k], strict=True
+            sensor_scan(s, scenario.region, time, a_ids, a_x, rng, p_rng, layout, s_rng)
+            for s, rng, p_rng, s_rng, on in zip(
+                scenario.sensors,
+                sensor_rngs,
+                partial_rngs,
+                score_rngs,
+                schedule[:, k],
+                strict=True,
             )
             if on
         )

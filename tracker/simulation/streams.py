@@ -30,6 +30,12 @@ def partial_key(i: int) -> tuple[int, ...]:
     return (1 + i, 0)
 
 
+def score_key(i: int) -> tuple[int, ...]:
+    """Sensor i's detection scores (``scores``), apart from its other draws, so that a
+    scenario with scores has the same detections as one without."""
+    return (1 + i, 1)
+
+
 def group_key(g: int) -> tuple[int, ...]:
     """Random group g: births, initial states, lifetimes, random process-noise covariances."""
     return (0, 1, g)
