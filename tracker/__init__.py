@@ -28,6 +28,7 @@ from tracker.errors import (
     TrackerError,
 )
 from tracker.filters.gaussian import ExtendedKalmanFilter, Filter
+from tracker.filters.imm import ImmModels
 from tracker.filters.measurement import (
     H1,
     H2,
@@ -102,6 +103,7 @@ __all__ = [
     "MeasurementModel",
     "MhtStrategy",
     "MotionModel",
+    "ImmModels",
     "OnePointInitiation",
     "RangeAzimuthElevation",
     "RangeBearing",

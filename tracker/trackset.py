@@ -32,7 +32,13 @@ class TrackSet:
     in the current scan (-1 if none); ``attributes`` (objects) and ``detection_score`` the
     attributes and the confidence of the last detection it took (None and nan for none);
     ``evidence`` the sum of l = ln g_T(s) / g_F(s) over the scores of the detections it took
-    (a tracker with a score model, :mod:`tracker.lifecycle.confidence`; 0 without one)."""
+    (a tracker with a score model, :mod:`tracker.lifecycle.confidence`; 0 without one).
+
+    An IMM tracker (docs/imm.md, "Inside the tracker") also keeps every model's estimate in
+    the common state, ``mode_x (N, r, d)`` and ``mode_P (N, r, d, d)``, and the mode
+    log-probabilities ``log_mu (N, r)``; ``x`` and ``P`` are then their moment-matched
+    combination (:func:`tracker.filters.imm.combine`). A single-model tracker has none (None),
+    so that its rows cost no more to select, copy and join."""
 
     id: NDArray[np.int64]
     x: NDArray[np.float64]
@@ -50,17 +56,31 @@ class TrackSet:
     attributes: NDArray[np.object_]
     detection_score: NDArray[np.float64]
     evidence: NDArray[np.float64]
+    mode_x: NDArray[np.float64] | None = None
+    mode_P: NDArray[np.float64] | None = None
+    log_mu: NDArray[np.float64] | None = None
 
     @classmethod
-    def empty(cls, dim: int = CV_2D.dim) -> TrackSet:
-        """A set of no tracks of states with ``dim`` entries."""
+    def empty(cls, dim: int = CV_2D.dim, r: int = 0) -> TrackSet:
+        """A set of no tracks of states with ``dim`` entries (and ``r`` IMM models)."""
+        modes = (
+            None
+            if r == 0
+            else (np.zeros((0, r, dim)), np.zeros((0, r, dim, dim)), np.zeros((0, r)))
+        )
         return cls.new(
             np.zeros(0, np.int64),
             np.zeros((0, dim)),
             np.zeros((0, dim, dim)),
             0.0,
             np.zeros(0, np.intp),
+            modes=modes,
         )
+
+    @property
+    def r(self) -> int:
+        """The number of IMM models of every track (0: a single-model tracker)."""
+        return 0 if self.log_mu is None else int(self.log_mu.shape[1])
 
     @classmethod
     def new(
@@ -73,9 +93,11 @@ class TrackSet:
         score: NDArray[np.float64] | None = None,
         attributes: NDArray[np.object_] | None = None,
         detection_score: NDArray[np.float64] | None = None,
+        modes: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
     ) -> TrackSet:
         """Tentative tracks born from a detection at ``time`` (their first hit), with that
-        detection's ``attributes`` and ``detection_score`` (None and nan by default)."""
+        detection's ``attributes`` and ``detection_score`` (None and nan by default); ``modes``
+        the IMM arrays ``(mode_x, mode_P, log_mu)`` (None: a single-model tracker)."""
         n = len(ids)
         s = np.full(n, np.nan) if score is None else np.asarray(score, float)
         return cls(
@@ -99,6 +121,7 @@ class TrackSet:
                 else np.asarray(detection_score, float)
             ),
             evidence=np.zeros(n),
+            **({} if modes is None else dict(zip(_MODE_FIELDS, modes, strict=True))),
         )
 
     def __len__(self) -> int:
@@ -107,14 +130,18 @@ class TrackSet:
     def select(self, index: NDArray | slice) -> TrackSet:
         """The tracks at ``index``: copies for a boolean mask or integer indices, views of these
         arrays for a slice."""
-        return TrackSet(**{name: getattr(self, name)[index] for name in _FIELDS})
+        return TrackSet(**{name: getattr(self, name)[index] for name in self._fields()})
+
+    def _fields(self) -> tuple[str, ...]:
+        """The names of the arrays this set has (the IMM arrays only for IMM tracks)."""
+        return _FIELDS if self.log_mu is None else _ALL_FIELDS
 
     def concat(self, other: TrackSet) -> TrackSet:
         """The tracks of ``self`` followed by those of ``other``, as new arrays."""
         return TrackSet(
             **{
                 name: np.concatenate([getattr(self, name), getattr(other, name)])
-                for name in _FIELDS
+                for name in self._fields()
             }
         )
 
@@ -122,8 +149,8 @@ class TrackSet:
         """A copy; ``arrays=False`` shares the arrays (for a caller that assigns new ones
         instead of writing into them, as the prediction and :meth:`record_scan` do)."""
         if not arrays:
-            return TrackSet(**{name: getattr(self, name) for name in _FIELDS})
-        return TrackSet(**{name: getattr(self, name).copy() for name in _FIELDS})
+            return TrackSet(**{name: getattr(self, name) for name in self._fields()})
+        return TrackSet(**{name: getattr(self, name).copy() for name in self._fields()})
 
     def record_scan(self, hit: NDArray[np.bool_]) -> None:
         """Advance the hit/miss counters of existing tracks by one scan.
@@ -162,10 +189,14 @@ class TrackSet:
             attributes=self.attributes[i],
             detection_score=float(self.detection_score[i]),
             evidence=float(self.evidence[i]),
+            mode_probabilities=None if self.log_mu is None else np.exp(self.log_mu[i]),
         )
 
 
-_FIELDS = tuple(f.name for f in fields(TrackSet))
+#: the IMM arrays of a set of IMM tracks (None otherwise)
+_MODE_FIELDS = ("mode_x", "mode_P", "log_mu")
+_ALL_FIELDS = tuple(f.name for f in fields(TrackSet))
+_FIELDS = tuple(n for n in _ALL_FIELDS if n not in _MODE_FIELDS)
 
 
 class TrackList(Sequence[Track]):
@@ -224,6 +255,13 @@ class TrackList(Sequence[Track]):
         """(N,): each track's score evidence, the sum of l over its detections' scores (0
         without a score model; :attr:`TrackSet.evidence`)."""
         return self._set.evidence
+
+    @property
+    def mode_probabilities(self) -> NDArray[np.float64] | None:
+        """(N, r): every track's IMM mode probabilities mu_j, in the order of the model set's
+        motions (None for a single-model tracker)."""
+        log_mu = self._set.log_mu
+        return None if log_mu is None else np.exp(log_mu)
 
     @property
     def statuses(self) -> NDArray[np.int8]:

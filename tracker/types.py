@@ -155,6 +155,9 @@ class Track:
     ``attributes`` and ``detection_score`` those of the last detection it took (None and nan
     before any detection with them); ``evidence`` the sum of l = ln g_T(s) / g_F(s) over the
     scores of its detections (a tracker with a score model; 0 without one).
+    ``mode_probabilities`` (r,) are an IMM track's mode probabilities mu_j in the order of its
+    model set's motions (None for a single-model tracker); its ``state`` and ``covariance``
+    are then the moment-matched combination of the models' estimates (docs/imm.md).
     """
 
     id: int
@@ -174,6 +177,7 @@ class Track:
     attributes: Mapping[str, Any] | None = None
     detection_score: float = float("nan")
     evidence: float = 0.0
+    mode_probabilities: NDArray[np.float64] | None = None
 
     @property
     def position(self) -> NDArray[np.float64]:

@@ -108,7 +108,17 @@ def pair_costs(
     - 2 ln P_D (eq_inno_based_distance, :func:`~tracker.association.distances.asso_ll_from_maha`).
 
     ``log_det=False`` leaves out ln|S|, ``dim_term=False`` leaves out n ln 2pi (ablations).
+    IMM pairs (:attr:`ScanPairs.log_lik <tracker.association.pairs.ScanPairs>`): -2 ln sum_j
+    c_j N(z; z_j, S_j) - 2 ln P_D (docs/imm.md, "Association distance"), which has no
+    separate ln|S| or n ln 2pi to leave out.
     """
+    if pairs.log_lik is not None:
+        if not (log_det and dim_term):
+            raise InputError(
+                "log_det and dim_term ablations have no meaning for a mixture likelihood",
+                "options.log_det" if not log_det else "options.dim_term",
+            )
+        return -2.0 * pairs.log_lik + neg2_log(p_d)
     return asso_ll_from_maha(
         pairs.d2_maha, pairs.log_det_s, pairs.dim, p_d, log_det=log_det, dim_term=dim_term
     )

@@ -68,7 +68,20 @@ class ScanPairs:
         ``dim`` block; the identity after). The gate computed both once; the update of a track
         with its detection reuses them (:func:`tracker.filters.kalman.update_factored`), so S and
         its factor are formed once per pair and scan. None when the pairs were built without
-        them (then the update factors S itself).
+        them (then the update factors S itself), and for IMM pairs (whose update factors each
+        model's S_j, :func:`tracker.filters.imm.update`).
+    log_false : float array (N_D,) or None
+        Every detection's ln(beta_FD,j / beta_FD) from its score (None: none).
+    log_lik : float array (M,) or None
+        IMM pairs (:mod:`tracker.association.imm_pairs`): the mixture log-likelihood
+        ln sum_j c_j N(z; z_j, S_j) of each pair, which replaces the single Gaussian's
+        ln N = -(d2_Maha + ln|S| + n ln 2pi) / 2 wherever a strategy or the score reads it
+        (:meth:`neg_log_likelihood2`); ``d2_maha`` and ``log_det_s`` are then those of the
+        moment-matched measurement z_bar, S_bar. None: single-Gaussian pairs.
+    d2_gate : float array (M,) or None
+        IMM pairs: the gate statistic, min(d2 of z_bar, S_bar; min_j d2 of model j), compared
+        with chi2.ppf(P_G, n) by :meth:`gated` (docs/strategies.md, "IMM tracks"). None: the
+        gate is d2_Maha.
     """
 
     n_tracks: int
@@ -82,6 +95,8 @@ class ScanPairs:
     white: NDArray[np.float64] | None = None
     chol: NDArray[np.float64] | None = None
     log_false: NDArray[np.float64] | None = None
+    log_lik: NDArray[np.float64] | None = None
+    d2_gate: NDArray[np.float64] | None = None
 
     @property
     def size(self) -> int:
@@ -90,7 +105,11 @@ class ScanPairs:
 
     def neg_log_likelihood2(self) -> NDArray[np.float64]:
         """-2 ln N(z_j; h(x_i^-), S_ij) per pair = d2_Maha + ln|S| + n ln 2pi (d2_AssoLL with
-        P_D = 1, :func:`~tracker.association.distances.asso_ll_from_maha`)."""
+        P_D = 1, :func:`~tracker.association.distances.asso_ll_from_maha`); for IMM pairs
+        -2 ln sum_j c_j N(z_j; z_ij, S_ij), -2 x :attr:`log_lik` (docs/imm.md, "Association
+        distance")."""
+        if self.log_lik is not None:
+            return -2.0 * self.log_lik
         return asso_ll_from_maha(self.d2_maha, self.log_det_s, self.dim)
 
     def select(self, tracks: NDArray[np.intp], dets: NDArray[np.intp]) -> ScanPairs:
@@ -149,6 +168,8 @@ class ScanPairs:
             log_false=(
                 self.log_false if self.log_false is None or dets is None else self.log_false[dets]
             ),
+            log_lik=None if self.log_lik is None else self.log_lik[keep],
+            d2_gate=None if self.d2_gate is None else self.d2_gate[keep],
         )
 
     def with_log_false(self, log_false: NDArray[np.float64]) -> ScanPairs:
@@ -186,8 +207,9 @@ class ScanPairs:
 
     def gated(self, gate_probability: float) -> ScanPairs:
         """The pairs with d2_Maha <= chi2.ppf(gate_probability, n) (a narrower gate than the
-        one they were formed with)."""
-        keep = np.flatnonzero(self.d2_maha <= gate_table(gate_probability)[self.dim])
+        one they were formed with); IMM pairs compare :attr:`d2_gate` instead."""
+        d2 = self.d2_maha if self.d2_gate is None else self.d2_gate
+        keep = np.flatnonzero(d2 <= gate_table(gate_probability)[self.dim])
         if keep.size == self.size:
             return self
         return self._taken(

@@ -12,6 +12,9 @@ The tracker's motion model (``tracker.motion``) is its own, apart from the truth
     motion: {model: combined, blocks: [{model: ct, q: 1, q_omega: 1.0e-4},
                                        {model: cv, q: 0.1, axes: z}]}
     filter: ekf                                 # or ukf
+    motion: {imm: {models: [{model: cv, q: 0.5}, {model: ct, q: 0.5, q_omega: 1.0e-4}],
+                   transition: [[0.95, 0.05], [0.05, 0.95]], fill: {omega: [0, 1.0e-4]}}}
+                                                # IMM tracks (tracker.config.imm_section)
 
 Every mistake raises :class:`~tracker.errors.ScenarioError` naming file:line and the key path;
 a strategy's bad option names its own key (``tracker.options.KEY``).
@@ -23,10 +26,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from tracker.config.imm_section import parse_imm
 from tracker.config.initial_tracks import InitialTracksSpec, parse_initial_tracks
 from tracker.config.lifecycle import parse_initiation
 from tracker.core import Initiation, StartTracks, TrackLogic
 from tracker.errors import InputError, OptionError
+from tracker.filters.imm import ImmModels
 from tracker.filters.motion import (
     Combined,
     ConstantAcceleration,
@@ -65,11 +70,11 @@ class TrackerSpec:
     p_d: PerSensor = None
     beta_fd: PerSensor = None
     beta_nt: PerSensor = None
-    motion: MotionModel = field(default_factory=lambda: ConstantVelocity(q=1.0))
+    motion: MotionModel | ImmModels = field(default_factory=lambda: ConstantVelocity(q=1.0))
     filter: str = "ekf"
     #: further motion models by name (``tracker.motions``), for a comparison over motion
     #: models (``tracker compare --strategies NAME:motion=KEY``)
-    motions: dict[str, MotionModel] = field(default_factory=dict)
+    motions: dict[str, MotionModel | ImmModels] = field(default_factory=dict)
     lifecycle: TrackLogic = field(default_factory=HistoryLogic)
     initiation: Initiation = field(default_factory=OnePointInitiation)
     start_tracks: StartTracks = "unassigned"
@@ -145,15 +150,17 @@ def _q_pair(node: Node) -> float | tuple[float, float]:
     return q.number(0.0)
 
 
-def parse_motion_model(
-    node: Node, truth_state: StateLayout = CV_2D, whole: bool = True
-) -> MotionModel:
+def parse_motion_model(node: Node, truth_state: StateLayout = CV_2D, whole: bool = True) -> Any:
     """The tracker's motion model of a ``tracker.motion`` mapping (module docstring), in a
     scenario whose truth has the state ``truth_state`` (constant velocity along its axes by
     default: ``[x, y, vx, vy]``, or ``[x, y, z, vx, vy, vz]`` in 3-D); ``whole``: a model of
-    its own (checked by ``check_motion_model``), not a block of a combined one."""
+    its own (checked by ``check_motion_model``), not a block of a combined one. ``{imm:
+    {...}}`` is an IMM model set (:func:`tracker.config.imm_section.parse_imm`)."""
     if not isinstance(node.value, dict):
         raise node.error("expected a mapping such as {model: cv, q: 1}")
+    if whole and "imm" in node.value:
+        node.mapping(("imm",))
+        return parse_imm(node.child("imm"), truth_state, parse_motion_model)
     model = node.child("model", "cv").string(MOTION_MODELS)
     node.mapping(_MOTION_KEYS[model])
     axes_default = "".join(truth_state.axes)
@@ -229,7 +236,7 @@ def parse_fixed_motion(node: Node) -> MotionModel:
     return parse_motion_model(node, CV_2D)
 
 
-def _named_motions(node: Node, truth_state: StateLayout) -> dict[str, MotionModel]:
+def _named_motions(node: Node, truth_state: StateLayout) -> dict[str, MotionModel | ImmModels]:
     """``tracker.motions``: a mapping of names to motion models of ``tracker.motion``'s form
     (:func:`parse_motion_model`)."""
     if not isinstance(node.value, dict):

@@ -13,6 +13,7 @@ from tracker.association.params import AssociationParams
 from tracker.association.strategy import AssociationStrategy
 from tracker.core.protocols import Initiation, StartTracks, TrackLogic
 from tracker.errors import InputError
+from tracker.filters.imm import ImmModels
 from tracker.filters.motion import ConstantVelocity, MotionModel, check_motion_model
 from tracker.filters.state import StateLayout
 from tracker.lifecycle.confidence import ScoreModel
@@ -30,13 +31,31 @@ def require(obj: object, methods: tuple[str, ...], where: str, what: str) -> Non
         raise InputError(f"must be {what}, got {obj!r}", where)
 
 
-def motion_model(motion: MotionModel | None) -> MotionModel:
+def motion_model(motion: MotionModel | ImmModels | None) -> MotionModel | ImmModels:
     """A motion model (default: constant velocity, q = 1 m^2/s^3) whose F, Q, f and Jacobian
-    give finite arrays of its state's shape (:func:`check_motion_model`)."""
+    give finite arrays of its state's shape (:func:`check_motion_model`), or an IMM model set
+    (:class:`~tracker.filters.imm.ImmModels`, whose models it checked when it was made)."""
+    if isinstance(motion, ImmModels):
+        return motion
     out = motion if motion is not None else ConstantVelocity(q=1.0)
     require(out, ("Q", "f", "jacobian"), "motion", "a motion model such as ConstantVelocity(q=...)")
     check_motion_model(out, "motion")
     return out
+
+
+def imm_strategy(models: ImmModels | None, strategy: AssociationStrategy) -> None:
+    """IMM tracks of r > 1 models: the ablations ``log_det`` / ``dim_term`` of gnn-assoll and
+    the mht leave terms out of one Gaussian's d2_AssoLL, which a mixture's -2 ln p(z) does not
+    have (docs/strategies.md, "IMM tracks"): InputError naming the option."""
+    if models is None or models.r == 1:
+        return
+    for key in ("log_det", "dim_term"):
+        if getattr(strategy, key, True) is False:
+            raise InputError(
+                f"{key}=false drops a term of one Gaussian's d2_AssoLL; an IMM track's entry is"
+                " -2 ln of its mixture likelihood, which has no such term",
+                f"strategy_options.{key}",
+            )
 
 
 def strategy(strategy: str | AssociationStrategy, options: dict | None) -> AssociationStrategy:

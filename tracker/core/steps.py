@@ -13,9 +13,11 @@ from numpy.typing import NDArray
 
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import SoftUpdate
+from tracker.core.imm_steps import imm_of, predict_imm, start_modes
 from tracker.core.protocols import Initiation
 from tracker.errors import DetectionError, InputError
 from tracker.filters.gaussian import Filter
+from tracker.filters.imm import ImmModels, combine
 from tracker.filters.motion import MotionModel
 from tracker.filters.pda import mixture_moments
 from tracker.pose import Pose
@@ -34,9 +36,16 @@ def check_scan_time(previous: float | None, time: float) -> None:
         )
 
 
-def predict_tracks(tracks: TrackSet, motion: MotionModel, dt: float, filter: Filter) -> None:
-    """Predict every track by ``dt`` in place (docs/architecture.md, "One scan", step 2)."""
+def predict_tracks(
+    tracks: TrackSet, motion: MotionModel | ImmModels, dt: float, filter: Filter
+) -> None:
+    """Predict every track by ``dt`` in place (docs/architecture.md, "One scan", step 2); the
+    IMM prediction of every model for an :class:`~tracker.filters.imm.ImmModels`
+    (:func:`tracker.core.imm_steps.predict_imm`)."""
     if not len(tracks):
+        return
+    if isinstance(motion, ImmModels):
+        predict_imm(tracks, motion, dt, filter)
         return
     tracks.x, tracks.P = filter.predict(motion, tracks.x, tracks.P, dt)
 
@@ -46,7 +55,7 @@ def prepare_scan(
     previous_time: float | None,
     time: float,
     detections: Sequence[Detection] | ArrayScan,
-    motion: MotionModel,
+    motion: MotionModel | ImmModels,
     filter: Filter,
     pose: Pose | None = None,
 ) -> tuple[Scan, TrackSet]:
@@ -59,7 +68,8 @@ def prepare_scan(
     if pose is not None and not isinstance(pose, Pose):
         raise InputError(f"must be a tracker.pose.Pose, got {type(pose).__name__}", "pose")
     check_scan_time(previous_time, time)
-    scan = make_scan(time, detections, motion.state)
+    state = motion.common if isinstance(motion, ImmModels) else motion.state
+    scan = make_scan(time, detections, state)
     if pose is not None:
         scan = to_world(scan, pose)
     predicted = tracks.copy(arrays=False)  # the prediction assigns new x and P
@@ -84,16 +94,25 @@ def check_finite(tracks: TrackSet, what: str) -> None:
 
 
 def initiate_tracks(
-    initiation: Initiation, scan: Scan, det_index: NDArray[np.intp], first_id: int
+    initiation: Initiation,
+    scan: Scan,
+    det_index: NDArray[np.intp],
+    first_id: int,
+    models: ImmModels | None = None,
 ) -> TrackSet:
     """Tentative tracks from the detections ``det_index`` that the initiation starts, with ids
-    ``first_id, first_id + 1, ...`` in detection order."""
+    ``first_id, first_id + 1, ...`` in detection order; IMM tracks (``models``) start every
+    model from the initiation's estimate (:func:`tracker.core.imm_steps.start_modes`)."""
     det_index = np.asarray(det_index, dtype=np.intp)
     x0, P0, started = initiation.initiate(scan, det_index)
     started = np.asarray(started, dtype=bool)
     det = det_index[started]
     ids = np.arange(first_id, first_id + det.size, dtype=np.int64)
-    born = TrackSet.new(ids, x0[started], P0[started], scan.time, det)
+    x0, P0 = x0[started], P0[started]
+    modes = None if models is None else start_modes(models, x0, P0)
+    born = TrackSet.new(ids, x0, P0, scan.time, det, modes=modes)
+    if models is not None and models.r > 1:  # x and P: the combination of the models
+        born.x, born.P = combine(imm_of(born))
     take_detection_extras(born, scan)
     return born
 

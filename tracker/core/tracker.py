@@ -18,6 +18,7 @@ from tracker.association.params import AssociationParams
 from tracker.association.plan import HypothesisManagement, ScanPlan
 from tracker.association.strategy import NEW_TRACK, AssociationStrategy, hypotheses_of
 from tracker.core.decision import ScanDecision, scan_decision
+from tracker.core.imm_steps import imm_of, imm_pairs, imm_update_rows, start_modes
 from tracker.core.protocols import Initiation, StartTracks, TrackLogic
 from tracker.core.steps import (
     check_finite,
@@ -28,6 +29,8 @@ from tracker.core.steps import (
 )
 from tracker.errors import InputError
 from tracker.filters.gaussian import Filter, FilterBackend
+from tracker.filters.imm import ImmModels, combine
+from tracker.filters.imm_likelihood import ImmProjection
 from tracker.filters.motion import MotionModel
 from tracker.filters.registry import make_filter
 from tracker.filters.state import StateLayout
@@ -44,8 +47,12 @@ class Tracker:
 
     Parameters
     ----------
-    motion : MotionModel
-        Motion model of every track (default: constant velocity, q = 1 m^2/s^3).
+    motion : MotionModel or ImmModels
+        Motion model of every track (default: constant velocity, q = 1 m^2/s^3), or an
+        :class:`~tracker.filters.imm.ImmModels` model set: every track is then an interacting
+        multiple model (IMM) track, its models and mode probabilities kept through the scan
+        (docs/imm.md, "Inside the tracker"; its state is the set's common state, reported as
+        the moment-matched combination, ``Track.mode_probabilities`` the modes).
     strategy : str or AssociationStrategy
         Association strategy, by name (``"gnn-maha"``, ``"gnn-assoll"``, ``"mht"``,
         ``"jpda"``; :func:`tracker.strategies.strategy_names`) or as an object.
@@ -111,11 +118,13 @@ class Tracker:
         filter: str | Filter = "ekf",
         score_model: ScoreModel | None = None,
     ) -> None:
-        self.motion: MotionModel = checks.motion_model(motion)
+        self.motion: MotionModel | ImmModels = checks.motion_model(motion)
+        self.imm: ImmModels | None = self.motion if isinstance(self.motion, ImmModels) else None
         self.strategy: AssociationStrategy = checks.strategy(strategy, strategy_options)
+        checks.imm_strategy(self.imm, self.strategy)
         self.params = checks.association_params(params)
         self.lifecycle: TrackLogic = checks.track_logic(lifecycle)
-        self.initiation: Initiation = checks.initiation(initiation, self.motion.state)
+        self.initiation: Initiation = checks.initiation(initiation, self.layout)
         self.filter: Filter = make_filter(filter, filter_backend)
         self.filter_backend: FilterBackend = filter_backend
         self.start_tracks: StartTracks = checks.start_tracks(start_tracks)
@@ -128,7 +137,9 @@ class Tracker:
     @property
     def layout(self) -> StateLayout:
         """The tracks' state: the motion model's (:attr:`MotionModel.state
-        <tracker.filters.motion.MotionModel>`)."""
+        <tracker.filters.motion.MotionModel>`), or an IMM set's common state."""
+        if isinstance(self.motion, ImmModels):
+            return self.motion.common
         return self.motion.state
 
     def reset(self) -> Tracker:
@@ -142,10 +153,11 @@ class Tracker:
         self.time: float | None = None
         # the confirmed tracks of every hypothesis, once each (the pool: the first _n_pool
         # rows), then the tentative tracks
-        self._tracks = TrackSet.empty(self.layout.dim)
+        r = 0 if self.imm is None else self.imm.r
+        self._tracks = TrackSet.empty(self.layout.dim, r)
         self._n_pool = 0
         # what ``step`` returned: the best hypothesis's tracks
-        self.state = TrackSet.empty(self.layout.dim)
+        self.state = TrackSet.empty(self.layout.dim, r)
         self._snapshot = self.state.snapshot(float("nan"), self.layout)
         self._next_id = 0
         self.last_pairs: ScanPairs | None = None
@@ -211,7 +223,11 @@ class Tracker:
         )
         # 3. pairs, gated once at the wider of the assignment and birth gates
         wide = max(params.gate_probability, self.birth_gate)
-        pairs = scan_pairs(predicted.x, predicted.P, scan, wide, filter=self.filter)
+        if self.imm is None:
+            pairs = scan_pairs(predicted.x, predicted.P, scan, wide, filter=self.filter)
+            projections = None
+        else:  # the mixture's pairs (tracker.association.imm_pairs)
+            pairs, projections = imm_pairs(self.imm, self.filter, predicted, scan, wide)
         log_false = false_log_factor(self.score_model, scan.score, scan.size)
         if log_false is not None:  # each detection's own beta_FD (tracker.lifecycle.confidence)
             pairs = pairs.with_log_false(log_false)
@@ -224,7 +240,7 @@ class Tracker:
         # 4c. births from what is left
         born = self._births(scan, pairs, plan, free, t_label)
         # 5. update every kept and born row; 6. lifecycle, and the new pool
-        tracks, loglik = self._update(predicted, scan, pairs, plan, t_det, born)
+        tracks, loglik = self._update(predicted, scan, pairs, plan, t_det, born, projections)
         if log_false is not None:  # the score logic's increments with each detection's l
             _add_score_ratio(tracks, loglik, -log_false, len(tracks) - len(born))
         self.lifecycle.update(tracks, loglik, params)
@@ -268,7 +284,7 @@ class Tracker:
         left = free[t_label == NEW_TRACK] if self.start_tracks == "new-track" else free[t_label < 0]
         missed = plan.src[plan.best & (plan.det < 0)]
         candidates = pairs.outside_gates(missed, left)
-        return initiate_tracks(self.initiation, scan, candidates, self._next_id)
+        return initiate_tracks(self.initiation, scan, candidates, self._next_id, self.imm)
 
     def _update(
         self,
@@ -278,11 +294,13 @@ class Tracker:
         plan: ScanPlan,
         t_det: NDArray[np.intp],
         born: TrackSet,
+        projections: list[ImmProjection] | None = None,
     ) -> tuple[TrackSet, NDArray[np.float64]]:
         """Step 5: the confirmed tracks' new pool rows, the tentative tracks and the tracks born,
         in one set, each row updated with its detection (the born ones have none; a soft
         plan's rows take the mixture of their alternatives). Returns the set and each row's
-        ln N(z; h(x^-), S) (:func:`update_rows`)."""
+        ln N(z; h(x^-), S) (:func:`update_rows`; IMM tracks, with the scan's ``projections``:
+        :func:`~tracker.core.imm_steps.imm_update_rows` and ln of the mixture)."""
         n_pool, n_tent = self._n_pool, len(self._tracks) - self._n_pool
         t_rows = np.arange(n_pool, n_pool + n_tent, dtype=np.intp)
         rows = np.concatenate([plan.src, t_rows])
@@ -295,7 +313,22 @@ class Tracker:
         n_b = len(born)
         det = np.concatenate([kept.detection, np.full(n_b, -1, np.intp)])
         rows = np.concatenate([rows, np.full(n_b, -1, np.intp)])
-        loglik = update_rows(self.filter, predicted, scan, pairs, rows, det, plan.soft, tracks)
+        if self.imm is None:
+            loglik = update_rows(self.filter, predicted, scan, pairs, rows, det, plan.soft, tracks)
+        else:
+            assert projections is not None
+            loglik = imm_update_rows(
+                self.imm,
+                self.filter,
+                predicted,
+                scan,
+                projections,
+                pairs,
+                rows,
+                det,
+                plan.soft,
+                tracks,
+            )
         check_finite(tracks, "update")  # a final guard: no inf or NaN is kept or returned
         return tracks, loglik
 
@@ -335,7 +368,11 @@ class Tracker:
         time, x, P = checks.prior(self.layout, time, x, P)
         k = x.shape[0]
         ids = np.arange(k, dtype=np.int64)
-        born = TrackSet.new(ids, x, symmetrize(P), time, np.full(k, -1, np.intp))
+        P = symmetrize(P)
+        modes = None if self.imm is None else start_modes(self.imm, x, P)
+        born = TrackSet.new(ids, x, P, time, np.full(k, -1, np.intp), modes=modes)
+        if self.imm is not None and self.imm.r > 1:  # x and P: the models' combination
+            born.x, born.P = combine(imm_of(born))
         born.status[:] = TrackStatus.CONFIRMED
         none = np.zeros(0, np.intp)
         nothing = np.zeros(0, bool)

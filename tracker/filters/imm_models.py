@@ -180,7 +180,7 @@ def check_transition(T: ArrayLike, r: int, where: str = "transition") -> Array:
     if bad.size:
         i = int(bad[0])
         raise InputError(
-            f"is not row-stochastic: row {i} sums to {sums[i]!r}, every row must sum to 1 "
+            f"is not row-stochastic: row {i} sums to {float(sums[i])!r}, every row must sum to 1 "
             "(p_ij = P(mode j now | mode i before))",
             where,
         )
