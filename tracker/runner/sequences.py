@@ -78,11 +78,13 @@ def frame_scans(
     groups = boxes.frame_groups()
     last = max(groups, default=-1)
     empty = np.zeros(0, np.intp)
+    bev = boxes.xyz[:, [0, 2]]
+    attributes = _attributes(boxes, np.arange(len(boxes)))  # once for the whole sequence
     for frame in range(last + 1):
         rows = groups.get(frame, empty)
-        z = boxes.xyz[rows][:, [0, 2]]
         R = np.broadcast_to(config.R, (rows.size, 2, 2))
-        yield frame, BoxScan(H1, z, R, boxes.score[rows], _attributes(boxes, rows))
+        taken = tuple(attributes[i] for i in rows.tolist())
+        yield frame, BoxScan(H1, bev[rows], R, boxes.score[rows], taken)
 
 
 def _attributes(boxes: KittiBoxes, rows: NDArray[np.intp]) -> tuple[dict[str, Any], ...]:
