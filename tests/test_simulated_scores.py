@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from tracker.errors import DetectionError, ScenarioError
+from tracker.errors import DetectionError, InputError, ScenarioError
 from tracker.lifecycle.confidence import fit_score_model
 from tracker.simulation.frames import SensorScan
 from tracker.simulation.recorded import read_recording, write_recording
@@ -132,3 +132,40 @@ def test_a_bad_scores_section_names_its_key():
         _scenario("    scores: {target: [6.0, 1.5], clutter: [2.0]}")
     with pytest.raises(ScenarioError, match=r"scores.target\[1\]: must be > 0"):
         _scenario("    scores: {target: [6.0, 0.0], clutter: [2.0, 1.0]}")
+
+
+def test_a_scenario_tracker_takes_a_score_model_and_the_class_test():
+    """``tracker.score_model`` reaches the Tracker; with the simulated scores the evidence of
+    a track is the sum of l(s) = slope s + intercept over its detections (hand formula); a
+    logic with confirm_evidence and no model is refused when the tracker is built."""
+    from tracker.runner.build import build_tracker
+
+    text = SCENARIO.replace(
+        "SCORES\n", "    scores: {target: [6.0, 1.5], clutter: [2.0, 1.5]}\n"
+    ).replace(
+        "  strategy: gnn-assoll\n",
+        "  strategy: gnn-assoll\n  score_model: {logistic: {slope: 1.78, intercept: -7.1}}\n"
+        "  lifecycle: {logic: score, confirm_evidence: 0.0}\n",
+    )
+    s = scenario_from_text(text)
+    t = build_tracker(s)
+    assert (t.score_model.slope, t.score_model.intercept) == (1.78, -7.1)
+    frames = simulate(s)
+    taken: dict[int, float] = {}
+    for f in frames[:10]:
+        (scan,) = f.scans
+        tracks = t.step(f.time, scan)
+        lr = 1.78 * scan.score - 7.1
+        for tr in tracks:
+            if tr.detection >= 0:
+                taken[tr.id] = taken.get(tr.id, 0.0) + lr[tr.detection]
+            assert tr.evidence == pytest.approx(taken.get(tr.id, 0.0), abs=1e-9)
+    no_model = scenario_from_text(
+        SCENARIO.replace("SCORES\n", "").replace(
+            "  strategy: gnn-assoll\n",
+            "  strategy: gnn-assoll\n  lifecycle: {logic: score, confirm_evidence: 0.0}\n",
+        )
+    )
+    with pytest.raises(InputError) as err:
+        build_tracker(no_model)
+    assert err.value.where == "lifecycle.confirm_evidence"

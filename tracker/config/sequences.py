@@ -33,8 +33,9 @@ from numpy.typing import NDArray
 
 from tracker.association.params import AssociationParams
 from tracker.config.lifecycle import parse_lifecycle
+from tracker.config.score_model import parse_score_model
 from tracker.config.tracker_section import TrackerSpec, parse_tracker, per_sensor
-from tracker.lifecycle.confidence import BinnedScore, LogisticScore, ScoreModel
+from tracker.lifecycle.confidence import ScoreModel
 from tracker.nodes import Node
 from tracker.yamlio import load_yaml
 
@@ -62,21 +63,6 @@ class SequenceConfig:
     tracker: TrackerSpec
     params: AssociationParams
     source: str
-
-
-def _score_model(node: Node) -> ScoreModel | None:
-    if node.value is None:
-        return None
-    node.mapping(("logistic", "binned"))
-    if node.has("logistic"):
-        lg = node.child("logistic").mapping(("slope", "intercept"))
-        return LogisticScore(lg.child("slope").number(), lg.child("intercept").number())
-    bn = node.child("binned").mapping(("centres", "values"))
-    centres = bn.child("centres").array((None,))
-    values = bn.child("values").array((centres.size,))
-    if centres.size < 2 or not np.all(np.diff(centres) > 0):
-        raise bn.error("needs at least two increasing centres", "centres")
-    return BinnedScore(tuple(centres.tolist()), tuple(values.tolist()))
 
 
 def _required(spec_value: object, node: Node, key: str) -> float:
@@ -108,7 +94,14 @@ def parse_sequence_config(data: Any, marks: dict, file: str) -> SequenceConfig:
     lifecycle = parse_lifecycle(
         tracker_node.child("lifecycle", {}), params, spec.motion.state.position
     )
-    score_model = _score_model(det.child("score_model", None))
+    score_model = parse_score_model(det.child("score_model", None))
+    if spec.score_model is not None:
+        if score_model is not None:
+            raise tracker_node.error(
+                "give the score model once: detections.score_model or tracker.score_model",
+                "score_model",
+            )
+        score_model = spec.score_model
     report = out.child("report", "updated").string(REPORTS)
     fill_gaps = out.child("fill_gaps", False).boolean()
     if fill_gaps and report != "updated":

@@ -29,6 +29,7 @@ from typing import Any
 from tracker.config.imm_section import parse_imm
 from tracker.config.initial_tracks import InitialTracksSpec, parse_initial_tracks
 from tracker.config.lifecycle import parse_initiation
+from tracker.config.score_model import parse_score_model
 from tracker.core import Initiation, StartTracks, TrackLogic
 from tracker.errors import InputError, OptionError
 from tracker.filters.imm import ImmModels
@@ -44,6 +45,7 @@ from tracker.filters.motion import (
 )
 from tracker.filters.registry import FILTER_NAMES
 from tracker.filters.state import CV_2D, StateLayout
+from tracker.lifecycle.confidence import ScoreModel
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
 from tracker.nodes import Node
@@ -80,6 +82,8 @@ class TrackerSpec:
     start_tracks: StartTracks = "unassigned"
     birth_gate: float = 0.9999
     initial_tracks: InitialTracksSpec | None = None
+    #: how a detection's confidence enters the likelihood (tracker.config.score_model)
+    score_model: ScoreModel | None = None
 
 
 def per_sensor(value: PerSensor, sensor: str) -> float | None:
@@ -277,6 +281,7 @@ def parse_tracker(tr: Node, names: list[str], truth_state: StateLayout = CV_2D) 
             "start_tracks",
             "birth_gate",
             "initial_tracks",
+            "score_model",
         )
     )
     strategy_node = tr.child("strategy", "gnn-maha")
@@ -309,4 +314,5 @@ def parse_tracker(tr: Node, names: list[str], truth_state: StateLayout = CV_2D) 
             if tr.has("initial_tracks")
             else None
         ),
+        score_model=parse_score_model(tr.child("score_model", None)),
     )

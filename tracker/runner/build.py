@@ -64,6 +64,7 @@ def tracker_from_spec(
         if variant.filter is not None:
             filter_name = variant.filter
     kwargs.setdefault("filter", filter_name)
+    kwargs.setdefault("score_model", getattr(spec, "score_model", None))
     return Tracker(
         motion=motion,
         strategy=name,
