@@ -169,3 +169,26 @@ def test_a_scenario_tracker_takes_a_score_model_and_the_class_test():
     with pytest.raises(InputError) as err:
         build_tracker(no_model)
     assert err.value.where == "lifecycle.confirm_evidence"
+
+
+def test_scored_clutter_has_the_detections_of_heavy_clutter():
+    """The bundled scored_clutter.yaml is heavy_clutter.yaml with scores: the same truth and
+    the same detections, every one with a score; its score model is the exact log ratio of its
+    sensor's two normals (slope (6 - 2) / 1.5^2, intercept (4 - 36) / (2 * 1.5^2))."""
+    from pathlib import Path
+
+    from tracker.runner.build import build_tracker
+    from tracker.simulation.scenario import load_scenario
+
+    root = Path(__file__).resolve().parents[1] / "scenarios"
+    scored, plain = (
+        load_scenario(root / "scored_clutter.yaml"),
+        load_scenario(root / "heavy_clutter.yaml"),
+    )
+    a, b = simulate(scored), simulate(plain)
+    for field in ("z", "R", "origin"):
+        np.testing.assert_array_equal(_all(a, field), _all(b, field))
+    assert np.isfinite(_all(a, "score")).all()
+    model = build_tracker(scored).score_model
+    assert model.slope == pytest.approx(4.0 / 2.25, abs=1e-4)
+    assert model.intercept == pytest.approx(-32.0 / 4.5, abs=1e-4)
