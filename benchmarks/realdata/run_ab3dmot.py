@@ -2,6 +2,7 @@
 PointRCNN Car detections, as its docs run it, and write its results in KITTI tracking format.
 
     python benchmarks/realdata/run_ab3dmot.py OUT [--seqs 0000 0002 ...] [--data DIR] [--keep]
+        [--timing-only]
 
 AB3DMOT is no dependency of the project: it runs in the benchmark environment
 (/work/benchvenv-kitti, README.md beside this file), from its fetched sources, copied into a
@@ -27,11 +28,12 @@ Then, in that copy, as docs/KITTI.md and the README's quick demo run it:
    score is below a per-class threshold (Car 3.240738 for PointRCNN, chosen by its authors as
    the threshold of highest MOTA on the val half, ``get_threshold`` in AB3DMOT_libs/utils.py).
 
-Writes ``OUT/ab3dmot/data/NNNN.txt`` (step 1) and ``OUT/ab3dmot_conf/data/NNNN.txt`` (step 2),
-the devkit's layout, and ``OUT/ab3dmot_run.json``: frames per second by AB3DMOT's own timing
-(the wall time inside its ``track()`` calls, from its log), by the CPU time inside those calls
-(what another load on the shared machine changes least), and by the wall time of main()
-(reading, tracking, writing its result, log and affinity files); the commands, the versions.
+Writes ``OUT/ab3dmot/data/NNNN.txt`` (step 1) and ``OUT/ab3dmot_conf/data/NNNN.txt`` (step 2,
+left out with ``--timing-only``), the devkit's layout, and ``OUT/ab3dmot_run.json``: frames per
+second by AB3DMOT's own timing (the wall time inside its ``track()`` calls, from its log), by
+the CPU time inside those calls (what another load on the shared machine changes least), and
+by the wall time of main() (reading, tracking, writing its result, log and affinity files); the
+commands, the versions. fps.py beside this file calls :func:`run_ab3dmot` for its timing.
 """
 
 from __future__ import annotations
@@ -133,24 +135,25 @@ def commit_of(path: Path) -> str | None:
     return stamp.read_text().strip() if stamp.exists() else None
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("out", type=Path, help="output directory")
-    parser.add_argument("--seqs", nargs="+", help="training sequences (default: all ten)")
-    parser.add_argument("--data", help="the KITTI data (default ../shared/realdata/kitti)")
-    parser.add_argument("--keep", action="store_true", help="keep the temporary AB3DMOT copy")
-    args = parser.parse_args(argv)
-    seqs = sequences(args.seqs)
-    data = data_root(args.data)
+def run_ab3dmot(
+    out: Path,
+    seqs: list[str],
+    data: Path,
+    *,
+    confidence_filter: bool = True,
+    keep: bool = False,
+) -> dict:
+    """AB3DMOT on ``seqs``: its results in ``out`` (``ab3dmot/``, and ``ab3dmot_conf/`` with
+    ``confidence_filter``) and ``out/ab3dmot_run.json``; the record written there."""
     python = bench_python()
-    args.out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix="ab3dmot-"))
     try:
         copy = lay_out(work, data, seqs)
         shutil.copyfile(HERE / "ab3dmot_driver.py", copy / "ab3dmot_driver.py")
         timing_json = work / "timing.json"
         track_cmd = [str(python), "ab3dmot_driver.py", ",".join(seqs), str(timing_json)]
-        wall_track = run(track_cmd, copy, args.out / "ab3dmot_main.log")
+        wall_track = run(track_cmd, copy, out / "ab3dmot_main.log")
         timing = json.loads(timing_json.read_text())
         wall_main = timing["wall_seconds_main"]
         own = own_timing(copy)
@@ -162,10 +165,11 @@ def main(argv: list[str] | None = None) -> None:
             "--result_sha",
             RESULT,
         ]
-        run(conf_cmd, copy, args.out / "ab3dmot_conf.log")
         results = copy / "results/KITTI"
-        collect(results / RESULT / "data_0", args.out / "ab3dmot", seqs)
-        collect(results / CONF / "data_0", args.out / "ab3dmot_conf", seqs)
+        collect(results / RESULT / "data_0", out / "ab3dmot", seqs)
+        if confidence_filter:
+            run(conf_cmd, copy, out / "ab3dmot_conf.log")
+            collect(results / CONF / "data_0", out / "ab3dmot_conf", seqs)
         frames = sum(FRAMES[s] for s in seqs)
         record = {
             "date": datetime.date.today().isoformat(),
@@ -189,26 +193,50 @@ def main(argv: list[str] | None = None) -> None:
             "commands": {
                 "track": "python3 main.py --dataset KITTI --split train --det_name pointrcnn"
                 " (through ab3dmot_driver.py)",
-                "confidence_filter": " ".join(conf_cmd[1:]),
             },
-            "results": {
-                "ab3dmot": str(args.out / "ab3dmot"),
-                "ab3dmot_conf": str(args.out / "ab3dmot_conf"),
-            },
+            "results": {"ab3dmot": str(out / "ab3dmot")},
         }
-        (args.out / "ab3dmot_run.json").write_text(json.dumps(record, indent=2) + "\n")
-        print(
-            f"AB3DMOT on {len(seqs)} sequences, {frames} frames: {own['fps']:.1f} FPS by its own"
-            f" timing ({own['seconds']:.2f} s in track()), {frames / wall_main:.1f} FPS by the"
-            f" wall time of main() ({wall_main:.2f} s), {record['fps_cpu_track']:.1f} FPS by the"
-            f" CPU time inside track() ({timing['cpu_seconds_track']:.2f} s)"
-        )
-        print(f"results: {args.out / 'ab3dmot'}, {args.out / 'ab3dmot_conf'}")
+        if confidence_filter:
+            record["commands"]["confidence_filter"] = " ".join(conf_cmd[1:])
+            record["results"]["ab3dmot_conf"] = str(out / "ab3dmot_conf")
+        (out / "ab3dmot_run.json").write_text(json.dumps(record, indent=2) + "\n")
+        return record
     finally:
-        if args.keep:
+        if keep:
             print(f"kept {work}", file=sys.stderr)
         else:
             shutil.rmtree(work, ignore_errors=True)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("out", type=Path, help="output directory")
+    parser.add_argument("--seqs", nargs="+", help="training sequences (default: all ten)")
+    parser.add_argument("--data", help="the KITTI data (default ../shared/realdata/kitti)")
+    parser.add_argument("--keep", action="store_true", help="keep the temporary AB3DMOT copy")
+    parser.add_argument(
+        "--timing-only",
+        action="store_true",
+        help="main.py only (its results and timing), without the confidence filter",
+    )
+    args = parser.parse_args(argv)
+    seqs = sequences(args.seqs)
+    record = run_ab3dmot(
+        args.out,
+        seqs,
+        data_root(args.data),
+        confidence_filter=not args.timing_only,
+        keep=args.keep,
+    )
+    own, frames = record["own_timing"], record["frames"]
+    print(
+        f"AB3DMOT on {len(seqs)} sequences, {frames} frames: {own['fps']:.1f} FPS by its own"
+        f" timing ({own['seconds']:.2f} s in track()), {record['fps_wall_main']:.1f} FPS by the"
+        f" wall time of main() ({record['wall_seconds_main']:.2f} s),"
+        f" {record['fps_cpu_track']:.1f} FPS by the CPU time inside track()"
+        f" ({record['cpu_seconds_track']:.2f} s)"
+    )
+    print("results: " + ", ".join(record["results"].values()))
 
 
 if __name__ == "__main__":
