@@ -2,13 +2,17 @@
 
 Errors a user can cause print one line (``tracker: error: <where>: <what>``) on stderr and exit
 with status 2; no traceback reaches the user. Ctrl-C prints ``tracker: interrupted`` and exits
-with 130 (raised once no module is being imported: :mod:`tracker.commands.interrupts`).
+with 130 (raised once no module is being imported: :mod:`tracker.commands.interrupts`). A closed
+standard output (``tracker run ... | head -1``) ends the command quietly with status 141
+(128 + SIGPIPE, what a Unix tool killed by SIGPIPE gives); the commands write their result
+files before they print, so nothing is lost.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -45,7 +49,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     previous = interrupt_after_imports([signal.SIGINT])
     try:
-        return int(args.func(args))
+        status = int(args.func(args))
+        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
+        return status
+    except BrokenPipeError:
+        return _closed_stdout()
     except TrackerError as exc:
         print(f"tracker: error: {exc}", file=sys.stderr)
         return 2
@@ -65,6 +73,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     finally:
         restore(previous)
+
+
+#: The exit status when standard output is closed under the command (128 + SIGPIPE).
+EXIT_CLOSED_PIPE = 128 + getattr(signal, "SIGPIPE", 13)
+
+
+def _closed_stdout() -> int:
+    """Standard output was closed by its reader: point it at /dev/null, so that the
+    interpreter's final flush does not fail again, and return :data:`EXIT_CLOSED_PIPE`."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # no file descriptor (a test's stream)
+        pass
+    return EXIT_CLOSED_PIPE
 
 
 if __name__ == "__main__":

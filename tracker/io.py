@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -102,3 +103,55 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
     with atomic_open(path, "wb") as f:
         f.write(data)
+
+
+# -- bounded reading ---------------------------------------------------------------------------
+#: How much is read at a time by :func:`read_bounded`.
+CHUNK = 1 << 20
+
+
+def read_bounded(path: str | Path, limit: int) -> bytes | None:
+    """The bytes of ``path``, read once (a pipe, a FIFO or a character device such as
+    ``/dev/zero`` can be read only once, and some never end), or None when it holds more than
+    ``limit`` bytes: a regular file is refused by its size before anything is read, any other
+    file after ``limit + 1`` bytes, so memory stays within ``limit`` plus one chunk.
+
+    Raises OSError as ``open`` and ``read`` do (FileNotFoundError, IsADirectoryError, ...).
+    """
+    with open(path, "rb") as f:
+        if is_regular(f) and os.fstat(f.fileno()).st_size > limit:
+            return None
+        return read_at_most(f, limit)
+
+
+def read_at_most(f: IO[bytes], limit: int) -> bytes | None:
+    """The rest of the open binary file ``f``, or None once it has given more than ``limit``
+    bytes (at most ``limit + 1`` are read)."""
+    parts: list[bytes] = []
+    total = 0
+    while True:
+        chunk = f.read(min(CHUNK, limit + 1 - total))
+        if not chunk:
+            break
+        parts.append(chunk)
+        total += len(chunk)
+        if total > limit:
+            return None
+    return b"".join(parts)
+
+
+def is_regular(f: IO[bytes]) -> bool:
+    """Whether the open file ``f`` is a regular file (not a pipe, FIFO, socket or device)."""
+    try:
+        return stat.S_ISREG(os.fstat(f.fileno()).st_mode)
+    except (OSError, ValueError):
+        return False
+
+
+def is_regular_file(path: str | Path) -> bool:
+    """Whether ``path`` is a regular file (not a pipe, FIFO, device or directory); False when
+    it cannot be examined (examining does not open it: a FIFO is not consumed)."""
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except OSError:
+        return False

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.errors import DetectionError, InputError
-from tracker.filters.measurement import LinearMeasurement, MeasurementModel
+from tracker.filters.measurement import LinearMeasurement, MeasurementModel, measurement_model
 from tracker.filters.state import CV_2D, StateLayout
 from tracker.linalg import PD_RTOL, is_positive_definite
 from tracker.pose import Pose
@@ -106,6 +106,33 @@ def _symmetric(
     return dev <= 1e-9 * scale
 
 
+def not_pd_reason(R: NDArray[np.float64], what: str = "R") -> str:
+    """Why the symmetric matrix ``R`` failed :func:`~tracker.linalg.is_positive_definite`:
+    indefinite (a negative eigenvalue beyond rounding: not a covariance at all) or singular
+    (a zero eigenvalue to within the test's ``PD_RTOL``, e.g. a correlation of +-1), with its
+    smallest eigenvalue. The verdict is taken on the correlation matrix ``D^-1/2 R D^-1/2``
+    (positive diagonal), so that it does not depend on units, as the test itself does not."""
+    R = np.asarray(R, dtype=float)
+    S = 0.5 * (R + R.T)
+    smallest = float(np.linalg.eigvalsh(S)[0])
+    diag = np.diag(S)
+    if np.any(diag < 0):
+        indefinite = True
+    else:
+        d = np.sqrt(np.where(diag > 0, diag, 1.0))
+        corr_min = float(np.linalg.eigvalsh(S / np.outer(d, d))[0])
+        indefinite = corr_min < -PD_RTOL * S.shape[0]
+    if indefinite:
+        return (
+            f"{what} is not positive definite: indefinite (smallest eigenvalue {smallest:.6g}),"
+            " not a covariance"
+        )
+    return (
+        f"{what} is not positive definite: singular to within {PD_RTOL:g} (smallest eigenvalue"
+        f" {smallest:.3g}), e.g. a correlation of +-1"
+    )
+
+
 def bind_model(model: MeasurementModel, state: StateLayout, where: str) -> MeasurementModel:
     """``model`` on ``state`` (its ``for_state``; a model without one is taken as it is), a
     model that does not fit the state a DetectionError naming ``where``."""
@@ -147,12 +174,8 @@ def _validated_group(
             raise DetectionError("R is not symmetric", f"detection {j}")
     pd = is_positive_definite(R)
     if not pd.all():
-        j = int(idx[np.argmin(pd)])
-        raise DetectionError(
-            f"R is not positive definite (singular to within {PD_RTOL:g}: e.g. a correlation "
-            "of +-1)",
-            f"detection {j}",
-        )
+        k = int(np.argmin(pd))
+        raise DetectionError(not_pd_reason(R[k]), f"detection {int(idx[k])}")
     z_problem = getattr(model, "z_problem", None)  # a model's own domain (range >= 0)
     if callable(z_problem):
         bad, reason = z_problem(z)
@@ -168,12 +191,63 @@ def _validated_group(
     return DetectionGroup(model, idx, z, R)
 
 
+def _scan_model(model: object) -> MeasurementModel:
+    """An array scan's model: a measurement model or one's name (``"H1"``), as
+    :meth:`Detection.make <tracker.types.Detection.make>` takes it."""
+    if isinstance(model, str):
+        try:
+            return measurement_model(model)
+        except InputError as exc:
+            raise DetectionError(exc.detail, "scan.model") from None
+    if not isinstance(model, MeasurementModel):
+        raise DetectionError(
+            "model must be a measurement model (H1, H2, H11, XYZ, LinearMeasurement, RangeBearing,"
+            f" RangeAzimuthElevation) or one's name, got {type(model).__name__}",
+            "scan.model",
+        )
+    return model
+
+
+def _real_array(values: object, what: str) -> NDArray[np.float64]:
+    """``values`` (an array scan's z or R) as floats; a complex entry (its imaginary part would
+    be dropped) or a non-numeric one (a string, None) is a DetectionError naming the first
+    detection that has one."""
+    try:
+        a = np.asarray(values)
+    except (TypeError, ValueError) as exc:  # ragged nesting
+        raise DetectionError(f"{what} is not an array of numbers: {exc}", "scan") from None
+    if a.dtype.kind in "iuf":
+        return a.astype(float, copy=False)
+    if a.dtype.kind == "c" and a.ndim >= 1 and a.shape[0]:
+        imag = np.abs(a.imag.reshape(a.shape[0], -1)).max(axis=1, initial=0.0)
+        j = int(np.argmax(imag != 0))  # the first with an imaginary part (0 if none has one)
+        raise DetectionError(
+            f"{what} is complex ({a.dtype}): z and R are real; the imaginary part would be lost",
+            f"detection {j}",
+        )
+    rows = a.reshape(a.shape[0], -1) if a.ndim >= 1 and a.shape[0] else a.reshape(1, -1)
+    for j, row in enumerate(rows):
+        for v in row.tolist():
+            if isinstance(v, complex) or np.iscomplexobj(v):
+                raise DetectionError(
+                    f"{what} has a complex entry {v!r}: z and R are real", f"detection {j}"
+                )
+            if isinstance(v, bool | np.bool_) or not isinstance(v, int | float | np.number):
+                raise DetectionError(
+                    f"{what} has an entry that is not a number: {v!r:.40}", f"detection {j}"
+                )
+    return a.astype(float)
+
+
 def make_array_scan(time: float, scan: ArrayScan, state: StateLayout = CV_2D) -> Scan:
-    """A scan of one model from arrays ``z (m, n)``, ``R (m, n, n)``, validated as make_scan."""
-    model = scan.model
+    """A scan of one model from arrays ``z (m, n)``, ``R (m, n, n)``, validated as make_scan.
+    The model may be named (``"H1"``), as for :meth:`Detection.make
+    <tracker.types.Detection.make>`; complex or non-numeric entries of z or R are refused with
+    the index of their detection."""
+    model = _scan_model(scan.model)
     n = model.dim
-    z = np.asarray(scan.z, dtype=float)
-    R = np.asarray(scan.R, dtype=float)
+    z = _real_array(scan.z, "z")
+    R = _real_array(scan.R, "R")
     m = z.shape[0] if z.ndim == 2 else -1
     if z.shape != (m, n) or R.shape != (m, n, n):
         raise DetectionError(

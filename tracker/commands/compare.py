@@ -47,6 +47,11 @@ def _with_interval(d: dict[str, Any], digits: int) -> str:
     return text
 
 
+def _note(text: str) -> None:
+    """A file found wrong and mended (a run of another study, computed again), on stderr."""
+    print(f"tracker: note: {text}", file=sys.stderr, flush=True)
+
+
 def run(args: argparse.Namespace) -> int:
     """``tracker compare``: check the arguments, run (or resume) the study and print its summary;
     the exit status (2 for bad input, 128 + signal number when interrupted)."""
@@ -75,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
             mot=args.mot,
             plots=args.plots,
             quiet=args.quiet,
+            on_notice=_note,
         )
     except KeyboardInterrupt as exc:
         name = signal.Signals(exc.signum).name if isinstance(exc, Interrupted) else "SIGINT"

@@ -236,6 +236,10 @@ def run(args: argparse.Namespace) -> int:
             breakdown=args.breakdown,
         )
     )
+    if args.json:  # the result file before the tables: a closed stdout loses nothing
+        atomic_write_text(args.json, json.dumps(results.to_json(), indent=2) + "\n")
+        if not args.quiet:
+            print(f"wrote {args.json}", file=sys.stderr)
     print(format_tables(results))
     if args.breakdown:
         print()
@@ -244,8 +248,4 @@ def run(args: argparse.Namespace) -> int:
         f"\n{settings.batches} batches x {settings.scenarios_per_batch} scenarios, "
         f"{workers} worker(s), {solver} solver, {results.elapsed_s:.1f} s"
     )
-    if args.json:
-        atomic_write_text(args.json, json.dumps(results.to_json(), indent=2) + "\n")
-        if not args.quiet:
-            print(f"wrote {args.json}", file=sys.stderr)
     return 0

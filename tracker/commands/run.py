@@ -51,14 +51,20 @@ def run(args: argparse.Namespace) -> int:
         result = run_scenario(
             scenario, strategy=args.strategy, seed=seed, filter_backend=args.filter_backend
         )
-    print_summary(result.summary())
+    # every result file is written before the summary is printed: a closed stdout (``| head``)
+    # ends the command quietly with nothing lost (docs/reliability.md, "Output to a pipe")
     if args.out:
         result.write(args.out)
-        print(f"  wrote {args.out}/tracks.csv and {args.out}/summary.json")
+    drawn = None
     if args.plot:
         from tracker.runner.picture import plot_run
 
-        print(f"  drew {plot_run(result, args.plot)}")
+        drawn = plot_run(result, args.plot)
+    print_summary(result.summary())
+    if args.out:
+        print(f"  wrote {args.out}/tracks.csv and {args.out}/summary.json")
+    if drawn is not None:
+        print(f"  drew {drawn}")
     return 0
 
 

@@ -47,12 +47,14 @@ state layout that is not the scenario's, a state of another length than its layo
 
 from __future__ import annotations
 
+import io
 import json
 import math
+import os
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,8 +68,9 @@ from tracker.filters.measurement import (
     RangeBearing,
 )
 from tracker.filters.state import CV_2D, StateLayout
-from tracker.io import atomic_open_all
+from tracker.io import atomic_open_all, is_regular, read_at_most
 from tracker.linalg import PD_RTOL, is_positive_definite
+from tracker.scan import MAX_MAGNITUDE, not_pd_reason
 from tracker.simulation.frames import (
     UNKNOWN_ORIGIN,
     AnyScan,
@@ -277,8 +280,18 @@ def _reject_constant(name: str) -> None:
     raise ValueError(f"{name} is not allowed")
 
 
-def _lines(path: Path) -> Iterator[tuple[int, str]]:
-    """(line number, text) of every line; DetectionError for unreadable or binary content."""
+#: Most bytes of a recording file (detections, truth, initial tracks). A regular file is refused
+#: by its size before it is read; a pipe, FIFO or device is read once, at most this many bytes.
+#: Read back, a detection takes about 4 times its bytes in memory: 100 MB stays near 400 MiB.
+MAX_RECORDING_BYTES = 100_000_000
+#: Most bytes of one line of a recording (a record with a 3 x 3 R is about 300 bytes).
+MAX_LINE_BYTES = 1_000_000
+
+
+def _open_recording(path: Path) -> IO[bytes]:
+    """``path`` open for reading, bounded: a regular file of at most MAX_RECORDING_BYTES, any
+    other (a pipe, FIFO, ``/dev/zero``) read once into memory up to that limit; DetectionError
+    naming the file and the limit otherwise."""
     try:
         f = path.open("rb")
     except FileNotFoundError:
@@ -287,9 +300,52 @@ def _lines(path: Path) -> Iterator[tuple[int, str]]:
         raise DetectionError("is a directory, not a JSON Lines file", str(path)) from None
     except OSError as exc:
         raise DetectionError(f"cannot read: {exc.strerror}", str(path)) from None
+    too_big = DetectionError(
+        f"larger than {MAX_RECORDING_BYTES:,} bytes (the limit of a recording file)", str(path)
+    )
+    try:
+        if is_regular(f):
+            if os.fstat(f.fileno()).st_size > MAX_RECORDING_BYTES:
+                raise too_big
+            return f
+        with f:  # read once: a pipe or a FIFO cannot be read again
+            data = read_at_most(f, MAX_RECORDING_BYTES)
+    except OSError as exc:
+        f.close()
+        raise DetectionError(f"cannot read: {exc.strerror or exc}", str(path)) from None
+    except BaseException:
+        f.close()
+        raise
+    if data is None:
+        raise too_big
+    return io.BytesIO(data)
+
+
+def _lines(path: Path) -> Iterator[tuple[int, str]]:
+    """(line number, text) of every line; DetectionError for unreadable or binary content, a
+    line longer than MAX_LINE_BYTES or a file longer than MAX_RECORDING_BYTES (checked as the
+    lines are read, before any is parsed)."""
+    f = _open_recording(path)
+    total = 0
     with f:
-        for lineno, raw in enumerate(f, 1):
+        lineno = 0
+        while True:
+            raw = f.readline(MAX_LINE_BYTES + 1)
+            if not raw:
+                break
+            lineno += 1
             where = f"{path}:{lineno}"
+            total += len(raw)
+            if len(raw) > MAX_LINE_BYTES:
+                raise DetectionError(
+                    f"line longer than {MAX_LINE_BYTES:,} bytes (the limit of a recording line)",
+                    where,
+                )
+            if total > MAX_RECORDING_BYTES:  # a file that grew while it was read
+                raise DetectionError(
+                    f"larger than {MAX_RECORDING_BYTES:,} bytes (the limit of a recording file)",
+                    str(path),
+                )
             if b"\x00" in raw:
                 raise DetectionError("binary data, not JSON text", where)
             try:
@@ -337,12 +393,34 @@ def _records(
         yield where, rec
 
 
+#: Largest id, origin or frame of a record: ids are kept as 64-bit signed integers.
+MAX_ID = 2**63 - 1
+
+
 def _int(v: Any, what: str, where: str, low: int) -> int:
     if isinstance(v, bool) or not isinstance(v, int):
         raise DetectionError(f"{what} must be an integer, got {json.dumps(v)[:40]}", where)
     if v < low:
         raise DetectionError(f"{what} must be >= {low}, got {v}", where)
+    if v > MAX_ID:
+        unknown = " (an unknown origin is null)" if what == "origin" else ""
+        raise DetectionError(
+            f"{what} must be <= 2^63 - 1 (a 64-bit signed integer), got {v}{unknown}", where
+        )
     return v
+
+
+def _bounded(values: list[float], what: str, where: str) -> list[float]:
+    """``values`` when every entry is within +-MAX_MAGNITUDE (tracker.scan's bound: the
+    filter's products of larger values overflow); DetectionError naming the entry otherwise."""
+    for i, e in enumerate(values):
+        if abs(e) > MAX_MAGNITUDE:
+            raise DetectionError(
+                f"{what}[{i}] = {e!r} is beyond +-{MAX_MAGNITUDE:g} (tracker.scan.MAX_MAGNITUDE:"
+                " the filter's products of such values overflow)",
+                where,
+            )
+    return values
 
 
 def _float(v: Any, what: str, where: str) -> float:
@@ -363,7 +441,10 @@ def _vector(v: Any, n: int, what: str, where: str) -> list[float]:
 def _covariance(v: Any, n: int, where: str, what: str = "R") -> list[list[float]]:
     if not isinstance(v, list) or len(v) != n or not all(isinstance(r, list) for r in v):
         raise DetectionError(f"{what} must be a {n} x {n} list of lists", where)
-    R = [_vector(r, n, f"{what}[{i}]", where) for i, r in enumerate(v)]
+    R = [
+        _bounded(_vector(r, n, f"{what}[{i}]", where), f"{what}[{i}]", where)
+        for i, r in enumerate(v)
+    ]
     scale = max(abs(e) for row in R for e in row)
     for i in range(n):
         for j in range(i):
@@ -381,11 +462,7 @@ def _covariance(v: Any, n: int, where: str, what: str = "R") -> list[list[float]
     else:
         pd = bool(is_positive_definite(np.array(R)))
     if not pd:
-        raise DetectionError(
-            f"{what} is not positive definite (singular to within {PD_RTOL:g}: e.g. a correlation "
-            "of +-1)",
-            where,
-        )
+        raise DetectionError(not_pd_reason(np.array(R), what), where)
     return R
 
 
@@ -545,7 +622,7 @@ def read_detections(scenario: Scenario, path: str | Path) -> dict[tuple[int, int
         reduced.append(model != sensor.model)
         model = allowed[reduced[-1]]
         n = model.dim
-        z = _vector(rec["z"], n, "z", at)
+        z = _bounded(_vector(rec["z"], n, "z", at), "z", at)
         z_problem = getattr(model, "z_problem", None)
         if callable(z_problem):
             bad, reason = z_problem(np.array(z))
@@ -625,7 +702,7 @@ def read_truth(
             raise DetectionError(f"truth id {tid} appears twice in frame {frame}", where)
         seen.add(tid)
         ids[frame].append(tid)
-        states[frame].append(_vector(rec["state"], d, "state", where))
+        states[frame].append(_bounded(_vector(rec["state"], d, "state", where), "state", where))
     return [
         (np.array(i, np.int64), np.array(s, float).reshape(len(s), d))
         for i, s in zip(ids, states, strict=True)
@@ -721,7 +798,7 @@ def read_initial_tracks(scenario: Scenario, path: Path) -> InitialTracks:
         if tid in ids:
             raise DetectionError(f"target {tid} has two initial tracks", where)
         ids.append(tid)
-        xs.append(_vector(rec["x"], d, "x", where))
+        xs.append(_bounded(_vector(rec["x"], d, "x", where), "x", where))
         Ps.append(_covariance(rec["P"], d, where, "P"))
     return InitialTracks(
         np.array(ids, np.int64), np.array(xs, float).reshape(-1, d), np.array(Ps).reshape(-1, d, d)

@@ -43,7 +43,7 @@ from tracker.simulation.targets import (
     parse_targets,
     scenario_axes,
 )
-from tracker.yamlio import load_yaml, load_yaml_text
+from tracker.yamlio import load_yaml_bytes, load_yaml_text, read_yaml_bytes
 
 __all__ = [
     "GroupSpec",
@@ -54,6 +54,7 @@ __all__ = [
     "TrackerSpec",
     "load_scenario",
     "parse_scenario",
+    "read_scenario",
     "scenario_from_text",
 ]
 
@@ -348,8 +349,15 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file (ScenarioError with file:line on any mistake)."""
-    data, marks = load_yaml(path)
-    return parse_scenario(data, marks, str(path))
+    return read_scenario(path)[0]
+
+
+def read_scenario(path: str | Path) -> tuple[Scenario, bytes]:
+    """A scenario file, read once (a pipe or FIFO too, within ``tracker.yamlio.MAX_BYTES``),
+    validated, and the bytes it was read from (what a study hashes)."""
+    raw = read_yaml_bytes(path)
+    data, marks = load_yaml_bytes(raw, str(path))
+    return parse_scenario(data, marks, str(path)), raw
 
 
 def scenario_from_text(text: str, file: str = "<string>") -> Scenario:

@@ -4,7 +4,10 @@ themselves do not depend on the backend (see :mod:`tracker.experiments.compare.j
 
 from __future__ import annotations
 
+import os
 import signal
+import threading
+import time
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
@@ -27,7 +30,9 @@ def run_local(
         for r in todo:
             yield run_job(scenario, strategies, seed, r, mot)
         return
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_signals)
+    pool = ProcessPoolExecutor(
+        max_workers=workers, initializer=_worker_signals, initargs=(os.getpid(),)
+    )
     try:
         # At most 2 * workers runs in flight: an interruption loses little queued work.
         pending: set = set()
@@ -47,14 +52,53 @@ def run_local(
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _worker_signals() -> None:
+#: How often a worker looks whether the main process is still there (seconds).
+PARENT_POLL_SECONDS = 0.2
+
+
+def _worker_signals(parent: int | None = None) -> None:
     """In a worker: the main process alone handles interruptions (it stops the workers), so a
     Ctrl-C reaching the whole process group does not end runs half-way with tracebacks, and
-    SIGTERM ends a worker at once."""
+    SIGTERM ends a worker at once. With ``parent`` (the main process's pid) the worker also
+    ends when the main process is gone (:func:`watch_parent`): SIGKILL cannot be caught, so
+    the main process cannot stop its workers then."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if hasattr(signal, "SIGHUP"):
         signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    if parent is not None:
+        watch_parent(parent)
+
+
+def parent_alive(parent: int, ppid_at_start: int) -> bool:
+    """Whether the process ``parent`` still runs: a worker forked or spawned by it is moved to
+    another parent (init, a subreaper) the moment it dies, so ``os.getppid()`` changes, even
+    while the dead parent is a zombie not yet reaped; a worker started by another process (a
+    fork server) asks whether the pid still exists."""
+    if ppid_at_start == parent:
+        return os.getppid() == parent
+    try:
+        os.kill(parent, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # a pid that exists (reused by another user's process)
+        return True
+    return True
+
+
+def watch_parent(parent: int, poll: float = PARENT_POLL_SECONDS) -> threading.Thread:
+    """Start a daemon thread that ends this process (``os._exit(1)``: no cleanup of a pool
+    whose owner is gone) within ``poll`` seconds of the process ``parent`` being gone."""
+    ppid_at_start = os.getppid()
+
+    def watch() -> None:
+        while parent_alive(parent, ppid_at_start):
+            time.sleep(poll)
+        os._exit(1)
+
+    thread = threading.Thread(target=watch, name="watch-parent", daemon=True)
+    thread.start()
+    return thread
 
 
 def _stop_workers(pool: ProcessPoolExecutor) -> None:

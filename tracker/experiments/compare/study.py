@@ -23,6 +23,7 @@ names it in every output.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,15 +35,16 @@ from tracker.experiments.compare.progress import Progress
 from tracker.experiments.compare.report import write_summary
 from tracker.experiments.compare.store import (
     CompareSettings,
-    file_sha256,
+    bytes_sha256,
     finished_runs,
     merge,
     prepare,
     write_run,
 )
+from tracker.io import is_regular_file
 from tracker.metrics.mot import require_motmetrics
 from tracker.runner.variants import parse_variants
-from tracker.simulation.scenario import load_scenario
+from tracker.simulation.scenario import read_scenario
 
 __all__ = ["CompareOutcome", "compare", "parse_strategies"]
 
@@ -57,6 +59,9 @@ class CompareOutcome:
     computed_runs: int
     summary: dict[str, Any]
     plots: list[Path]
+    #: what was found wrong and mended: each file named with its problem (a run file of another
+    #: study or corrupt, computed again; a corrupt settings.json, written anew)
+    notices: tuple[str, ...] = ()
 
 
 def parse_strategies(text: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
@@ -82,12 +87,16 @@ def compare(
     plots: bool | None = None,
     quiet: bool = False,
     progress_stream: Any = None,
+    on_notice: Callable[[str], None] | None = None,
 ) -> CompareOutcome:
     """Run (or resume) a comparison into ``out``; see the module docstring.
 
     ``plots``: True writes plots (matplotlib required), False writes none, None writes them when
     matplotlib is installed. ``mot`` adds MOTA, MOTP and IDF1 (motmetrics required).
-    ``force`` replaces a previous comparison in ``out`` (its own files only).
+    ``force`` replaces a previous comparison in ``out`` (its own files only). ``on_notice``
+    is called with each file found wrong and mended (a run file of another study or corrupt,
+    computed again; a corrupt settings.json, written anew) before any run is computed; the
+    outcome lists them as well.
     """
     if force and resume:
         raise InputError("give --resume (continue) or --force (start afresh), not both", "--force")
@@ -104,10 +113,15 @@ def compare(
         require_motmetrics()
     if plots:
         _pyplot()
-    scenario = load_scenario(scenario_path)
+    # read once: a pipe or FIFO cannot be read a second time for the hash
+    scenario, raw = read_scenario(scenario_path)
     settings = CompareSettings(
-        scenario=str(Path(scenario_path).resolve()),
-        scenario_sha256=file_sha256(scenario_path),
+        scenario=str(
+            Path(scenario_path).resolve()
+            if is_regular_file(scenario_path)
+            else Path(scenario_path).absolute()
+        ),
+        scenario_sha256=bytes_sha256(raw),
         strategies=names,
         runs=runs,
         seed=scenario.seed if seed is None else seed,
@@ -116,9 +130,12 @@ def compare(
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a directory", str(out))
-    prepare(out, settings, resume, force)
+    notices = prepare(out, settings, resume, force)
 
-    done = finished_runs(out, settings) if resume else set()
+    done = finished_runs(out, settings, notices) if resume else set()
+    if on_notice is not None:
+        for notice in notices:
+            on_notice(notice)
     todo = [r for r in range(runs) if r not in done]
     progress = Progress(runs, len(done), stream=progress_stream, quiet=quiet)
     try:
@@ -127,7 +144,7 @@ def compare(
         else:
             results = run_local(scenario, names, settings.seed, mot, todo, workers)
         for result in results:
-            write_run(out, result)
+            write_run(out, result, settings)
             progress.advance()
     finally:
         progress.close()
@@ -137,4 +154,4 @@ def compare(
     paths: list[Path] = []
     if plots or (plots is None and have_matplotlib()):
         paths = write_plots(out / "plots", merged, list(names), scenario.name, seed=settings.seed)
-    return CompareOutcome(out, settings, len(done), len(todo), summary, paths)
+    return CompareOutcome(out, settings, len(done), len(todo), summary, paths, tuple(notices))

@@ -85,6 +85,44 @@ class PaperSettings:
             w = getattr(self, name)
             if not (math.isfinite(w) and w > 0):
                 raise InputError(f"must be a finite number > 0, got {w}", where=name)
+        self._check_steady_state()
+
+    def _check_steady_state(self) -> None:
+        """The steady-state P^- (equation (11), :func:`~tracker.filters.steady_state.
+        steady_state_prediction_cov`) of the extreme draws must be finite and positive definite
+        in double precision, else every cost of the steady-state tables is NaN: it depends on
+        the maneuvering index lam = sqrt(q) dt^2 (q = V / R), and fails beyond about 1e8. The
+        extremes: V and R at the corners of their ranges, isotropic and crossed (one axis at
+        q = v_hi / r_lo, the other at v_lo / r_hi). InputError naming ``dt``."""
+        import numpy as np
+
+        from tracker.filters.steady_state import steady_state_prediction_cov
+        from tracker.linalg import is_positive_definite
+
+        (r_lo, r_hi), (v_lo, v_hi) = self.r_var, self.v_var
+        cases = [(np.diag([v, v]), np.diag([r, r])) for v in (v_lo, v_hi) for r in (r_lo, r_hi)]
+        cases.append((np.diag([v_hi, v_lo]), np.diag([r_lo, r_hi])))
+        V = np.stack([c[0] for c in cases])
+        R = np.stack([c[1] for c in cases])
+        try:
+            with np.errstate(all="ignore"):
+                P = steady_state_prediction_cov(self.dt, V, R)
+            ok = bool(np.isfinite(P).all() and is_positive_definite(P).all())
+        except (OverflowError, FloatingPointError, ZeroDivisionError, np.linalg.LinAlgError):
+            ok = False
+        if not ok:
+            # log10 of the largest maneuvering index, in logs: dt^2 itself may overflow
+            big = self.dt >= 1.0
+            v, r = (v_hi, r_lo) if big else (v_lo, r_hi)
+            lam = 0.5 * math.log10(v / r) + 2.0 * math.log10(self.dt)
+            raise InputError(
+                f"dt = {self.dt:g} s with v_var {'up' if big else 'down'} to {v:g} and r_var"
+                f" {'down' if big else 'up'} to {r:g} gives a maneuvering index"
+                f" sqrt(V / R) dt^2 of about 1e{lam:.0f}: the steady-state covariance P^- is"
+                " not finite and positive definite in double precision; use a"
+                f" {'smaller' if big else 'larger'} dt (or narrower v_var / r_var)",
+                where="dt",
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """The settings as JSON-ready values (tuples as lists)."""
