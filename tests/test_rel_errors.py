@@ -215,3 +215,17 @@ def test_a_singular_R_is_called_singular(scale, rho):
     text = str(exc.value)
     assert text.startswith("detection 0: R is not positive definite: singular to within 1e-12")
     assert "indefinite" not in text
+
+
+@pytest.mark.parametrize("field", ["z", "R"])
+def test_a_detection_refuses_complex_values(field):
+    """Detection.make, like an array scan, refuses a complex z or R instead of dropping the
+    imaginary part."""
+    from tracker import Detection
+
+    z, R = np.array([1.0, 2.0]), np.eye(2)
+    given = {"z": z, "R": R}
+    given[field] = given[field] + 1j
+    with pytest.raises(InputError) as err:
+        Detection.make(given["z"], given["R"])
+    assert err.value.where == f"detection.{field}" and "complex" in str(err.value)

@@ -93,6 +93,9 @@ class Detection:
                 f"RangeBearing, RangeAzimuthElevation) or one's name, got {model!r}",
                 "detection.model",
             )
+        for name in ("z", "R"):  # a complex value would lose its imaginary part silently
+            if np.iscomplexobj(getattr(self, name)):
+                raise InputError(f"{name} must be real numbers, got complex", f"detection.{name}")
         try:
             z = np.atleast_1d(np.asarray(self.z, dtype=float))
             R = np.atleast_2d(np.asarray(self.R, dtype=float))
