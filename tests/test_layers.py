@@ -32,7 +32,7 @@ LAYERS: list[set[str]] = [
     {"config"},
     {"simulation"},
     {"runner"},
-    {"experiments"},
+    {"experiments", "interop"},
     {""},  # tracker/__init__.py
     {"commands"},
     {"cli"},
