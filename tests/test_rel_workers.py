@@ -93,11 +93,14 @@ def test_watcher_ends_a_process_whose_parent_is_gone(tmp_path):
     code = (
         "import os, sys, time\n"
         "from tracker.experiments.compare.backends import watch_parent\n"
+        "ready_r, ready_w = os.pipe()\n"
         "pid = os.fork()\n"
         "if pid == 0:\n"
         "    watch_parent(os.getppid(), poll=0.05)\n"
+        "    os.write(ready_w, b'1')\n"  # watching: the middle process may go now
         "    time.sleep(60)\n"
         "    os._exit(0)\n"
+        "os.read(ready_r, 1)\n"
         "print(pid, flush=True)\n"
         "time.sleep(60)\n"
     )
