@@ -2,7 +2,8 @@
 
     BENCH_VENV/bin/python benchmarks/vs_stonesoup.py [--sizes 10,50,200] [--seeds 3]
         [--frames 100] [--frames-200 30] [--clutter | --no-clutter]
-        [--strategies gnn-maha,gnn-assoll,mht,jpda] [--stonesoup gnn,jpda] [--json FILE]
+        [--strategies gnn-maha,gnn-assoll,mht,jpda] [--stonesoup gnn,gnn-assoll,jpda]
+        [--json FILE]
 
 Needs Stone Soup (``pip install stonesoup``, 1.9.x) in the environment that runs it, next to the
 tracker (``pip install -e .``). Stone Soup is a benchmark-only tool: it is not a dependency of
@@ -14,8 +15,8 @@ and every tracker's confirmed tracks after each frame are scored by the same fun
 second half of the frames. N = 200 runs ``--frames-200`` frames (default 30, scored over frames
 15-29) because Stone Soup takes over a second per frame there (its JPDA about two).
 
-``--stonesoup`` selects Stone Soup's trackers (rows ``stonesoup-gnn``, ``stonesoup-jpda``). Both
-are built from Stone Soup's own components, configured here:
+``--stonesoup`` selects Stone Soup's trackers (rows ``stonesoup-gnn``, ``stonesoup-gnn-assoll``,
+``stonesoup-jpda``). All are built from Stone Soup's own components, configured here:
 
 * ``CombinedLinearGaussianTransitionModel`` of two ``ConstantVelocity(0.05)`` (Stone Soup's state
   order is [x, vx, y, vy]; positions are read from components 0 and 2);
@@ -41,6 +42,12 @@ are built from Stone Soup's own components, configured here:
   Stone Soup's ``GlobalNearestNeighbour`` enumerates every joint hypothesis (the product of all
   tracks' hypotheses), which cannot finish at 50 or 200 targets; both compute the same global
   nearest neighbour (minimum total distance, missed distance 3).
+
+``stonesoup-gnn-assoll``, Stone Soup's GNN tracker above with the paper's distance: the confirmed
+tracks' ``DistanceHypothesiser`` replaced by ``tracker.interop.stonesoup.AssoLLHypothesiser``
+(distance d2_AssoLL - (-2 ln max(beta_FD, beta_NT)), missed distance -2 ln(1 - P_D), the gate
+of our strategies; docs/interop.md) with the P_D, beta_FD and beta_NT of our strategies on the
+same load. Its initiator keeps the Mahalanobis GNN.
 
 ``stonesoup-jpda``, ``MultiTargetMixtureTracker`` with
 
@@ -179,14 +186,26 @@ def initiator(
     )
 
 
-def stone_soup_tracker(frames: list, measurement: LinearGaussian) -> MultiTargetTracker:
-    """Stone Soup's GNN tracker over prepared ``frames``."""
+def stone_soup_tracker(
+    frames: list, measurement: LinearGaussian, clutter: bool | None = None
+) -> MultiTargetTracker:
+    """Stone Soup's GNN tracker over prepared ``frames``; with ``clutter`` (True or False: the
+    load's) its confirmed tracks' association uses the project's Asso-LL hypothesiser
+    (tracker.interop.stonesoup) with our strategies' parameters on that load."""
     predictor, updater = kalman(measurement)
+    if clutter is None:
+        hypothesiser = distance_hypothesiser(predictor, updater)
+    else:
+        from tracker.interop.stonesoup import AssoLLHypothesiser
+
+        hypothesiser = AssoLLHypothesiser(
+            predictor, updater, params=bench_quality.tracker_params(clutter)
+        )
     return MultiTargetTracker(
         initiator=initiator(predictor, updater, measurement),
         deleter=UpdateTimeStepsDeleter(5),
         detector=FrameReader(frames=frames),
-        data_associator=GNNWith2DAssignment(distance_hypothesiser(predictor, updater)),
+        data_associator=GNNWith2DAssignment(hypothesiser),
         updater=updater,
     )
 
@@ -248,6 +267,13 @@ def stone_soup(load: Load, clutter: bool) -> Run:
     return run_stone_soup(stone_soup_tracker(frames, measurement), len(frames))
 
 
+def stone_soup_assoll(load: Load, clutter: bool) -> Run:
+    """Stone Soup's GNN tracker over ``load`` with the Asso-LL hypothesiser (module text)."""
+    measurement = measurement_model()
+    frames = stone_soup_frames(load, measurement)
+    return run_stone_soup(stone_soup_tracker(frames, measurement, clutter), len(frames))
+
+
 def stone_soup_jpda(load: Load, clutter: bool) -> Run:
     """Stone Soup's JPDA tracker over ``load``, with the clutter density and P_D of our
     strategies on the same load."""
@@ -257,7 +283,11 @@ def stone_soup_jpda(load: Load, clutter: bool) -> Run:
 
 
 #: Stone Soup's trackers by their ``--stonesoup`` name
-STONE_SOUP: dict[str, Runner] = {"gnn": stone_soup, "jpda": stone_soup_jpda}
+STONE_SOUP: dict[str, Runner] = {
+    "gnn": stone_soup,
+    "gnn-assoll": stone_soup_assoll,
+    "jpda": stone_soup_jpda,
+}
 
 
 def stone_soup_names(text: str) -> list[str]:
@@ -278,7 +308,7 @@ def main() -> None:
         "--stonesoup",
         type=stone_soup_names,
         default=list(STONE_SOUP),
-        help="Stone Soup's trackers: gnn, jpda (default gnn,jpda)",
+        help="Stone Soup's trackers: gnn, gnn-assoll, jpda (default all three)",
     )
     add_common_arguments(ap, "10,50,200")
     ap.add_argument("--frames-200", type=int, default=30, help="frames for N = 200 (default 30)")
