@@ -169,6 +169,15 @@ class RunResult:
             w.writerows(track_rows(frame.index, frame.time, tracks, layout, extras))
         return buf.getvalue()
 
+    def to_frame(self) -> Any:
+        """The tracks of every frame as a pandas data frame, the tidy form of tracks.csv with
+        standard deviations, score evidence and IMM mode probabilities
+        (:func:`tracker.runner.tables.tracks_frame`; the ``[pandas]`` extra)."""
+        from tracker.runner.tables import tracks_frame
+
+        frames = ((f.index, f.time, t) for f, t in zip(self.frames, self.tracks, strict=True))
+        return tracks_frame(frames, self.layout)
+
     def write(self, out_dir: str | Path) -> None:
         """Write ``tracks.csv`` and ``summary.json`` into ``out_dir`` (created), atomically.
 
