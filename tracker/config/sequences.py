@@ -34,7 +34,12 @@ from numpy.typing import NDArray
 from tracker.association.params import AssociationParams
 from tracker.config.lifecycle import parse_lifecycle
 from tracker.config.score_model import parse_score_model
-from tracker.config.tracker_section import TrackerSpec, parse_tracker, per_sensor
+from tracker.config.tracker_section import (
+    TrackerSpec,
+    parse_tracker,
+    per_sensor,
+    tracker_state,
+)
 from tracker.lifecycle.confidence import ScoreModel
 from tracker.nodes import Node
 from tracker.yamlio import load_yaml
@@ -92,7 +97,7 @@ def parse_sequence_config(data: Any, marks: dict, file: str) -> SequenceConfig:
         gate_probability=spec.gate,
     )
     lifecycle = parse_lifecycle(
-        tracker_node.child("lifecycle", {}), params, spec.motion.state.position
+        tracker_node.child("lifecycle", {}), params, tracker_state(spec.motion).position
     )
     score_model = parse_score_model(det.child("score_model", None))
     if spec.score_model is not None:

@@ -86,6 +86,11 @@ class TrackerSpec:
     score_model: ScoreModel | None = None
 
 
+def tracker_state(motion: MotionModel | ImmModels) -> StateLayout:
+    """The state of the tracks of ``motion``: a motion model's, or an IMM set's common state."""
+    return motion.common if isinstance(motion, ImmModels) else motion.state
+
+
 def per_sensor(value: PerSensor, sensor: str) -> float | None:
     """The value of a per-sensor parameter for ``sensor`` (None: not given, derive it)."""
     if value is None or isinstance(value, float | int):

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from tracker.association.strategy import AssociationParams
 from tracker.config.initial_tracks import InitialTracksSpec
 from tracker.config.lifecycle import parse_lifecycle
-from tracker.config.tracker_section import TrackerSpec, parse_tracker, per_sensor
+from tracker.config.tracker_section import TrackerSpec, parse_tracker, per_sensor, tracker_state
 from tracker.errors import InputError
 from tracker.filters.state import CV_2D, StateLayout
 from tracker.nodes import Node
@@ -259,7 +259,7 @@ def _check_sensors_fit_motion(node: Node, spec: TrackerSpec, sensors: list[Senso
     """Every sensor's model measures entries the tracker's motion model has (by name)."""
     for sensor in sensors:
         try:
-            sensor.model.for_state(spec.motion.state)
+            sensor.model.for_state(tracker_state(spec.motion))
         except InputError as exc:
             raise node.error(f"sensor {sensor.name!r}: {exc.detail}", "motion") from None
 
@@ -342,7 +342,7 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
     lifecycle = parse_lifecycle(
         root.child("tracker", {}).child("lifecycle", {}),
         scenario.association_params(),
-        spec.motion.state.position,
+        tracker_state(spec.motion).position,
     )
     return replace(scenario, tracker=replace(spec, lifecycle=lifecycle))
 
