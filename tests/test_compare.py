@@ -623,3 +623,42 @@ def test_printed_report_quotes_the_summary_intervals(tmp_path, capsys):
         f" correct association rate {car['mean']:.4f} [{car['low']:.4f}, {car['high']:.4f}]"
     ) in printed
     assert "95 % bootstrap intervals" in printed
+
+
+def test_summary_md_has_one_precision_per_metric_and_marks_resolved_differences():
+    """Hand-made summary: GOSPA means 12.7 and 11.9 give 1 decimal (3 significant digits of
+    12.7), a rate of 0.119 gives 3; a difference [-1.5, -0.2] is marked, [-0.1, 0.3] is not."""
+    from tracker.experiments.compare.report import metric_decimals, summary_markdown
+
+    assert metric_decimals([12.7, 11.9]) == 1
+    assert metric_decimals([0.119, 0.05]) == 3
+    assert metric_decimals([1234.5]) == 0
+    assert metric_decimals([float("nan"), 0.0]) == 0
+
+    def entry(mean, low, high):
+        return {"mean": mean, "low": low, "high": high}
+
+    summary = {
+        "scenario": "x.yaml",
+        "runs": 4,
+        "seed": 1,
+        "interval": "test",
+        "strategies_compared": ["a", "b"],
+        "metrics": {"gospa": "GOSPA", "rate": "rate"},
+        "strategies": {
+            "a": {"gospa": entry(12.7, 11.81, 13.64), "rate": entry(0.119, 0.06814, 0.203)},
+            "b": {"gospa": entry(11.9, 11.0, 12.5), "rate": entry(0.05, 0.01, 0.1)},
+        },
+        "differences": [
+            {
+                "a": "a",
+                "b": "b",
+                "metrics": {"gospa": entry(-0.8, -1.5, -0.2), "rate": entry(0.069, -0.1, 0.3)},
+            }
+        ],
+    }
+    md = summary_markdown(summary)
+    assert "| GOSPA | 12.7 [11.8, 13.6] | 11.9 [11.0, 12.5] |" in md
+    assert "| rate | 0.119 [0.068, 0.203] | 0.050 [0.010, 0.100] |" in md
+    assert "| GOSPA | -0.8 [-1.5, -0.2] * |" in md
+    assert "| rate | 0.069 [-0.100, 0.300] |" in md

@@ -37,16 +37,38 @@ def _clean(x: Any) -> Any:
     return x
 
 
-def _fmt(x: float) -> str:
+#: Significant digits of the largest mean of a metric in summary.md (:func:`metric_decimals`).
+SIGNIFICANT = 3
+#: The most decimals summary.md gives any metric.
+MAX_DECIMALS = 6
+
+
+def metric_decimals(means: list[float]) -> int:
+    """The decimals of one metric in summary.md: enough for :data:`SIGNIFICANT` digits of the
+    largest |mean| among the strategies (at most :data:`MAX_DECIMALS`), the same for every
+    strategy's mean and interval and for the paired differences, so that a column reads at
+    one precision (12.70 [11.81, 13.64], 0.119 [0.068, 0.203])."""
+    finite = [abs(m) for m in means if math.isfinite(m) and m != 0.0]
+    if not finite:
+        return 0
+    top = max(finite)
+    return max(0, min(MAX_DECIMALS, SIGNIFICANT - 1 - math.floor(math.log10(top))))
+
+
+def _fmt(x: float, decimals: int) -> str:
     if not math.isfinite(x):
         return "n/a"
-    return f"{x:.4g}"
+    return f"{x:.{decimals}f}"
 
 
-def _interval(d: dict[str, Any]) -> str:
+def _interval(d: dict[str, Any], decimals: int, mark: bool = False) -> str:
+    """A mean with its interval; with ``mark``, " *" when the interval excludes 0."""
     if not math.isfinite(d["low"]):
-        return _fmt(d["mean"])
-    return f"{_fmt(d['mean'])} [{_fmt(d['low'])}, {_fmt(d['high'])}]"
+        return _fmt(d["mean"], decimals)
+    text = f"{_fmt(d['mean'], decimals)} [{_fmt(d['low'], decimals)}, {_fmt(d['high'], decimals)}]"
+    if mark and (d["low"] > 0.0 or d["high"] < 0.0):
+        text += " *"
+    return text
 
 
 def build_summary(settings: CompareSettings, results: list[dict[str, Any]]) -> dict[str, Any]:
@@ -82,9 +104,14 @@ def build_summary(settings: CompareSettings, results: list[dict[str, Any]]) -> d
 
 def summary_markdown(summary: dict[str, Any]) -> str:
     """summary.md: per strategy and metric the mean with its 95 % interval, and the paired
-    differences between strategies, as markdown tables."""
+    differences between strategies, as markdown tables; one precision per metric
+    (:func:`metric_decimals`), and a difference whose interval excludes 0 marked *."""
     names = summary["strategies_compared"]
     metrics = list(summary["metrics"])
+    decimals = {
+        m: metric_decimals([float(summary["strategies"][s][m]["mean"]) for s in names])
+        for m in metrics
+    }
     lines = [
         f"# Comparison on {Path(summary['scenario']).name}",
         "",
@@ -94,14 +121,16 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         "|---|" + "---|" * len(names),
     ]
     for m in metrics:
-        cells = [_interval(summary["strategies"][s][m]) for s in names]
+        cells = [_interval(summary["strategies"][s][m], decimals[m]) for s in names]
         lines.append(f"| {summary['metrics'][m]} | " + " | ".join(cells) + " |")
     if summary["differences"]:
         pairs = [f"{d['a']} - {d['b']}" for d in summary["differences"]]
-        lines += ["", "Paired differences (by run):", ""]
+        lines += ["", "Paired differences (by run; * the interval excludes 0):", ""]
         lines += ["| metric | " + " | ".join(pairs) + " |", "|---|" + "---|" * len(pairs)]
         for m in metrics:
-            cells = [_interval(d["metrics"][m]) for d in summary["differences"]]
+            cells = [
+                _interval(d["metrics"][m], decimals[m], mark=True) for d in summary["differences"]
+            ]
             lines.append(f"| {summary['metrics'][m]} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
