@@ -662,3 +662,37 @@ def test_summary_md_has_one_precision_per_metric_and_marks_resolved_differences(
     assert "| rate | 0.119 [0.068, 0.203] | 0.050 [0.010, 0.100] |" in md
     assert "| GOSPA | -0.8 [-1.5, -0.2] * |" in md
     assert "| rate | 0.069 [-0.100, 0.300] |" in md
+
+
+def test_smoothed_plot_lines_are_centred_moving_averages():
+    """The smoothed view: for every frame the mean of the defined values within
+    smoothing_window // 2 frames either side (a plain loop here), NaN where none is defined."""
+    from tracker.experiments.compare.plot import moving_average, smoothing_window
+
+    assert [smoothing_window(n) for n in (1, 2, 10, 40, 100, 101)] == [1, 1, 3, 5, 11, 11]
+    rng = np.random.default_rng(2)
+    v = rng.random((3, 40))
+    v[0, 5:9] = np.nan
+    v[1, :] = np.nan
+    w = 5
+    got = moving_average(v, w)
+    for r in range(3):
+        for k in range(40):
+            window = v[r, max(0, k - w // 2) : k + w // 2 + 1]
+            window = window[np.isfinite(window)]
+            want = window.mean() if window.size else np.nan
+            np.testing.assert_allclose(got[r, k], want, rtol=1e-12, equal_nan=True)
+
+
+def test_plot_titles_say_what_a_line_is_and_plots_for_is_checked(tmp_path):
+    from tracker.experiments.compare.plot import _title
+    from tracker.experiments.compare.study import _plotted
+
+    assert _title("s", 5, "smoothed", 40) == (
+        "s: 5 runs, mean and 95 % interval; moving average over 5 frames"
+    )
+    assert _title("s", 1, "frame", 40) == "s: 1 run, no interval; per frame"
+    assert _plotted("mht, gnn-maha", ["gnn-maha", "mht"]) == ["mht", "gnn-maha"]
+    with pytest.raises(InputError) as err:
+        _plotted("gnn-mahaa", ["gnn-maha", "mht"])
+    assert err.value.where == "--plots-for" and "did you mean 'gnn-maha'" in str(err.value)

@@ -79,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
             force=args.force,
             mot=args.mot,
             plots=args.plots,
+            plots_for=args.plots_for,
             quiet=args.quiet,
             on_notice=_note,
         )
@@ -162,6 +163,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         action=argparse.BooleanOptionalAction,
         default=None,
         help="write PNG plots (default: when matplotlib is installed)",
+    )
+    p.add_argument(
+        "--plots-for",
+        metavar="LABELS",
+        help="draw only these strategies (comma-separated labels of --strategies) in the plots",
     )
     p.add_argument("--quiet", action="store_true", help="no progress and no report")
     p.set_defaults(func=run)

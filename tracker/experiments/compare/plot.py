@@ -2,7 +2,14 @@
 95 % band over runs, per frame the interval of the summaries (expanded BCa bootstrap over the
 runs, inside the metric's range; :mod:`~tracker.experiments.compare.stats`) with
 :data:`~tracker.experiments.compare.stats.BAND_RESAMPLES` resamples (matplotlib, optional extra
-``[plot]``, Agg backend)."""
+``[plot]``, Agg backend).
+
+What a line shows is the metric's :data:`PLOTS` view, named in the plot's title: the value per
+frame (GOSPA and its parts, OSPA, confirmed tracks), a moving average over
+:func:`smoothing_window` frames where the per-frame value jumps between a few levels (the
+correct association rate, false, missed and duplicate tracks: a per-frame line is noise), or the
+count so far (ID switches, fragmentations). A band needs at least two runs: a study of one run
+draws its lines alone."""
 
 from __future__ import annotations
 
@@ -17,21 +24,44 @@ from tracker.experiments.compare.metrics import METRIC_RANGES
 from tracker.experiments.compare.stats import interval_bands
 from tracker.io import atomic_write_bytes
 
-#: Plotted frame columns: name -> (y label, cumulative over the run).
-PLOTS: dict[str, tuple[str, bool]] = {
-    "gospa": ("GOSPA [m]", False),
-    "gospa_localisation": ("GOSPA localisation part [m^p]", False),
-    "gospa_missed": ("GOSPA missed part [m^p]", False),
-    "gospa_false": ("GOSPA false part [m^p]", False),
-    "ospa": ("OSPA [m]", False),
-    "correct_association_rate": ("correct association rate", False),
-    "confirmed_tracks": ("confirmed tracks (dashed: truth objects)", False),
-    "false_tracks": ("false confirmed tracks", False),
-    "missed_targets": ("missed targets", False),
-    "duplicate_tracks": ("duplicate confirmed tracks", False),
-    "id_switches": ("ID switches, cumulative", True),
-    "fragmentations": ("fragmentations, cumulative", True),
+#: Plotted frame columns: name -> (y label, view): "frame" the value per frame, "smoothed" its
+#: moving average (:func:`smoothing_window`), "cumulative" the sum so far over the run.
+PLOTS: dict[str, tuple[str, str]] = {
+    "gospa": ("GOSPA [m]", "frame"),
+    "gospa_localisation": ("GOSPA localisation part [m^p]", "frame"),
+    "gospa_missed": ("GOSPA missed part [m^p]", "frame"),
+    "gospa_false": ("GOSPA false part [m^p]", "frame"),
+    "ospa": ("OSPA [m]", "frame"),
+    "correct_association_rate": ("correct association rate", "smoothed"),
+    "confirmed_tracks": ("confirmed tracks (dashed: truth objects)", "frame"),
+    "false_tracks": ("false confirmed tracks", "smoothed"),
+    "missed_targets": ("missed targets", "smoothed"),
+    "duplicate_tracks": ("duplicate confirmed tracks", "smoothed"),
+    "id_switches": ("ID switches, cumulative", "cumulative"),
+    "fragmentations": ("fragmentations, cumulative", "cumulative"),
 }
+
+
+def smoothing_window(frames: int) -> int:
+    """The moving average's width: an odd number of frames near a tenth of the run (3 at
+    least, the run at most)."""
+    w = max(3, frames // 10)
+    w += 1 - w % 2
+    return max(1, min(w, frames - 1 + frames % 2))
+
+
+def moving_average(v: np.ndarray, window: int) -> np.ndarray:
+    """The centred moving average of every row of ``v (runs, frames)`` over ``window`` frames
+    (fewer at the ends: the mean of the frames there are); NaN frames (undefined, e.g. a rate
+    without targets) are left out of the mean, and a window of NaN alone stays NaN."""
+    ok = np.isfinite(v)
+    vals = np.where(ok, v, 0.0)
+    kernel = np.ones(window)
+    half = window // 2
+    total = np.array([np.convolve(r, kernel)[half : half + v.shape[1]] for r in vals])
+    count = np.array([np.convolve(r, kernel)[half : half + v.shape[1]] for r in ok.astype(float)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.where(count > 0, count, 1.0), np.nan)
 
 
 def have_matplotlib() -> bool:
@@ -68,13 +98,27 @@ def _save(fig: Any, path: Path) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def curves(results: list[dict[str, Any]], strategy: str, column: str, cumulative: bool):
-    """(times (frames,), values (runs, frames)) of one frame column of one strategy."""
+def curves(results: list[dict[str, Any]], strategy: str, column: str, view: str = "frame"):
+    """(times (frames,), values (runs, frames)) of one frame column of one strategy, in the
+    ``view`` of :data:`PLOTS`."""
     cols = [r["strategies"][strategy]["frames"] for r in results]
     v = np.array([c[column] for c in cols], float)
-    if cumulative:
+    if view == "cumulative":
         v = np.cumsum(v, axis=1)
+    elif view == "smoothed":
+        v = moving_average(v, smoothing_window(v.shape[1]))
     return np.asarray(cols[0]["time"], float), v
+
+
+def _title(title: str, runs: int, view: str, frames: int) -> str:
+    what = {
+        "frame": "per frame",
+        "smoothed": f"moving average over {smoothing_window(frames)} frames",
+        "cumulative": "count so far",
+    }[view]
+    if runs > 1:
+        return f"{title}: {runs} runs, mean and 95 % interval; {what}"
+    return f"{title}: 1 run, no interval; {what}"
 
 
 def write_plots(
@@ -86,10 +130,12 @@ def write_plots(
     plt = _pyplot()
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for column, (label, cumulative) in PLOTS.items():
+    for column, (label, view) in PLOTS.items():
         fig, ax = plt.subplots(figsize=(7, 4))
+        frames = 0
         for i, s in enumerate(strategies):  # in the order given, which the legend keeps
-            t, v = curves(results, s, column, cumulative)
+            t, v = curves(results, s, column, view)
+            frames = len(t)
             # the band inside the metric's range (a cumulative count is a count, >= 0)
             mean, lo, hi = interval_bands(v, METRIC_RANGES[column], seed=seed)
             color = f"C{i % 10}"
@@ -108,13 +154,14 @@ def write_plots(
                 markersize=4,
                 markevery=(i * every // max(len(strategies), 1), every),
             )
-            ax.fill_between(t, lo, hi, color=color, alpha=0.15, lw=0)
+            if len(results) > 1:  # a band from one run would be that run's own steps
+                ax.fill_between(t, lo, hi, color=color, alpha=0.15, lw=0)
         if column == "confirmed_tracks":
-            t, v = curves(results, strategies[0], "truth_objects", False)
+            t, v = curves(results, strategies[0], "truth_objects")
             ax.plot(t, v[0], "k--", lw=1, label="truth objects")
         ax.set_xlabel("time [s]")
         ax.set_ylabel(label)
-        ax.set_title(f"{title}: {len(results)} runs, mean and 95 % interval")
+        ax.set_title(_title(title, len(results), view, frames), fontsize="medium")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
         fig.tight_layout()

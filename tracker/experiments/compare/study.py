@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tracker.errors import InputError
+from tracker.errors import InputError, did_you_mean
 from tracker.experiments.compare.backends import run_dask, run_local
 from tracker.experiments.compare.plot import _pyplot, have_matplotlib, write_plots
 from tracker.experiments.compare.progress import Progress
@@ -85,6 +85,7 @@ def compare(
     force: bool = False,
     mot: bool = False,
     plots: bool | None = None,
+    plots_for: str | None = None,
     quiet: bool = False,
     progress_stream: Any = None,
     on_notice: Callable[[str], None] | None = None,
@@ -92,7 +93,9 @@ def compare(
     """Run (or resume) a comparison into ``out``; see the module docstring.
 
     ``plots``: True writes plots (matplotlib required), False writes none, None writes them when
-    matplotlib is installed. ``mot`` adds MOTA, MOTP and IDF1 (motmetrics required).
+    matplotlib is installed; ``plots_for`` (comma-separated labels of ``strategies``) draws
+    only those, in that order (default: every strategy). ``mot`` adds MOTA, MOTP and IDF1
+    (motmetrics required).
     ``force`` replaces a previous comparison in ``out`` (its own files only). ``on_notice``
     is called with each file found wrong and mended (a run file of another study or corrupt,
     computed again; a corrupt settings.json, written anew) before any run is computed; the
@@ -101,6 +104,7 @@ def compare(
     if force and resume:
         raise InputError("give --resume (continue) or --force (start afresh), not both", "--force")
     names = parse_strategies(strategies)
+    drawn = list(names) if plots_for is None else _plotted(plots_for, list(names))
     if not isinstance(runs, int) or runs < 1:
         raise InputError(f"must be a whole number >= 1, got {runs!r}", "--runs")
     if not isinstance(workers, int) or workers < 1:
@@ -153,5 +157,19 @@ def compare(
     summary = write_summary(out, settings, merged)
     paths: list[Path] = []
     if plots or (plots is None and have_matplotlib()):
-        paths = write_plots(out / "plots", merged, list(names), scenario.name, seed=settings.seed)
+        paths = write_plots(out / "plots", merged, drawn, scenario.name, seed=settings.seed)
     return CompareOutcome(out, settings, len(done), len(todo), summary, paths, tuple(notices))
+
+
+def _plotted(plots_for: str, names: list[str]) -> list[str]:
+    """The labels of ``--plots-for``, each one of the compared strategies (did-you-mean)."""
+    wanted = [w.strip() for w in plots_for.split(",") if w.strip()]
+    if not wanted:
+        raise InputError("needs at least one strategy label", "--plots-for")
+    for w in wanted:
+        if w not in names:
+            hint = did_you_mean(w, names)
+            raise InputError(
+                f"{w!r} is not one of --strategies ({', '.join(names)}){hint}", "--plots-for"
+            )
+    return wanted
