@@ -85,3 +85,16 @@ def test_a_scenario_with_merged_targets_equals_the_written_out_one():
     for x, y in zip(fa, fb, strict=True):
         assert np.array_equal(x.truth_states, y.truth_states)
         assert all(np.array_equal(p.z, q.z) for p, q in zip(x.scans, y.scans, strict=True))
+
+
+def test_a_misspelt_group_gets_a_did_you_mean(tmp_path, capsys):
+    """A targets item with 'grup' (an explicit target's keys do not include 'group') is
+    pointed to 'group', at its line."""
+    from tracker.cli import main
+
+    text = (Path(__file__).resolve().parents[1] / "scenarios" / "crossing.yaml").read_text()
+    bad = tmp_path / "grup.yaml"
+    bad.write_text(text.replace("targets:\n", "targets:\n  - {grup: {count: 3}}\n", 1))
+    assert main(["run", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:9: targets[0].grup: unknown key 'grup'; did you mean 'group'?" in err

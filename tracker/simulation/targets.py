@@ -307,8 +307,21 @@ def scenario_axes(node: Node, region: Node) -> int:
     return first[0]
 
 
+#: The keys of an explicit target (a list item of ``targets`` without ``group``).
+EXPLICIT_KEYS = ("id", "state", "birth_frame", "death_frame", "motion")
+
+
 def _explicit(t: Node, tid_default: int, frames: int, axes: int) -> TargetSpec:
-    t.mapping(("id", "state", "birth_frame", "death_frame", "motion"))
+    if isinstance(t.value, dict):  # a misspelt 'group' makes the item an explicit target
+        for key in t.value:
+            if key not in EXPLICIT_KEYS and did_you_mean(str(key), ["group"]):
+                raise t.error(
+                    f"unknown key {shown(key)}; did you mean 'group'? (a random group is"
+                    " {group: {...}}; an explicit target has "
+                    f"{', '.join(EXPLICIT_KEYS)})",
+                    key,
+                )
+    t.mapping(EXPLICIT_KEYS)
     birth = _frame(t.child("birth_frame", 0), frames, "birth_frame")
     death_node = t.child("death_frame", None)
     death = None if death_node.value is None else death_node.integer(0)
