@@ -378,12 +378,17 @@ class KittiBoxes:
 
     def frame_groups(self) -> dict[int, NDArray[np.intp]]:
         """The row indices of every frame that has boxes, by frame, in file order."""
-        if not len(self):
-            return {}
-        frames, inverse = np.unique(self.frame, return_inverse=True)
-        order = np.argsort(inverse, kind="stable")
-        bounds = np.searchsorted(inverse[order], np.arange(len(frames) + 1))
-        return {int(f): order[bounds[i] : bounds[i + 1]] for i, f in enumerate(frames)}
+        return frame_groups(self.frame)
+
+
+def frame_groups(frame: NDArray[np.int64]) -> dict[int, NDArray[np.intp]]:
+    """The row indices of every value of ``frame``, by value, each in row order."""
+    if not len(frame):
+        return {}
+    frames, inverse = np.unique(frame, return_inverse=True)
+    order = np.argsort(inverse, kind="stable")
+    bounds = np.searchsorted(inverse[order], np.arange(len(frames) + 1))
+    return {int(f): order[bounds[i] : bounds[i + 1]] for i, f in enumerate(frames)}
 
 
 # -- the three layouts ------------------------------------------------------------------------

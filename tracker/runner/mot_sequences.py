@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from tracker.errors import InputError
 from tracker.filters.measurement import H1
+from tracker.formats.kitti import frame_groups
 from tracker.formats.motchallenge import MotBoxes, read_motchallenge
 
 #: MOTChallenge's first frame.
@@ -52,22 +53,12 @@ def read_mot_sequence(path: Path, min_score: float | None) -> MotBoxes:
     return boxes.take(np.flatnonzero(~(boxes.conf < min_score)))
 
 
-def mot_frame_groups(boxes: MotBoxes) -> dict[int, NDArray[np.intp]]:
-    """The row indices of every frame that has boxes, by frame, in file order."""
-    if not len(boxes):
-        return {}
-    frames, inverse = np.unique(boxes.frame, return_inverse=True)
-    order = np.argsort(inverse, kind="stable")
-    bounds = np.searchsorted(inverse[order], np.arange(len(frames) + 1))
-    return {int(f): order[bounds[i] : bounds[i + 1]] for i, f in enumerate(frames)}
-
-
 def mot_frame_scans(
     boxes: MotBoxes, R: NDArray[np.float64], scan_type: Any
 ) -> Iterator[tuple[int, Any]]:
     """(frame, its scan) for every frame 1 .. the last frame with a box; ``scan_type`` builds
     a scan from (model, z, R, score, attributes)."""
-    groups = mot_frame_groups(boxes)
+    groups = frame_groups(boxes.frame)
     empty = np.zeros(0, np.intp)
     for frame in range(FIRST_FRAME, max(groups, default=FIRST_FRAME - 1) + 1):
         rows = groups.get(frame, empty)

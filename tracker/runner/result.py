@@ -243,14 +243,21 @@ def _extra_cells(t: Track) -> list[str]:
 
 
 @cache
-def _columns(layout: StateLayout) -> tuple[str, ...]:
+def covariance_columns(layout: StateLayout) -> tuple[str, ...]:
+    """The names of the position covariance's upper triangle (``var_x``, ``cov_xy``, ...), in
+    the order of :func:`covariance_index`."""
     axes = layout.axes
-    cov = [
+    return tuple(
         f"var_{a}" if i == j else f"cov_{a}{b}"
         for i, a in enumerate(axes)
         for j, b in enumerate(axes)
         if j >= i
-    ]
+    )
+
+
+@cache
+def _columns(layout: StateLayout) -> tuple[str, ...]:
+    cov = covariance_columns(layout)
     return (
         "frame",
         "time",
@@ -265,7 +272,7 @@ def _columns(layout: StateLayout) -> tuple[str, ...]:
 
 
 @cache
-def _covariance_index(layout: StateLayout) -> tuple[tuple[int, int], ...]:
+def covariance_index(layout: StateLayout) -> tuple[tuple[int, int], ...]:
     """The (row, column) of P of every covariance column of :func:`track_columns`."""
     pos = layout.position
     return tuple((a, b) for i, a in enumerate(pos) for b in pos[i:])
@@ -287,7 +294,7 @@ def track_rows(
     """
     if layout is None:
         layout = tracks_layout(tracks) or CV_2D
-    cov = _covariance_index(layout)
+    cov = covariance_index(layout)
     rows = []
     for t in tracks:
         s, P = t.state, t.covariance

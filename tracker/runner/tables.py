@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from tracker.errors import InputError
 from tracker.filters.measurement import MeasurementModel, measurement_model
 from tracker.filters.state import CV_2D, StateLayout
+from tracker.runner.result import covariance_columns, covariance_index
 from tracker.types import Track
 
 if TYPE_CHECKING:
@@ -53,15 +54,7 @@ def tracks_frame(
     entries (the tracker's :attr:`~tracker.core.Tracker.layout`)."""
     pd = _pandas()
     names = layout.names
-    pos = layout.position
-    axes = layout.axes
-    cov_names = [
-        f"var_{a}" if i == j else f"cov_{a}{b}"
-        for i, a in enumerate(axes)
-        for j, b in enumerate(axes)
-        if j >= i
-    ]
-    cov_index = [(pos[i], pos[j]) for i in range(len(pos)) for j in range(i, len(pos))]
+    cov_names, cov_index = covariance_columns(layout), covariance_index(layout)
     rows: dict[str, list[Any]] = {
         k: []
         for k in (
