@@ -106,7 +106,7 @@ class Tracker:
 
     def __init__(
         self,
-        motion: MotionModel | None = None,
+        motion: MotionModel | ImmModels | None = None,
         strategy: str | AssociationStrategy = "gnn-maha",
         params: AssociationParams | None = None,
         lifecycle: TrackLogic | None = None,
