@@ -115,14 +115,17 @@ def test_F_and_Q_equal_stonesoup(name):
 
 @pytest.mark.skipif(not HAVE_STONESOUP, reason="stonesoup is not installed")
 def test_fixture_is_what_stonesoup_computes_now():
+    """The stored fixture is Stone Soup's output to a few units in the last place: numpy's and
+    scipy's releases round some sums differently (1e-14 relative seen), a formula change is
+    many orders above 1e-13."""
     script = _fixture_script()
     for case in FIXTURE["cases"]:
         live = script.compute(case["spec"])
         assert live["names"] == case["names"]
         for a, b in zip(live["dt"], case["dt"], strict=True):
-            close(a["Q"], b["Q"], 1e-14)
+            close(a["Q"], b["Q"], 1e-13)
             if a["F"] is not None:
-                close(a["F"], b["F"], 1e-14)
+                close(a["F"], b["F"], 1e-13)
 
 
 # ---------------------------------------------------------------------------------------------

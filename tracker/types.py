@@ -93,13 +93,17 @@ class Detection:
                 f"RangeBearing, RangeAzimuthElevation) or one's name, got {model!r}",
                 "detection.model",
             )
-        for name in ("z", "R"):  # a complex value would lose its imaginary part silently
-            if np.iscomplexobj(getattr(self, name)):
+        try:
+            given = {name: np.asarray(getattr(self, name)) for name in ("z", "R")}
+        except (TypeError, ValueError) as exc:  # ragged lists
+            raise InputError(f"z and R must be arrays of numbers: {exc}", "detection") from None
+        for name, a in given.items():  # a complex value would lose its imaginary part silently
+            if np.iscomplexobj(a):
                 raise InputError(f"{name} must be real numbers, got complex", f"detection.{name}")
         try:
-            z = np.atleast_1d(np.asarray(self.z, dtype=float))
-            R = np.atleast_2d(np.asarray(self.R, dtype=float))
-        except (TypeError, ValueError) as exc:  # ragged lists, strings
+            z = np.atleast_1d(np.asarray(given["z"], dtype=float))
+            R = np.atleast_2d(np.asarray(given["R"], dtype=float))
+        except (TypeError, ValueError) as exc:  # strings, objects
             raise InputError(f"z and R must be arrays of numbers: {exc}", "detection") from None
         n = model.dim
         if z.shape != (n,):
