@@ -26,6 +26,7 @@ from tracker.errors import InputError
 from tracker.filters.state import AXES, CV_2D, StateLayout
 from tracker.io import atomic_open_all
 from tracker.metrics import duplicate_tracks, gospa_assignment, identity_events
+from tracker.runner.columns import covariance_columns, covariance_index
 from tracker.simulation.frames import Frame
 from tracker.simulation.recorded import (
     frames_truth_layout,
@@ -243,19 +244,6 @@ def _extra_cells(t: Track) -> list[str]:
 
 
 @cache
-def covariance_columns(layout: StateLayout) -> tuple[str, ...]:
-    """The names of the position covariance's upper triangle (``var_x``, ``cov_xy``, ...), in
-    the order of :func:`covariance_index`."""
-    axes = layout.axes
-    return tuple(
-        f"var_{a}" if i == j else f"cov_{a}{b}"
-        for i, a in enumerate(axes)
-        for j, b in enumerate(axes)
-        if j >= i
-    )
-
-
-@cache
 def _columns(layout: StateLayout) -> tuple[str, ...]:
     cov = covariance_columns(layout)
     return (
@@ -269,13 +257,6 @@ def _columns(layout: StateLayout) -> tuple[str, ...]:
         "misses",
         "detection",
     )
-
-
-@cache
-def covariance_index(layout: StateLayout) -> tuple[tuple[int, int], ...]:
-    """The (row, column) of P of every covariance column of :func:`track_columns`."""
-    pos = layout.position
-    return tuple((a, b) for i, a in enumerate(pos) for b in pos[i:])
 
 
 def track_rows(

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from tracker.errors import InputError
 from tracker.filters.measurement import MeasurementModel, measurement_model
 from tracker.filters.state import CV_2D, StateLayout
-from tracker.runner.result import covariance_columns, covariance_index
+from tracker.runner.columns import covariance_columns, covariance_index
 from tracker.types import Track
 
 if TYPE_CHECKING:
