@@ -102,6 +102,11 @@ def test_bad_detection_is_rejected_with_its_index(z, R, message):
         (lambda: ConstantVelocity(V=[[1.0, 0.0]]), "V", "2x2"),
         (lambda: AssociationParams(p_d="x"), "p_d", "must be a number"),
         (lambda: OnePointInitiation(velocity_std="a"), "velocity_std", "> 0"),
+        (lambda: Tracker().step("1.0", []), "scan", "scan time must be a number"),
+        (lambda: Tracker().step(None, []), "scan", "got NoneType None"),
+        (lambda: Tracker().step(True, []), "scan", "got bool True"),
+        (lambda: Tracker().step(1.0, None), "scan", "a sequence of Detections"),
+        (lambda: Tracker().step(1.0, 3.0), "scan", "got float"),
     ],
 )
 def test_mistakes_are_caught_where_they_are_made(make, where, message):

@@ -309,7 +309,14 @@ def make_scan(
     # a list or tuple is a sequence of Detections: the (slow) protocol check only for the rest
     if not isinstance(detections, list | tuple) and isinstance(detections, ArrayScan):
         return make_array_scan(time, detections, state)
-    dets = tuple(detections)
+    try:
+        dets = tuple(detections)
+    except TypeError:  # None, a number, a single Detection
+        raise DetectionError(
+            "detections must be a sequence of Detections (an empty one for a scan without"
+            f" any) or an array scan, got {type(detections).__name__}",
+            "scan",
+        ) from None
     # per model: the scan indices, z and R of its detections
     by_model: dict[MeasurementModel, tuple[list[int], list, list]] = {}
     model: MeasurementModel | None = None

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from numbers import Real
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,7 +28,12 @@ from tracker.types import Detection
 
 
 def check_scan_time(previous: float | None, time: float) -> None:
-    """Scan times must be finite and must not decrease (dt = 0 is allowed)."""
+    """Scan times must be real numbers (not a string, None or a bool), finite, and must not
+    decrease (dt = 0 is allowed)."""
+    if isinstance(time, bool) or not isinstance(time, Real):
+        raise DetectionError(
+            f"scan time must be a number (seconds), got {type(time).__name__} {time!r}", "scan"
+        )
     if not math.isfinite(time):
         raise DetectionError(f"scan time must be finite, got {time}", "scan")
     if previous is not None and time < previous:
