@@ -157,8 +157,8 @@ def write_plots(
             if len(results) > 1:  # a band from one run would be that run's own steps
                 ax.fill_between(t, lo, hi, color=color, alpha=0.15, lw=0)
         if column == "confirmed_tracks":
-            t, v = curves(results, strategies[0], "truth_objects")
-            ax.plot(t, v[0], "k--", lw=1, label="truth objects")
+            t, v = curves(results, strategies[0], "truth_objects")  # the same for every strategy
+            ax.plot(t, v.mean(axis=0), "k--", lw=1, label="truth objects")  # mean over runs
         ax.set_xlabel("time [s]")
         ax.set_ylabel(label)
         ax.set_title(_title(title, len(results), view, frames), fontsize="medium")
