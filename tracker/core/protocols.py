@@ -40,6 +40,11 @@ class Initiation(Protocol):
     Called once per scan, also with no detections (an initiation may keep a memory of earlier
     scans). Returns ``(x (k, d), P (k, d, d), started (k,) bool)`` in the scan's state
     (``scan.state``): the rows with ``started[i]`` False start no track (yet).
+
+    An initiation with a memory (:class:`~tracker.lifecycle.two_point.TwoPointInitiation`)
+    also has ``copy()`` and ``restore(copy)``: the tracker takes a copy before a scan's births
+    and restores it when a later part of the step raises, so that a failed step leaves the
+    memory as it was (docs/reliability.md).
     """
 
     def initiate(

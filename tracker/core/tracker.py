@@ -237,13 +237,20 @@ class Tracker:
         free = plan.free()
         # 4b. the tentative tracks take theirs from the detections left over
         t_det, t_label = self._tentative(in_gate, params, free, n_pool, n_tent)
-        # 4c. births from what is left
-        born = self._births(scan, pairs, plan, free, t_label)
-        # 5. update every kept and born row; 6. lifecycle, and the new pool
-        tracks, loglik = self._update(predicted, scan, pairs, plan, t_det, born, projections)
-        if log_false is not None:  # the score logic's increments with each detection's l
-            _add_score_ratio(tracks, loglik, -log_false, len(tracks) - len(born))
-        self.lifecycle.update(tracks, loglik, params)
+        # 4c. births from what is left (an initiation's memory is restored if a later part of
+        # the step raises: a failed step changes nothing)
+        saved = _memory_of(self.initiation)
+        try:
+            born = self._births(scan, pairs, plan, free, t_label)
+            # 5. update every kept and born row; 6. lifecycle, and the new pool
+            tracks, loglik = self._update(predicted, scan, pairs, plan, t_det, born, projections)
+            if log_false is not None:  # the score logic's increments with each detection's l
+                _add_score_ratio(tracks, loglik, -log_false, len(tracks) - len(born))
+            self.lifecycle.update(tracks, loglik, params)
+        except BaseException:
+            if saved is not None:
+                self.initiation.restore(saved)  # type: ignore[attr-defined]
+            raise
         self._keep(tracks, plan, len(born), n_tent)
         self.time, self._next_id = time, self._next_id + len(born)
         self.last_pairs = pairs
@@ -434,3 +441,13 @@ def _add_score_ratio(
     evidence[hit] += ratio[detection[hit]]
     evidence[n_kept:] = ratio[detection[n_kept:]]
     tracks.evidence = evidence
+
+
+def _memory_of(initiation: Initiation) -> object | None:
+    """A copy of an initiation with a memory of earlier scans (one with ``copy`` and
+    ``restore``, :class:`~tracker.core.protocols.Initiation`), None for one without."""
+    if callable(getattr(initiation, "restore", None)) and callable(
+        getattr(initiation, "copy", None)
+    ):
+        return initiation.copy()  # type: ignore[attr-defined]
+    return None

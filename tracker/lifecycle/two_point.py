@@ -215,6 +215,11 @@ class TwoPointInitiation:
             setattr(out, name, _Memory(m.time, m.p.copy(), m.C.copy()))
         return out
 
+    def restore(self, saved: TwoPointInitiation) -> None:
+        """Take the memory of ``saved`` (a :meth:`copy` of this object) back: the tracker's
+        undo of a failed step's births."""
+        self._previous, self._current = saved._previous, saved._current
+
     @property
     def pending(self) -> int:
         """Number of remembered detections that can still pair."""
