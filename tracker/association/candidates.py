@@ -12,11 +12,14 @@ with the tracks, the detections and the candidates instead of their product.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterator
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.errors import InputError
 from tracker.filters.measurement import LinearMeasurement
 from tracker.lazy import cdist, cKDTree
 
@@ -36,10 +39,66 @@ TREE_MIN_PAIRS = 10_000
 _RADIUS_SLACK = 1e-6
 
 
+#: The most candidate pairs that one detection group of a scan may form (while the gate is
+#: formed a pair takes about 100 bytes: 2e7 pairs, about 2 GB). The search goes through the
+#: tracks in chunks of at most this many track x detection pairs, so that memory stays bounded,
+#: and a group whose candidates exceed it is refused (:class:`PairBudgetError`) before they are
+#: formed in full: a gate that wide over detections that dense would exhaust memory. A module
+#: setting: raise it for a machine with the memory for more.
+MAX_CANDIDATE_PAIRS = 20_000_000
+
+
+class PairBudgetError(InputError):
+    """A detection group's candidate pairs exceed :data:`MAX_CANDIDATE_PAIRS`."""
+
+
+def _over_budget(found: int, n_tracks: int, n_dets: int) -> PairBudgetError:
+    return PairBudgetError(
+        f"more than {found:,} candidate track-detection pairs among {n_tracks:,} tracks and"
+        f" {n_dets:,} detections, over the limit of {MAX_CANDIDATE_PAIRS:,}"
+        " (tracker.association.candidates.MAX_CANDIDATE_PAIRS, about 100 bytes a pair): the"
+        " detections are too dense for the gates (narrow gate_probability or the birth gate,"
+        " or the initiation's velocity_std, or thin the scan)",
+        "scan",
+    )
+
+
+def _row_chunks(n_rows: int, per_row: int) -> Iterator[slice]:
+    """Slices of ``n_rows`` rows of at most :data:`MAX_CANDIDATE_PAIRS` pairs each (a row has
+    ``per_row`` pairs; at least one row a chunk)."""
+    step = max(1, MAX_CANDIDATE_PAIRS // max(per_row, 1))
+    for start in range(0, n_rows, step):
+        yield slice(start, min(start + step, n_rows))
+
+
 def all_pairs_candidates(
     model, z: NDArray, z_pred: NDArray, tr_t: NDArray, tr_d: NDArray, threshold: float
 ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
-    """The trace bound of :func:`candidate_pairs` over every track x detection: (track, det, dz)."""
+    """The trace bound of :func:`candidate_pairs` over every track x detection: (track, det, dz),
+    the tracks in chunks of at most :data:`MAX_CANDIDATE_PAIRS` pairs (PairBudgetError when the
+    candidates exceed it)."""
+    n_t, m = z_pred.shape[0], z.shape[0]
+    if n_t * m <= MAX_CANDIDATE_PAIRS:
+        return _all_pairs_rows(model, z, z_pred, tr_t, tr_d, threshold)
+    if not math.isfinite(threshold):  # no gate: every pair is a candidate
+        raise _over_budget(MAX_CANDIDATE_PAIRS, n_t, m)
+    parts_t, parts_d, parts_dz = [], [], []
+    found = 0
+    for rows in _row_chunks(n_t, m):
+        ti, mj, dz = _all_pairs_rows(model, z, z_pred[rows], tr_t[rows], tr_d, threshold)
+        found += ti.size
+        if found > MAX_CANDIDATE_PAIRS:
+            raise _over_budget(MAX_CANDIDATE_PAIRS, n_t, m)
+        parts_t.append(ti + rows.start)
+        parts_d.append(mj)
+        parts_dz.append(dz)
+    return np.concatenate(parts_t), np.concatenate(parts_d), np.concatenate(parts_dz)
+
+
+def _all_pairs_rows(
+    model, z: NDArray, z_pred: NDArray, tr_t: NDArray, tr_d: NDArray, threshold: float
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+    """The trace bound over every pair of the tracks ``z_pred`` and the detections ``z``."""
     if isinstance(model, LinearMeasurement) and np.isfinite(threshold):
         # dz = z - H x: |dz|^2 of every pair in one call (a numpy broadcast over the short last
         # axis n costs one inner loop per pair); dz only for the candidates
@@ -85,21 +144,27 @@ def tree_candidates(
     ok = np.flatnonzero(finite)
     parts_t: list[NDArray[np.intp]] = []
     parts_d: list[NDArray[np.intp]] = []
+    n_found = 0  # the k-d trees' pairs so far (a superset of the candidates)
     if ok.size:
         det_bands = [
             (cKDTree(z[dets]), dets, float(s_d[dets].max())) for dets in _bands(np.sqrt(s_d))
         ]
         for members in _bands(np.sqrt(s_t[ok] + s_d.min())):
             rows = ok[members]
-            tree, s_max = cKDTree(z_pred[rows]), float(s_t[rows].max())
-            for det_tree, dets, sd_max in det_bands:
-                found = tree.sparse_distance_matrix(
-                    det_tree,
-                    np.sqrt(s_max + sd_max) * (1.0 + _RADIUS_SLACK),
-                    output_type="ndarray",
-                )
-                parts_t.append(rows[found["i"]])
-                parts_d.append(dets[found["j"]])
+            for chunk in _row_chunks(rows.size, z.shape[0]):  # one chunk below the limit
+                sub = rows[chunk]
+                tree, s_max = cKDTree(z_pred[sub]), float(s_t[sub].max())
+                for det_tree, dets, sd_max in det_bands:
+                    found = tree.sparse_distance_matrix(
+                        det_tree,
+                        np.sqrt(s_max + sd_max) * (1.0 + _RADIUS_SLACK),
+                        output_type="ndarray",
+                    )
+                    n_found += found.size
+                    if n_found > MAX_CANDIDATE_PAIRS:
+                        raise _over_budget(MAX_CANDIDATE_PAIRS, z_pred.shape[0], z.shape[0])
+                    parts_t.append(sub[found["i"]])
+                    parts_d.append(dets[found["j"]])
     bad = np.flatnonzero(~finite)
     if bad.size:
         bi, bj, _ = all_pairs_candidates(model, z, z_pred[bad], tr_t[bad], tr_d, threshold)

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import tracker.core.checks as checks
+from tracker.association.candidates import PairBudgetError
 from tracker.association.pairs import ScanPairs, scan_pairs
 from tracker.association.params import AssociationParams
 from tracker.association.plan import HypothesisManagement, ScanPlan
@@ -223,11 +224,14 @@ class Tracker:
         )
         # 3. pairs, gated once at the wider of the assignment and birth gates
         wide = max(params.gate_probability, self.birth_gate)
-        if self.imm is None:
-            pairs = scan_pairs(predicted.x, predicted.P, scan, wide, filter=self.filter)
-            projections = None
-        else:  # the mixture's pairs (tracker.association.imm_pairs)
-            pairs, projections = imm_pairs(self.imm, self.filter, predicted, scan, wide)
+        try:
+            if self.imm is None:
+                pairs = scan_pairs(predicted.x, predicted.P, scan, wide, filter=self.filter)
+                projections = None
+            else:  # the mixture's pairs (tracker.association.imm_pairs)
+                pairs, projections = imm_pairs(self.imm, self.filter, predicted, scan, wide)
+        except PairBudgetError as exc:  # named with its scan
+            raise exc.relocated("scan", f"the scan at t = {time:g} s: {exc.detail}") from None
         log_false = false_log_factor(self.score_model, scan.score, scan.size)
         if log_false is not None:  # each detection's own beta_FD (tracker.lifecycle.confidence)
             pairs = pairs.with_log_false(log_false)
