@@ -5,13 +5,18 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, TypeGuard, cast, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tracker.errors import DetectionError, InputError
-from tracker.filters.measurement import LinearMeasurement, MeasurementModel, measurement_model
+from tracker.filters.measurement import (
+    LinearMeasurement,
+    MeasurementModel,
+    is_measurement_model,
+    measurement_model,
+)
 from tracker.filters.state import CV_2D, StateLayout
 from tracker.linalg import PD_RTOL, is_positive_definite
 from tracker.pose import Pose
@@ -199,7 +204,7 @@ def _scan_model(model: object) -> MeasurementModel:
             return measurement_model(model)
         except InputError as exc:
             raise DetectionError(exc.detail, "scan.model") from None
-    if not isinstance(model, MeasurementModel):
+    if not is_measurement_model(model):
         raise DetectionError(
             "model must be a measurement model (H1, H2, H11, XYZ, LinearMeasurement, RangeBearing,"
             f" RangeAzimuthElevation) or one's name, got {type(model).__name__}",
@@ -294,6 +299,12 @@ def _extras(
     return out_score, out_attributes
 
 
+def _is_array_scan(scan: object) -> TypeGuard[ArrayScan]:
+    """``isinstance(scan, ArrayScan)`` (its members ``model``, ``z`` and ``R``) without the
+    runtime protocol check's cost, once per scan."""
+    return hasattr(scan, "z") and hasattr(scan, "R") and hasattr(scan, "model")
+
+
 def make_scan(
     time: float, detections: Sequence[Detection] | ArrayScan, state: StateLayout = CV_2D
 ) -> Scan:
@@ -307,10 +318,10 @@ def make_scan(
     rejected), or a z outside its model's domain (a negative range).
     """
     # a list or tuple is a sequence of Detections: the (slow) protocol check only for the rest
-    if not isinstance(detections, list | tuple) and isinstance(detections, ArrayScan):
+    if not isinstance(detections, list | tuple) and _is_array_scan(detections):
         return make_array_scan(time, detections, state)
     try:
-        dets = tuple(detections)
+        dets = tuple(cast("Sequence[Detection]", detections))
     except TypeError:  # None, a number, a single Detection
         raise DetectionError(
             "detections must be a sequence of Detections (an empty one for a scan without"

@@ -17,7 +17,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tracker.errors import InputError
-from tracker.filters.measurement import H1, MeasurementModel, measurement_model
+from tracker.filters.measurement import (
+    H1,
+    MeasurementModel,
+    is_measurement_model,
+    measurement_model,
+)
 from tracker.filters.state import CV_2D, StateLayout
 
 #: Origin label of a clutter (false) detection; target-originated detections carry the truth id.
@@ -87,7 +92,7 @@ class Detection:
         if isinstance(model, str):  # a named model: "H1", "H2", "H11"
             model = measurement_model(model)
             object.__setattr__(self, "model", model)
-        elif not isinstance(model, MeasurementModel):
+        elif not is_measurement_model(model):
             raise InputError(
                 f"model must be a measurement model (H1, H2, H11, XYZ, LinearMeasurement, "
                 f"RangeBearing, RangeAzimuthElevation) or one's name, got {model!r}",

@@ -30,7 +30,7 @@ from tracker.filters.measurement.linear import (
     measurement_model,
 )
 from tracker.filters.measurement.polar import RangeAzimuthElevation, RangeBearing
-from tracker.filters.measurement.protocol import MeasurementModel
+from tracker.filters.measurement.protocol import MeasurementModel, is_measurement_model
 from tracker.filters.state import CV_2D, CV_3D
 
 __all__ = [
@@ -43,6 +43,7 @@ __all__ = [
     "XYZ",
     "LinearMeasurement",
     "MeasurementModel",
+    "is_measurement_model",
     "RangeAzimuthElevation",
     "RangeBearing",
     "measurement_model",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Protocol, TypeGuard, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,3 +74,21 @@ def require_entries(
         why = f"it needs the entries {entry_list(needed)}, the state lacks {entry_list(missing)}"
         raise does_not_fit(model_name, state, why)
     return tuple(state.index(n) for n in needed)
+
+
+#: The types whose instances passed ``isinstance(model, MeasurementModel)`` (a runtime protocol
+#: check looks up every member, about 20 us; the check is made per scan and per detection).
+_MODEL_TYPES: set[type] = set()
+
+
+def is_measurement_model(model: object) -> TypeGuard[MeasurementModel]:
+    """``isinstance(model, MeasurementModel)``, remembered per type: the protocol's members are
+    a class's methods and properties (or attributes its constructor sets), so the instances of
+    a type that passed once pass."""
+    kind = type(model)
+    if kind in _MODEL_TYPES:
+        return True
+    if isinstance(model, MeasurementModel):
+        _MODEL_TYPES.add(kind)
+        return True
+    return False
