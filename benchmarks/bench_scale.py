@@ -21,7 +21,10 @@ constant velocity in 3-D (``ConstantVelocity(q=0.05, axes="xyz")``, the 6-D stat
 uniform in the box (beta_FD its density per m^3); ``ct-ukf`` is the 2-D load tracked with the
 coordinated turn with the turn rate in the state (``CoordinatedTurn(q=0.05, q_omega=1e-4)``,
 [x, y, vx, vy, omega]) through the unscented Kalman filter (one-point initiation with a turn
-rate std of 0.05 rad/s).
+rate std of 0.05 rad/s); ``imm`` is the 2-D load tracked with two-model IMM tracks
+(tracker.filters.imm: constant velocity and the coordinated turn above, through the EKF, mean
+sojourn times 20 s and 6 s, initial mode probabilities 0.9 / 0.1; stages of the IMM steps count
+as "other").
 
 Each (strategy, N) runs in its own process (so that ru_maxrss is its own peak) over ``--scans``
 scans; the figures are medians over the scans after the first two (the first starts every
@@ -125,7 +128,7 @@ DENSE_TARGETS, DENSE_HELD_SCANS, DENSE_DETECTIONS, DENSE_GAP = 5000, 5, 5000, 9.
 STAGES = ("pairs", "assign", "update", "births", "lifecycle", "other")
 
 
-STATES = ("cv2", "cv3", "ct-ukf")
+STATES = ("cv2", "cv3", "ct-ukf", "imm")
 DEPTH = 1000.0  # z extent of the cv3 load [m]
 
 
@@ -217,6 +220,16 @@ def make_tracker(strategy: str, state: str = "cv2") -> Tracker:
         gate = float(chi2.cdf(9.0, 3))
     elif state == "ct-ukf":
         motion, filt = CoordinatedTurn(q=Q, q_omega=1e-4), "ukf"
+        init = OnePointInitiation(velocity_std=VELOCITY_STD, turn_rate_std=0.05)
+    elif state == "imm":
+        from tracker.filters.imm import ImmModels
+
+        motion = ImmModels(  # type: ignore[assignment]
+            [ConstantVelocity(q=Q), CoordinatedTurn(q=Q, q_omega=1e-4)],
+            sojourn=[20.0, 6.0],
+            initial=[0.9, 0.1],
+            fill={"omega": (0.0, 0.05**2)},
+        )
         init = OnePointInitiation(velocity_std=VELOCITY_STD, turn_rate_std=0.05)
     extra = {} if filt == "ekf" else {"filter": filt}  # an older export has no filter
     return Tracker(
