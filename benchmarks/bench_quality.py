@@ -30,6 +30,12 @@ seeds of the per-frame means of
   within c of a target another track holds);
 * distinct confirmed track ids over the whole run (every frame; ideally N), and confirmed tracks
   at the last frame;
+* the early window of the same run (the first 30 frames, which the second half does not see:
+  tracks born in the first scans, confirmed with a velocity known from three detections): GOSPA
+  over frames 15-29 (``gospa_early``) and the duplicate tracks summed over frames 10-29
+  (``duplicates_early``: targets held twice after the tracks settled; ideally 0). The first 30
+  frames of a longer load are the 30-frame load (the draws are made frame by frame), so these
+  are also the figures of a 30-frame run. nan with fewer than 30 frames;
 * ms per frame of ``Tracker.step`` over the whole run (median over the seeds).
 
 Every strategy sees the same detections (same seed, same load). ``--strategies`` accepts the
@@ -67,6 +73,8 @@ GATE = float(chi2.cdf(9.0, 2))
 VELOCITY_STD = 10.0 / math.sqrt(3.0)
 BETA_NT = 1e-8
 Q = 0.05
+EARLY = (15, 30)  # the early window's scored frames (gospa_early), end excluded
+EARLY_DUPLICATES = 10  # duplicates_early: frames 10 .. EARLY[1] - 1
 
 Load = list[tuple[float, list[Detection]]]
 
@@ -129,32 +137,51 @@ def ours(variant: Variant) -> Runner:
 
 
 def score_run(truth: Sequence[np.ndarray], run: Run, first_scored: int) -> dict:
-    """The figures of one run (see the module docstring); frames ``first_scored`` onwards."""
+    """The figures of one run (see the module docstring); frames ``first_scored`` onwards, and
+    the early window when the run has at least ``EARLY[1]`` frames."""
     cost = GOSPA_C**GOSPA_P / 2.0
-    g, loc, missed, false, dup = [], [], [], [], []
-    for k in range(first_scored, len(truth)):
-        x = truth[k][:, :2]
-        y = run.positions[k]
-        r = gospa(x, y, GOSPA_C, GOSPA_P, GOSPA_ALPHA)
-        g.append(r.total)
-        loc.append(r.localisation)
-        missed.append(r.missed / cost)
-        false.append(r.false / cost)
-        dup.append(duplicate_tracks(x, y, GOSPA_C, GOSPA_P))
+    n = len(truth)
+    early = n >= EARLY[1]
+    frames = set(range(first_scored, n)) | set(range(EARLY_DUPLICATES, EARLY[1]) if early else ())
+    scores = {}
+    for k in sorted(frames):
+        x, y = truth[k][:, :2], run.positions[k]
+        scores[k] = (
+            gospa(x, y, GOSPA_C, GOSPA_P, GOSPA_ALPHA),
+            duplicate_tracks(x, y, GOSPA_C, GOSPA_P),
+        )
+    scored = [scores[k] for k in range(first_scored, n)]
     all_ids = np.concatenate(run.ids) if run.ids else np.zeros(0, np.int64)
     return {
-        "gospa": float(np.mean(g)),
-        "localisation": float(np.mean(loc)),
-        "missed": float(np.mean(missed)),
-        "false": float(np.mean(false)),
-        "duplicates": float(np.mean(dup)),
+        "gospa": float(np.mean([r.total for r, _ in scored])),
+        "localisation": float(np.mean([r.localisation for r, _ in scored])),
+        "missed": float(np.mean([r.missed / cost for r, _ in scored])),
+        "false": float(np.mean([r.false / cost for r, _ in scored])),
+        "duplicates": float(np.mean([d for _, d in scored])),
         "distinct_ids": len(np.unique(all_ids)),
+        "gospa_early": (
+            float(np.mean([scores[k][0].total for k in range(*EARLY)])) if early else math.nan
+        ),
+        "duplicates_early": (
+            float(sum(scores[k][1] for k in range(EARLY_DUPLICATES, EARLY[1])))
+            if early
+            else math.nan
+        ),
         "confirmed_last": len(run.ids[-1]),
-        "ms_per_frame": 1e3 * run.seconds / len(truth),
+        "ms_per_frame": 1e3 * run.seconds / n,
     }
 
 
-METRICS = ("gospa", "localisation", "missed", "false", "duplicates", "distinct_ids")
+METRICS = (
+    "gospa",
+    "localisation",
+    "missed",
+    "false",
+    "duplicates",
+    "distinct_ids",
+    "gospa_early",
+    "duplicates_early",
+)
 
 
 def measure(
@@ -206,8 +233,8 @@ def measure(
 def markdown(rows: Sequence[dict]) -> str:
     head = (
         "| tracker | N | load | GOSPA | localisation [m^2] | missed | false | duplicates "
-        "| distinct ids | confirmed at last frame | ms / frame |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "| distinct ids | confirmed at last frame | GOSPA 15-29 | duplicates 10-29 | ms / frame |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = []
     for r in sorted(rows, key=lambda r: (r["n_targets"], not r["clutter"])):
@@ -215,7 +242,7 @@ def markdown(rows: Sequence[dict]) -> str:
             f"| {r['tracker']} | {r['n_targets']} | {'clutter' if r['clutter'] else 'no clutter'} "
             f"| {r['gospa']:.1f} | {r['localisation']:.0f} | {r['missed']:.2f} | {r['false']:.2f} "
             f"| {r['duplicates']:.2f} | {r['distinct_ids']:.1f} | {r['confirmed_last']:.1f} "
-            f"| {r['ms_per_frame']:.1f} |"
+            f"| {r['gospa_early']:.1f} | {r['duplicates_early']:.1f} | {r['ms_per_frame']:.1f} |"
         )
     return head + "\n".join(lines)
 
