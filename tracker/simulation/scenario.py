@@ -2,12 +2,13 @@
 
 A scenario is plain YAML data (no class tags); docs/scenarios.md is the reference. The top-level
 keys are ``name``, ``description``, ``seed``, ``timing``, ``region``, ``targets`` (explicit targets
-and random groups, :mod:`tracker.simulation.targets`), ``sensors``
+and random groups, :mod:`tracker.simulation.targets`; or ``{from: {...}}``, the trajectories of
+a file interpolated to the frames, :mod:`tracker.simulation.trajectories`), ``sensors``
 (:mod:`tracker.simulation.sensors`), ``tracker`` and ``metrics``.
 
 A scenario is 2-D (truth ``[x, y, vx, vy]``) or 3-D (truth ``[x, y, z, vx, vy, vz]``, a region
-with a z interval), as its targets' states say (:func:`tracker.simulation.targets.scenario_axes`);
-``Scenario.truth_state`` is that layout.
+with a z interval), as its targets' states say (:func:`tracker.simulation.targets.scenario_axes`;
+with targets from a file, as its region says); ``Scenario.truth_state`` is that layout.
 
 Every mistake raises :class:`~tracker.errors.ScenarioError` naming file:line and the key path.
 """
@@ -43,6 +44,11 @@ from tracker.simulation.targets import (
     parse_targets,
     scenario_axes,
 )
+from tracker.simulation.trajectories import (
+    RecordedTargets,
+    is_trajectory_source,
+    parse_trajectories,
+)
 from tracker.yamlio import load_yaml_bytes, load_yaml_text, read_yaml_bytes
 
 __all__ = [
@@ -64,7 +70,9 @@ class Scenario:
     """A validated scenario. ``times (F,)`` are the frame times; each sensor scans at its
     ``scan_frames``; ``targets`` are the explicit targets and ``groups`` the random groups;
     ``truth_state`` is the layout of the truth's states, ``[x, y, vx, vy]`` (2-D) or
-    ``[x, y, z, vx, vy, vz]`` (3-D)."""
+    ``[x, y, z, vx, vy, vz]`` (3-D); ``recorded``: the truth of every frame read from a
+    trajectory file (``targets: {from: ...}``, :mod:`tracker.simulation.trajectories`), in
+    place of targets and groups."""
 
     name: str
     description: str
@@ -79,6 +87,7 @@ class Scenario:
     source: str = "<string>"
     groups: tuple[GroupSpec, ...] = ()
     truth_state: StateLayout = CV_2D
+    recorded: RecordedTargets | None = None
 
     @property
     def frames(self) -> int:
@@ -98,6 +107,8 @@ class Scenario:
         """Expected new targets per frame: explicit targets plus the groups' expected births,
         over the number of frames (at least one target, so that beta_NT is never 0)."""
         total = len(self.targets) + sum(g.expected_births() for g in self.groups)
+        if self.recorded is not None:
+            total += self.recorded.births
         return max(total, 1.0) / max(self.frames, 1)
 
     def p_d(self, sensor: str | None = None) -> float:
@@ -255,6 +266,20 @@ def _region(reg: Node, axes: int) -> Region:
     return Region(reg.child("x").interval(), reg.child("y").interval(), z)
 
 
+def _seen(
+    states: NDArray[np.float64], truth_state: StateLayout, sensors: list[SensorSpec]
+) -> NDArray[np.bool_]:
+    """Which truth states are inside some sensor's field of view (a sensor without one sees
+    the whole region)."""
+    pos = states[:, list(truth_state.position)]
+    seen = np.zeros(states.shape[0], bool)
+    for sensor in sensors:
+        if sensor.fov is None:
+            return np.ones(states.shape[0], bool)
+        seen |= sensor.fov.contains(pos)
+    return seen
+
+
 def _check_sensors_fit_motion(node: Node, spec: TrackerSpec, sensors: list[SensorSpec]) -> None:
     """Every sensor's model measures entries the tracker's motion model has (by name)."""
     for sensor in sensors:
@@ -274,11 +299,18 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
 
     targets_node = root.child("targets", [])
     reg = root.child("region")
-    axes = scenario_axes(targets_node, reg)
+    from_file = is_trajectory_source(targets_node)
+    axes = (3 if reg.has("z") else 2) if from_file else scenario_axes(targets_node, reg)
     truth_state = TRUTH_STATES[axes]
     region = _region(reg, axes)
 
-    targets, groups = parse_targets(targets_node, len(times), axes)
+    recorded = None
+    targets: tuple[TargetSpec, ...] = ()
+    groups: tuple[GroupSpec, ...] = ()
+    if from_file:  # targets: {from: {...}}: the truth of a trajectory file
+        recorded = parse_trajectories(targets_node, file, times, truth_state, region)
+    else:
+        targets, groups = parse_targets(targets_node, len(times), axes)
 
     sensors: list[SensorSpec] = []
     sensors_node = root.child("sensors")
@@ -291,6 +323,8 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
             raise s.error(f"duplicate sensor name {sensor.name!r}", "name")
         sensors.append(sensor)
     names = [s.name for s in sensors]
+    if recorded is not None and recorded.spec.clip == "fov":
+        recorded = recorded.restricted(_seen(recorded.states, truth_state, sensors))
 
     tracker_node = root.child("tracker", {})
     spec = parse_tracker(tracker_node, names, truth_state)
@@ -306,6 +340,14 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
                 "model",
             )
 
+    initial = spec.initial_tracks
+    if initial is not None and initial.steady_state and recorded is not None:
+        node = root.child("tracker").child("initial_tracks")
+        raise node.error(
+            "steady_state needs every target's motion to have a V (the paper's model); targets "
+            "from a trajectory file have none (give a covariance)",
+            "covariance",
+        )
     if spec.initial_tracks is not None:
         spec = replace(
             spec,
@@ -337,6 +379,7 @@ def parse_scenario(data: Any, marks: dict, file: str = "<string>") -> Scenario:
         source=file,
         groups=groups,
         truth_state=truth_state,
+        recorded=recorded,
     )
     # the track logic reads P_D and the densities (score logic): parsed once they are known
     lifecycle = parse_lifecycle(

@@ -9,7 +9,9 @@ turns and climbs in closed form); every detection carries its origin (the truth 
 (``model.for_state(scenario.truth_state)``). With ``tracker.initial_tracks`` the first frame
 also carries the confirmed tracks to start from the truth (:mod:`tracker.simulation.initial`, a
 stream of their own). The frame loop is vectorised over targets; per frame it loops only over
-the sensors that scan.
+the sensors that scan. A scenario whose targets come from a trajectory file
+(``Scenario.recorded``, :mod:`tracker.simulation.trajectories`) takes each frame's truth from
+it: nothing of the truth is drawn, the sensors draw as for simulated targets.
 """
 
 from __future__ import annotations
@@ -344,8 +346,12 @@ def simulate(scenario: Scenario, seed: int | None = None) -> list[Frame]:
             if moving.size:
                 truth.advance(x, moving, prev_time, time - prev_time)
         prev_time = time
-        alive = (pop.birth <= k) & (pop.death > k)
-        a_ids, a_x = pop.ids[alive], x[alive]
+        if scenario.recorded is not None:  # the truth of a trajectory file, interpolated
+            r_ids, r_x = scenario.recorded.at(k)
+            a_ids, a_x = r_ids.copy(), r_x.copy()
+        else:
+            alive = (pop.birth <= k) & (pop.death > k)
+            a_ids, a_x = pop.ids[alive], x[alive]
         scans = tuple(
             sensor_scan(s, scenario.region, time, a_ids, a_x, rng, p_rng, layout, s_rng)
             for s, rng, p_rng, s_rng, on in zip(
