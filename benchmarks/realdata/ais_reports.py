@@ -1,0 +1,434 @@
+"""The Solent AIS reports tracked with their identities hidden, scored against the MMSIs.
+
+    python benchmarks/realdata/ais_reports.py [--strategies gnn-maha,gnn-assoll,mht,jpda]
+        [--windows 1,10] [--budget 300] [--check gnn-assoll] [--motion imm|cv] [--tune]
+        [--md FILE] [--save FILE.npz]
+
+What it measures: 18,620 AIS position reports of 91 ships over 84 minutes
+(``../shared/realdata/stonesoup_demos/SolentAIS_20160112_130211.csv``, read with
+:func:`tracker.formats.surveillance.read_ais_csv`, three identical repeats dropped by the
+reader) are projected into the east-north plane of a :class:`tracker.geodetic.LocalFrame` at
+the reports' median and fed to a :class:`tracker.Tracker` without their MMSI. The track each
+report went into (``Tracker.last_decision.det_track_id``) is scored against the MMSI with
+:func:`tracker.metrics.identity_scores` (purity, completeness, ID switches, fragmentations).
+
+Two ways of feeding an asynchronous stream to a scan engine:
+
+* ``reports``: report by report. One ``Tracker.step(t, [detection])`` per report time, so each
+  prediction is over the report's own dt. Reports that carry the *same* time (2,466 of the
+  15,958 report times hold 2-4 reports) go into one scan at that time: the tracker cannot look
+  at the identity to split them, and a scan of several reports is what a step is (at most one
+  detection per target: the reader refuses two different reports of one ship at one time and
+  drops identical repeats, so this holds here without looking).
+* ``window W``: every report in [t0 + kW, t0 + (k+1)W) in one scan, stepped at the time of the
+  window's last report. ``Tracker.step`` predicts every track to the one scan time and does not
+  read ``Detection.time`` (the field is carried along only), so a report taken earlier in the
+  window is treated as if taken at the scan time: an error of up to speed x W (14 m/s x 1 s at
+  the 99th percentile of the speeds). The engine's assumption, at most one detection per target
+  per scan, holds only while W is below a ship's shortest reporting interval (about 2 s here);
+  the script counts the windows that break it (using the identities, for the report only).
+
+Tracker configuration (the defaults of ``Config``; ``--tune`` reruns the grid on the first
+half of the recording's time that chose them: gnn-assoll, report by report; the tracker is
+causal, so the first-half columns of the full runs are the first-half runs):
+
+* IMM tracks of two constant-velocity models (``--motion cv``: one, q = 0.01): moored or at
+  anchor, q = 1e-4 m^2/s^3 (14 m of drift over a 3-minute reporting gap), and under way,
+  q = 0.1 (a harbour ferry's turns); mean sojourn 300 s and 60 s. On the first half, one cv
+  model reached completeness 0.73-0.86 (q 1e-3 / 1e-2; the one q either lets a moored
+  ship's 3-minute prediction spread over its neighbours or loses the turning ships), the IMM
+  0.91;
+* R = 10^2 I m^2 (AIS/GNSS position accuracy, about 10 m);
+* one-point initiation, position std 1000 m (the detection fixes the position), velocity std
+  1 m/s. Most ships are moored: with 10 m/s a one-report track's position spreads by 10 m/s
+  x the gap to its next report, 1.8 km over a moored ship's 3 minutes, and takes the reports
+  of every ship near it (first half, IMM: completeness 0.905 at 10 m/s, 0.914 at 1, 0.916 at
+  3, purity 0.880 / 0.883 / 0.885; cv: 0.73 at 10 and q 1e-3). 3 m/s is 0.002 better on the
+  first half; 1 m/s was fixed before that run and the recorded figures use it;
+* a cooperative sensor: there are no false reports (the one corrupt longitude aside) and a
+  report of one ship says nothing about the others, so the per-scan P_D is low and a miss
+  costs ln(1 - P_D) ~ 0. Densities with ``AssociationParams.from_rates``: the region is the
+  reports' extent (47 km x 40 km), one false report per file and 91 births per file, divided by
+  the number of scans; P_D per scan is chosen so that the score logic's default drop (6.9)
+  takes ``silence`` = 1800 s of silence: P_D = 6.9 / (1800 s x scans per second), 1.2e-3
+  report by report (the same P_D per second in every mode);
+* ``ScoreLogic.from_params`` (Wald alpha 1e-6, beta 1e-3: confirmation after two reports)
+  inside ``CovarianceLimit`` (1e7 m^2): a time-based deletion (the engine's logics count
+  scans, not seconds). The limit has to let a one-report track of a moored ship live until its
+  next report (minutes later); 1e5 changed little on the first half (cv, q 1e-3, 3 m/s:
+  completeness 0.733 against 0.730, purity 0.882 against 0.874);
+* the birth gate equals the assignment gate (0.9999): with one report per step every other
+  confirmed track is "missed", and a report between the two gates would be neither assigned nor
+  allowed to start a track (gate 0.999 was worse on the first half).
+
+The script also prints, from the identities (never shown to the tracker), how many reports
+have another ship nearer than 15 / 30 / 50 m at their time: 8 % / 14 % / 20 %, ships alongside
+each other or passing, which positions with 10 m errors cannot separate one report at a time.
+
+The corrupt report (line 8209: ship 245188000 at longitude 54.83 E, 3,600 km east) is kept and
+tracked as whatever the tracker makes of it (it starts a track of its own: that track has one
+report, its ship one report in another track).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time as clock
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from tracker import AssociationParams, ConstantVelocity, Detection, Tracker
+from tracker.filters.imm import ImmModels
+from tracker.formats.surveillance import read_ais_csv
+from tracker.geodetic import LocalFrame
+from tracker.lifecycle.history import CovarianceLimit
+from tracker.lifecycle.one_point import OnePointInitiation
+from tracker.lifecycle.score import ScoreLogic
+from tracker.metrics.identity_scores import identity_scores
+
+REPO = Path(__file__).resolve().parents[2]
+DATA = REPO.parent / "shared" / "realdata" / "stonesoup_demos" / "SolentAIS_20160112_130211.csv"
+
+R_STD = 10.0  # m, AIS position accuracy
+
+
+@dataclass(frozen=True)
+class Config:
+    q: float = 0.1  # m^2/s^3, under way (cv alone, first-half grid: 1e-3, 1e-2)
+    velocity_std: float = 1.0  # m/s, one-point initiation (first-half grid: 0.5, 1, 3, 10)
+    silence: float = 1800.0  # s of silence the score logic's drop takes (through P_D)
+    max_var: float = 1e7  # m^2, CovarianceLimit
+    gate: float = 0.9999  # assignment gate = birth gate
+    #: "cv", or "imm": two constant-velocity models, moored (q_slow) and under way (q)
+    motion: str = "imm"
+    q_slow: float = 1e-4  # m^2/s^3, the IMM's moored model
+    sojourn: tuple[float, float] = (300.0, 60.0)  # s, the IMM's mean time per model
+
+
+def motion_of(cfg: Config):
+    if cfg.motion == "cv":
+        return ConstantVelocity(q=cfg.q)
+    return ImmModels(
+        [ConstantVelocity(q=cfg.q_slow), ConstantVelocity(q=cfg.q)],
+        sojourn=list(cfg.sojourn),
+        initial=[0.5, 0.5],
+    )
+
+
+def load(path: Path):
+    ships = read_ais_csv(path)
+    frame = LocalFrame.centred(ships.lat, ships.lon)
+    z = frame.to_enu(ships.lat, ships.lon)[:, :2]
+    return ships, frame, z
+
+
+def scans_reports(t: np.ndarray) -> list[np.ndarray]:
+    """Report by report: one scan per distinct report time (reports sorted by time)."""
+    cut = np.flatnonzero(np.diff(t) > 0) + 1
+    return np.split(np.arange(t.size), cut)
+
+
+def scans_window(t: np.ndarray, w: float) -> list[np.ndarray]:
+    """All reports in [t0 + k w, t0 + (k+1) w) in one scan; empty windows are not stepped."""
+    k = np.floor((t - t[0]) / w).astype(np.int64)
+    cut = np.flatnonzero(np.diff(k) > 0) + 1
+    return np.split(np.arange(t.size), cut)
+
+
+def make_tracker(strategy: str, cfg: Config, n_scans: int, duration: float, area: float):
+    """The configuration of the module docstring for a run of ``n_scans`` scans."""
+    rate = n_scans / duration  # scans per second
+    p_d = min(0.5, 6.9 / (cfg.silence * rate))
+    params = AssociationParams.from_rates(
+        volume=area,
+        false_per_scan=1.0 / n_scans,
+        births_per_scan=91.0 / n_scans,
+        p_d=p_d,
+        gate_probability=cfg.gate,
+    )
+    logic = CovarianceLimit(ScoreLogic.from_params(params), cfg.max_var)
+    return Tracker(
+        motion=motion_of(cfg),
+        strategy=strategy,
+        params=params,
+        lifecycle=logic,
+        initiation=OnePointInitiation(position_std=1000.0, velocity_std=cfg.velocity_std),
+        birth_gate=cfg.gate,
+    )
+
+
+def run(strategy, cfg, t, z, scans, area, budget=None):
+    """Track the scans; returns the track id of every report, the tracks made, the wall time
+    (None for the ids if ``budget`` seconds ran out)."""
+    duration = float(t[-1] - t[0])
+    mot = make_tracker(strategy, cfg, len(scans), duration, area)
+    R = np.eye(2) * R_STD**2
+    ids = np.full(t.size, -1, np.int64)
+    start = clock.perf_counter()
+    for k, idx in enumerate(scans):
+        dets = [Detection.make(z[j], R, time=float(t[j])) for j in idx]
+        mot.step(float(t[idx[-1]]), dets)
+        ids[idx] = mot.last_decision.det_track_id
+        if budget is not None and k % 500 == 0 and clock.perf_counter() - start > budget:
+            return None, k, clock.perf_counter() - start
+    return ids, len(np.unique(ids[ids >= 0])), clock.perf_counter() - start
+
+
+def agreement(a: np.ndarray, b: np.ndarray) -> float:
+    """Share of the reports on which two runs make the same partition: each track of ``a``
+    matched to the track of ``b`` holding most of its reports (-1 to -1)."""
+    key = (a + 1) * (int(b.max()) + 2) + (b + 1)
+    pairs, n = np.unique(key, return_counts=True)
+    ta = pairs // (int(b.max()) + 2)
+    best = {}
+    for c, x in zip(n, ta, strict=True):
+        best[x] = max(best.get(x, 0), c)
+    return sum(best.values()) / a.size
+
+
+def nearest_other(t, z, ident):
+    """For every report, the distance to the nearest other ship at its time (each other ship's
+    track linearly interpolated between its reports, within its first and last report)."""
+    dmin = np.full(t.size, np.inf)
+    for b in np.unique(ident):
+        mb = ident == b
+        tb = t[mb]
+        if tb.size < 2:
+            continue
+        ok = (t >= tb[0]) & (t <= tb[-1]) & ~mb
+        xb = np.interp(t[ok], tb, z[mb, 0])
+        yb = np.interp(t[ok], tb, z[mb, 1])
+        dmin[ok] = np.minimum(dmin[ok], np.hypot(xb - z[ok, 0], yb - z[ok, 1]))
+    return dmin
+
+
+def why(ship, t, z, ids, ships):
+    """A short reason for a ship below 0.95."""
+    m = ships.identity == ship
+    tt, zz, tr = t[m], z[m], ids[m]
+    n = int(m.sum())
+    gaps = np.diff(tt)
+    parts = []
+    far = np.hypot(zz[:, 0], zz[:, 1]) > 100e3
+    if far.any():
+        parts.append(f"{int(far.sum())} corrupt report(s) >100 km away")
+    if n <= 2:
+        parts.append(f"only {n} report(s)")
+    if gaps.size and np.median(gaps) > 60:
+        parts.append(f"reports {np.median(gaps) / 60:.0f} min apart (max {gaps.max() / 60:.0f})")
+    elif gaps.size and gaps.max() > 300:
+        parts.append(f"a {gaps.max() / 60:.0f}-min silence")
+    # nearest other ship (median over its reports of the distance to any other ship's report
+    # within 60 s)
+    other = ~m
+    near = []
+    for j in np.linspace(0, n - 1, min(n, 20)).astype(int):
+        w = other & (np.abs(t - tt[j]) < 60)
+        if w.any():
+            near.append(np.min(np.hypot(*(z[w] - zz[j]).T)))
+    if near and np.median(near) < 150:
+        parts.append(f"another ship {np.median(near):.0f} m away")
+    spd = np.nanmedian(ships.speed[m]) if np.isfinite(ships.speed[m]).any() else np.nan
+    if np.isfinite(spd):
+        parts.append(f"{spd:.1f} m/s")
+    # where its reports went
+    un, cnt = np.unique(tr, return_counts=True)
+    shared = [u for u in un if u >= 0 and (ships.identity[ids == u] != ship).any()]
+    parts.append(f"{un[un >= 0].size} tracks ({len(shared)} shared with other ships)")
+    if (tr < 0).any():
+        parts.append(f"{int((tr < 0).sum())} unassigned")
+    return "; ".join(parts)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--data", type=Path, default=DATA)
+    ap.add_argument("--strategies", default="gnn-maha,gnn-assoll,mht,jpda")
+    ap.add_argument("--windows", default="1,10", help="window lengths W [s], comma separated")
+    ap.add_argument("--budget", type=float, default=300.0, help="s per run before giving up")
+    ap.add_argument(
+        "--check",
+        default="gnn-assoll",
+        help="strategies whose tiny-window run is compared with report by report",
+    )
+    ap.add_argument("--tune", action="store_true", help="the first-half grid (gnn-assoll)")
+    ap.add_argument("--md", type=Path, help="also write the tables to this file")
+    ap.add_argument("--save", type=Path, help="save every run's track ids (.npz)")
+    ap.add_argument("--motion", choices=("imm", "cv"), default="imm")
+    args = ap.parse_args(argv)
+
+    ships, frame, z = load(args.data)
+    t = ships.time
+    ident = ships.identity
+    near = np.hypot(z[:, 0], z[:, 1]) < 100e3
+    lo, hi = z[near].min(axis=0), z[near].max(axis=0)
+    area = float(np.prod(hi - lo))
+    half = t[0] + 0.5 * (t[-1] - t[0])
+    out = []
+
+    def say(line=""):
+        print(line, flush=True)
+        out.append(line)
+
+    say(
+        f"{len(ships)} reports of {np.unique(ident).size} ships over {(t[-1] - t[0]) / 60:.1f} min,"
+        f" {ships.dropped.size} identical repeats dropped by the reader (lines"
+        f" {', '.join(map(str, ships.dropped))}); {int((~near).sum())} report(s) over 100 km"
+        f" from the frame's origin kept (line(s) {', '.join(map(str, ships.line[~near]))});"
+        f" region {(hi - lo)[0] / 1e3:.1f} x {(hi - lo)[1] / 1e3:.1f} km"
+    )
+    dmin = nearest_other(t, z, ident)
+    say(
+        "reports with another ship nearer than 15 / 30 / 50 m at their time (the difference of"
+        " two reports has 14 m std per axis):"
+        + " /".join(
+            f" {int((dmin < r).sum())} ({(dmin < r).mean():.1%},"
+            f" {np.unique(ident[dmin < r]).size} ships)"
+            for r in (15, 30, 50)
+        )
+    )
+    cfg = Config() if args.motion == "imm" else Config(motion="cv", q=1e-2)
+
+    if args.tune:
+        first = t < half
+        tf, zf = t[first], z[first]
+        scans = scans_reports(tf)
+        say("\nfirst-half grid, gnn-assoll, report by report\n")
+        say(
+            "| motion | q | velocity std | max var [m^2] | gate | purity | completeness | IDSW"
+            " | frag | tracks | wall [s] |"
+        )
+        say("|---|---|---|---|---|---|---|---|---|---|---|")
+        cv = Config(motion="cv")
+        grid = [
+            replace(cv, q=1e-3, velocity_std=10.0),
+            replace(cv, q=1e-3, velocity_std=0.5),
+            replace(cv, q=1e-3, velocity_std=1.0),
+            replace(cv, q=1e-3, velocity_std=3.0),
+            replace(cv, q=1e-3, velocity_std=3.0, max_var=1e5),
+            replace(cv, q=1e-4, velocity_std=1.0),
+            replace(cv, q=1e-2, velocity_std=1.0),
+            replace(cv, q=1e-2, velocity_std=1.0, gate=0.999),
+            replace(cv, q=1e-2, velocity_std=3.0),
+            replace(cfg, velocity_std=1.0),
+            replace(cfg, velocity_std=3.0),
+            replace(cfg, velocity_std=10.0),
+        ]
+        for c in grid:
+            ids, made, wall = run("gnn-assoll", c, tf, zf, scans, area)
+            sc = identity_scores(ident[first], ids, tf)
+            say(
+                f"| {c.motion} | {c.q:g} | {c.velocity_std:g} | {c.max_var:g} | {c.gate} |"
+                f" {sc.overall_purity:.4f} | {sc.overall_completeness:.4f} |"
+                f" {sc.total_id_switches} | {sc.total_fragmentations} | {made} | {wall:.1f} |"
+            )
+        return
+
+    windows = [float(w) for w in args.windows.split(",") if w]
+    modes = [("reports", scans_reports(t))]
+    modes += [(f"window {w:g} s", scans_window(t, w)) for w in windows]
+    # the equivalence check: a window shorter than the shortest gap between report times
+    gap = float(np.min(np.diff(np.unique(t))))
+    w0 = 0.5 * gap
+    say(
+        f"\nconfig: {cfg.motion}, q {cfg.q:g} (moored model {cfg.q_slow:g}) m^2/s^3,"
+        f" R {R_STD:g}^2 I m^2, velocity std {cfg.velocity_std:g} m/s,"
+        f" score logic (Wald 1e-6 / 1e-3) with P_D per scan from a {cfg.silence:g} s silence,"
+        f" CovarianceLimit {cfg.max_var:g} m^2, gate = birth gate {cfg.gate}"
+    )
+    for name, scans in modes:
+        multi = 0
+        for idx in scans:
+            if idx.size > 1 and np.unique(ident[idx]).size < idx.size:
+                multi += 1
+        n = len(scans)
+        p_d = min(0.5, 6.9 / (cfg.silence * n / (t[-1] - t[0])))
+        say(f"{name}: {n} scans, P_D per scan {p_d:.2e}, {multi} scans with >1 report of one ship")
+
+    second = t >= half
+    rows, results = [], {}
+    for strategy in args.strategies.split(","):
+        for name, scans in modes:
+            ids, made, wall = run(strategy, cfg, t, z, scans, area, budget=args.budget)
+            if ids is None:
+                rows.append(
+                    f"| {strategy} | {name} | stopped after {made} of {len(scans)} scans"
+                    f" ({wall:.0f} s) | | | | | | | | | |"
+                )
+                print(rows[-1], flush=True)
+                continue
+            results[strategy, name] = ids
+            sa = identity_scores(ident, ids, t)
+            s1 = identity_scores(ident[~second], ids[~second], t[~second])
+            s2 = identity_scores(ident[second], ids[second], t[second])
+            rows.append(
+                f"| {strategy} | {name} | {sa.overall_purity:.4f} | {sa.overall_completeness:.4f}"
+                f" | {s1.overall_purity:.4f} | {s1.overall_completeness:.4f}"
+                f" | {s2.overall_purity:.4f} | {s2.overall_completeness:.4f}"
+                f" | {sa.total_id_switches} | {sa.total_fragmentations} | {made} | {wall:.1f} |"
+            )
+            print(rows[-1], flush=True)
+        # the equivalence check for this strategy
+        if (strategy, "reports") in results and strategy in args.check.split(","):
+            ids, _, _ = run(strategy, cfg, t, z, scans_window(t, w0), area, budget=args.budget)
+            if ids is not None:
+                ref = results[strategy, "reports"]
+                same = np.array_equal(ids, ref)
+                say(
+                    f"{strategy}: windows of {w0:.3f} s (half the shortest gap between report"
+                    f" times) give {'the same' if same else 'DIFFERENT'} track ids as report by"
+                    " report" + ("" if same else f" (agreement {agreement(ids, ref):.4f})")
+                )
+            else:
+                say(f"{strategy}: the tiny-window check ran out of its {args.budget:g} s budget")
+        if (strategy, "reports") in results:
+            for name, _ in modes[1:]:
+                if (strategy, name) in results:
+                    say(
+                        f"{strategy}: {name} against report by report: partition agreement"
+                        f" {agreement(results[strategy, name], results[strategy, 'reports']):.4f}"
+                    )
+
+    say(
+        "\n| strategy | mode | purity | completeness | purity, 1st half | completeness, 1st half"
+        " | purity, 2nd half | completeness, 2nd half | ID switches | fragmentations | tracks"
+        " | wall [s] |"
+    )
+    say("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        say(r)
+
+    for (strategy, name), ids in results.items():
+        if name != "reports":
+            continue
+        sa = identity_scores(ident, ids, t)
+        low = np.flatnonzero(sa.completeness < 0.95)
+        say(f"\n{strategy}, report by report: {low.size} ships with completeness < 0.95")
+        for g in low:
+            ship = sa.identities[g]
+            say(
+                f"- {ship}: completeness {sa.completeness[g]:.3f} of {sa.identity_reports[g]}"
+                f" reports, {sa.id_switches[g]} ID switches: " + why(ship, t, z, ids, ships)
+            )
+        bad = np.flatnonzero((sa.purity < 0.95) & (sa.track_reports > 1))
+        say(f"{strategy}, report by report: {bad.size} tracks (of >1 report) with purity < 0.95")
+        for k in bad:
+            tid = sa.track_ids[k]
+            m = ids == tid
+            who, cnt = np.unique(ident[m], return_counts=True)
+            o = np.argsort(-cnt)
+            say(
+                f"- track {tid}: purity {sa.purity[k]:.3f} of {sa.track_reports[k]}: "
+                + ", ".join(f"{who[i]} x{cnt[i]}" for i in o[:4])
+            )
+    if args.save:
+        np.savez(args.save, **{f"{k[0]}|{k[1]}": v for k, v in results.items()})
+    if args.md:
+        args.md.write_text("\n".join(out) + "\n")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
