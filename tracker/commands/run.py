@@ -62,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
         drawn = plot_run(result, args.plot)
     print_summary(result.summary())
     if args.out:
-        print(f"  wrote {args.out}/tracks.csv and {args.out}/summary.json")
+        *first, last = (f"{args.out}/{name}" for name in result.file_names())
+        print(f"  wrote {', '.join(first)} and {last}")
     if drawn is not None:
         print(f"  drew {drawn}")
     return 0

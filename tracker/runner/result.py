@@ -27,6 +27,7 @@ from tracker.filters.state import AXES, CV_2D, StateLayout
 from tracker.io import atomic_open_all
 from tracker.metrics import duplicate_tracks, gospa_assignment, identity_events
 from tracker.runner.columns import covariance_columns, covariance_index
+from tracker.runner.geodetic_tracks import geodetic_csv
 from tracker.simulation.frames import Frame
 from tracker.simulation.recorded import (
     frames_truth_layout,
@@ -155,6 +156,7 @@ class RunResult:
             "false_tracks_per_frame": per_frame(false_n),
             "missed_targets_per_frame": per_frame(missed_n),
             "duplicate_tracks_per_frame": per_frame(duplicate_n),
+            **_identities(self.scenario),
         }
 
     def tracks_csv(self) -> str:
@@ -179,20 +181,49 @@ class RunResult:
         frames = ((f.index, f.time, t) for f, t in zip(self.frames, self.tracks, strict=True))
         return tracks_frame(frames, self.layout)
 
-    def write(self, out_dir: str | Path) -> None:
-        """Write ``tracks.csv`` and ``summary.json`` into ``out_dir`` (created), atomically.
+    def geodetic_csv(self) -> str | None:
+        """``tracks_geodetic.csv`` as text: the tracks in latitude, longitude and height
+        (:mod:`tracker.runner.geodetic_tracks`), for a scenario whose truth comes from a
+        geodetic trajectory file; None for any other."""
+        recorded = getattr(self.scenario, "recorded", None)
+        if recorded is None or recorded.frame is None:
+            return None
+        return geodetic_csv(self.frames, self.tracks, self.layout, recorded.frame, recorded.epoch)
 
-        Both are written to temporary files and renamed only when both are complete
+    def write(self, out_dir: str | Path) -> None:
+        """Write ``tracks.csv`` and ``summary.json`` into ``out_dir`` (created), atomically,
+        and ``tracks_geodetic.csv`` for a scenario whose truth comes from a geodetic
+        trajectory file.
+
+        Every file is written to a temporary file and renamed only when all are complete
         (``tracker.io.atomic_open_all``): an error or an interruption while writing leaves
-        both previous files as they were.
+        every previous file as it was.
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        tracks_text = self.tracks_csv()
-        summary_text = json.dumps(self.summary(), indent=2) + "\n"
-        with atomic_open_all(out / "tracks.csv", out / "summary.json") as (ft, fs):
-            ft.write(tracks_text)
-            fs.write(summary_text)
+        texts = {"tracks.csv": self.tracks_csv()}
+        geodetic = self.geodetic_csv()
+        if geodetic is not None:
+            texts["tracks_geodetic.csv"] = geodetic
+        texts["summary.json"] = json.dumps(self.summary(), indent=2) + "\n"
+        with atomic_open_all(*(out / name for name in texts)) as files:
+            for f, text in zip(files, texts.values(), strict=True):
+                f.write(text)
+
+    def file_names(self) -> list[str]:
+        """The files :meth:`write` writes, in order."""
+        recorded = getattr(self.scenario, "recorded", None)
+        geodetic = recorded is not None and recorded.frame is not None
+        return ["tracks.csv", *(["tracks_geodetic.csv"] if geodetic else []), "summary.json"]
+
+
+def _identities(scenario: Scenario) -> dict[str, Any]:
+    """``truth_identities``: each truth id's identity in the trajectory file (the ICAO address,
+    the MMSI) for a scenario whose truth comes from one; nothing for any other."""
+    recorded = getattr(scenario, "recorded", None)
+    if recorded is None:
+        return {}
+    return {"truth_identities": {str(k): v for k, v in sorted(recorded.labels.items())}}
 
 
 #: Columns of ``tracks.csv`` of the paper's state ``[x, y, vx, vy]``: one row per live track per
