@@ -287,3 +287,32 @@ def test_compare_on_a_fifo_works_and_does_not_hang(tmp_path, reference):
         hashlib.sha256(data).hexdigest()
     )
     assert (out / "runs.csv").read_bytes() == _runs_of(reference, 2)
+
+
+def test_resume_tells_a_changed_trajectory_file(tmp_path, capsys):
+    """A scenario whose targets come from a trajectory file (``targets: {from: ...}``): the
+    study's identity covers the truth read from that file, so ``--resume`` after the file has
+    changed (the scenario file itself unchanged) is refused, and with the same file resumes."""
+    header = "Time,MMSI,Latitude_degrees,Longitude_degrees,COG_degrees,SOG_knots"
+    reports = [
+        f"2016-01-12 13:00:{s:02d},235000001,50.8,{-1.1 + 1e-4 * s:.6f},90,5"
+        for s in range(0, 60, 10)
+    ]
+    data = tmp_path / "ais.csv"
+    data.write_text("\n".join([header, *reports]) + "\n")
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(
+        "timing: {frames: 5, dt: 10.0}\n"
+        "region: {x: [-2000, 2000], y: [-2000, 2000]}\n"
+        "targets: {from: {file: ais.csv, format: ais-csv, origin: {lat: 50.8, lon: -1.1}}}\n"
+        "sensors: [{name: s, model: H1, noise: {R: [25, 25]}}]\n"
+    )
+    out = tmp_path / "out"
+    args = [str(scenario), "--strategies", "gnn-maha", "--runs", "2", "--out", str(out)]
+    args += ["--no-plots", "--quiet"]
+    assert main(["compare", *args]) == 0
+    assert main(["compare", *args, "--resume"]) == 0  # the same file: resumed
+    data.write_text(data.read_text().replace("50.8,", "50.81,"))  # the ship 1.1 km north
+    capsys.readouterr()
+    assert main(["compare", *args, "--resume"]) == 2
+    assert "scenario file content differs" in capsys.readouterr().err

@@ -156,6 +156,10 @@ class RecordedTargets:
     epoch: float
     births: int
 
+    def arrays(self) -> tuple[NDArray, ...]:
+        """The truth's arrays, ``(ids, states, offsets)``: what a study's identity hashes."""
+        return self.ids, self.states, self.offsets
+
     def at(self, k: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """The ids ``(N,)`` and states ``(N, d)`` of the targets at frame ``k``."""
         a, b = int(self.offsets[k]), int(self.offsets[k + 1])

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from tracker.errors import InputError, did_you_mean
 from tracker.experiments.compare.backends import run_dask, run_local
 from tracker.experiments.compare.plot import _pyplot, have_matplotlib, write_plots
@@ -44,7 +46,7 @@ from tracker.experiments.compare.store import (
 from tracker.io import is_regular_file
 from tracker.metrics.mot import require_motmetrics
 from tracker.runner.variants import parse_variants
-from tracker.simulation.scenario import read_scenario
+from tracker.simulation.scenario import Scenario, read_scenario
 
 __all__ = ["CompareOutcome", "compare", "parse_strategies"]
 
@@ -125,7 +127,7 @@ def compare(
             if is_regular_file(scenario_path)
             else Path(scenario_path).absolute()
         ),
-        scenario_sha256=bytes_sha256(raw),
+        scenario_sha256=bytes_sha256(raw + _recorded_bytes(scenario)),
         strategies=names,
         runs=runs,
         seed=scenario.seed if seed is None else seed,
@@ -173,3 +175,13 @@ def _plotted(plots_for: str, names: list[str]) -> list[str]:
                 f"{w!r} is not one of --strategies ({', '.join(names)}){hint}", "--plots-for"
             )
     return wanted
+
+
+def _recorded_bytes(scenario: Scenario) -> bytes:
+    """The truth a scenario takes from a trajectory file (``targets: {from: ...}``) as bytes,
+    part of the study's identity so that ``--resume`` tells a changed trajectory file from the
+    same one; nothing for a scenario whose targets are simulated."""
+    recorded = getattr(scenario, "recorded", None)
+    if recorded is None:
+        return b""
+    return b"".join(np.ascontiguousarray(a).tobytes() for a in recorded.arrays())
