@@ -48,7 +48,7 @@ HERE = Path(__file__).resolve().parent
 TURN_MODEL = 1  # the index of the coordinated turn in the scenario's IMM models
 
 
-def track_run(scenario, frames, strategy: str) -> dict:
+def track_run(scenario, frames, strategy: str) -> list[dict[int, float]]:
     """Per frame, for every truth id alive: the held track's turn-model probability (nan:
     not held by a confirmed track; inf: held by a single-model track)."""
     tracker = build_tracker(scenario, strategy)
@@ -64,7 +64,7 @@ def track_run(scenario, frames, strategy: str) -> dict:
             probs = conf[b].mode_probabilities  # None: a single-model track (held: inf)
             row[int(f.truth_ids[a])] = math.inf if probs is None else float(probs[TURN_MODEL])
         mu.append(row)
-    return {"mu": mu}
+    return mu
 
 
 def turn_segments(flags: list[bool]) -> list[tuple[int, int]]:
@@ -178,7 +178,7 @@ def main() -> None:
         frames = simulate(scenario, args.seed + run)
         turns = turning(frames, args.turning)
         for s in args.strategies:
-            mu = track_run(scenario, frames, s)["mu"]
+            mu = track_run(scenario, frames, s)
             results[s].append(score(frames, turns, mu))
             if run == 0 and s == (args.plot_strategy or args.strategies[0]) and args.plot:
                 title = (

@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from tracker.association.candidates import TREE_MIN_PAIRS as TREE_MIN_PAIRS
 from tracker.association.candidates import Candidates, candidate_pairs
 from tracker.association.distances import asso_ll_from_maha, gate_threshold
+from tracker.errors import InputError
 from tracker.filters.gaussian import ExtendedKalmanFilter, Filter
 from tracker.linalg import cholesky_lower, log_det_from_cholesky, solve_lower
 from tracker.scan import DetectionGroup, Scan
@@ -230,6 +231,22 @@ class ScanPairs:
             order = np.argsort(keys, kind="stable")
             found = order[np.minimum(np.searchsorted(keys[order], want), self.size - 1)]
         return np.where(keys[found] == want, found, -1).astype(np.intp)
+
+    def assigned(
+        self, rows: NDArray[np.intp], det: NDArray[np.intp]
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+        """The rows of a plan that have a detection, ``hit`` (``det[hit] >= 0``), the index of
+        each one's pair (``rows[hit]``, ``det[hit]``) and every row's ln N(z; h(x^-), S) of its
+        detection (-0.5 :meth:`neg_log_likelihood2`; nan for a row without one). A pair that is
+        not among these pairs is an InputError: a strategy assigned a detection outside its
+        gate."""
+        hit = np.flatnonzero(det >= 0)
+        k = self.index(rows[hit], det[hit])
+        if np.any(k < 0):
+            raise InputError("a track was assigned a detection outside its gate", "strategy")
+        loglik = np.full(det.size, np.nan)
+        loglik[hit] = -0.5 * self.neg_log_likelihood2()[k]
+        return hit, k, loglik
 
     def dense(self, values: NDArray[np.float64], fill: float = np.inf) -> NDArray[np.float64]:
         """Scatter per-pair ``values`` into an (N_T, N_D) matrix, ``fill`` elsewhere."""

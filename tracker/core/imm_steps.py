@@ -18,7 +18,6 @@ from numpy.typing import NDArray
 from tracker.association.imm_pairs import imm_projections, imm_scan_pairs
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import SoftUpdate
-from tracker.errors import InputError
 from tracker.filters.gaussian import Filter
 from tracker.filters.imm import (
     ImmModels,
@@ -127,12 +126,7 @@ def imm_update_rows(
     take the IMM-PDA update (:func:`soft_imm_update`). Writes the rows' models and their
     combination in place; returns each row's ln p(z) = ln sum_j c_j N(z; z_j, S_j) at the
     prediction (nan for a row without a detection)."""
-    hit = np.flatnonzero(det >= 0)
-    k = pairs.index(rows[hit], det[hit])
-    if np.any(k < 0):
-        raise InputError("a track was assigned a detection outside its gate", "strategy")
-    loglik = np.full(det.size, np.nan)
-    loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[k]
+    hit, k, loglik = pairs.assigned(rows, det)
     n_soft = 0 if soft is None else soft.miss.size
     hit = hit[hit >= n_soft]
     if soft is not None and n_soft:

@@ -202,12 +202,7 @@ def update_rows(
     ``tracks.P`` in place; returns ln N(z; h(x^-), S) of each row's detection at the
     prediction (the paper's p(z | theta, Z^{k-1})), nan for a row without one."""
     assert pairs.chol is not None and pairs.white is not None
-    hit = np.flatnonzero(det >= 0)
-    k = pairs.index(rows[hit], det[hit])
-    if np.any(k < 0):
-        raise InputError("a track was assigned a detection outside its gate", "strategy")
-    loglik = np.full(det.size, np.nan)
-    loglik[hit] = -0.5 * pairs.neg_log_likelihood2()[k]
+    hit, k, loglik = pairs.assigned(rows, det)
     n_soft = 0 if soft is None else soft.miss.size
     hard = hit >= n_soft
     hit, k = hit[hard], k[hard]

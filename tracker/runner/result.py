@@ -185,10 +185,16 @@ class RunResult:
         """``tracks_geodetic.csv`` as text: the tracks in latitude, longitude and height
         (:mod:`tracker.runner.geodetic_tracks`), for a scenario whose truth comes from a
         geodetic trajectory file; None for any other."""
-        recorded = getattr(self.scenario, "recorded", None)
-        if recorded is None or recorded.frame is None:
+        if not self._geodetic():
             return None
+        recorded = self.scenario.recorded
+        assert recorded is not None and recorded.frame is not None
         return geodetic_csv(self.frames, self.tracks, self.layout, recorded.frame, recorded.epoch)
+
+    def _geodetic(self) -> bool:
+        """Whether the scenario's truth comes from a geodetic trajectory file (a local frame)."""
+        recorded = getattr(self.scenario, "recorded", None)
+        return recorded is not None and recorded.frame is not None
 
     def write(self, out_dir: str | Path) -> None:
         """Write ``tracks.csv`` and ``summary.json`` into ``out_dir`` (created), atomically,
@@ -201,20 +207,19 @@ class RunResult:
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        texts = {"tracks.csv": self.tracks_csv()}
+        texts = [self.tracks_csv()]
         geodetic = self.geodetic_csv()
         if geodetic is not None:
-            texts["tracks_geodetic.csv"] = geodetic
-        texts["summary.json"] = json.dumps(self.summary(), indent=2) + "\n"
-        with atomic_open_all(*(out / name for name in texts)) as files:
-            for f, text in zip(files, texts.values(), strict=True):
+            texts.append(geodetic)
+        texts.append(json.dumps(self.summary(), indent=2) + "\n")
+        with atomic_open_all(*(out / name for name in self.file_names())) as files:
+            for f, text in zip(files, texts, strict=True):
                 f.write(text)
 
     def file_names(self) -> list[str]:
         """The files :meth:`write` writes, in order."""
-        recorded = getattr(self.scenario, "recorded", None)
-        geodetic = recorded is not None and recorded.frame is not None
-        return ["tracks.csv", *(["tracks_geodetic.csv"] if geodetic else []), "summary.json"]
+        geodetic = ["tracks_geodetic.csv"] if self._geodetic() else []
+        return ["tracks.csv", *geodetic, "summary.json"]
 
 
 def _identities(scenario: Scenario) -> dict[str, Any]:
