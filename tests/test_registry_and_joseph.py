@@ -103,3 +103,33 @@ def test_the_joseph_form_keeps_a_precise_measurement_where_i_minus_kh_loses_it(n
     np.testing.assert_allclose(np.diag(P_new[0])[n:], 1e8, rtol=1e-12)
     np.testing.assert_allclose(x_new[0, :n], 3.0, rtol=1e-12)
     assert np.all(np.linalg.eigvalsh(P_new[0]) > 0)
+
+
+def test_the_mht_and_jpda_modules_load_on_first_use():
+    """``import tracker`` leaves the MHT's and JPDA's modules unloaded; naming a strategy, or
+    ``tracker.MhtStrategy``, loads the module and gives its class."""
+    import subprocess
+    import sys
+
+    probe = (
+        "import sys, tracker\n"
+        "heavy = lambda: sorted(m for m in sys.modules if m.startswith(('tracker.mht', "
+        "'tracker.association.jpda')))\n"
+        "print(heavy())\n"
+        "s = tracker.make_strategy('jpda')\n"
+        "print(type(s).__module__, 'tracker.association.jpda_strategy' in heavy())\n"
+        "from tracker.mht.strategy import MhtStrategy\n"
+        "print(tracker.MhtStrategy is MhtStrategy, type(tracker.make_strategy('mht')).__name__)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True
+    ).stdout.splitlines()
+    assert out == [
+        "[]",
+        "tracker.association.jpda_strategy True",
+        "True MhtStrategy",
+    ]
+    with pytest.raises(AttributeError, match="no attribute 'Nope'"):
+        import tracker
+
+        _ = tracker.Nope  # type: ignore[attr-defined]

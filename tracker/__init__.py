@@ -7,6 +7,8 @@ The public API::
     tracks = tracker.step(t, [Detection.make(z, R), ...])
 """
 
+from typing import TYPE_CHECKING
+
 from tracker.association.assoll import GnnAssoLL, full_assoll_matrix, truncated_assoll_matrix
 from tracker.association.distances import asso_ll_sq, gate_threshold, mahalanobis_sq
 from tracker.association.gnn import GnnMahalanobis
@@ -61,11 +63,23 @@ from tracker.lifecycle import (
     TwoPointInitiation,
 )
 from tracker.metrics import GospaResult, gospa, ospa
-from tracker.mht.strategy import MhtStrategy
 from tracker.pose import Pose
 from tracker.strategies import make_strategy, register_strategy, strategy_names
 from tracker.types import CLUTTER, Detection, Track, TrackStatus
 from tracker.version import __version__ as __version__
+
+if TYPE_CHECKING:
+    from tracker.mht.strategy import MhtStrategy
+
+
+def __getattr__(name: str) -> object:
+    """The MHT strategy's class, imported on first use (``import tracker`` stays light)."""
+    if name == "MhtStrategy":
+        from tracker.mht.strategy import MhtStrategy
+
+        return MhtStrategy
+    raise AttributeError(f"module 'tracker' has no attribute {name!r}")
+
 
 __all__ = [
     "CLUTTER",

@@ -11,25 +11,35 @@ way, or any callable returning an :class:`~tracker.association.strategy.Associat
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import inspect
 from collections.abc import Callable, Mapping
 
-from tracker.association.assoll import GnnAssoLL
-from tracker.association.gnn import GnnMahalanobis
-from tracker.association.jpda_strategy import JpdaStrategy
 from tracker.association.strategy import AssociationStrategy
 from tracker.errors import InputError, OptionError, did_you_mean, shown
-from tracker.mht.strategy import MhtStrategy
 
 StrategyFactory = Callable[..., AssociationStrategy]
 
-_BUILT_IN: dict[str, StrategyFactory] = {
-    "gnn-maha": GnnMahalanobis,
-    "gnn-assoll": GnnAssoLL,
-    "mht": MhtStrategy,
-    "jpda": JpdaStrategy,
+# The built-in strategies by "module:class". A module is imported when its strategy is first
+# asked for, so that ``import tracker`` does not pay for the MHT's and JPDA's modules when a
+# program uses neither (tracker/__init__.py resolves its names of them in the same way).
+_BUILT_IN: dict[str, str] = {
+    "gnn-maha": "tracker.association.gnn:GnnMahalanobis",
+    "gnn-assoll": "tracker.association.assoll:GnnAssoLL",
+    "mht": "tracker.mht.strategy:MhtStrategy",
+    "jpda": "tracker.association.jpda_strategy:JpdaStrategy",
 }
-_REGISTRY: dict[str, StrategyFactory] = dict(_BUILT_IN)
+_REGISTRY: dict[str, StrategyFactory | str] = dict(_BUILT_IN)
+
+
+def _resolved(name: str) -> StrategyFactory:
+    """The factory registered under ``name``, importing a built-in one's module on first use."""
+    entry = _REGISTRY[name]
+    if isinstance(entry, str):
+        module, _, attr = entry.partition(":")
+        entry = getattr(importlib.import_module(module), attr)
+        _REGISTRY[name] = entry
+    return entry
 
 
 def register_strategy(name: str, factory: StrategyFactory) -> None:
@@ -48,7 +58,7 @@ def strategy_names() -> list[str]:
 
 def _factory(name: str, where: str) -> StrategyFactory:
     try:
-        return _REGISTRY[name]
+        return _resolved(name)
     except (KeyError, TypeError):
         hint = did_you_mean(str(name), list(_REGISTRY))
         raise InputError(
