@@ -105,3 +105,31 @@ def test_paper_to_a_closed_pipe_writes_its_json_first(tmp_path):
     assert r.returncode == 141
     assert r.stderr == ""
     assert "settings" in json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("name", ["my_radar", "mY_Radar-2", "rADAR é"])
+def test_the_printed_name_is_the_scenarios_byte_for_byte(tmp_path, name):
+    """The first line printed names the scenario exactly as its file spells it (its case
+    included), the same as summary.json, in every one of repeated runs read through a pipe
+    whose reader stops after that line (``| head -1``)."""
+    text = CROSSING.read_text(encoding="utf-8").replace("name: crossing", f"name: {name}", 1)
+    assert f"name: {name}" in text
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text(text, encoding="utf-8")
+    for k in range(4):
+        out = tmp_path / f"out{k}"
+        run = subprocess.Popen(
+            [sys.executable, "-m", "tracker", "run", str(scenario), "--out", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            cwd=ROOT,
+        )
+        assert run.stdout is not None and run.stderr is not None
+        first = run.stdout.readline()
+        run.stdout.close()  # the reader goes, as head's does
+        stderr = run.stderr.read()
+        run.wait(timeout=300)
+        assert run.returncode in (0, 141), stderr
+        assert first.decode("utf-8").split(": ", 1)[0] == name
+        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+        assert summary["scenario"] == name
