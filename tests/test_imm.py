@@ -602,3 +602,31 @@ def test_negative_time_step_is_an_error():
     with pytest.raises(InputError) as info:
         ms.transition_matrix(-1.0)
     assert info.value.where == "dt"
+
+
+@pytest.mark.parametrize("r", [1, 2, 3, 4])
+def test_mixture_covariance_is_the_moments_about_the_mean(r):
+    """sum_j w_j (C_j + (x_j - m)(x_j - m)^T) with m = sum_j w_j x_j, formed term by term about
+    the mean (positions of 1e5 m, as a local frame's), against the pairwise sum that the
+    filter forms; weights down to 1e-300."""
+    from tracker.filters.imm_likelihood import mixture_covariance
+
+    rng = np.random.default_rng(40 + r)
+    n = 6
+    w = rng.dirichlet(np.ones(r), size=n)
+    if r > 1:
+        w[0] = np.r_[1.0 - 1e-300 * (r - 1), np.full(r - 1, 1e-300)]
+    x = 1e5 + rng.normal(scale=50.0, size=(n, r, 3))
+    C = np.stack([[random_spd(rng, 3) for _ in range(r)] for _ in range(n)])
+    got = mixture_covariance(w, C, x)
+    for row in range(n):
+        m = sum(w[row, j] * x[row, j] for j in range(r))
+        want = sum(
+            w[row, j] * (C[row, j] + np.outer(x[row, j] - m, x[row, j] - m)) for j in range(r)
+        )
+        np.testing.assert_allclose(got[row], want, rtol=1e-9, atol=1e-9)
+    # broadcast means and covariances: the mixing of every mode j from the same models i
+    wj = rng.dirichlet(np.ones(r), size=(n, r))  # (n, j, i)
+    shared = mixture_covariance(wj, C[:, None], x[:, None])
+    for j in range(r):
+        np.testing.assert_allclose(shared[:, j], mixture_covariance(wj[:, j], C, x), rtol=1e-12)

@@ -43,6 +43,7 @@ from tracker.filters.imm_likelihood import (
     dense_log_likelihood,
     logsumexp,
     mixture_asso_ll,
+    mixture_covariance,
     mode_log_posterior,
     moment_matched_measurement,
     pair_likelihoods,
@@ -177,11 +178,8 @@ def mix(x: Array, P: Array, log_w: Array) -> tuple[Array, Array]:
         P0_j = sum_i mu_{i|j} (P_i + (x_i - x0_j)(x_i - x0_j)^T),
 
     ``(x0 (N, r, d), P0 (N, r, d, d))``, P0 symmetric."""
-    w = np.exp(log_w)
-    x0 = np.einsum("nij,nid->njd", w, x)
-    dev = x[:, :, None, :] - x0[:, None, :, :]  # (N, i, j, d): x_i - x0_j
-    P0 = np.einsum("nij,nide->njde", w, P) + np.einsum("nij,nijd,nije->njde", w, dev, dev)
-    return x0, symmetrize(P0)
+    w = np.swapaxes(np.exp(log_w), 1, 2)  # (N, j, i): mu_{i|j}
+    return w @ x, symmetrize(mixture_covariance(w, P[:, None], x[:, None]))
 
 
 def mix_tracks(models: ImmModels, tracks: ImmTracks, dt: float) -> ImmTracks:
@@ -260,7 +258,5 @@ def combine(tracks: ImmTracks) -> tuple[Array, Array]:
     "Combination"): x = sum_j mu_j x_j, P = sum_j mu_j (P_j + (x_j - x)(x_j - x)^T),
     ``(x (N, d), P (N, d, d))``, P symmetric."""
     mu = tracks.mu
-    x = np.einsum("nj,njd->nd", mu, tracks.x)
-    dev = tracks.x - x[:, None, :]
-    P = np.einsum("nj,njde->nde", mu, tracks.P) + np.einsum("nj,njd,nje->nde", mu, dev, dev)
-    return x, symmetrize(P)
+    x = (mu[:, None, :] @ tracks.x)[:, 0]
+    return x, symmetrize(mixture_covariance(mu, tracks.P, tracks.x))

@@ -142,6 +142,26 @@ def mode_log_posterior(log_c: Array, log_model: Array, log_lik: Array) -> Array:
     return np.where(np.isneginf(log_lik)[:, None], log_c, post)
 
 
+def mixture_covariance(w: Array, C: Array, x: Array) -> Array:
+    """The covariance of a Gaussian mixture about its mean m = sum_j w_j x_j,
+
+        sum_j w_j (C_j + (x_j - m)(x_j - m)^T)
+          = sum_j w_j C_j + sum_{i<k} w_i w_k (x_i - x_k)(x_i - x_k)^T,
+
+    for weights ``w (..., r)`` that sum to 1 over their last axis, component covariances
+    ``C (..., r, n, n)`` and means ``x (..., r, n)`` (each broadcast against ``w``'s leading
+    axes): ``(..., n, n)``. The spread is summed over pairs of components (one outer product
+    per pair, r = 2 has one), which needs neither the mean nor a sum that cancels."""
+    r, n = w.shape[-1], C.shape[-1]
+    lead = w.shape[:-1]
+    covs = w[..., None, :] @ np.reshape(C, C.shape[:-2] + (n * n,))
+    i, k = np.triu_indices(r, 1)
+    diff = x[..., i, :] - x[..., k, :]  # (..., r (r - 1) / 2, n)
+    outer = np.reshape(diff[..., :, None] * diff[..., None, :], diff.shape[:-1] + (n * n,))
+    spread = (w[..., i] * w[..., k])[..., None, :] @ outer
+    return np.reshape(covs + spread, lead + (n, n))
+
+
 def moment_matched_measurement(proj: ImmProjection) -> tuple[Array, Array]:
     """The mixture's predicted measurement and covariance without R, ``(z_bar (N, n),
     C_bar (N, n, n))``, for a Mahalanobis gate or cost with S_bar = C_bar + R
@@ -155,10 +175,9 @@ def moment_matched_measurement(proj: ImmProjection) -> tuple[Array, Array]:
     mu = np.exp(proj.log_mu)
     best = np.argmax(proj.log_mu, axis=-1)
     ref = np.take_along_axis(proj.z, best[:, None, None], axis=1)  # (N, 1, n)
-    z_bar = ref[:, 0] + np.einsum("nr,nri->ni", mu, proj.residual(proj.z, ref))
-    dev = proj.residual(proj.z, z_bar[:, None])
-    C_bar = np.einsum("nr,nrij->nij", mu, proj.C) + np.einsum("nr,nri,nrj->nij", mu, dev, dev)
-    return z_bar, symmetrize(C_bar)
+    u = proj.residual(proj.z, ref)  # each z_j about the most probable one
+    z_bar = ref[:, 0] + (mu[:, None, :] @ u)[:, 0]
+    return z_bar, symmetrize(mixture_covariance(mu, proj.C, u))
 
 
 def mixture_asso_ll(log_lik: ArrayLike, p_d: ArrayLike = 1.0) -> Array:
