@@ -434,6 +434,31 @@ def test_enumerated_small_clusters_equal_murty(seed):
     assert {tuple(lab.tolist()) for _, lab in got} == {tuple(lab.tolist()) for _, lab in ref}
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_enumerated_clusters_up_to_the_array_bound_equal_murty(seed):
+    """Clusters of 257 to ENUMERATE_ARRAYS_MAX label vectors (4-6 detections, 3-5 tracks), the
+    sizes that are enumerated with arrays and not ranked by Murty's method: the same k best,
+    costs and labels in order. As in the mht's clusters, a detection is a hit or false (no
+    new-track alternative), so that with costs from a continuous distribution no two
+    hypotheses tie."""
+    from tracker.mht.children import ENUMERATE_ARRAYS_MAX, enumerated_hypotheses
+
+    rng = np.random.default_rng(100 + seed)
+    while True:
+        n_d, n_t = int(rng.integers(4, 7)), int(rng.integers(3, 6))
+        hit = np.where(rng.random((n_d, n_t)) < 0.8, rng.exponential(5.0, (n_d, n_t)), np.inf)
+        size = math.prod(int(np.isfinite(row).sum()) + 1 for row in hit)
+        if 256 < size <= ENUMERATE_ARRAYS_MAX:
+            break
+    e = AssoLLEntries(hit, float(rng.uniform(5, 15)), math.inf, 1.3)
+    k = int(rng.integers(5, 60))
+    got = enumerated_hypotheses(e, k)
+    ref = ranked_hypotheses(e, k)
+    assert got is not None and len(got) == len(ref) == k
+    np.testing.assert_allclose([c for c, _ in got], [c for c, _ in ref], rtol=1e-12)
+    assert [tuple(lab.tolist()) for _, lab in got] == [tuple(lab.tolist()) for _, lab in ref]
+
+
 def _dense_run(n_targets: int, side: float, scans: int, seed: int):
     """Every scan's confirmed and tentative tracks and the clusters' hypotheses (rows, log
     scores) of mht on targets and clutter crowded on a square (clusters merge and split)."""

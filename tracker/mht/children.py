@@ -59,15 +59,22 @@ class ScanInput:
 
 
 #: A cluster with at most this many joint hypotheses (before the one-track-one-detection rule)
-#: is ranked by enumerating them all, which is faster than Murty's method at that size.
+#: is ranked by enumerating them all in Python (:func:`tracker.mht.sources.enumerated`), which is
+#: faster than Murty's method at that size.
 ENUMERATE_MAX = 256
+
+#: The same bound for :func:`enumerated_hypotheses`, which enumerates with numpy arrays: faster
+#: than Murty's method up to a few thousand label vectors at the k of an mht (at 1,296 vectors,
+#: 4 detections x 4 tracks: 0.6 ms against 1.6 ms for k = 10 and 7.5 ms for k = 50;
+#: benchmarks/README.md, "Ranking small clusters").
+ENUMERATE_ARRAYS_MAX = 2048
 
 
 def enumerated_hypotheses(e: AssoLLEntries, k: int) -> list | None:
     """The k most probable joint hypotheses of a small cluster by enumeration, as
     :func:`~tracker.association.assoll.ranked_hypotheses` gives them (``(cost, labels)``, best
     first, cost -2 ln P of eq_joint_association_probability); None when the cluster has more
-    than :data:`ENUMERATE_MAX` candidate label vectors.
+    than :data:`ENUMERATE_ARRAYS_MAX` candidate label vectors.
 
     Each detection takes one of its gated tracks, ``FALSE_TRACK`` or ``NEW_TRACK`` (where that
     factor is possible); vectors that give a track two detections are dropped; every track
@@ -81,7 +88,7 @@ def enumerated_hypotheses(e: AssoLLEntries, k: int) -> list | None:
         opt += [lab for lab, c in ((FALSE_TRACK, e.false), (NEW_TRACK, e.new)) if math.isfinite(c)]
         options.append(opt)
         size *= len(opt)
-        if size > ENUMERATE_MAX:
+        if size > ENUMERATE_ARRAYS_MAX:
             return None
     if size == 0:
         return []
