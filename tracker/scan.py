@@ -268,6 +268,62 @@ def make_array_scan(time: float, scan: ArrayScan, state: StateLayout = CV_2D) ->
     return Scan(float(time), m, (group,), state, score, attributes)
 
 
+def make_array_scans(time: float, scans: Sequence[object], state: StateLayout = CV_2D) -> Scan:
+    """One scan from several array scans at one time, e.g. one per measurement model (reports
+    with and without a height): their detections in order, the first scan's first, indexed
+    across all of them as the errors name them. Every item must be an array scan (named
+    ``scan[i]`` when one is not); items of one model form one group. A scan without scores has
+    nan for each of its detections when another has scores, as a Detection without one."""
+    parts: dict[MeasurementModel, tuple[list, list, list]] = {}
+    scores: list[NDArray[np.float64]] = []
+    attributes: list[tuple[Mapping[str, Any] | None, ...]] = []
+    offset = 0
+    for i, item in enumerate(scans):
+        if not _is_array_scan(item):
+            raise DetectionError(
+                "in a sequence of array scans every item must be one (model, z, R), got "
+                f"{type(item).__name__}",
+                f"scan[{i}]",
+            )
+        model = _scan_model(item.model)
+        n = model.dim
+        z = _real_array(item.z, "z")
+        R = _real_array(item.R, "R")
+        m = z.shape[0] if z.ndim == 2 else -1
+        if z.shape != (m, n) or R.shape != (m, n, n):
+            raise DetectionError(
+                f"arrays of shape z {z.shape}, R {R.shape}; model {model.name!r} needs "
+                f"(m, {n}) and (m, {n}, {n})",
+                f"scan[{i}]",
+            )
+        score, attrs = _extras(m, getattr(item, "score", None), getattr(item, "attributes", None))
+        scores.append(score if score is not None else np.full(m, np.nan))
+        attributes.append(attrs if attrs is not None else (None,) * m)
+        if m:
+            idx, zs, Rs = parts.setdefault(model, ([], [], []))
+            idx.append(np.arange(offset, offset + m, dtype=np.intp))
+            zs.append(z)
+            Rs.append(R)
+        offset += m
+    groups = []
+    for model, (idx, zs, Rs) in parts.items():
+        index = np.concatenate(idx)
+        bound = bind_model(model, state, f"detection {int(index[0])}")
+        z_all = zs[0] if len(zs) == 1 else np.concatenate(zs)
+        R_all = Rs[0] if len(Rs) == 1 else np.concatenate(Rs)
+        groups.append(_validated_group(bound, index, z_all, R_all, owned=len(Rs) > 1))
+    score_all = np.concatenate(scores) if scores else np.zeros(0)
+    attrs_all = tuple(a for part in attributes for a in part)
+    return Scan(
+        float(time),
+        offset,
+        tuple(groups),
+        state,
+        None if np.isnan(score_all).all() else score_all,
+        None if all(a is None for a in attrs_all) else attrs_all,
+    )
+
+
 def _extras(
     m: int, score: object, attributes: object
 ) -> tuple[NDArray[np.float64] | None, tuple[Mapping[str, Any] | None, ...] | None]:
@@ -306,7 +362,9 @@ def _is_array_scan(scan: object) -> TypeGuard[ArrayScan]:
 
 
 def make_scan(
-    time: float, detections: Sequence[Detection] | ArrayScan, state: StateLayout = CV_2D
+    time: float,
+    detections: Sequence[Detection] | ArrayScan | Sequence[ArrayScan],
+    state: StateLayout = CV_2D,
 ) -> Scan:
     """Validate ``detections`` and group them by measurement model, each model bound to the
     tracks' ``state`` (a model that does not fit it is an error naming its first detection).
@@ -318,8 +376,11 @@ def make_scan(
     rejected), or a z outside its model's domain (a negative range).
     """
     # a list or tuple is a sequence of Detections: the (slow) protocol check only for the rest
-    if not isinstance(detections, list | tuple) and _is_array_scan(detections):
-        return make_array_scan(time, detections, state)
+    if not isinstance(detections, list | tuple):
+        if _is_array_scan(detections):
+            return make_array_scan(time, detections, state)
+    elif detections and type(detections[0]) is not Detection and _is_array_scan(detections[0]):
+        return make_array_scans(time, detections, state)
     try:
         dets = tuple(cast("Sequence[Detection]", detections))
     except TypeError:  # None, a number, a single Detection

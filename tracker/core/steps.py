@@ -60,7 +60,7 @@ def prepare_scan(
     tracks: TrackSet,
     previous_time: float | None,
     time: float,
-    detections: Sequence[Detection] | ArrayScan,
+    detections: Sequence[Detection] | ArrayScan | Sequence[ArrayScan],
     motion: MotionModel | ImmModels,
     filter: Filter,
     pose: Pose | None = None,

@@ -190,7 +190,7 @@ class Tracker:
     def step(
         self,
         time: float,
-        detections: Sequence[Detection] | ArrayScan,
+        detections: Sequence[Detection] | ArrayScan | Sequence[ArrayScan],
         params: AssociationParams | None = None,
         pose: Pose | None = None,
     ) -> TrackList:
@@ -198,10 +198,12 @@ class Tracker:
 
         ``detections`` is a sequence of :class:`~tracker.types.Detection`, or an array scan
         (an object with ``model``, ``z (m, n)`` and ``R (m, n, n)``, such as a simulated
-        ``SensorScan``). ``params`` are this scan's P_D, beta_FD, beta_NT and gate (a sensor's
-        own); the tracker's ``params`` by default. ``pose`` is the sensor's pose in the world
-        frame (:class:`~tracker.pose.Pose`) when the detections are positions in a moving
-        sensor's frame: the tracks stay in the world frame.
+        ``SensorScan``), or a list of array scans of different models (one scan's detections
+        in their order, e.g. reports with and without a height). ``params`` are this scan's
+        P_D, beta_FD, beta_NT and gate (a sensor's own); the tracker's ``params`` by default.
+        ``pose`` is the sensor's pose in the world frame (:class:`~tracker.pose.Pose`) when the
+        detections are positions in a moving sensor's frame: the tracks stay in the world
+        frame.
 
         A scan holds at most one detection per target (one sensor's scan): a track takes at most
         one detection of it. Several sensors at the same time are several calls, dt = 0 apart.
