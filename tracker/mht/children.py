@@ -64,9 +64,8 @@ class ScanInput:
 ENUMERATE_MAX = 256
 
 #: The same bound for :func:`enumerated_hypotheses`, which enumerates with numpy arrays: faster
-#: than Murty's method up to a few thousand label vectors at the k of an mht (at 1,296 vectors,
-#: 4 detections x 4 tracks: 0.6 ms against 1.6 ms for k = 10 and 7.5 ms for k = 50;
-#: benchmarks/README.md, "Ranking small clusters").
+#: than Murty's method up to a few thousand label vectors at the mht's default k = 10 (2,430
+#: vectors: 0.9 ms against 1.6 ms; 7,776: 2.0 against 1.5; benchmarks/bench_rank_small.py).
 ENUMERATE_ARRAYS_MAX = 2048
 
 
