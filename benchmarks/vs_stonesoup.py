@@ -8,6 +8,9 @@
         [--first-seed 0] [--frames 100] [--scenario FILE] [--strategies ...] [--motions imm,cv]
         [--stonesoup gnn,jpda] [--stonesoup-models ct-ekf,ct-ukf,cv] [--ct-q 5]
         [--ct-q-omega 0.01] [--cv-q 5] [--json FILE]
+    BENCH_VENV/bin/python benchmarks/vs_stonesoup.py --load opensky [--seeds 5] [--first-seed 0]
+        [--frames N] [--scenario FILE] [--strategies ...] [--motions scenario]
+        [--stonesoup gnn,jpda] [--stonesoup-models cv-ekf,cv-ukf] [--cv-q 20] [--json FILE]
 
 Needs Stone Soup (``pip install stonesoup``, 1.9.x) in the environment that runs it, next to the
 tracker (``pip install -e .``). Stone Soup is a benchmark-only tool: it is not a dependency of
@@ -104,6 +107,60 @@ Scored over every frame with the scenario's GOSPA (``metrics.gospa``: c = 100 m,
 alpha = 2), as ``tracker run`` scores it: per tracker the mean over frames and seeds (and the
 standard error of the per-seed means), its localisation part and the missed targets and false
 tracks per frame, distinct confirmed ids per run, and ms per frame (median over the seeds).
+
+``--load opensky``: the detections of scenarios/realdata/opensky_radar_3d.yaml (the default
+``--scenario`` of this load; its data, Stone Soup's demo file OpenSky_Plane_States.csv, must be
+in ../shared/realdata beside the repository): the OpenSky aircraft within the coverage of a
+simulated 3-D radar at (0, 0, 15) m in the local frame at London Heathrow, z = [range, azimuth,
+elevation] with R = diag(2500 m^2, 6.85e-6 rad^2, 2.74e-5 rad^2), P_D 0.9, 20 false detections
+per scan, 298 scans 4 s apart. The scenario is simulated once per seed by
+``tracker.simulation.simulate`` and the same frames go to every tracker, as for ``--load
+maneuvering``; 5 seeds (0-4) and every scan by default (``--frames`` keeps the first scans).
+Ours: each of ``--strategies`` with the scenario's ``tracker`` block as it stands (its IMM of
+3-D constant velocity and a coordinated turn in x-y with constant velocity in z, through the
+EKF; gate 0.999, 3-of-4 confirmation, deletion after 4 misses, one-point initiation with
+velocity std 300 m/s), built and stepped as ``tracker run`` does; ``--motions`` takes
+``scenario`` (the scenario's ``tracker.motion``, the default) and names of its
+``tracker.motions`` (``cv``). Stone Soup: the GNN and JPDA trackers of the maneuvering load
+(``--stonesoup gnn,jpda``) on Stone Soup's own components:
+
+* ``CombinedLinearGaussianTransitionModel`` of three ``ConstantVelocity(q)`` (state [x, vx, y,
+  vy, z, vz]; positions read from components 0, 2, 4), q from ``--cv-q`` (default 20, below);
+* ``CartesianToElevationBearingRange(ndim_state=6, mapping=(0, 2, 4))`` with
+  ``translation_offset`` the radar's position and ``noise_covar`` the scenario's R reordered.
+  Stone Soup's measurement is (elevation, bearing, range), ours (range, azimuth, elevation):
+  a detection's z becomes [Elevation(el), Bearing(az), range]. Both take the azimuth / bearing
+  as atan2(dy, dx), from +x towards +y, and the elevation from the x-y plane, positive up, so
+  only the order differs. ``check_conventions`` converts 50 target detections both ways before
+  every run (the truth position through our h and through Stone Soup's function; the detection
+  through Stone Soup's inverse_function and our position_guess) and refuses to run when they
+  differ (on seeds 0 and 100 they agree to 5e-16 relative and 5e-11 m);
+* ``cv-ekf``: ``ExtendedKalmanPredictor`` / ``ExtendedKalmanUpdater``; ``cv-ukf``:
+  ``UnscentedKalmanPredictor`` / ``UnscentedKalmanUpdater`` with alpha 0.5, beta 2, kappa 0 (our
+  UKF's sigma points; Stone Soup's default kappa = 3 - n = -3 gave a centre weight of -7 and a
+  covariance that was not positive definite within 60 scans, ending the run in a LinAlgError);
+* ``missed_distance`` sqrt(chi2.ppf(0.999, 3)) = 4.033 and ``prob_gate`` 0.999 (the scenario's
+  gate); the ``PDAHypothesiser``'s ``clutter_spatial_density`` the sensor's beta_FD in
+  measurement space, 20 / (150 km x 2 pi x 61 degrees) = 1.993e-5 m^-1 rad^-2 (Stone Soup's
+  likelihoods are in measurement space), ``prob_detect`` 0.9; ``UpdateTimeStepsDeleter(4)``;
+  the ``MultiMeasurementInitiator`` above (released at its third update, a held track dropped
+  after two consecutive misses; position and covariance from the detection through the radar
+  model's inverse and Jacobian) with zero prior velocity of std 300 m/s per axis (the
+  scenario's initiation).
+
+Stone Soup's q was chosen on seeds 100-103 (not the scored seeds), its GNN through the EKF, the
+first 75 scans: mean GOSPA per aircraft 67.97 / 65.36 / 63.98 / 66.27 m at q = 1 / 5 / 20 / 50
+m^2/s^3 (``--first-seed 100 --seeds 4 --frames 75 --strategies '' --stonesoup gnn
+--stonesoup-models cv-ekf --cv-q Q``), so q = 20 for all four Stone Soup trackers (the JPDA and
+the UKF not tuned on their own).
+
+Scored over every scan with the scenario's GOSPA on 3-D positions (c = 1 km, p = 2, alpha = 2):
+GOSPA per aircraft is each scan's GOSPA divided by the number of aircraft in coverage at that
+scan (14-23 at every scan), the mean over the scans, then over the seeds (with the standard
+error of the per-seed means); also the plain mean GOSPA, missed aircraft and false tracks per
+scan, distinct confirmed ids per run and ms per frame (median over the seeds). "never confirmed"
+counts, over the seeds, the aircraft in coverage for at least 5 consecutive scans that no
+confirmed track holds (GOSPA-assigned within c) at any scan, and lists their ICAO addresses.
 """
 
 from __future__ import annotations
@@ -143,6 +200,7 @@ from stonesoup.hypothesiser.probability import PDAHypothesiser
 from stonesoup.initiator.simple import MultiMeasurementInitiator
 from stonesoup.measures import Mahalanobis
 from stonesoup.models.measurement.linear import LinearGaussian
+from stonesoup.models.measurement.nonlinear import CartesianToElevationBearingRange
 from stonesoup.models.transition.linear import (
     CombinedLinearGaussianTransitionModel,
     ConstantVelocity,
@@ -155,14 +213,16 @@ from stonesoup.predictor.kalman import (
 )
 from stonesoup.reader.base import DetectionReader
 from stonesoup.tracker.simple import MultiTargetMixtureTracker, MultiTargetTracker
+from stonesoup.types.angle import Bearing, Elevation
 from stonesoup.types.detection import Detection as SsDetection
-from stonesoup.types.state import GaussianState, StateVector
+from stonesoup.types.state import GaussianState, State, StateVector
 from stonesoup.updater.kalman import (
     ExtendedKalmanUpdater,
     KalmanUpdater,
     UnscentedKalmanUpdater,
 )
 
+from tracker.metrics.association import holders
 from tracker.metrics.gospa import gospa
 from tracker.runner.build import build_tracker
 from tracker.runner.loop import track_frames
@@ -171,6 +231,8 @@ from tracker.simulation.scenario import Scenario, load_scenario
 from tracker.simulation.simulate import simulate
 
 HERE = Path(__file__).resolve().parent
+MANEUVERING_SCENARIO = HERE.parent / "scenarios" / "maneuvering_imm.yaml"
+OPENSKY_SCENARIO = HERE.parent / "scenarios" / "realdata" / "opensky_radar_3d.yaml"
 
 EPOCH = datetime.datetime(2026, 1, 1)
 Q = 0.05
@@ -189,7 +251,14 @@ class FrameReader(DetectionReader):
         yield from self.frames
 
 
-def stone_soup_frames(load: Load, measurement_model) -> list:
+def stone_soup_frames(load: Load, measurement_model, convert: Callable | None = None) -> list:
+    """Stone Soup's (timestamp, set of Detection) frames of ``load``; ``convert`` maps one of
+    our measurement vectors to Stone Soup's state vector (default: the same vector)."""
+    if convert is None:
+
+        def convert(z):
+            return StateVector(np.asarray(z, float))
+
     out = []
     for t, dets in load:
         stamp = EPOCH + datetime.timedelta(seconds=t)
@@ -198,7 +267,7 @@ def stone_soup_frames(load: Load, measurement_model) -> list:
                 stamp,
                 {
                     SsDetection(
-                        StateVector(np.asarray(d.z, float)),
+                        convert(d.z),
                         timestamp=stamp,
                         measurement_model=measurement_model,
                     )
@@ -306,9 +375,9 @@ def stone_soup_jpda_tracker(
     )
 
 
-def run_stone_soup(tracker, n_frames: int) -> Run:
-    """The confirmed tracks of a Stone Soup tracker after each of its ``n_frames`` frames, and
-    the time of its ``next()`` calls."""
+def run_stone_soup(tracker, n_frames: int, position: tuple[int, ...] = (0, 2)) -> Run:
+    """The confirmed tracks of a Stone Soup tracker after each of its ``n_frames`` frames (the
+    state vector's ``position`` components), and the time of its ``next()`` calls."""
     ids: dict[str, int] = {}
     positions, id_lists, seconds = [], [], 0.0
     it = iter(tracker)
@@ -319,8 +388,8 @@ def run_stone_soup(tracker, n_frames: int) -> Run:
         tracks = list(tracks)
         positions.append(
             np.array(
-                [np.asarray(trk.state_vector, float).ravel()[[0, 2]] for trk in tracks]
-            ).reshape(-1, 2)
+                [np.asarray(trk.state_vector, float).ravel()[list(position)] for trk in tracks]
+            ).reshape(-1, len(position))
         )
         id_lists.append(np.array([ids.setdefault(trk.id, len(ids)) for trk in tracks], np.int64))
     return Run(positions, id_lists, seconds)
@@ -490,37 +559,44 @@ def stone_soup_maneuvering(kind: str, model: str, m: Maneuvering) -> FrameRunner
         predictor, updater, measurement, prior = stone_soup_filter(model, m)
         load = [(f.time, list(f.detections)) for f in sim_frames]
         frames = stone_soup_frames(load, measurement)
-        init = initiator(predictor, updater, measurement, prior, m.missed_distance)
-        common = dict(
-            initiator=init,
-            deleter=UpdateTimeStepsDeleter(m.delete_misses),
-            detector=FrameReader(frames=frames),
-            updater=updater,
-        )
-        if kind == "gnn":
-            tracker = MultiTargetTracker(
-                data_associator=GNNWith2DAssignment(
-                    distance_hypothesiser(predictor, updater, m.missed_distance)
-                ),
-                **common,
-            )
-        else:
-            hypothesiser = PDAHypothesiser(
-                predictor=predictor,
-                updater=updater,
-                clutter_spatial_density=m.clutter_density,
-                prob_detect=m.p_d,
-                prob_gate=m.gate,
-            )
-            tracker = MultiTargetMixtureTracker(data_associator=JPDAwithEHM(hypothesiser), **common)
+        tracker = scenario_tracker(kind, predictor, updater, measurement, prior, frames, m)
         return run_stone_soup(tracker, len(frames))
 
     return run
 
 
-def ours_maneuvering(scenario: Scenario, label: str) -> FrameRunner:
+def scenario_tracker(kind: str, predictor, updater, measurement, prior, frames: list, m):
+    """Stone Soup's GNN (``kind`` "gnn") or JPDA ("jpda") tracker over prepared ``frames`` with
+    the settings ``m`` of a scenario (missed_distance, delete_misses, clutter_density, p_d,
+    gate; module docstring)."""
+    init = initiator(predictor, updater, measurement, prior, m.missed_distance)
+    common = dict(
+        initiator=init,
+        deleter=UpdateTimeStepsDeleter(m.delete_misses),
+        detector=FrameReader(frames=frames),
+        updater=updater,
+    )
+    if kind == "gnn":
+        return MultiTargetTracker(
+            data_associator=GNNWith2DAssignment(
+                distance_hypothesiser(predictor, updater, m.missed_distance)
+            ),
+            **common,
+        )
+    hypothesiser = PDAHypothesiser(
+        predictor=predictor,
+        updater=updater,
+        clutter_spatial_density=m.clutter_density,
+        prob_detect=m.p_d,
+        prob_gate=m.gate,
+    )
+    return MultiTargetMixtureTracker(data_associator=JPDAwithEHM(hypothesiser), **common)
+
+
+def ours_maneuvering(scenario: Scenario, label: str, dim: int = 2) -> FrameRunner:
     """Our tracker of variant ``label`` built from the scenario, stepped as ``tracker run``
-    steps it (``tracker.runner.loop.track_frames``)."""
+    steps it (``tracker.runner.loop.track_frames``); its confirmed tracks' positions have
+    ``dim`` coordinates."""
 
     def run(sim_frames: list) -> Run:
         tracker = build_tracker(scenario, label)
@@ -531,7 +607,7 @@ def ours_maneuvering(scenario: Scenario, label: str) -> FrameRunner:
             tf = next(it)
             seconds += time.perf_counter() - t0
             conf = [trk for trk in tf.tracks if trk.confirmed]
-            positions.append(np.array([trk.position for trk in conf]).reshape(-1, 2))
+            positions.append(np.array([trk.position for trk in conf]).reshape(-1, dim))
             ids.append(np.array([trk.id for trk in conf], dtype=np.int64))
         return Run(positions, ids, seconds)
 
@@ -566,9 +642,13 @@ def measure_maneuvering(
     seeds: list[int],
     n_frames: int,
     first: list | None = None,
+    score: Callable = score_frames,
+    keys: tuple[str, ...] = ("gospa", "localisation", "missed", "false", "distinct_ids"),
+    se_key: str = "gospa",
 ) -> list[dict]:
     """One row per tracker: the scenario simulated once per seed, every tracker on the same
-    frames, the per-seed figures and their means (GOSPA's standard error over the seeds)."""
+    frames, the per-seed figures (``score(frames, run, c, p)``) and the means of ``keys`` (the
+    standard error over the seeds of ``se_key``'s)."""
     per: list[list[dict]] = [[] for _ in trackers]
     c, p = scenario.gospa_c, scenario.gospa_p
     for seed in seeds:
@@ -576,20 +656,20 @@ def measure_maneuvering(
         if sim_frames is None:
             sim_frames = simulate(scenario, seed)[:n_frames]
         for i, (info, runner) in enumerate(trackers):
-            res = score_frames(sim_frames, runner(sim_frames), c, p)
+            res = score(sim_frames, runner(sim_frames), c, p)
             per[i].append(res)
             print(
-                f"  {info['tracker']} {info['motion']} seed={seed}: GOSPA {res['gospa']:.2f}, "
+                f"  {info['tracker']} {info['motion']} seed={seed}: {se_key} {res[se_key]:.2f}, "
                 f"{res['ms_per_frame']:.1f} ms/frame",
                 flush=True,
             )
     rows = []
     for (info, _), runs in zip(trackers, per, strict=True):
-        g = [r["gospa"] for r in runs]
+        g = [r[se_key] for r in runs]
         row = {**info, "seeds": list(seeds), "frames": n_frames, "per_seed": runs}
-        for key in ("gospa", "localisation", "missed", "false", "distinct_ids"):
+        for key in keys:
             row[key] = statistics.fmean(r[key] for r in runs)
-        row["gospa_se"] = statistics.stdev(g) / math.sqrt(len(g)) if len(g) > 1 else math.nan
+        row[f"{se_key}_se"] = statistics.stdev(g) / math.sqrt(len(g)) if len(g) > 1 else math.nan
         row["ms_per_frame"] = statistics.median(r["ms_per_frame"] for r in runs)
         rows.append(row)
     return rows
@@ -640,15 +720,19 @@ def main_maneuvering(args: argparse.Namespace) -> None:
             f"--load maneuvering runs Stone Soup's {', '.join(MANEUVERING_STONE_SOUP)}, "
             f"not {', '.join(bad)}"
         )
-    models = [s.strip() for s in args.stonesoup_models.split(",") if s.strip()]
+    text = args.stonesoup_models
+    if text is None:
+        text = ",".join(STONE_SOUP_MODELS)
+    models = [s.strip() for s in text.split(",") if s.strip()]
     bad = [s for s in models if s not in STONE_SOUP_MODELS]
     if bad:
         raise SystemExit(
             f"unknown --stonesoup-models {', '.join(bad)}; choose from "
             f"{', '.join(STONE_SOUP_MODELS)}"
         )
-    scenario = load_scenario(args.scenario)
-    motions = [s.strip() for s in args.motions.split(",") if s.strip()]
+    path = args.scenario or str(MANEUVERING_SCENARIO)
+    scenario = load_scenario(path)
+    motions = [s.strip() for s in (args.motions or "imm,cv").split(",") if s.strip()]
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     first = simulate(scenario, seeds[0])[: args.frames]
     n_frames = len(first)
@@ -672,7 +756,7 @@ def main_maneuvering(args: argparse.Namespace) -> None:
     rows = measure_maneuvering(trackers, scenario, seeds, n_frames, first)
     print()
     print(
-        f"{Path(args.scenario).name}: {n_frames} frames, all scored; GOSPA c = "
+        f"{Path(path).name}: {n_frames} frames, all scored; GOSPA c = "
         f"{scenario.gospa_c:g} m, p = {scenario.gospa_p:g}, alpha = 2; mean over seeds {seeds} "
         f"(ms / frame: median); same detections for every tracker; "
         f"{time.perf_counter() - t0:.0f} s"
@@ -691,7 +775,7 @@ def main_maneuvering(args: argparse.Namespace) -> None:
         {
             "settings": {
                 "load": "maneuvering",
-                "scenario": str(args.scenario),
+                "scenario": str(path),
                 "tracker_package": settings()["tracker_package"],
                 "gospa": {"c": scenario.gospa_c, "p": scenario.gospa_p, "alpha": 2.0},
                 "frames": n_frames,
@@ -699,6 +783,364 @@ def main_maneuvering(args: argparse.Namespace) -> None:
                 "stonesoup": stonesoup,
                 "stonesoup_models": models,
                 "stonesoup_settings": m.describe(),
+            },
+            "rows": rows,
+        },
+    )
+
+
+# The OpenSky load (``--load opensky``; module docstring).
+
+#: Stone Soup's filters of the OpenSky load, by their ``--stonesoup-models`` name
+OPENSKY_MODELS = {"cv-ekf": "cv, ekf", "cv-ukf": "cv, ukf"}
+#: Stone Soup's ConstantVelocity q on the OpenSky load, chosen on seeds 100-103 (module docstring)
+OPENSKY_CV_Q = 20.0
+#: An aircraft in coverage for at least this many consecutive scans should get a confirmed track
+OPENSKY_MIN_SCANS = 5
+#: Stone Soup's state [x, vx, y, vy, z, vz]: the position components
+SS_POSITION_3D = (0, 2, 4)
+#: Our measurement [range, azimuth, elevation] in Stone Soup's order [elevation, bearing, range]
+SS_ORDER = [2, 1, 0]
+#: Stone Soup's unscented transform on the OpenSky load: our UKF's sigma points (alpha 0.5,
+#: beta 2, kappa 0); Stone Soup's default kappa = 3 - n = -3 for the 6-entry state gives a centre
+#: weight of -7, and its covariances lost positive definiteness within 60 scans
+SS_UKF = {"alpha": 0.5, "beta": 2.0, "kappa": 0.0}
+
+
+@dataclass(frozen=True)
+class Opensky:
+    """The settings of Stone Soup's trackers on the OpenSky scenario's detections."""
+
+    R: np.ndarray  # (3, 3) covariance of our [range, azimuth, elevation] [m^2, rad^2]
+    sensor: tuple[float, float, float]  # the radar's position [m]
+    cv_q: float  # ConstantVelocity's noise_diff_coeff per axis [m^2/s^3]
+    gate: float  # gate probability
+    p_d: float
+    clutter_density: float  # in measurement space [m^-1 rad^-2]
+    delete_misses: int
+    velocity_std: float  # prior velocity std of a new track per axis [m/s]
+
+    @property
+    def missed_distance(self) -> float:
+        """The Mahalanobis distance of the gate: sqrt(chi2.ppf(gate, 3))."""
+        return math.sqrt(float(chi2.ppf(self.gate, 3)))
+
+    @property
+    def ss_R(self) -> np.ndarray:
+        """R in Stone Soup's order (elevation, bearing, range)."""
+        return self.R[np.ix_(SS_ORDER, SS_ORDER)]
+
+    def describe(self) -> dict:
+        out = {k: v for k, v in vars(self).items() if k != "R"}
+        out["R"] = self.R.tolist()
+        out["missed_distance"] = self.missed_distance
+        return out
+
+
+def opensky_settings(scenario: Scenario, frames: list, args: argparse.Namespace) -> Opensky:
+    """Stone Soup's settings from the scenario (and ``--cv-q``)."""
+    scans = [scan for f in frames for scan in f.scans if scan.size]
+    if len({scan.sensor for f in frames for scan in f.scans}) != 1:
+        raise SystemExit("--load opensky needs a scenario with one sensor")
+    R = np.asarray(scans[0].R[0], float)
+    model = scans[0].detections[0].model
+    if R.shape != (3, 3) or any(
+        not np.array_equal(scan.R, np.broadcast_to(R, scan.R.shape)) for scan in scans
+    ):
+        raise SystemExit("--load opensky needs range-azimuth-elevation detections with one R")
+    if type(model).__name__ != "RangeAzimuthElevation":
+        raise SystemExit(f"--load opensky needs a range-azimuth-elevation radar, not {model}")
+    params = scenario.association_params()
+    lifecycle = scenario.tracker.lifecycle
+    if getattr(lifecycle, "delete_window", lifecycle.delete_misses) != lifecycle.delete_misses:
+        raise SystemExit("--load opensky needs a deletion after K consecutive misses")
+    return Opensky(
+        R=R,
+        sensor=tuple(float(v) for v in model.position),
+        cv_q=float(args.cv_q if args.cv_q is not None else OPENSKY_CV_Q),
+        gate=params.gate_probability,
+        p_d=params.p_d,
+        clutter_density=params.beta_fd,
+        delete_misses=lifecycle.delete_misses,
+        velocity_std=scenario.tracker.initiation.velocity_std,
+    )
+
+
+def ss_radar(m: Opensky) -> CartesianToElevationBearingRange:
+    """Stone Soup's radar: (elevation, bearing, range) of the state's (x, y, z) seen from the
+    sensor's position, with our R reordered."""
+    return CartesianToElevationBearingRange(
+        ndim_state=6,
+        mapping=SS_POSITION_3D,
+        noise_covar=m.ss_R,
+        translation_offset=StateVector(list(m.sensor)),
+    )
+
+
+def ss_measurement(z) -> StateVector:
+    """Our [range, azimuth, elevation] as Stone Soup's [elevation, bearing, range] (typed
+    angles, so that its innovations wrap). Both measure the azimuth / bearing as atan2(dy, dx)
+    (from +x towards +y) and the elevation from the x-y plane, up positive: only the order
+    differs (``check_conventions`` converts detections both ways before every run)."""
+    r, az, el = (float(v) for v in z)
+    return StateVector([Elevation(el), Bearing(az), r])
+
+
+def check_conventions(frames: list, m: Opensky) -> dict:
+    """Converts target detections both ways and refuses to run when our radar model and Stone
+    Soup's disagree: (1) the truth position that produced a detection, through our h and
+    through Stone Soup's function, reordered, must agree to 1e-9 (relative); (2) the detection
+    through Stone Soup's inverse_function and through our position_guess must give the same
+    Cartesian position to 1 mm. Returns the largest differences found."""
+    radar = ss_radar(m)
+    worst_h, worst_pos, checked = 0.0, 0.0, 0
+    for f in frames:
+        pos_cols = list(f.truth_state.position)
+        for d in f.detections:
+            if d.origin < 0:
+                continue
+            k = int(np.flatnonzero(f.truth_ids == d.origin)[0])
+            xyz = f.truth_states[k, pos_cols]
+            ours_z = np.asarray(d.model.h(f.truth_states[k]), float)
+            ss_state = State(StateVector([xyz[0], 0.0, xyz[1], 0.0, xyz[2], 0.0]))
+            ss_z = np.asarray(radar.function(ss_state), float).ravel()
+            scale = np.array([1.0, 1.0, max(1.0, abs(ours_z[0]))])
+            worst_h = max(worst_h, float(np.max(np.abs(ss_z - ours_z[SS_ORDER]) / scale)))
+            det = SsDetection(ss_measurement(d.z), measurement_model=radar)
+            back = np.asarray(radar.inverse_function(det), float).ravel()[list(SS_POSITION_3D)]
+            guess = np.asarray(d.model.position_guess(np.asarray(d.z, float)), float).ravel()
+            worst_pos = max(worst_pos, float(np.max(np.abs(back - guess[:3]))))
+            checked += 1
+            if checked >= 50:
+                break
+        if checked >= 50:
+            break
+    if not checked or worst_h > 1e-9 or worst_pos > 1e-3:
+        raise SystemExit(
+            f"our radar model and Stone Soup's disagree (h: {worst_h:.3g} relative, inverse: "
+            f"{worst_pos:.3g} m over {checked} detections)"
+        )
+    return {"detections": checked, "h_relative": worst_h, "inverse_m": worst_pos}
+
+
+def opensky_filter(name: str, m: Opensky) -> tuple:
+    """(predictor, updater, measurement model, initiator's prior) of an OpenSky
+    ``--stonesoup-models`` name: 3-D constant velocity through Stone Soup's EKF or UKF."""
+    transition = CombinedLinearGaussianTransitionModel([ConstantVelocity(m.cv_q)] * 3)
+    measurement = ss_radar(m)
+    v2 = m.velocity_std**2
+    prior = GaussianState(
+        StateVector([0.0] * 6), np.diag([0.0, v2, 0.0, v2, 0.0, v2]), timestamp=EPOCH
+    )
+    if name == "cv-ekf":
+        return (
+            ExtendedKalmanPredictor(transition),
+            ExtendedKalmanUpdater(measurement),
+            measurement,
+            prior,
+        )
+    if name == "cv-ukf":
+        return (
+            UnscentedKalmanPredictor(transition, **SS_UKF),
+            UnscentedKalmanUpdater(measurement, **SS_UKF),
+            measurement,
+            prior,
+        )
+    raise ValueError(f"unknown Stone Soup model {name!r}")
+
+
+def stone_soup_opensky(kind: str, model: str, m: Opensky) -> FrameRunner:
+    """Stone Soup's GNN or JPDA tracker with filter ``model`` on the radar's detections."""
+
+    def run(sim_frames: list) -> Run:
+        predictor, updater, measurement, prior = opensky_filter(model, m)
+        load = [(f.time, list(f.detections)) for f in sim_frames]
+        frames = stone_soup_frames(load, measurement, ss_measurement)
+        tracker = scenario_tracker(kind, predictor, updater, measurement, prior, frames, m)
+        return run_stone_soup(tracker, len(frames), SS_POSITION_3D)
+
+    return run
+
+
+def eligible_aircraft(sim_frames: list, min_scans: int = OPENSKY_MIN_SCANS) -> list[int]:
+    """The truth ids alive (in coverage) at ``min_scans`` or more consecutive scans."""
+    runs: dict[int, int] = {}
+    best: dict[int, int] = {}
+    for f in sim_frames:
+        alive = {int(g) for g in f.truth_ids}
+        for g in list(runs):
+            if g not in alive:
+                del runs[g]
+        for g in alive:
+            runs[g] = runs.get(g, 0) + 1
+            best[g] = max(best.get(g, 0), runs[g])
+    return sorted(g for g, n in best.items() if n >= min_scans)
+
+
+def score_opensky(sim_frames: list, run: Run, c: float, p: float) -> dict:
+    """GOSPA (c, p, alpha = 2) per scan, per aircraft (the scan's GOSPA divided by the number
+    of aircraft in coverage at that scan), its parts, and the aircraft of at least
+    OPENSKY_MIN_SCANS consecutive scans that no confirmed track ever holds (GOSPA-assigned
+    within c at some scan)."""
+    cost = c**p / 2.0
+    g, per, loc, missed, false = [], [], [], [], []
+    held: set[int] = set()
+    for k, f in enumerate(sim_frames):
+        x = f.truth_states[:, list(f.truth_state.position)]
+        r = gospa(x, run.positions[k], c, p, 2.0)
+        g.append(r.total)
+        if len(x):
+            per.append(r.total / len(x))
+        loc.append(r.localisation)
+        missed.append(r.missed / cost)
+        false.append(r.false / cost)
+        h = holders(x, run.positions[k], c, p)
+        held.update(int(t) for t in f.truth_ids[h >= 0])
+    eligible = eligible_aircraft(sim_frames)
+    all_ids = np.concatenate(run.ids) if run.ids else np.zeros(0, np.int64)
+    return {
+        "gospa_per_aircraft": float(np.mean(per)),
+        "gospa": float(np.mean(g)),
+        "localisation": float(np.mean(loc)),
+        "missed": float(np.mean(missed)),
+        "false": float(np.mean(false)),
+        "distinct_ids": len(np.unique(all_ids)),
+        "eligible": len(eligible),
+        "never_confirmed": [t for t in eligible if t not in held],
+        "ms_per_frame": 1e3 * run.seconds / len(sim_frames),
+    }
+
+
+def short_name(model) -> str:
+    """cv, ct, ca; a Combined model by its first block (the x-y motion: ct for a coordinated
+    turn in x-y with constant velocity in z)."""
+    if hasattr(model, "blocks"):
+        return short_name(model.blocks[0])
+    return MOTION_NAMES.get(type(model).__name__, type(model).__name__)
+
+
+def model_text(model, filt: str) -> str:
+    """A motion model (an IMM's models) and its filter, as in the tables."""
+    if hasattr(model, "motions"):
+        return f"imm ({' + '.join(short_name(mm) for mm in model.motions)}), {filt}"
+    name = short_name(model)
+    return f"{name}, {filt}" if not getattr(model, "linear", True) else f"{name}, kf"
+
+
+def markdown_opensky(rows: list[dict], labels: dict[int, str]) -> str:
+    head = (
+        "| tracker | motion, filter | GOSPA per aircraft [m] | +- s.e. | GOSPA [m] | missed "
+        "| false | distinct ids | never confirmed | ms / frame |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for r in rows:
+        never = sorted({labels.get(t, str(t)) for s in r["per_seed"] for t in s["never_confirmed"]})
+        n = sum(len(s["never_confirmed"]) for s in r["per_seed"])
+        total = sum(s["eligible"] for s in r["per_seed"])
+        lines.append(
+            f"| {r['tracker']} | {r['motion']} | {r['gospa_per_aircraft']:.2f} "
+            f"| {r['gospa_per_aircraft_se']:.2f} | {r['gospa']:.1f} | {r['missed']:.2f} "
+            f"| {r['false']:.2f} | {r['distinct_ids']:.1f} | {n} of {total}"
+            f"{' (' + ', '.join(never) + ')' if never else ''} | {r['ms_per_frame']:.1f} |"
+        )
+    return head + "\n".join(lines)
+
+
+def main_opensky(args: argparse.Namespace) -> None:
+    stonesoup = args.stonesoup if args.stonesoup is not None else list(MANEUVERING_STONE_SOUP)
+    bad = [s for s in stonesoup if s not in MANEUVERING_STONE_SOUP]
+    if bad:
+        raise SystemExit(
+            f"--load opensky runs Stone Soup's {', '.join(MANEUVERING_STONE_SOUP)}, "
+            f"not {', '.join(bad)}"
+        )
+    text = args.stonesoup_models if args.stonesoup_models is not None else ",".join(OPENSKY_MODELS)
+    models = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in models if s not in OPENSKY_MODELS]
+    if bad:
+        raise SystemExit(
+            f"unknown --stonesoup-models {', '.join(bad)}; choose from {', '.join(OPENSKY_MODELS)}"
+        )
+    path = args.scenario or str(OPENSKY_SCENARIO)
+    scenario = load_scenario(path)
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    first = simulate(scenario, seeds[0])[: args.frames]
+    n_frames = len(first)
+    m = opensky_settings(scenario, first, args)
+    check = check_conventions(first, m)
+    dim = len(first[0].truth_state.position)
+    filt = getattr(scenario.tracker, "filter", None) or "ekf"
+    motions = [s.strip() for s in (args.motions or "scenario").split(",") if s.strip()]
+    trackers: list[tuple[dict, FrameRunner]] = []
+    variants = parse_variants(args.strategies) if args.strategies.strip() else ()
+    for v in variants:
+        for motion in motions:
+            if motion == "scenario":
+                label, model = v.label, scenario.tracker.motion
+            else:
+                label, model = with_motion(v, motion), scenario.tracker.motions[motion]
+            info = {"tracker": v.label, "motion": model_text(model, v.filter or filt)}
+            trackers.append(({**info, "label": label}, ours_maneuvering(scenario, label, dim)))
+    for kind in stonesoup:
+        for model in models:
+            info = {"tracker": f"stonesoup-{kind}", "motion": OPENSKY_MODELS[model]}
+            trackers.append(
+                ({**info, "label": f"stonesoup-{kind}:{model}"}, stone_soup_opensky(kind, model, m))
+            )
+    t0 = time.perf_counter()
+    keys = (
+        "gospa_per_aircraft",
+        "gospa",
+        "localisation",
+        "missed",
+        "false",
+        "distinct_ids",
+    )
+    rows = measure_maneuvering(
+        trackers, scenario, seeds, n_frames, first, score_opensky, keys, "gospa_per_aircraft"
+    )
+    labels = {int(k): str(v) for k, v in scenario.recorded.labels.items()}
+    print()
+    print(
+        f"{Path(path).name}: {n_frames} scans, all scored; GOSPA c = {scenario.gospa_c:g} m, "
+        f"p = {scenario.gospa_p:g}, alpha = 2, per aircraft = each scan's GOSPA / the aircraft "
+        f"in coverage at it, mean over the scans and seeds {seeds} (ms / frame: median); same "
+        f"detections for every tracker; {time.perf_counter() - t0:.0f} s"
+    )
+    print(
+        f"Stone Soup: 3 x ConstantVelocity({m.cv_q:g}), CartesianToElevationBearingRange at "
+        f"{m.sensor}, missed_distance {m.missed_distance:.3f}, prob_gate {m.gate:g}, "
+        f"P_D {m.p_d:g}, clutter density {m.clutter_density:.4g} m^-1 rad^-2, "
+        f"UpdateTimeStepsDeleter({m.delete_misses}), prior velocity std {m.velocity_std:g} m/s; "
+        f"conventions checked on {check['detections']} detections"
+    )
+    print(
+        f"never confirmed: aircraft in coverage for >= {OPENSKY_MIN_SCANS} consecutive scans "
+        "that no confirmed track holds at any scan (summed over the seeds; ICAO addresses)"
+    )
+    print()
+    print(markdown_opensky(rows, labels))
+    for r in rows:
+        for key in ("never_confirmed",):
+            for s in r["per_seed"]:
+                s[key] = [labels.get(t, str(t)) for t in s[key]]
+    write_json(
+        args.json,
+        {
+            "settings": {
+                "load": "opensky",
+                "scenario": str(path),
+                "tracker_package": settings()["tracker_package"],
+                "gospa": {"c": scenario.gospa_c, "p": scenario.gospa_p, "alpha": 2.0},
+                "per_aircraft": "mean over the scans of GOSPA / aircraft in coverage",
+                "min_scans": OPENSKY_MIN_SCANS,
+                "frames": n_frames,
+                "seeds": seeds,
+                "stonesoup": stonesoup,
+                "stonesoup_models": models,
+                "stonesoup_settings": m.describe(),
+                "conventions_check": check,
             },
             "rows": rows,
         },
@@ -719,25 +1161,29 @@ def main() -> None:
     ap.add_argument("--frames-200", type=int, default=30, help="frames for N = 200 (default 30)")
     ap.add_argument(
         "--load",
-        choices=("standard", "maneuvering"),
+        choices=("standard", "maneuvering", "opensky"),
         default="standard",
-        help="standard: bench_quality's load (default); maneuvering: a scenario's detections "
-        "(--scenario) over --seeds seeds, scored over --frames frames of it",
+        help="standard: bench_quality's load (default); maneuvering, opensky: a scenario's "
+        "detections (--scenario) over --seeds seeds, scored over --frames frames of it",
     )
     ap.add_argument(
         "--scenario",
-        default=str(HERE.parent / "scenarios" / "maneuvering_imm.yaml"),
-        help="the scenario of --load maneuvering (default scenarios/maneuvering_imm.yaml)",
+        default=None,
+        help="the scenario of --load maneuvering (default scenarios/maneuvering_imm.yaml) or "
+        "--load opensky (default scenarios/realdata/opensky_radar_3d.yaml)",
     )
     ap.add_argument(
         "--motions",
-        default="imm,cv",
-        help="--load maneuvering: our motion models, names of the scenario's tracker.motions",
+        default=None,
+        help="--load maneuvering: our motion models, names of the scenario's tracker.motions "
+        "(default imm,cv); --load opensky: 'scenario' (the scenario's tracker.motion, default) "
+        "and names of its tracker.motions",
     )
     ap.add_argument(
         "--stonesoup-models",
-        default=",".join(STONE_SOUP_MODELS),
-        help="--load maneuvering: Stone Soup's filters, of ct-ekf, ct-ukf, cv (default all)",
+        default=None,
+        help="--load maneuvering: Stone Soup's filters, of ct-ekf, ct-ukf, cv (default all); "
+        "--load opensky: of cv-ekf, cv-ukf (default both)",
     )
     ap.add_argument(
         "--ct-q", type=float, help="--load maneuvering: ConstantTurn's q (default: scenario's ct)"
@@ -750,9 +1196,18 @@ def main() -> None:
     ap.add_argument(
         "--cv-q",
         type=float,
-        help="--load maneuvering: ConstantVelocity's q (default: scenario's cv)",
+        help="--load maneuvering: ConstantVelocity's q (default: scenario's cv); --load "
+        f"opensky: Stone Soup's ConstantVelocity q per axis (default {OPENSKY_CV_Q:g})",
     )
+    # --load opensky: 5 seeds and every scan of the scenario by default; the others 3 and 100
+    ap.set_defaults(seeds=None, frames=None)
     args = ap.parse_args()
+    if args.load == "opensky":
+        args.seeds = 5 if args.seeds is None else args.seeds
+        main_opensky(args)
+        return
+    args.seeds = 3 if args.seeds is None else args.seeds
+    args.frames = 100 if args.frames is None else args.frames
     if args.load == "maneuvering":
         main_maneuvering(args)
         return
