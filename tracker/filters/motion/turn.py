@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.polynomial import polynomial as _poly
 from numpy.typing import NDArray
 
 from tracker.errors import InputError
@@ -42,6 +41,15 @@ _G1 = [(-1) ** k * 2 * k / math.factorial(2 * k + 1) for k in range(1, 13)]
 _G2 = [(-1) ** k * (2 * k + 1) / math.factorial(2 * k + 2) for k in range(0, 12)]
 
 
+def _series(x: Any, coefficients: list[float]) -> Any:
+    """sum_k c_k x^k by Horner's rule (the operations of numpy.polynomial's polyval, without
+    importing that package at ``import tracker``)."""
+    out = coefficients[-1] + x * 0.0
+    for c in reversed(coefficients[:-1]):
+        out = c + out * x
+    return out
+
+
 def turn_term_derivatives(theta: Any) -> tuple[Any, Any]:
     """The derivatives in theta of sin(theta)/theta and (1 - cos theta)/theta (their closed
     forms cancel for small theta: a Taylor series below :data:`TURN_SERIES_BELOW`)."""
@@ -50,8 +58,8 @@ def turn_term_derivatives(theta: Any) -> tuple[Any, Any]:
     ts = np.where(small, theta, 0.0)
     tl = np.where(small, 1.0, theta)
     t2 = ts * ts
-    g1_series = ts * _poly.polyval(t2, _G1)
-    g2_series = _poly.polyval(t2, _G2)
+    g1_series = ts * _series(t2, _G1)
+    g2_series = _series(t2, _G2)
     s, c = np.sin(tl), np.cos(tl)
     g1_closed = (tl * c - s) / (tl * tl)
     g2_closed = (tl * s - 2.0 * np.sin(0.5 * tl) ** 2) / (tl * tl)
