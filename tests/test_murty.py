@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
@@ -141,11 +141,17 @@ def assert_matches_brute_force(cost: np.ndarray, k: int) -> None:
         [t for t, _ in result], [t for t, _ in reference[: len(result)]], rtol=1e-12, atol=1e-9
     )
     if result:
-        # Below the last returned cost the answer is unique (ties only at the cut).
-        last = result[-1][0]
-        got = {tuple(cols.tolist()) for total, cols in result if total < last - 1e-9}
-        want = {cols for total, cols in reference if total < last - 1e-9}
-        assert got == want
+        # Every assignment cheaper than the k-th best (by more than the rounding of a sum) is
+        # among the k returned; ties only at the cut. Both sides are judged by the brute
+        # force's own sums, so that an entry as small as the tolerance cannot put one
+        # assignment on different sides of the cut for the two (a case hypothesis found).
+        ref_cost = {cols: total for total, cols in reference}
+        last = reference[len(result) - 1][0]
+        tol = 1e-9 * (1.0 + abs(last))
+        want = {cols for total, cols in reference if total < last - tol}
+        got = {tuple(cols.tolist()) for _, cols in result}
+        assert want <= got
+        assert {c for c in got if ref_cost[c] < last - tol} == want
 
 
 # --- tests -----------------------------------------------------------------------------------
@@ -329,6 +335,14 @@ def small_problems(draw: st.DrawFn) -> tuple[np.ndarray, int]:
 
 @settings(max_examples=200, deadline=None)
 @given(small_problems())
+@example(  # two assignments 1e-9 below the third: at the test's own tolerance
+    (
+        np.array(
+            [[0.0] * 5, [2.0, INF, 2.0, INF, 0.0], [0.0, 0.0, -1e-9, 0.0, 0.0], [0.0] * 4 + [-34.0]]
+        ),
+        3,
+    )
+)
 def test_property_matches_brute_force(problem: tuple[np.ndarray, int]) -> None:
     cost, k = problem
     if cost.shape[0] == 0:
