@@ -244,11 +244,17 @@ def _real_array(values: object, what: str) -> NDArray[np.float64]:
     return a.astype(float)
 
 
-def make_array_scan(time: float, scan: ArrayScan, state: StateLayout = CV_2D) -> Scan:
-    """A scan of one model from arrays ``z (m, n)``, ``R (m, n, n)``, validated as make_scan.
-    The model may be named (``"H1"``), as for :meth:`Detection.make
-    <tracker.types.Detection.make>`; complex or non-numeric entries of z or R are refused with
-    the index of their detection."""
+def _array_parts(
+    scan: ArrayScan, where: str
+) -> tuple[
+    MeasurementModel,
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64] | None,
+    tuple[Mapping[str, Any] | None, ...] | None,
+]:
+    """An array scan's model, z (m, n), R (m, n, n), scores and attributes, checked; a shape
+    that does not fit the model is an error at ``where``."""
     model = _scan_model(scan.model)
     n = model.dim
     z = _real_array(scan.z, "z")
@@ -258,9 +264,19 @@ def make_array_scan(time: float, scan: ArrayScan, state: StateLayout = CV_2D) ->
         raise DetectionError(
             f"arrays of shape z {z.shape}, R {R.shape}; model {model.name!r} needs "
             f"(m, {n}) and (m, {n}, {n})",
-            "scan",
+            where,
         )
     score, attributes = _extras(m, getattr(scan, "score", None), getattr(scan, "attributes", None))
+    return model, z, R, score, attributes
+
+
+def make_array_scan(time: float, scan: ArrayScan, state: StateLayout = CV_2D) -> Scan:
+    """A scan of one model from arrays ``z (m, n)``, ``R (m, n, n)``, validated as make_scan.
+    The model may be named (``"H1"``), as for :meth:`Detection.make
+    <tracker.types.Detection.make>`; complex or non-numeric entries of z or R are refused with
+    the index of their detection."""
+    model, z, R, score, attributes = _array_parts(scan, "scan")
+    m = z.shape[0]
     if m == 0:
         return Scan(float(time), 0, (), state)
     model = bind_model(model, state, "scan")
@@ -285,18 +301,8 @@ def make_array_scans(time: float, scans: Sequence[object], state: StateLayout = 
                 f"{type(item).__name__}",
                 f"scan[{i}]",
             )
-        model = _scan_model(item.model)
-        n = model.dim
-        z = _real_array(item.z, "z")
-        R = _real_array(item.R, "R")
-        m = z.shape[0] if z.ndim == 2 else -1
-        if z.shape != (m, n) or R.shape != (m, n, n):
-            raise DetectionError(
-                f"arrays of shape z {z.shape}, R {R.shape}; model {model.name!r} needs "
-                f"(m, {n}) and (m, {n}, {n})",
-                f"scan[{i}]",
-            )
-        score, attrs = _extras(m, getattr(item, "score", None), getattr(item, "attributes", None))
+        model, z, R, score, attrs = _array_parts(item, f"scan[{i}]")
+        m = z.shape[0]
         scores.append(score if score is not None else np.full(m, np.nan))
         attributes.append(attrs if attrs is not None else (None,) * m)
         if m:
