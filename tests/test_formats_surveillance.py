@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import math
 import time
 from datetime import UTC, datetime
 from pathlib import Path
@@ -249,6 +250,12 @@ def test_traffic_json_lines_and_plain(tmp_path):
         ("latitude", None, r"record 2: key 'latitude': None is not a finite number"),
         ("longitude", 200.0, r"record 2: key 'longitude': 200.0 is not in \[-180, 180\]"),
         ("altitude", True, r"record 2: key 'altitude': True is not a finite number"),
+        (
+            "altitude",
+            10**400,
+            r"record 2: key 'altitude': '1000.*\(401 characters\) is not a finite number",
+        ),
+        ("vertical_rate", math.inf, r"record 2: key 'vertical_rate': inf is not a finite number"),
         ("icao24", "", r"record 2: key 'icao24': '' is not a non-empty string"),
         ("timestamp", ..., r"record 2: no key 'timestamp'; the record has 'altitude'"),
     ],
@@ -260,6 +267,17 @@ def test_traffic_bad_records(tmp_path, key, value, message):
     else:
         records[1][key] = value
     with pytest.raises(InputError, match=message):
+        read_traffic_json(write_json(tmp_path, records))
+
+
+def test_traffic_none_and_nan_of_an_optional_key(tmp_path):
+    """An optional key's None is NaN, its NaN (a JSON NaN literal) an error naming the record,
+    also when another record has None for the key (the column is counted, not looped over)."""
+    records = [dict(r) for r in TRAFFIC]
+    r = read_traffic_json(write_json(tmp_path, records))
+    assert np.isnan(r.vertical_rate).sum() == 1  # record 2's None
+    records[2]["vertical_rate"] = math.nan
+    with pytest.raises(InputError, match=r"record 3: key 'vertical_rate': nan is not a finite"):
         read_traffic_json(write_json(tmp_path, records))
 
 

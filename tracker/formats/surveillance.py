@@ -512,6 +512,31 @@ def _json_records(path: Path) -> tuple[list[Any], Callable[[int], str]]:
 _NUMBER = (int, float)
 
 
+def _finite(v: float) -> bool:
+    """math.isfinite, False for an int beyond the float range (which it cannot convert)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
+def _numbers(column: list[Any], required: bool) -> NDArray[np.float64] | None:
+    """The column as floats when every value is a finite int or float (or None where the key
+    is optional, NaN then), found without a Python loop per value; None when some value is
+    not, for the per-value check to name the first."""
+    kinds = set(map(type, column))
+    if not required:
+        kinds.discard(type(None))
+    if not kinds <= {int, float}:
+        return None
+    try:
+        values = np.array(column, dtype=np.float64)
+    except OverflowError:  # an int beyond the float range
+        return None
+    allowed = 0 if required else column.count(None)  # None -> NaN
+    return values if values.size - np.count_nonzero(np.isfinite(values)) == allowed else None
+
+
 def read_traffic_json(path: str | Path, *, sort: bool = True, duplicates: str = "drop") -> Reports:
     """The ``traffic`` package's ADS-B records (see the module docstring), read with the json
     module. A record without a needed key, or with one that is null or not a number, is an
@@ -537,10 +562,14 @@ def read_traffic_json(path: str | Path, *, sort: bool = True, duplicates: str = 
             else:
                 values[f.name] = np.array(column, dtype=np.str_).reshape(n)
             continue
+        numbers = _numbers(column, f.required)
+        if numbers is not None:
+            values[f.name] = numbers.reshape(n) * f.scale
+            continue
         bad = [
             i
             for i, v in enumerate(column)
-            if not (type(v) in _NUMBER and math.isfinite(v)) and (f.required or v is not None)
+            if not (type(v) in _NUMBER and _finite(v)) and (f.required or v is not None)
         ]
         if bad:
             i = bad[0]
