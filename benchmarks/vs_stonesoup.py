@@ -445,8 +445,27 @@ MANEUVERING_STONE_SOUP = ("gnn", "jpda")
 STONE_SOUP_MODELS = {"ct-ekf": "ct, ekf", "ct-ukf": "ct, ukf", "cv": "cv, kf"}
 
 
+class _Settings:
+    """What the settings of Stone Soup's trackers on a scenario share: R, a gate probability
+    over a measurement of ``dim`` entries, and their description for the JSON."""
+
+    R: np.ndarray
+    gate: float
+
+    @property
+    def missed_distance(self) -> float:
+        """The Mahalanobis distance of the gate: sqrt(chi2.ppf(gate, n)), n = R's size."""
+        return math.sqrt(float(chi2.ppf(self.gate, self.R.shape[0])))
+
+    def describe(self) -> dict:
+        out = {k: v for k, v in vars(self).items() if k != "R"}
+        out["R"] = self.R.tolist()
+        out["missed_distance"] = self.missed_distance
+        return out
+
+
 @dataclass(frozen=True)
-class Maneuvering:
+class Maneuvering(_Settings):
     """The settings of Stone Soup's trackers on a scenario's detections (module docstring)."""
 
     R: np.ndarray  # (2, 2) measurement covariance [m^2]
@@ -459,17 +478,6 @@ class Maneuvering:
     delete_misses: int
     velocity_std: float  # prior velocity std of a new track [m/s]
     turn_rate_std: float  # prior turn-rate std of a new track [rad/s]
-
-    @property
-    def missed_distance(self) -> float:
-        """The Mahalanobis distance of the gate: sqrt(chi2.ppf(gate, 2))."""
-        return math.sqrt(float(chi2.ppf(self.gate, 2)))
-
-    def describe(self) -> dict:
-        out = {k: v for k, v in vars(self).items() if k != "R"}
-        out["R"] = self.R.tolist()
-        out["missed_distance"] = self.missed_distance
-        return out
 
 
 def maneuvering_settings(scenario: Scenario, frames: list, args: argparse.Namespace) -> Maneuvering:
@@ -808,7 +816,7 @@ SS_UKF = {"alpha": 0.5, "beta": 2.0, "kappa": 0.0}
 
 
 @dataclass(frozen=True)
-class Opensky:
+class Opensky(_Settings):
     """The settings of Stone Soup's trackers on the OpenSky scenario's detections."""
 
     R: np.ndarray  # (3, 3) covariance of our [range, azimuth, elevation] [m^2, rad^2]
@@ -821,20 +829,9 @@ class Opensky:
     velocity_std: float  # prior velocity std of a new track per axis [m/s]
 
     @property
-    def missed_distance(self) -> float:
-        """The Mahalanobis distance of the gate: sqrt(chi2.ppf(gate, 3))."""
-        return math.sqrt(float(chi2.ppf(self.gate, 3)))
-
-    @property
     def ss_R(self) -> np.ndarray:
         """R in Stone Soup's order (elevation, bearing, range)."""
         return self.R[np.ix_(SS_ORDER, SS_ORDER)]
-
-    def describe(self) -> dict:
-        out = {k: v for k, v in vars(self).items() if k != "R"}
-        out["R"] = self.R.tolist()
-        out["missed_distance"] = self.missed_distance
-        return out
 
 
 def opensky_settings(scenario: Scenario, frames: list, args: argparse.Namespace) -> Opensky:
