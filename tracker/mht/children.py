@@ -6,9 +6,11 @@ scan's detections (:func:`tracker.association.graph.component_labels`). A joint 
 the scan is one option per cluster, and its cost (-2 ln P, eq_joint_association_probability) is
 the sum of the clusters' costs plus ``-2 ln(1 - P_D)`` per track with no detection in its gate. So
 :func:`factor_children` ranks the options of every cluster on its own -- the small clusters of one
-detection in closed form, vectorised, the others by Murty's method on their own truncated matrix
-(:func:`tracker.association.assoll.ranked_hypotheses`) -- and :class:`ChildQueue` enumerates the
-products in order of probability, lazily and across all parent hypotheses at once. The work
+detection in closed form, vectorised, the others by enumeration, by best-first search
+(:func:`tracker.association.best_first.best_first_hypotheses`) or by Murty's method on their
+own truncated matrix (:func:`tracker.association.assoll.ranked_hypotheses`) -- and
+:class:`ChildQueue` enumerates the products in order of probability, lazily and across all
+parent hypotheses at once. The work
 grows with the size of the clusters, not with the number of targets.
 
 Labels of a child are per detection: the pool row of the track it updates, ``FALSE_TRACK`` or
@@ -25,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.assoll import AssoLLEntries, ranked_hypotheses
+from tracker.association.best_first import best_first_hypotheses
 from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
 from tracker.association.strategy import FALSE_TRACK, NEW_TRACK
@@ -225,9 +228,11 @@ def _single_options(
 def _general_options(
     costs: ScanCosts, g: _Gating, k: int, cache: dict[bytes, Ranked] | None
 ) -> tuple[list[NDArray[np.intp]], list[NDArray[np.intp]], list[NDArray[np.float64]]] | None:
-    """The other clusters: per cluster its detections, and its k best options (enumerated, or
-    by Murty's method on its own truncated matrix) as labels and costs; None when one has no
-    possible option."""
+    """The other clusters: per cluster its detections, and its k best options as labels and
+    costs: enumerated up to :data:`ENUMERATE_ARRAYS_MAX` label vectors, else by best-first search
+    (:func:`~tracker.association.best_first.best_first_hypotheses`) within its budget of nodes,
+    else by Murty's method on its own truncated matrix (all three the same hypotheses); None
+    when one has no possible option."""
     general = np.flatnonzero((g.n_det >= 1) & ~((g.n_det == 1) & (g.n_trk <= 1)))
     g_dets: list[NDArray[np.intp]] = []
     g_labels: list[NDArray[np.intp]] = []
@@ -246,6 +251,8 @@ def _general_options(
         if ranked is None:
             e = AssoLLEntries(costs.hit[np.ix_(dets, tracks)], costs.false, costs.new, costs.miss)
             ranked = enumerated_hypotheses(e, k)
+            if ranked is None:
+                ranked = best_first_hypotheses(e, k)
             if ranked is None:
                 ranked = ranked_hypotheses(e, k)
             if cache is not None:
