@@ -36,8 +36,26 @@ def edge_groups(
     if among.size == 0:
         return
     order = among[np.argsort(comp[among], kind="stable")]
-    bounds = np.flatnonzero(np.diff(comp[order])) + 1
-    for group in np.split(order, bounds):
-        left, left_of = np.unique(u[group], return_inverse=True)
-        right, right_of = np.unique(v[group], return_inverse=True)
-        yield EdgeGroup(group, left, left_of, right, right_of)
+    sorted_comp = comp[order]
+    bounds = [0, *(np.flatnonzero(sorted_comp[1:] != sorted_comp[:-1]) + 1).tolist(), order.size]
+    for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
+        yield edge_group(order[start:stop], u, v)
+
+
+def edge_group(edges: NDArray[np.intp], u: NDArray[np.intp], v: NDArray[np.intp]) -> EdgeGroup:
+    """The :class:`EdgeGroup` of the edges ``edges`` (indices into ``u``, ``v``, in edge order;
+    one component's)."""
+    left, left_of = unique_inverse(u[edges])
+    right, right_of = unique_inverse(v[edges])
+    return EdgeGroup(edges, left, left_of, right, right_of)
+
+
+def unique_inverse(a: NDArray[np.intp]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """The sorted distinct values of the 1-D integer array ``a`` and the index of each entry
+    among them: ``np.unique(a, return_inverse=True)``, without its general machinery, which
+    costs several times more than these few calls on the few nodes of a component."""
+    values = np.sort(a)
+    first = np.ones(values.size, bool)
+    np.not_equal(values[1:], values[:-1], out=first[1:])
+    distinct = values[first]
+    return distinct, np.searchsorted(distinct, a)

@@ -63,16 +63,16 @@ def cholesky_lower(S: ArrayLike) -> NDArray[np.float64]:
     return L
 
 
+@np.errstate(invalid="ignore", divide="ignore")  # made once: cheaper than a with per call
 def _cholesky_2x2(S: NDArray[np.float64]) -> NDArray[np.float64]:
     L = np.zeros(S.shape)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        d0 = S[..., 0, 0]
-        l00 = np.sqrt(np.where(d0 > 0.0, d0, np.nan))
-        l10 = S[..., 1, 0] / l00
-        d1 = S[..., 1, 1] - l10**2
-        L[..., 0, 0] = l00
-        L[..., 1, 0] = l10
-        L[..., 1, 1] = np.sqrt(np.where(d1 > 0.0, d1, np.nan))
+    d0 = S[..., 0, 0]
+    l00 = np.sqrt(np.where(d0 > 0.0, d0, np.nan))
+    l10 = S[..., 1, 0] / l00
+    d1 = S[..., 1, 1] - l10**2
+    L[..., 0, 0] = l00
+    L[..., 1, 0] = l10
+    L[..., 1, 1] = np.sqrt(np.where(d1 > 0.0, d1, np.nan))
     return L
 
 
@@ -105,6 +105,7 @@ def is_positive_definite(S: ArrayLike, rtol: float = PD_RTOL) -> NDArray[np.bool
     return finite & ok
 
 
+@np.errstate(invalid="ignore", divide="ignore", over="ignore")  # made once, not per call
 def _is_positive_definite_2x2(S: NDArray[np.float64], rtol: float) -> NDArray[np.bool_]:
     """:func:`is_positive_definite` of a stack of 2 x 2 matrices, written out.
 
@@ -116,10 +117,9 @@ def _is_positive_definite_2x2(S: NDArray[np.float64], rtol: float) -> NDArray[np
     only ``S_00`` and ``S_01`` are tested for finiteness explicitly.
     """
     s00, s11 = S[..., 0, 0], S[..., 1, 1]
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        l10 = S[..., 1, 0] / np.sqrt(s00)
-        l11 = np.sqrt(s11 - l10 * l10)
-        ok = (s00 > 0.0) & (s00 < math.inf) & (l11 * l11 > rtol * s11)
+    l10 = S[..., 1, 0] / np.sqrt(s00)
+    l11 = np.sqrt(s11 - l10 * l10)
+    ok = (s00 > 0.0) & (s00 < math.inf) & (l11 * l11 > rtol * s11)
     return ok & np.isfinite(S[..., 0, 1])
 
 
@@ -151,12 +151,12 @@ def whitened_innovation(dz: ArrayLike, S: ArrayLike) -> tuple[NDArray, NDArray]:
 
 def log_det_from_cholesky(L: NDArray[np.float64]) -> NDArray[np.float64]:
     """ln|S| = 2 sum ln diag(L), for ``L`` the lower Cholesky factor of ``S``."""
-    return 2.0 * np.sum(np.log(np.diagonal(L, axis1=-2, axis2=-1)), axis=-1)
+    return 2.0 * np.log(L.diagonal(axis1=-2, axis2=-1)).sum(axis=-1)
 
 
 def symmetrize(P: NDArray[np.float64]) -> NDArray[np.float64]:
     """(P + P^T) / 2 over the last two axes."""
-    return 0.5 * (P + np.swapaxes(P, -1, -2))
+    return 0.5 * (P + P.swapaxes(-1, -2))
 
 
 def forward_solve_matrix(L: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:

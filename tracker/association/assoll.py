@@ -74,6 +74,10 @@ from tracker.errors import InputError, NoHypothesisError
 
 MatrixForm = Literal["truncated", "full"]
 
+#: The labels of a detection no track takes as np.intp scalars: np.where with them makes an
+#: array of labels without a cast.
+_FALSE_LABEL, _NEW_LABEL = np.intp(FALSE_TRACK), np.intp(NEW_TRACK)
+
 
 @dataclass(frozen=True)
 class AssoLLEntries:
@@ -393,7 +397,7 @@ def _best_with_scores(
         raise InputError(
             f"detection {j} can be neither false nor new (beta_fd = beta_nt = 0)", "beta_fd"
         )
-    labels = np.where(false <= new, FALSE_TRACK, NEW_TRACK).astype(np.intp)
+    labels = np.where(false <= new, _FALSE_LABEL, _NEW_LABEL)
     if pairs.size == 0:
         return Assignment(labels, math.fsum(either.tolist()) + pairs.n_tracks * miss)
     hit = pair_costs(pairs, params.p_d, log_det, dim_term)
@@ -402,10 +406,10 @@ def _best_with_scores(
     )
     free = det_track < 0
     det_track[free] = labels[free]
-    n_hit = int(np.count_nonzero(~free))
+    taken = edge[edge >= 0]
     cost = (
-        math.fsum(hit[edge[edge >= 0]].tolist())
+        math.fsum(hit[taken].tolist())
         + math.fsum(either[free].tolist())
-        + (pairs.n_tracks - n_hit) * miss
+        + (pairs.n_tracks - taken.size) * miss
     )
     return Assignment(det_track, cost)

@@ -99,7 +99,7 @@ def _all_pairs_rows(
     model, z: NDArray, z_pred: NDArray, tr_t: NDArray, tr_d: NDArray, threshold: float
 ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
     """The trace bound over every pair of the tracks ``z_pred`` and the detections ``z``."""
-    if isinstance(model, LinearMeasurement) and np.isfinite(threshold):
+    if isinstance(model, LinearMeasurement) and math.isfinite(threshold):
         # dz = z - H x: |dz|^2 of every pair in one call (a numpy broadcast over the short last
         # axis n costs one inner loop per pair); dz only for the candidates
         dist2 = cdist(z_pred, z, "sqeuclidean")
@@ -179,10 +179,18 @@ def tree_candidates(
     return ti[order], mj[order], dz[order]
 
 
+def _trace(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The trace of every matrix of a stack (..., n, n): for n = 2 the sum of the two diagonal
+    entries, written out (einsum's call costs more than its work there)."""
+    if A.shape[-1] == 2:
+        return A[..., 0, 0] + A[..., 1, 1]
+    return np.einsum("...ii->...", A)
+
+
 def _tree_applies(model, threshold: float) -> bool:
     """The k-d tree needs dz = z - h(x) in a Euclidean measurement space (a linear model) and a
     finite, positive gate."""
-    return isinstance(model, LinearMeasurement) and np.isfinite(threshold) and threshold > 0.0
+    return isinstance(model, LinearMeasurement) and math.isfinite(threshold) and threshold > 0.0
 
 
 def candidate_pairs(
@@ -200,8 +208,7 @@ def candidate_pairs(
     ``HPHt (N_T, n, n)`` the tracks' predicted measurements and their covariance without R;
     ``threshold`` is the gate on d2_Maha. ``candidates`` chooses the search (:data:`Candidates`).
     """
-    tr_t = np.einsum("...ii->...", HPHt)
-    tr_d = np.einsum("...ii->...", R)
+    tr_t, tr_d = _trace(HPHt), _trace(R)
     use_tree = (
         candidates != "all-pairs"
         and _tree_applies(model, threshold)

@@ -31,8 +31,10 @@ def component_labels(n: int, u: NDArray[np.intp], v: NDArray[np.intp]) -> NDArra
             parent[b] = a
         elif b < a:
             parent[a] = b
-    for a in range(n):  # increasing order: parent[a] < a already points at its root
-        parent[a] = parent[parent[a]]
-    roots = np.array(parent, np.intp)
-    # the components in order of first node are the roots in increasing order
-    return (np.cumsum(roots == np.arange(n)) - 1)[roots]
+    # increasing order: parent[a] < a already points at its root, and a root is met (as its
+    # own first node) before the rest of its component, so the labels follow the first nodes
+    label: dict[int, int] = {}
+    for a in range(n):
+        parent[a] = root = parent[parent[a]]
+        label.setdefault(root, len(label))
+    return np.array([label[root] for root in parent], np.intp)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -121,7 +121,7 @@ class ScanPairs:
         t_new[tracks] = np.arange(tracks.size)
         d_new = np.full(self.n_dets, -1, np.intp)
         d_new[dets] = np.arange(dets.size)
-        keep = np.flatnonzero((t_new[self.track] >= 0) & (d_new[self.det] >= 0))
+        keep = ((t_new[self.track] >= 0) & (d_new[self.det] >= 0)).nonzero()[0]
         return self._taken(
             keep,
             int(tracks.size),
@@ -137,7 +137,7 @@ class ScanPairs:
         those tracks and all detections, whose numbers stay as they are)."""
         if n_tracks == self.n_tracks:
             return self
-        keep = np.flatnonzero(self.track < n_tracks)
+        keep = (self.track < n_tracks).nonzero()[0]
         return self._taken(
             keep, n_tracks, self.n_dets, self.track[keep], self.det[keep], self.det_dim
         )
@@ -176,7 +176,8 @@ class ScanPairs:
     def with_log_false(self, log_false: NDArray[np.float64]) -> ScanPairs:
         """These pairs with every detection's ln(beta_FD,j / beta_FD) (N_D,), from its score
         (:mod:`tracker.lifecycle.confidence`)."""
-        return replace(self, log_false=np.asarray(log_false, dtype=float))
+        # a new frozen instance of the same fields (dataclasses.replace costs twice as much)
+        return type(self)(**{**vars(self), "log_false": np.asarray(log_false, dtype=float)})
 
     def false_costs(self, beta_fd: float) -> NDArray[np.float64]:
         """-2 ln beta_FD,j of every detection (N_D,): -2 ln beta_FD where no score says more."""
@@ -210,7 +211,7 @@ class ScanPairs:
         """The pairs with d2_Maha <= chi2.ppf(gate_probability, n) (a narrower gate than the
         one they were formed with); IMM pairs compare :attr:`d2_gate` instead."""
         d2 = self.d2_maha if self.d2_gate is None else self.d2_gate
-        keep = np.flatnonzero(d2 <= gate_table(gate_probability)[self.dim])
+        keep = (d2 <= gate_table(gate_probability)[self.dim]).nonzero()[0]
         if keep.size == self.size:
             return self
         return self._taken(
@@ -225,12 +226,12 @@ class ScanPairs:
         if self.size == 0:
             return np.full(want.shape, -1, np.intp)
         keys = self.track * self.n_dets + self.det
-        if bool(np.all(keys[1:] > keys[:-1])):  # in key order already (one model's pairs)
+        if (keys[1:] > keys[:-1]).all():  # in key order already (one model's pairs)
             found = np.minimum(np.searchsorted(keys, want), self.size - 1)
         else:
             order = np.argsort(keys, kind="stable")
             found = order[np.minimum(np.searchsorted(keys[order], want), self.size - 1)]
-        return np.where(keys[found] == want, found, -1).astype(np.intp)
+        return np.where(keys[found] == want, found, -1).astype(np.intp, copy=False)
 
     def assigned(
         self, rows: NDArray[np.intp], det: NDArray[np.intp]
@@ -240,9 +241,9 @@ class ScanPairs:
         detection (-0.5 :meth:`neg_log_likelihood2`; nan for a row without one). A pair that is
         not among these pairs is an InputError: a strategy assigned a detection outside its
         gate."""
-        hit = np.flatnonzero(det >= 0)
+        hit = (det >= 0).nonzero()[0]
         k = self.index(rows[hit], det[hit])
-        if np.any(k < 0):
+        if (k < 0).any():
             raise InputError("a track was assigned a detection outside its gate", "strategy")
         loglik = np.full(det.size, np.nan)
         loglik[hit] = -0.5 * self.neg_log_likelihood2()[k]
@@ -299,11 +300,11 @@ def _group_pairs(
     ti, mj, dz = candidate_pairs(group.model, group.z, group.R, z_pred, HPHt, threshold, candidates)
     L = cholesky_lower(HPHt[ti] + group.R[mj])
     y = solve_lower(L, dz)
-    d2 = np.sum(y * y, axis=-1)
+    d2 = (y * y).sum(axis=-1)
     logdet = log_det_from_cholesky(L)
     inside = d2 <= threshold  # nan (S not PD, degenerate track) compares False: dropped
     if not inside.all():
-        keep = np.flatnonzero(inside)
+        keep = inside.nonzero()[0]
         ti, mj, d2, logdet, y, L = ti[keep], mj[keep], d2[keep], logdet[keep], y[keep], L[keep]
     return _GroupPairs(ti, group.index[mj], d2, logdet, y, L, group.model.dim)
 

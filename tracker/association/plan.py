@@ -62,7 +62,7 @@ class ScanPlan:
         free = self.det_label < 0
         if self.claimed is not None:
             free &= ~self.claimed
-        return np.flatnonzero(free)
+        return free.nonzero()[0]
 
 
 class HypothesisManagement(Protocol):

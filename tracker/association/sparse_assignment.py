@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.graph import component_labels
-from tracker.components import EdgeGroup, edge_groups
+from tracker.components import EdgeGroup, edge_group, edge_groups
 from tracker.lazy import (
     csr_matrix,
     linear_sum_assignment,
@@ -35,6 +35,11 @@ from tracker.lazy import (
 #: (:func:`sparse_best_assignment`) instead of a dense nd x (nt + nd) matrix: a scan of 5,000
 #: detections against 5,000 tracks whose gates overlap is one component of 25 million entries.
 DENSE_COMPONENT_MAX = 200
+
+#: Up to this many allowed pairs (fewer than :data:`DENSE_COMPONENT_MAX`), the components' optima
+#: are found with a loop in Python scalars (:func:`_few_pairs_optimum`): numpy's cost per call,
+#: not the work, decides the time of a scan of a few tracks and detections.
+FEW_PAIRS = 32
 
 
 def assign_by_component(
@@ -72,10 +77,28 @@ def assigned_pairs_by_component(
     if finite.all():
         ok = np.arange(cost.size)
     else:
-        ok = np.flatnonzero(finite)
+        ok = finite.nonzero()[0]
         det, track, cost = det[ok], track[ok], cost[ok]
     if ok.size == 0:
         return out, edge_of
+    optimum = _few_pairs_optimum if ok.size <= FEW_PAIRS else _components_optimum
+    take = optimum(n_dets, n_tracks, det, track, cost, unassigned)
+    out[det[take]] = track[take]
+    edge_of[det[take]] = ok[take]
+    return out, edge_of
+
+
+def _components_optimum(
+    n_dets: int,
+    n_tracks: int,
+    det: NDArray[np.intp],
+    track: NDArray[np.intp],
+    cost: NDArray[np.float64],
+    unassigned: NDArray[np.float64],
+) -> NDArray[np.intp]:
+    """The pairs of the optimum (indices into ``det``, ``track``, ``cost``, every pair
+    allowed), component by component: the stars at once, the wider components one problem
+    each."""
     labels = component_labels(n_dets + n_tracks, det, n_dets + track)
     comp = labels[det]
     n_comp = int(labels.max()) + 1
@@ -89,15 +112,46 @@ def assigned_pairs_by_component(
     star = width[comp] == 1
     picked = [star_optimum(comp, cost - unassigned[det], n_comp, star)]
     # wider components: one small dense problem each, a sparse one above DENSE_COMPONENT_MAX
-    for group in edge_groups(comp, np.flatnonzero(~star), det, track):
+    for group in edge_groups(comp, (~star).nonzero()[0], det, track):
         if group.left.size > DENSE_COMPONENT_MAX:
             picked.append(_sparse_component_optimum(group, cost, unassigned))
         else:
             picked.append(_dense_component_optimum(group, cost, unassigned))
-    for take in picked:
-        out[det[take]] = track[take]
-        edge_of[det[take]] = ok[take]
-    return out, edge_of
+    return np.concatenate(picked)
+
+
+def _few_pairs_optimum(
+    n_dets: int,
+    n_tracks: int,
+    det: NDArray[np.intp],
+    track: NDArray[np.intp],
+    cost: NDArray[np.float64],
+    unassigned: NDArray[np.float64],
+) -> NDArray[np.intp]:
+    """:func:`_components_optimum` of at most :data:`FEW_PAIRS` pairs, with its loop over the
+    components in Python scalars: the same components, a star's pair the same (the first of
+    least gain, if below 0) and every wider component the same dense problem, so the same
+    pairs; a scan's handful of pairs costs less this way than in the numpy calls over all
+    components."""
+    comp = component_labels(n_dets + n_tracks, det, n_dets + track)[det].tolist()
+    gain = (cost - unassigned[det]).tolist()
+    dets, tracks = det.tolist(), track.tolist()
+    members: dict[int, list[int]] = {}  # the pairs of every component, in pair order
+    for e, c in enumerate(comp):
+        members.setdefault(c, []).append(e)
+    picked: list[int] = []
+    for edges in members.values():
+        if len({dets[e] for e in edges}) == 1 or len({tracks[e] for e in edges}) == 1:
+            best, take = 0.0, -1  # a star (star_optimum)
+            for e in edges:
+                if gain[e] < best:
+                    best, take = gain[e], e
+            if take >= 0:
+                picked.append(take)
+        else:
+            group = edge_group(np.array(edges, np.intp), det, track)
+            picked.extend(_dense_component_optimum(group, cost, unassigned).tolist())
+    return np.array(picked, np.intp)
 
 
 def _dense_component_optimum(
@@ -124,7 +178,7 @@ def _sparse_component_optimum(
     nd, nt = group.left.size, group.right.size
     d_loc, t_loc = group.left_of.astype(np.intp), group.right_of.astype(np.intp)
     lab = sparse_best_assignment(nd, nt, d_loc, t_loc, cost[group.edges], unassigned[group.left])
-    rows = np.flatnonzero(lab >= 0)
+    rows = (lab >= 0).nonzero()[0]
     # the pair of each assigned (row, column): sorted keys of the group's pairs
     keys = d_loc * nt + t_loc
     by_key = np.argsort(keys)
@@ -145,10 +199,10 @@ def star_optimum(
     best = np.zeros(n_comp)
     if among is None:
         np.minimum.at(best, comp, gain)
-        take = np.flatnonzero((gain < 0.0) & (gain == best[comp]))
+        take = ((gain < 0.0) & (gain == best[comp])).nonzero()[0]
     else:
         np.minimum.at(best, comp[among], gain[among])
-        take = np.flatnonzero(among & (gain < 0.0) & (gain == best[comp]))
+        take = (among & (gain < 0.0) & (gain == best[comp])).nonzero()[0]
     if take.size > 1 and np.bincount(comp[take]).max() > 1:  # a tie: the component's first pair
         take = take[np.unique(comp[take], return_index=True)[1]]
     return take

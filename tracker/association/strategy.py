@@ -59,7 +59,7 @@ def track_detection(det_track: NDArray[np.intp], n_tracks: int) -> NDArray[np.in
     """The inverse of a hypothesis's labels ``det_track`` (N_D,): for each of ``n_tracks``
     tracks the detection that updates it, -1 for a missed track."""
     out = np.full(n_tracks, -1, dtype=np.intp)
-    assigned = np.flatnonzero(det_track >= 0)
+    assigned = (det_track >= 0).nonzero()[0]
     out[det_track[assigned]] = assigned
     return out
 

@@ -39,10 +39,10 @@ def scan_decision(
     """The best hypothesis's use of every detection (see :class:`ScanDecision`)."""
     ids = np.full(n_dets, -1, np.int64)
     kind = np.full(n_dets, UNUSED, np.int8)
-    hit = np.flatnonzero(plan.det_label >= 0)
+    hit = (plan.det_label >= 0).nonzero()[0]
     ids[hit] = tracks.id[plan.det_label[hit]]
     kind[hit] = CONFIRMED_HIT
-    t = np.flatnonzero(t_det >= 0)
+    t = (t_det >= 0).nonzero()[0]
     ids[t_det[t]] = tracks.id[n_c + t]
     kind[t_det[t]] = TENTATIVE_HIT
     ids[born.detection] = born.id

@@ -30,7 +30,7 @@ from tracker.types import Detection
 def check_scan_time(previous: float | None, time: float) -> None:
     """Scan times must be real numbers (not a string, None or a bool), finite, and must not
     decrease (dt = 0 is allowed)."""
-    if isinstance(time, bool) or not isinstance(time, Real):
+    if type(time) is not float and (isinstance(time, bool) or not isinstance(time, Real)):
         raise DetectionError(
             f"scan time must be a number (seconds), got {type(time).__name__} {time!r}", "scan"
         )
@@ -112,9 +112,10 @@ def initiate_tracks(
     det_index = np.asarray(det_index, dtype=np.intp)
     x0, P0, started = initiation.initiate(scan, det_index)
     started = np.asarray(started, dtype=bool)
-    det = det_index[started]
+    det = det_index
+    if not started.all():  # (every detection started: nothing to select)
+        det, x0, P0 = det_index[started], x0[started], P0[started]
     ids = np.arange(first_id, first_id + det.size, dtype=np.int64)
-    x0, P0 = x0[started], P0[started]
     modes = None if models is None else start_modes(models, x0, P0)
     born = TrackSet.new(ids, x0, P0, scan.time, det, modes=modes)
     if models is not None and models.r > 1:  # x and P: the combination of the models
@@ -128,7 +129,7 @@ def take_detection_extras(tracks: TrackSet, scan: Scan) -> None:
     attributes and score; new arrays are assigned (a shallow copy keeps the old ones)."""
     if scan.score is None and scan.attributes is None:
         return
-    hit = np.flatnonzero(tracks.detection >= 0)
+    hit = (tracks.detection >= 0).nonzero()[0]
     det = tracks.detection[hit]
     if scan.score is not None:
         score = tracks.detection_score.copy()
@@ -158,22 +159,22 @@ def update_pairs(
     formed again), one call per measurement model of the scan: ``(x_k (K, d), P_k (K, d, d))``.
     A track may appear in several pairs (jpda's alternatives)."""
     groups = scan.groups
+    if len(groups) == 1:  # one model: every pair at once (its group's index is 0 .. size - 1)
+        g = groups[0]
+        n = g.model.dim
+        return filter.update(
+            g.model, x[track], P[track], g.z[det], g.R[det], chol[:, :n, :n], white[:, :n]
+        )
     pos = np.empty(scan.size, np.intp)  # of each detection in its group
     for g in groups:
         pos[g.index] = np.arange(g.index.size)
-    if len(groups) == 1:  # one model: every pair at once
-        g = groups[0]
-        n, j = g.model.dim, pos[det]
-        return filter.update(
-            g.model, x[track], P[track], g.z[j], g.R[j], chol[:, :n, :n], white[:, :n]
-        )
     x_new = np.empty((track.size, x.shape[1]))
     P_new = np.empty((track.size, *P.shape[1:]))
     group = np.empty(scan.size, np.intp)
     for gi, g in enumerate(groups):
         group[g.index] = gi
     for gi, g in enumerate(groups):
-        sel = np.flatnonzero(group[det] == gi)
+        sel = (group[det] == gi).nonzero()[0]
         if sel.size == 0:
             continue
         t, n, j = track[sel], g.model.dim, pos[det[sel]]

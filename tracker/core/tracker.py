@@ -7,7 +7,8 @@ tracks.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -162,7 +163,8 @@ class Tracker:
         self._snapshot = self.state.snapshot(float("nan"), self.layout)
         self._next_id = 0
         self.last_pairs: ScanPairs | None = None
-        self.last_decision: ScanDecision | None = None
+        self._decision: ScanDecision | None = None
+        self._decide: Callable[[], ScanDecision] | None = None  # the last scan's, not made yet
         self.deleted_ids: list[int] = []
         return self
 
@@ -260,7 +262,10 @@ class Tracker:
         self._keep(tracks, plan, len(born), n_tent)
         self.time, self._next_id = time, self._next_id + len(born)
         self.last_pairs = pairs
-        self.last_decision = scan_decision(scan.size, tracks, plan, len(plan.src), t_det, born)
+        self._decision = None  # made from these when first asked for (last_decision)
+        self._decide = functools.partial(
+            scan_decision, scan.size, tracks, plan, len(plan.src), t_det, born
+        )
         self.state = self._report()
         self._snapshot = self.state.snapshot(time, self.layout)
         return self._snapshot
@@ -278,7 +283,7 @@ class Tracker:
         rows = np.arange(n_pool, n_pool + n_tent, dtype=np.intp)
         best = self.strategy.assign(in_gate.select(rows, free), params, k=1)[0]
         t_det = np.full(n_tent, -1, np.intp)
-        hit = np.flatnonzero(best.det_track >= 0)
+        hit = (best.det_track >= 0).nonzero()[0]
         t_det[best.det_track[hit]] = free[hit]
         return t_det, best.det_track
 
@@ -317,8 +322,8 @@ class Tracker:
         n_pool, n_tent = self._n_pool, len(self._tracks) - self._n_pool
         t_rows = np.arange(n_pool, n_pool + n_tent, dtype=np.intp)
         rows = np.concatenate([plan.src, t_rows])
-        same = len(plan.src) == n_pool and bool(np.all(plan.src == np.arange(n_pool)))
-        kept = predicted if same else predicted.select(rows)  # shared arrays: replaced below
+        # the plan's rows in order: the prediction itself (shared arrays: replaced below)
+        kept = predicted if _every_row(plan.src, n_pool) else predicted.select(rows)
         kept.detection = np.concatenate([plan.det, t_det])
         kept.record_scan(kept.detection >= 0)
         take_detection_extras(kept, scan)
@@ -352,13 +357,15 @@ class Tracker:
         n_c = len(plan.src)
         status = tracks.status
         dead = status == DELETED
-        promoted = np.flatnonzero(status[n_c:] == CONFIRMED) + n_c
-        still = np.flatnonzero(status[n_c:] == TENTATIVE) + n_c
+        promoted = (status[n_c:] == CONFIRMED).nonzero()[0] + n_c
+        still = (status[n_c:] == TENTATIVE).nonzero()[0] + n_c
         self.hypotheses.apply(plan, ~dead[:n_c], promoted.size)
         reported = np.concatenate([plan.best, np.ones(n_tent + n_born, bool)])
         self.deleted_ids = sorted(tracks.id[dead & reported].tolist())
-        alive = np.flatnonzero(~dead[:n_c])
-        self._tracks = tracks.select(np.concatenate([alive, promoted, still]))
+        alive = (~dead[:n_c]).nonzero()[0]
+        rows = np.concatenate([alive, promoted, still])
+        # every row in order (nothing deleted or moved): the new set itself, no copy of it
+        self._tracks = tracks if _every_row(rows, len(tracks)) else tracks.select(rows)
         self._n_pool = alive.size + promoted.size
 
     def start_confirmed(
@@ -399,13 +406,21 @@ class Tracker:
         """The best hypothesis's confirmed tracks and the tentative tracks, in id order."""
         n_pool = self._n_pool
         rows = self.hypotheses.best_rows(n_pool)
-        whole = rows.size == n_pool and bool(np.all(rows == np.arange(n_pool)))
         out = self._tracks
-        if not whole:
+        if not _every_row(rows, n_pool):
             out = out.select(np.concatenate([rows, np.arange(n_pool, len(out), dtype=np.intp)]))
-        if out.id.size < 2 or bool(np.all(out.id[1:] > out.id[:-1])):  # ids are distinct
+        if out.id.size < 2 or bool((out.id[1:] > out.id[:-1]).all()):  # ids are distinct
             return out
         return out.select(np.argsort(out.id, kind="stable"))
+
+    @property
+    def last_decision(self) -> ScanDecision | None:
+        """What the last scan decided about each of its detections
+        (:class:`~tracker.core.decision.ScanDecision`; None before the first scan), made when
+        first asked for: a caller that never asks pays nothing for it."""
+        if self._decide is not None:
+            self._decision, self._decide = self._decide(), None
+        return self._decision
 
     @property
     def pool(self) -> TrackSet:
@@ -429,6 +444,11 @@ class Tracker:
         return [t for t in self.tracks if t.status == TrackStatus.CONFIRMED]
 
 
+def _every_row(rows: NDArray[np.intp], n: int) -> bool:
+    """Whether ``rows`` is every row 0 .. n - 1, in order."""
+    return rows.size == n and bool((rows == np.arange(n)).all())
+
+
 def _add_score_ratio(
     tracks: TrackSet,
     loglik: NDArray[np.float64],
@@ -440,7 +460,7 @@ def _add_score_ratio(
     on) takes l_j as both (:class:`~tracker.lifecycle.score.ScoreLogic`); the evidence is a
     new array (a shallow copy keeps the old one)."""
     detection = tracks.detection
-    hit = np.flatnonzero(detection[:n_kept] >= 0)
+    hit = (detection[:n_kept] >= 0).nonzero()[0]
     loglik[hit] += ratio[detection[hit]]
     loglik[n_kept:] = ratio[detection[n_kept:]]
     evidence = tracks.evidence.copy()

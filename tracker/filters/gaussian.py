@@ -119,5 +119,7 @@ class ExtendedKalmanFilter:
         L: Array,
         y: Array,
     ) -> tuple[Array, Array]:
-        """The Joseph-form update from the gate's factor (H the Jacobian at x^-)."""
-        return kalman.update_factored(x, P, model.jacobian(x), R, L, y)
+        """The Joseph-form update from the gate's factor (H the Jacobian at x^-; one H for
+        every row of a linear model, which matmul broadcasts as it would its Jacobian)."""
+        H = model.H if isinstance(model, LinearMeasurement) else model.jacobian(x)
+        return kalman.update_factored(x, P, H, R, L, y)

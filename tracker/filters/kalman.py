@@ -99,7 +99,7 @@ def update_factored(
         W = forward_solve_matrix(L, HP)  # (N, n, 4)
         Kt = backward_solve_transposed(L, W)
     x_new = x + np.einsum("...ji,...j->...i", W, y)
-    K = np.swapaxes(Kt, -1, -2)
+    K = Kt.swapaxes(-1, -2)
     A = _eye(P.shape[-1]) - K @ H
-    P_new = A @ P @ np.swapaxes(A, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)
+    P_new = A @ P @ A.swapaxes(-1, -2) + K @ R @ K.swapaxes(-1, -2)
     return x_new, symmetrize(P_new)

@@ -61,6 +61,8 @@ class StateLayout:
 
     names: tuple[str, ...]
     _index: dict[str, int] = field(init=False, repr=False, compare=False, hash=False)
+    _axes: tuple[str, ...] = field(init=False, repr=False, compare=False, hash=False)
+    _position: tuple[int, ...] = field(init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         names = self.names
@@ -73,7 +75,12 @@ class StateLayout:
             twice = sorted({n for n in names if names.count(n) > 1})
             raise InputError(f"entry names must differ, {', '.join(twice)} repeated", "state")
         object.__setattr__(self, "names", names)
-        object.__setattr__(self, "_index", {n: i for i, n in enumerate(names)})
+        index = {n: i for i, n in enumerate(names)}
+        object.__setattr__(self, "_index", index)
+        # the axes and the position entries, asked for in every scan: found once
+        axes = tuple(a for a in AXES if a in index)
+        object.__setattr__(self, "_axes", axes)
+        object.__setattr__(self, "_position", tuple(index[a] for a in axes))
 
     @property
     def dim(self) -> int:
@@ -83,12 +90,12 @@ class StateLayout:
     @property
     def axes(self) -> tuple[str, ...]:
         """The spatial axes that have a position entry, in the order x, y, z."""
-        return tuple(a for a in AXES if a in self._index)
+        return self._axes
 
     @property
     def position(self) -> tuple[int, ...]:
         """Indices of the position entries, in the order of :attr:`axes`."""
-        return tuple(self._index[a] for a in self.axes)
+        return self._position
 
     @property
     def velocity(self) -> tuple[int, ...]:

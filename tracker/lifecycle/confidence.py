@@ -45,8 +45,10 @@ class ScoreModel(Protocol):
 
 
 def _finish(lr: NDArray[np.float64], scores: NDArray[np.float64]) -> NDArray[np.float64]:
-    """l clipped to +-MAX_LOG_RATIO, 0 for a missing (nan) score."""
-    return np.where(np.isnan(scores), 0.0, np.clip(lr, -MAX_LOG_RATIO, MAX_LOG_RATIO))
+    """l clipped to +-MAX_LOG_RATIO, 0 for a missing (nan) score (np.clip's minimum of the
+    maximum, without its wrapper's cost)."""
+    clipped = np.minimum(np.maximum(lr, -MAX_LOG_RATIO), MAX_LOG_RATIO)
+    return np.where(np.isnan(scores), 0.0, clipped)
 
 
 @dataclass(frozen=True)
@@ -62,11 +64,11 @@ class LogisticScore:
             if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v)):
                 raise InputError(f"must be a finite number, got {v!r}", key)
 
+    @np.errstate(invalid="ignore")
     def log_ratio(self, scores: NDArray[np.float64]) -> NDArray[np.float64]:
         """intercept + slope s, clipped (:data:`MAX_LOG_RATIO`), 0 for nan."""
         s = np.asarray(scores, dtype=float)
-        with np.errstate(invalid="ignore"):
-            return _finish(self.intercept + self.slope * s, s)
+        return _finish(self.intercept + self.slope * s, s)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@ on the detection's position guess (:mod:`tracker.lifecycle.initiation`)."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -103,7 +104,7 @@ class OnePointInitiation:
         d = scan.state.dim
         if k == 0:
             return np.zeros((0, d)), np.zeros((0, d, d)), np.ones(0, bool)
-        P0 = self.prior_covariance(scan.state)
+        P0 = _shared_prior(self, scan.state)
         mean = None if self.velocity_mean is None else self.prior_mean(scan.state)
         if len(scan.groups) == 1 and (k == 1 or (det_index[1:] > det_index[:-1]).all()):
             # one model (its group's index is 0 .. size - 1) and increasing detections: the
@@ -124,6 +125,15 @@ class OnePointInitiation:
             rows = order[g.index[sel]]
             x[rows], P[rows] = _one_point(g.model, g.z[sel], g.R[sel], P0, scan.state, mean)
         return x, P, np.ones(k, bool)
+
+
+@functools.lru_cache(maxsize=16)
+def _shared_prior(initiation: OnePointInitiation, state: StateLayout) -> NDArray[np.float64]:
+    """``initiation.prior_covariance(state)``, made once per initiation and state (read-only:
+    every scan's births share it)."""
+    P0 = initiation.prior_covariance(state)
+    P0.setflags(write=False)
+    return P0
 
 
 def _one_point(

@@ -22,9 +22,10 @@ T_confirm = ln((1 - beta) / alpha) and T_delete = ln(beta / (1 - alpha)); ``dele
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -69,6 +70,34 @@ def miss_increment(p_d: ArrayLike) -> NDArray[np.float64] | float:
     with np.errstate(divide="ignore"):
         out = np.log1p(-np.asarray(p_d, dtype=float))
     return float(out) if out.ndim == 0 else out
+
+
+class _ScanTerms(NamedTuple):
+    """The scalars of one scan's increments: ln P_D, ln beta_FD, :func:`miss_increment` and
+    :func:`initial_score`, each computed by those functions."""
+
+    log_p_d: float
+    log_beta_fd: float
+    miss: float
+    initial: float
+
+
+@functools.lru_cache(maxsize=64)
+def _scan_terms(p_d: float, beta_fd: float, beta_nt: float) -> _ScanTerms:
+    """The :class:`_ScanTerms` of P_D, beta_FD and beta_NT, computed once per parameters (not
+    in every scan: a numpy log of a scalar costs more than the scan's vector increments)."""
+    return _ScanTerms(
+        float(_log(p_d)),
+        float(_log(beta_fd)),
+        float(miss_increment(p_d)),
+        float(initial_score(beta_nt, beta_fd)),
+    )
+
+
+@np.errstate(invalid="ignore")
+def _drop(top: NDArray[np.float64], score: NDArray[np.float64]) -> NDArray[np.float64]:
+    """How far every score fell below its running maximum (nan where both are -inf)."""
+    return top - score
 
 
 def wald_thresholds(alpha: float, beta: float) -> tuple[float, float]:
@@ -179,18 +208,16 @@ class ScoreLogic:
         params: AssociationParams | None = None,
     ) -> None:
         """Add this scan's increment to every score and update the running maxima."""
-        p_d, beta_fd, beta_nt = self._params(params)
+        terms = _scan_terms(*self._params(params))
         new = np.isnan(tracks.score)
         hit = ~np.isnan(log_likelihood)
-        inc = np.where(
-            hit,
-            hit_increment(np.where(hit, log_likelihood, 0.0), p_d, beta_fd),
-            miss_increment(p_d),
-        )
+        # hit_increment and miss_increment with the scan's scalars (the same operations)
+        hit_inc = terms.log_p_d + np.where(hit, log_likelihood, 0.0) - terms.log_beta_fd
+        inc = np.where(hit, hit_inc, terms.miss)
         # a track born this scan (age 1) may come with the log score ratio of its detection
         # (tracker.lifecycle.confidence) in place of a likelihood: its initial score's factor
         born_ratio = np.where(new & hit & (tracks.age == 1), log_likelihood, 0.0)
-        score = np.where(new, initial_score(beta_nt, beta_fd) + born_ratio, tracks.score + inc)
+        score = np.where(new, terms.initial + born_ratio, tracks.score + inc)
         tracks.score = score
         tracks.max_score = np.where(new, score, np.fmax(tracks.max_score, score))
 
@@ -211,8 +238,7 @@ class ScoreLogic:
         status = tracks.status
         live = status != DELETED
         score, top = tracks.score, tracks.max_score
-        with np.errstate(invalid="ignore"):
-            drop = top - score
+        drop = _drop(top, score)
         dead = live & ((score == -np.inf) | (drop > self.delete_drop))
         confirm = (status == TENTATIVE) & ~dead & (score >= self.confirm_threshold)
         if self.confirm_evidence is not None:

@@ -80,11 +80,12 @@ def frame_scans(
     empty = np.zeros(0, np.intp)
     bev = boxes.xyz[:, [0, 2]]
     attributes = _attributes(boxes, np.arange(len(boxes)))  # once for the whole sequence
+    # every frame's R: the first rows of one broadcast of the configured R (made once)
+    R_all = np.broadcast_to(config.R, (max((g.size for g in groups.values()), default=0), 2, 2))
     for frame in range(last + 1):
         rows = groups.get(frame, empty)
-        R = np.broadcast_to(config.R, (rows.size, 2, 2))
         taken = tuple(attributes[i] for i in rows.tolist())
-        yield frame, BoxScan(H1, bev[rows], R, boxes.score[rows], taken)
+        yield frame, BoxScan(H1, bev[rows], R_all[: rows.size], boxes.score[rows], taken)
 
 
 def _attributes(boxes: KittiBoxes, rows: NDArray[np.intp]) -> tuple[dict[str, Any], ...]:

@@ -3,6 +3,7 @@ or 3 axes: F(dt), G(dt), and Q from a spectral density q or an increment covaria
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -121,7 +122,7 @@ class ConstantVelocity(_DensityOrIncrement):
       (``filterpy.common.Q_discrete_white_noise(dim=2, var)`` per axis for V = var I).
     """
 
-    @property
+    @functools.cached_property  # asked for in every scan; the model is frozen
     def state(self) -> StateLayout:
         """The positions of :attr:`axes`, then their velocities (``[x, y, vx, vy]`` for
         ``"xy"``, :data:`~tracker.filters.state.CV_2D`)."""
@@ -165,7 +166,7 @@ class ConstantAcceleration(_DensityOrIncrement):
       (``filterpy.common.Q_discrete_white_noise(dim=3, var)`` per axis for V = var I, dt > 0).
     """
 
-    @property
+    @functools.cached_property  # asked for in every scan; the model is frozen
     def state(self) -> StateLayout:
         """Positions, velocities, then accelerations of :attr:`axes`."""
         return axes_layout(self.axes, ("", "v", "a"))

@@ -1,0 +1,192 @@
+"""The fast paths of a scan of a few tracks and detections against the general ones, bit for
+bit: the assignment's loop over a handful of pairs (tracker.association.sparse_assignment), the
+components' sorted distinct nodes (tracker.components), the 2 x 2 trace of the candidate bound
+(tracker.association.candidates), the linear model's shared H in the update
+(tracker.filters.gaussian), the score logic's scalars made once (tracker.lifecycle.score), and
+the tracker's last decision made when asked for and its new set kept without a copy
+(tracker.core.tracker)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tracker import Tracker
+from tracker.association import sparse_assignment as sa
+from tracker.association.candidates import _trace
+from tracker.association.params import AssociationParams
+from tracker.components import unique_inverse
+from tracker.core.decision import scan_decision
+from tracker.filters import kalman
+from tracker.filters.gaussian import ExtendedKalmanFilter
+from tracker.filters.measurement import H1, H2, H11
+from tracker.lifecycle.score import ScoreLogic, hit_increment, initial_score, miss_increment
+from tracker.linalg import cholesky_lower, solve_lower, symmetrize
+from tracker.scan import make_array_scan, make_scan
+from tracker.trackset import TrackSet
+from tracker.types import Detection
+
+
+def small_problem(rng: np.random.Generator, ties: bool):
+    """A random assignment problem of at most FEW_PAIRS pairs: stars and wider components,
+    with whole-number costs when ``ties`` (so that equal gains occur)."""
+    n_d, n_t = int(rng.integers(1, 9)), int(rng.integers(1, 9))
+    mask = rng.random((n_d, n_t)) < rng.uniform(0.1, 0.6)
+    det, track = (a.astype(np.intp) for a in np.nonzero(mask))
+    keep = rng.permutation(det.size)[: sa.FEW_PAIRS]
+    det, track = det[np.sort(keep)], track[np.sort(keep)]
+    if ties:
+        cost = rng.integers(0, 6, det.size).astype(float)
+        unassigned = rng.integers(2, 6, n_d).astype(float)
+    else:
+        cost = rng.uniform(0.0, 12.0, det.size)
+        unassigned = rng.uniform(4.0, 10.0, n_d)
+    return n_d, n_t, det, track, cost, unassigned
+
+
+@pytest.mark.parametrize("ties", [False, True])
+@pytest.mark.parametrize("seed", range(60))
+def test_few_pairs_optimum_takes_the_pairs_of_the_components_optimum(seed, ties):
+    """The loop over a handful of pairs picks exactly the vectorised path's pairs (a star's
+    first pair of least gain on a tie, the same dense problem for a wider component)."""
+    rng = np.random.default_rng(seed)
+    n_d, n_t, det, track, cost, unassigned = small_problem(rng, ties)
+    if det.size == 0:
+        return
+    few = sa._few_pairs_optimum(n_d, n_t, det, track, cost, unassigned)
+    general = sa._components_optimum(n_d, n_t, det, track, cost, unassigned)
+    assert few.dtype == general.dtype == np.intp
+    np.testing.assert_array_equal(np.sort(few), np.sort(general))
+
+
+def test_few_pairs_optimum_on_hand_made_cases():
+    """A star of one detection and three tracks with a tie (the first pair wins), a star whose
+    pairs save nothing (none taken), and a 2 x 2 component: the general path's pairs."""
+    det = np.array([0, 0, 0, 1, 2, 2, 3, 3], np.intp)
+    track = np.array([0, 1, 2, 3, 4, 5, 4, 5], np.intp)
+    cost = np.array([1.0, 1.0, 2.0, 9.0, 1.0, 3.0, 3.0, 1.0])
+    unassigned = np.array([5.0, 4.0, 6.0, 6.0])
+    few = sa._few_pairs_optimum(4, 6, det, track, cost, unassigned)
+    general = sa._components_optimum(4, 6, det, track, cost, unassigned)
+    np.testing.assert_array_equal(np.sort(few), np.sort(general))
+    np.testing.assert_array_equal(np.sort(few), [0, 4, 7])
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_unique_inverse_is_numpys(seed):
+    a = np.random.default_rng(seed).integers(0, 12, int(seed) + 1).astype(np.intp)
+    values, inverse = unique_inverse(a)
+    ref_values, ref_inverse = np.unique(a, return_inverse=True)
+    np.testing.assert_array_equal(values, ref_values)
+    np.testing.assert_array_equal(inverse, ref_inverse)
+    assert inverse.dtype == ref_inverse.dtype
+
+
+def test_2x2_trace_is_einsums(rng):
+    A = rng.normal(size=(500, 2, 2)) * np.exp(rng.uniform(-30, 30, size=(500, 1, 1)))
+    np.testing.assert_array_equal(_trace(A), np.einsum("...ii->...", A))
+    B = rng.normal(size=(7, 3, 3))
+    np.testing.assert_array_equal(_trace(B), np.einsum("...ii->...", B))
+
+
+@pytest.mark.parametrize("model", [H1, H2, H11], ids=lambda m: m.name)
+def test_linear_update_with_its_shared_H_is_the_jacobians(rng, model):
+    """The EKF's update of a linear model with its one H gives the bits of the update with the
+    Jacobian broadcast to every row."""
+    n, k = model.dim, 9
+    A = rng.normal(size=(k, 4, 4))
+    P = A @ A.transpose(0, 2, 1) + np.eye(4)
+    x = rng.normal(size=(k, 4))
+    R = np.broadcast_to(np.diag([0.015, 0.04])[:n, :n], (k, n, n)).copy()
+    z = rng.normal(size=(k, n))
+    H = model.jacobian(x)
+    L = cholesky_lower(symmetrize(H @ P @ H.swapaxes(-1, -2) + R))
+    y = solve_lower(L, z - model.h(x))
+    got = ExtendedKalmanFilter().update(model, x, P, z, R, L, y)
+    ref = kalman.update_factored(x, P, H, R, L, y)
+    for a, b in zip(got, ref, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_score_advance_is_the_increments_of_the_module(rng):
+    """The scan's scalars made once give the bits of hit_increment, miss_increment and
+    initial_score, for the logic's parameters and for a scan's own."""
+    logic = ScoreLogic(0.87, 5e-4, 1e-5, 4.0, 12.0)
+    n = 12
+    for p_d, beta_fd, beta_nt in [(0.87, 5e-4, 1e-5), (0.6, 2e-3, 3e-6)]:
+        no_detection = np.full(n, -1, np.intp)
+        x, P = np.zeros((n, 4)), np.zeros((n, 4, 4))
+        tracks = TrackSet.new(np.arange(n), x, P, 0.0, no_detection)
+        tracks.score = np.where(np.arange(n) < 3, np.nan, rng.normal(size=n))
+        tracks.max_score = np.fmax(tracks.score, 1.0)
+        loglik = np.where(rng.random(n) < 0.5, np.nan, rng.normal(size=n))
+        params = None if p_d == 0.87 else AssociationParams(p_d, beta_fd, beta_nt)
+        old_score = tracks.score.copy()
+        logic.advance(tracks, loglik, params)
+        hit = ~np.isnan(loglik)
+        inc = np.where(
+            hit,
+            hit_increment(np.where(hit, loglik, 0.0), p_d, beta_fd),
+            miss_increment(p_d),
+        )
+        new = np.isnan(old_score)
+        born = np.where(new & hit, loglik, 0.0)
+        ref = np.where(new, initial_score(beta_nt, beta_fd) + born, old_score + inc)
+        np.testing.assert_array_equal(tracks.score, ref)
+
+
+def test_one_group_index_is_every_detection_in_order(rng):
+    """The update indexes a scan's one group by the scan's detection numbers: the group of a
+    scan of one model holds every detection, 0 .. size - 1."""
+    dets = [Detection.make(rng.normal(size=2), 0.1 * np.eye(2)) for _ in range(5)]
+    (group,) = make_scan(0.0, dets).groups
+    np.testing.assert_array_equal(group.index, np.arange(5))
+
+    class Arrays:
+        model, z, R = H1, rng.normal(size=(4, 2)), np.broadcast_to(0.1 * np.eye(2), (4, 2, 2))
+
+    (group,) = make_array_scan(0.0, Arrays()).groups
+    np.testing.assert_array_equal(group.index, np.arange(4))
+
+
+def walk(rng: np.random.Generator, frames: int):
+    """Scans of a few targets moving on a line with some clutter."""
+    for k in range(frames):
+        z = [np.array([10.0 * i + 0.5 * k, 2.0 * i]) + 0.05 * rng.normal(size=2) for i in range(4)]
+        z += [rng.uniform(-20, 60, size=2) for _ in range(int(rng.integers(0, 3)))]
+        yield 0.1 * k, [Detection.make(v, 0.01 * np.eye(2)) for v in z]
+
+
+def test_last_decision_made_when_asked_is_the_scans(rng):
+    """last_decision is what scan_decision gives for the scan's own parts, None after reset."""
+    tracker = Tracker(strategy="gnn-assoll")
+    for t, dets in walk(rng, 12):
+        tracker.step(t, dets)
+    decision = tracker.last_decision
+    assert decision is not None
+    assert tracker.last_decision is decision  # made once
+    assert decision.det_track_id.shape == (len(dets),)
+    assert tracker.reset().last_decision is None
+    expected = []
+    for t, dets in walk(np.random.default_rng(7), 6):
+        tracker.step(t, dets)
+        parts = tracker._decide.args  # type: ignore[union-attr]
+        expected.append(scan_decision(*parts))
+        got = tracker.last_decision
+        assert got is not None
+        np.testing.assert_array_equal(got.det_track_id, expected[-1].det_track_id)
+        np.testing.assert_array_equal(got.det_kind, expected[-1].det_kind)
+
+
+def test_returned_tracks_stay_as_returned(rng):
+    """A scan's set kept without a copy (nothing deleted or moved) shares nothing that a later
+    scan writes into: every returned TrackList keeps its values."""
+    tracker = Tracker(strategy="gnn-assoll")
+    kept = []
+    for t, dets in walk(rng, 25):
+        tracks = tracker.step(t, dets)
+        kept.append((tracks, tracks.ids.copy(), tracks.states.copy(), tracks.statuses.copy()))
+    for tracks, ids, states, statuses in kept:
+        np.testing.assert_array_equal(tracks.ids, ids)
+        np.testing.assert_array_equal(tracks.states, states)
+        np.testing.assert_array_equal(tracks.statuses, statuses)
