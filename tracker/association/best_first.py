@@ -37,11 +37,11 @@ from tracker.association.strategy import FALSE_TRACK, NEW_TRACK
 __all__ = ["BEST_FIRST_NODES_PER_HYPOTHESIS", "best_first_hypotheses", "k_best_vectors"]
 
 #: Nodes the search may push per hypothesis wanted before it gives way to Murty's method, whose
-#: work also grows with k. A push costs 1-2 microseconds, so the search gives up after about half
-#: of what Murty's method takes for a cluster of 5 to 20 detections (benchmarks/README.md,
-#: "bench_rank_small.py"). On the mht's clusters of the three-hour ADS-B set (6-8 detections and
-#: tracks, 9,000 to 1.4 million label vectors, k = 10) it pushes a median of 177 nodes (99 % of
-#: the clusters: at most 325), 0.24 ms per cluster against Murty's 1.7.
+#: work also grows with k. A push costs 1-2 microseconds, so where the search gives up it has
+#: spent a quarter to a third of Murty's time on a cluster of 8 to 20 detections
+#: (benchmarks/README.md, "bench_rank_small.py"). On the mht's clusters of the first hour of the
+#: three-hour ADS-B set (6-8 detections and tracks, 9,000 to 1.4 million label vectors, k = 10)
+#: it ranks 5,200 of 5,240 within this budget, 0.24 ms per cluster against Murty's 1.7.
 BEST_FIRST_NODES_PER_HYPOTHESIS = 64
 
 _EPS = float(np.finfo(np.float64).eps)
