@@ -223,7 +223,7 @@ from stonesoup.updater.kalman import (
 )
 
 from tracker.metrics.association import holders
-from tracker.metrics.gospa import gospa
+from tracker.metrics.gospa import GospaResult, gospa
 from tracker.runner.build import build_tracker
 from tracker.runner.loop import track_frames
 from tracker.runner.variants import Variant, parse_variants
@@ -622,26 +622,36 @@ def ours_maneuvering(scenario: Scenario, label: str, dim: int = 2) -> FrameRunne
     return run
 
 
-def score_frames(sim_frames: list, run: Run, c: float, p: float) -> dict:
-    """GOSPA (c, p, alpha = 2) and its parts over every frame of one run."""
-    cost = c**p / 2.0
-    g, loc, missed, false = [], [], [], []
+def frame_gospa(
+    sim_frames: list, run: Run, c: float, p: float
+) -> list[tuple[np.ndarray, GospaResult]]:
+    """Every frame's truth positions and the GOSPA (c, p, alpha = 2) of the run's confirmed
+    positions against them."""
+    out = []
     for k, f in enumerate(sim_frames):
         x = f.truth_states[:, list(f.truth_state.position)]
-        r = gospa(x, run.positions[k], c, p, 2.0)
-        g.append(r.total)
-        loc.append(r.localisation)
-        missed.append(r.missed / cost)
-        false.append(r.false / cost)
+        out.append((x, gospa(x, run.positions[k], c, p, 2.0)))
+    return out
+
+
+def summarise_gospa(scores: list, run: Run, c: float, p: float) -> dict:
+    """The means over the frames of :func:`frame_gospa`'s ``scores`` (GOSPA, its localisation,
+    missed and false parts as counts), the run's distinct ids and its ms per frame."""
+    cost = c**p / 2.0
     all_ids = np.concatenate(run.ids) if run.ids else np.zeros(0, np.int64)
     return {
-        "gospa": float(np.mean(g)),
-        "localisation": float(np.mean(loc)),
-        "missed": float(np.mean(missed)),
-        "false": float(np.mean(false)),
+        "gospa": float(np.mean([r.total for _, r in scores])),
+        "localisation": float(np.mean([r.localisation for _, r in scores])),
+        "missed": float(np.mean([r.missed / cost for _, r in scores])),
+        "false": float(np.mean([r.false / cost for _, r in scores])),
         "distinct_ids": len(np.unique(all_ids)),
-        "ms_per_frame": 1e3 * run.seconds / len(sim_frames),
+        "ms_per_frame": 1e3 * run.seconds / len(scores),
     }
+
+
+def score_frames(sim_frames: list, run: Run, c: float, p: float) -> dict:
+    """GOSPA (c, p, alpha = 2) and its parts over every frame of one run."""
+    return summarise_gospa(frame_gospa(sim_frames, run, c, p), run, c, p)
 
 
 def measure_maneuvering(
@@ -979,32 +989,17 @@ def score_opensky(sim_frames: list, run: Run, c: float, p: float) -> dict:
     of aircraft in coverage at that scan), its parts, and the aircraft of at least
     OPENSKY_MIN_SCANS consecutive scans that no confirmed track ever holds (GOSPA-assigned
     within c at some scan)."""
-    cost = c**p / 2.0
-    g, per, loc, missed, false = [], [], [], [], []
+    scores = frame_gospa(sim_frames, run, c, p)
     held: set[int] = set()
-    for k, f in enumerate(sim_frames):
-        x = f.truth_states[:, list(f.truth_state.position)]
-        r = gospa(x, run.positions[k], c, p, 2.0)
-        g.append(r.total)
-        if len(x):
-            per.append(r.total / len(x))
-        loc.append(r.localisation)
-        missed.append(r.missed / cost)
-        false.append(r.false / cost)
+    for k, (f, (x, _)) in enumerate(zip(sim_frames, scores, strict=True)):
         h = holders(x, run.positions[k], c, p)
         held.update(int(t) for t in f.truth_ids[h >= 0])
     eligible = eligible_aircraft(sim_frames)
-    all_ids = np.concatenate(run.ids) if run.ids else np.zeros(0, np.int64)
     return {
-        "gospa_per_aircraft": float(np.mean(per)),
-        "gospa": float(np.mean(g)),
-        "localisation": float(np.mean(loc)),
-        "missed": float(np.mean(missed)),
-        "false": float(np.mean(false)),
-        "distinct_ids": len(np.unique(all_ids)),
+        "gospa_per_aircraft": float(np.mean([r.total / len(x) for x, r in scores if len(x)])),
+        **summarise_gospa(scores, run, c, p),
         "eligible": len(eligible),
         "never_confirmed": [t for t in eligible if t not in held],
-        "ms_per_frame": 1e3 * run.seconds / len(sim_frames),
     }
 
 
