@@ -32,6 +32,7 @@ def small_problem(rng: np.random.Generator, ties: bool):
     with whole-number costs when ``ties`` (so that equal gains occur)."""
     n_d, n_t = int(rng.integers(1, 9)), int(rng.integers(1, 9))
     mask = rng.random((n_d, n_t)) < rng.uniform(0.1, 0.6)
+    mask[rng.integers(n_d), rng.integers(n_t)] = True  # at least one pair
     det, track = (a.astype(np.intp) for a in np.nonzero(mask))
     keep = rng.permutation(det.size)[: sa.FEW_PAIRS]
     det, track = det[np.sort(keep)], track[np.sort(keep)]
@@ -51,8 +52,6 @@ def test_few_pairs_optimum_takes_the_pairs_of_the_components_optimum(seed, ties)
     first pair of least gain on a tie, the same dense problem for a wider component)."""
     rng = np.random.default_rng(seed)
     n_d, n_t, det, track, cost, unassigned = small_problem(rng, ties)
-    if det.size == 0:
-        return
     few = sa._few_pairs_optimum(n_d, n_t, det, track, cost, unassigned)
     general = sa._components_optimum(n_d, n_t, det, track, cost, unassigned)
     assert few.dtype == general.dtype == np.intp
