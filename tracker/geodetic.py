@@ -216,6 +216,32 @@ class LocalFrame:
         north = -np.sin(phi) * t + np.cos(phi) * w
         return np.stack([east, north, up], axis=-1)
 
+    def velocity_to_enu(
+        self, lat: ArrayLike, lon: ArrayLike, velocity: ArrayLike
+    ) -> NDArray[np.float64]:
+        """Vectors ``velocity`` (..., 3) [east, north, up at the point ``lat``, ``lon``, deg] in
+        this frame's east, north, up axes (..., 3): a velocity over ground such as a report's
+        speed and course, which are relative to the local north where the report was made. The
+        two frames differ by a rotation (the meridians converge: about 0.2 deg per 20 km of
+        longitude at 50 deg latitude); the result has the same length. Heights play no part."""
+        la, lo, _ = _checked(lat, lon, 0.0, "LocalFrame.velocity_to_enu")
+        v = np.asarray(velocity, dtype=float)
+        if v.shape[-1:] != (3,):
+            raise InputError(f"velocities need shape (..., 3), got {v.shape}", "velocity")
+        phi, lam = np.radians(la), np.radians(lo)
+        sp, cp, sl, cl = np.sin(phi), np.cos(phi), np.sin(lam), np.cos(lam)
+        e, n, u = v[..., 0], v[..., 1], v[..., 2]
+        # ECEF components: east (-sl, cl, 0), north (-sp cl, -sp sl, cp), up (cp cl, cp sl, sp)
+        ecef = np.stack(
+            [
+                -sl * e - sp * cl * n + cp * cl * u,
+                cl * e - sp * sl * n + cp * sl * u,
+                cp * n + sp * u,
+            ],
+            axis=-1,
+        )
+        return ecef @ self.rotation.T
+
     def to_ecef(self, enu: ArrayLike) -> NDArray[np.float64]:
         """ECEF positions [m] (..., 3) of ENU positions ``enu`` (..., 3) [m]."""
         e = np.asarray(enu, dtype=float)

@@ -52,7 +52,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from tracker.errors import InputError, did_you_mean, shown
 from tracker.formats.kitti import Column, _convert, _lines, field_array
@@ -62,6 +62,7 @@ __all__ = [
     "DUPLICATES",
     "UNIX_EPOCH",
     "Reports",
+    "ground_velocity",
     "read_ais_csv",
     "read_opensky_csv",
     "read_traffic_json",
@@ -151,6 +152,60 @@ class Reports:
         if frame is None:
             frame = LocalFrame.centred(self.lat, self.lon)
         return frame.to_enu(self.lat, self.lon, np.nan_to_num(self.alt, nan=0.0)), frame
+
+    def ground_velocity(
+        self, frame: LocalFrame, speed_std: float, course_std: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Every report's velocity over ground (N, 2) [m/s, east and north of ``frame``] and its
+        covariance (N, 2, 2), from its speed and course (:func:`ground_velocity`, with the
+        speed's and the course's standard deviations ``speed_std`` [m/s] and ``course_std``
+        [deg]), turned from the report's own north to the frame's
+        (:meth:`LocalFrame.velocity_to_enu <tracker.geodetic.LocalFrame.velocity_to_enu>`).
+        NaN rows where the report has no speed: such a report is a position only."""
+        v, C = ground_velocity(self.speed, self.course, speed_std, course_std)
+        lat, lon = self.lat, self.lon
+        # the horizontal block M of the rotation from the report's east-north to the frame's
+        cols = [frame.velocity_to_enu(lat, lon, np.tile(a, (len(self), 1))) for a in np.eye(3)[:2]]
+        M = np.stack([c[:, :2] for c in cols], axis=-1)  # (N, 2, 2), columns: east, north
+        v = np.einsum("nij,nj->ni", M, v)
+        C = M @ C @ np.swapaxes(M, -1, -2)
+        return v, 0.5 * (C + np.swapaxes(C, -1, -2))
+
+
+def ground_velocity(
+    speed: ArrayLike, course: ArrayLike, speed_std: float, course_std: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The velocity over ground v (N, 2) [m/s, east, north] and its covariance (N, 2, 2) from a
+    report's speed s [m/s] and course c [deg clockwise from north], whose errors have the
+    standard deviations ``speed_std`` [m/s] and ``course_std`` [deg], as a measurement of the
+    track's velocity (with the position: :data:`tracker.filters.measurement.XY_VXVY`).
+
+    v = s (sin c, cos c). To first order its error is ds along the course and s dc across it,
+    so the covariance is speed_std^2 along and (s course_std)^2 + speed_std^2 across: the floor
+    speed_std^2 across keeps it positive definite at s = 0, where the course says nothing and
+    the error of a speed of zero has no direction. A report with a speed and no course (AIS's
+    "not available", NaN) is v = 0 with the covariance of a velocity of length s in a uniformly
+    random direction, s^2 / 2 per axis, plus speed_std^2. A report without a speed is NaN."""
+    s = np.asarray(speed, dtype=float).reshape(-1)
+    c = np.asarray(course, dtype=float).reshape(-1)
+    if s.shape != c.shape:
+        raise InputError(f"speed {s.shape} and course {c.shape} differ in length", "course")
+    for key, value in (("speed_std", speed_std), ("course_std", course_std)):
+        if not (np.isfinite(value) and value > 0):
+            raise InputError(f"must be finite and > 0, got {value}", key)
+    known = np.isfinite(c)
+    rad = np.radians(np.where(known, c, 0.0))
+    along = np.stack([np.sin(rad), np.cos(rad)], axis=-1)
+    across = np.stack([np.cos(rad), -np.sin(rad)], axis=-1)
+    v = np.where(known[:, None], s[:, None] * along, 0.0)
+    var_across = (s * np.radians(course_std)) ** 2 + speed_std**2
+    C = speed_std**2 * along[:, :, None] * along[:, None, :]
+    C += var_across[:, None, None] * across[:, :, None] * across[:, None, :]
+    unknown = (0.5 * s**2 + speed_std**2)[:, None, None] * np.eye(2)
+    C = np.where(known[:, None, None], C, unknown)
+    absent = ~np.isfinite(s)
+    v[absent], C[absent] = np.nan, np.nan
+    return v, C
 
 
 # -- the common steps of the three readers ---------------------------------------------------

@@ -1,5 +1,5 @@
-"""Measurement models: linear H (the paper's H1, H2, H11, 3-D position ``xyz``, or any matrix),
-range-bearing (2-D) and range-azimuth-elevation (3-D).
+"""Measurement models: linear H (the paper's H1, H2, H11, 3-D position ``xyz``, 2-D position and
+velocity ``xy-vxvy``, or any matrix), range-bearing (2-D) and range-azimuth-elevation (3-D).
 
 Every detection carries its own model and its own covariance R, so one scan may mix 1-D and 2-D
 detections and linear and nonlinear sensors (docs/architecture.md, "One scan"). Models are frozen,
@@ -25,6 +25,7 @@ from tracker.filters.measurement.linear import (
     H2,
     H11,
     NAMED_MODELS,
+    XY_VXVY,
     XYZ,
     LinearMeasurement,
     measurement_model,
@@ -40,6 +41,7 @@ __all__ = [
     "H2",
     "H11",
     "NAMED_MODELS",
+    "XY_VXVY",
     "XYZ",
     "LinearMeasurement",
     "MeasurementModel",

@@ -159,12 +159,25 @@ XYZ = LinearMeasurement(
     state=CV_3D,
 )
 
+#: 2-D position and velocity, z = (x, y, vx, vy): a report that carries its own velocity, such
+#: as AIS's position with its speed and course over ground
+#: (:func:`tracker.formats.surveillance.ground_velocity`).
+XY_VXVY = LinearMeasurement(
+    np.eye(4), name="xy-vxvy", description="2-D position and velocity: z = (x, y, vx, vy)"
+)
+
 #: The linear models by name, as scenario files and recordings give them.
-NAMED_MODELS: dict[str, LinearMeasurement] = {"H1": H1, "H2": H2, "H11": H11, "xyz": XYZ}
+NAMED_MODELS: dict[str, LinearMeasurement] = {
+    "H1": H1,
+    "H2": H2,
+    "H11": H11,
+    "xyz": XYZ,
+    "xy-vxvy": XY_VXVY,
+}
 
 
 def measurement_model(spec: str | ArrayLike) -> LinearMeasurement:
-    """A named model ('H1', 'H2', 'H11', 'xyz') or a linear model from an explicit (n, 4)
+    """A named model ('H1', 'H2', 'H11', 'xyz', 'xy-vxvy') or a linear model from an explicit (n, 4)
     matrix over the paper's state."""
     if isinstance(spec, str):
         try:
