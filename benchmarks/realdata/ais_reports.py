@@ -32,38 +32,51 @@ Tracker configuration (the defaults of ``Config``; ``--tune`` reruns the grid on
 half of the recording's time that chose them: gnn-assoll, report by report; the tracker is
 causal, so the first-half columns of the full runs are the first-half runs):
 
+* every report is a measurement of the position and the velocity (``xy-vxvy``,
+  :data:`tracker.filters.measurement.XY_VXVY`): its speed and course over ground, turned
+  into the frame's axes with their covariance by ``Reports.ground_velocity`` (speed std
+  0.1 m/s, AIS's 0.1 kt steps; course std 3 deg; the reports' consecutive velocities differ by
+  0.08-0.35 m/s robust std over 2-6 s). A report with a speed and no course (1,027, nearly all
+  at rest) is a velocity of zero with the covariance of that speed in any direction.
+  ``--positions-only`` leaves the velocity out;
+* the position std is 3 m for a report at rest (speed < 0.3 m/s) and 8 m under way
+  (isotropic). Measured on the data: a moored ship's reports scatter by about 1 m per axis;
+  under way the position after a constant-velocity step of 2-12 s from the previous report
+  misses by 3-4.5 m robust std along the course (a report's position is older or newer than
+  its time stamp) and 1.4 m across, with heavy tails. 10 m everywhere (the value before the
+  velocity measurement) lets a moored ship's track take the reports of ships 20-30 m away;
+  3 m everywhere breaks the tracks of ships under way;
 * IMM tracks of two constant-velocity models (``--motion cv``: one, q = 0.01): moored or at
   anchor, q = 1e-4 m^2/s^3 (14 m of drift over a 3-minute reporting gap), and under way,
-  q = 0.1 (a harbour ferry's turns); mean sojourn 300 s and 60 s. On the first half, one cv
-  model reached completeness 0.73-0.86 (q 1e-3 / 1e-2; the one q either lets a moored
-  ship's 3-minute prediction spread over its neighbours or loses the turning ships), the IMM
-  0.91;
-* R = 10^2 I m^2 (AIS/GNSS position accuracy, about 10 m);
-* one-point initiation, position std 1000 m (the detection fixes the position), velocity std
-  1 m/s. Most ships are moored: with 10 m/s a one-report track's position spreads by 10 m/s
-  x the gap to its next report, 1.8 km over a moored ship's 3 minutes, and takes the reports
-  of every ship near it (first half, IMM: completeness 0.905 at 10 m/s, 0.914 at 1, 0.916 at
-  3, purity 0.880 / 0.883 / 0.885; cv: 0.73 at 10 and q 1e-3). 3 m/s is 0.002 better on the
-  first half; 1 m/s was fixed before that run and the recorded figures use it;
+  q = 0.1 (a harbour ferry's turns); mean sojourn 3600 s and 600 s. The shorter sojourns of
+  the positions-only configuration (300 s and 60 s) give a moored ship's 3-minute prediction
+  a 45 % share of the under-way model, whose 440 m spread takes its neighbours' reports;
+* one-point initiation, position std 1000 m and velocity std 1 m/s: the report's own position
+  and velocity fix the new track's;
 * a cooperative sensor: there are no false reports (the one corrupt longitude aside) and a
   report of one ship says nothing about the others, so the per-scan P_D is low and a miss
-  costs ln(1 - P_D) ~ 0. Densities with ``AssociationParams.from_rates``: the region is the
-  reports' extent (47 km x 40 km), one false report per file and 91 births per file, divided by
-  the number of scans; P_D per scan is chosen so that the score logic's default drop (6.9)
-  takes ``silence`` = 1800 s of silence: P_D = 6.9 / (1800 s x scans per second), 1.2e-3
-  report by report (the same P_D per second in every mode);
+  costs ln(1 - P_D) ~ 0. Densities with ``AssociationParams.from_rates``: the region of
+  measurement space is the reports' extent (47 km x 40 km) times a velocity region of
+  [-15, 15]^2 m/s (900 (m/s)^2; the measurement has four entries, so the densities are per
+  m^2 per (m/s)^2), one false report per file and 91 births per file, divided by the number
+  of scans; P_D per scan is chosen so that the score logic's default drop (6.9) takes
+  ``silence`` = 1800 s of silence: P_D = 6.9 / (1800 s x scans per second), 1.2e-3 report by
+  report (the same P_D per second in every mode);
 * ``ScoreLogic.from_params`` (Wald alpha 1e-6, beta 1e-3: confirmation after two reports)
   inside ``CovarianceLimit`` (1e7 m^2): a time-based deletion (the engine's logics count
-  scans, not seconds). The limit has to let a one-report track of a moored ship live until its
-  next report (minutes later); 1e5 changed little on the first half (cv, q 1e-3, 3 m/s:
-  completeness 0.733 against 0.730, purity 0.882 against 0.874);
+  scans, not seconds); 1e5 was no better on the first half (0.959 / 0.957);
 * the birth gate equals the assignment gate (0.9999): with one report per step every other
   confirmed track is "missed", and a report between the two gates would be neither assigned nor
   allowed to start a track (gate 0.999 was worse on the first half).
 
+Every value above was chosen on the first half of the recording's time (``--tune`` prints
+that grid; the choice: the best mean of purity and completeness, 3 m / 8 m at 0.958 / 0.969,
+where 2 m / 10 m had the best smaller of the two, 0.961 / 0.961), then the whole recording
+scored once.
+
 The script also prints, from the identities (never shown to the tracker), how many reports
 have another ship nearer than 15 / 30 / 50 m at their time: 8 % / 14 % / 20 %, ships alongside
-each other or passing, which positions with 10 m errors cannot separate one report at a time.
+each other or passing.
 
 The corrupt report (line 8209: ship 245188000 at longitude 54.83 E, 3,600 km east) is kept and
 tracked as whatever the tracker makes of it (it starts a track of its own: that track has one
@@ -80,8 +93,9 @@ from pathlib import Path
 
 import numpy as np
 
-from tracker import AssociationParams, ConstantVelocity, Detection, Tracker
+from tracker import H1, AssociationParams, ConstantVelocity, Detection, Tracker
 from tracker.filters.imm import ImmModels
+from tracker.filters.measurement import XY_VXVY
 from tracker.formats.surveillance import read_ais_csv
 from tracker.geodetic import LocalFrame
 from tracker.lifecycle.history import CovarianceLimit
@@ -92,20 +106,69 @@ from tracker.metrics.identity_scores import identity_scores
 REPO = Path(__file__).resolve().parents[2]
 DATA = REPO.parent / "shared" / "realdata" / "stonesoup_demos" / "SolentAIS_20160112_130211.csv"
 
-R_STD = 10.0  # m, AIS position accuracy
-
 
 @dataclass(frozen=True)
 class Config:
     q: float = 0.1  # m^2/s^3, under way (cv alone, first-half grid: 1e-3, 1e-2)
-    velocity_std: float = 1.0  # m/s, one-point initiation (first-half grid: 0.5, 1, 3, 10)
+    velocity_std: float = 1.0  # m/s, one-point initiation's prior (the report measures it)
     silence: float = 1800.0  # s of silence the score logic's drop takes (through P_D)
     max_var: float = 1e7  # m^2, CovarianceLimit
     gate: float = 0.9999  # assignment gate = birth gate
     #: "cv", or "imm": two constant-velocity models, moored (q_slow) and under way (q)
     motion: str = "imm"
     q_slow: float = 1e-4  # m^2/s^3, the IMM's moored model
-    sojourn: tuple[float, float] = (300.0, 60.0)  # s, the IMM's mean time per model
+    sojourn: tuple[float, float] = (3600.0, 600.0)  # s, the IMM's mean time per model
+    #: the report's speed and course over ground as a measurement of the velocity (xy-vxvy);
+    #: False: positions only
+    velocity: bool = True
+    r_rest: float = 3.0  # m, position std of a report at rest (speed < rest_speed)
+    r_way: float = 8.0  # m, position std of a report under way
+    rest_speed: float = 0.3  # m/s
+    speed_std: float = 0.1  # m/s, speed over ground (AIS: 0.1 kt steps)
+    course_std: float = 3.0  # deg, course over ground
+    #: (m/s)^2: the velocities of new ships and false reports, uniform over [-15, 15]^2 m/s
+    #: (the densities are per m^2 per (m/s)^2 when the reports measure the velocity)
+    velocity_volume: float = 900.0
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """Every report as a measurement: ``z`` (N, 4) east, north, v_east, v_north and ``R``
+    (N, 4, 4) of the ``xy-vxvy`` model where ``velocity`` (N,) holds, else the position
+    (``z[:, :2]``, ``R[:, :2, :2]``) of H1."""
+
+    z: np.ndarray
+    R: np.ndarray
+    velocity: np.ndarray
+
+    def detections(self, idx, t):
+        out = []
+        for j in idx:
+            if self.velocity[j]:
+                out.append(Detection(self.z[j], self.R[j], XY_VXVY, float(t[j])))
+            else:
+                out.append(Detection(self.z[j, :2], self.R[j, :2, :2], H1, float(t[j])))
+        return out
+
+
+def measurements(ships, frame, cfg: Config) -> Measurements:
+    """The reports' positions ``frame.to_enu`` with a position std of ``r_rest`` at rest and
+    ``r_way`` under way (isotropic), and, with ``cfg.velocity``, their velocity over ground
+    and its covariance (``Reports.ground_velocity``) for the reports that have a speed."""
+    n = len(ships)
+    pos = frame.to_enu(ships.lat, ships.lon)[:, :2]
+    moving = ~(np.nan_to_num(ships.speed, nan=np.inf) < cfg.rest_speed)
+    r = np.where(moving, cfg.r_way, cfg.r_rest)
+    v, Cv = ships.ground_velocity(frame, cfg.speed_std, cfg.course_std)
+    has_v = np.isfinite(v).all(axis=1) & cfg.velocity
+    z = np.zeros((n, 4))
+    z[:, :2] = pos
+    z[has_v, 2:] = v[has_v]
+    R = np.zeros((n, 4, 4))
+    R[:, 0, 0] = R[:, 1, 1] = r**2
+    R[has_v, 2:, 2:] = Cv[has_v]
+    R[~has_v, 2:, 2:] = np.eye(2)  # not read: those reports are positions only
+    return Measurements(z, R, has_v)
 
 
 def motion_of(cfg: Config):
@@ -143,7 +206,7 @@ def make_tracker(strategy: str, cfg: Config, n_scans: int, duration: float, area
     rate = n_scans / duration  # scans per second
     p_d = min(0.5, 6.9 / (cfg.silence * rate))
     params = AssociationParams.from_rates(
-        volume=area,
+        volume=area * (cfg.velocity_volume if cfg.velocity else 1.0),
         false_per_scan=1.0 / n_scans,
         births_per_scan=91.0 / n_scans,
         p_d=p_d,
@@ -160,17 +223,15 @@ def make_tracker(strategy: str, cfg: Config, n_scans: int, duration: float, area
     )
 
 
-def run(strategy, cfg, t, z, scans, area, budget=None):
-    """Track the scans; returns the track id of every report, the tracks made, the wall time
-    (None for the ids if ``budget`` seconds ran out)."""
+def run(strategy, cfg, t, meas, scans, area, budget=None):
+    """Track the scans of the reports' measurements ``meas``; returns the track id of every
+    report, the tracks made, the wall time (None for the ids if ``budget`` seconds ran out)."""
     duration = float(t[-1] - t[0])
     mot = make_tracker(strategy, cfg, len(scans), duration, area)
-    R = np.eye(2) * R_STD**2
     ids = np.full(t.size, -1, np.int64)
     start = clock.perf_counter()
     for k, idx in enumerate(scans):
-        dets = [Detection.make(z[j], R, time=float(t[j])) for j in idx]
-        mot.step(float(t[idx[-1]]), dets)
+        mot.step(float(t[idx[-1]]), meas.detections(idx, t))
         ids[idx] = mot.last_decision.det_track_id
         if budget is not None and k % 500 == 0 and clock.perf_counter() - start > budget:
             return None, k, clock.perf_counter() - start
@@ -258,6 +319,7 @@ def main(argv=None):
     ap.add_argument("--md", type=Path, help="also write the tables to this file")
     ap.add_argument("--save", type=Path, help="save every run's track ids (.npz)")
     ap.add_argument("--motion", choices=("imm", "cv"), default="imm")
+    ap.add_argument("--positions-only", action="store_true", help="leave out the speed and course")
     args = ap.parse_args(argv)
 
     ships, frame, z = load(args.data)
@@ -282,8 +344,7 @@ def main(argv=None):
     )
     dmin = nearest_other(t, z, ident)
     say(
-        "reports with another ship nearer than 15 / 30 / 50 m at their time (the difference of"
-        " two reports has 14 m std per axis):"
+        "reports with another ship nearer than 15 / 30 / 50 m at their time:"
         + " /".join(
             f" {int((dmin < r).sum())} ({(dmin < r).mean():.1%},"
             f" {np.unique(ident[dmin < r]).size} ships)"
@@ -291,37 +352,41 @@ def main(argv=None):
         )
     )
     cfg = Config() if args.motion == "imm" else Config(motion="cv", q=1e-2)
+    if args.positions_only:
+        cfg = replace(cfg, velocity=False)
 
     if args.tune:
         first = t < half
-        tf, zf = t[first], z[first]
+        tf, sf = t[first], ships.take(first)
         scans = scans_reports(tf)
         say("\nfirst-half grid, gnn-assoll, report by report\n")
         say(
-            "| motion | q | velocity std | max var [m^2] | gate | purity | completeness | IDSW"
-            " | frag | tracks | wall [s] |"
+            "| motion | velocity | r rest / under way [m] | sojourn [s] | q | velocity volume"
+            " | max var [m^2] | purity | completeness | IDSW | frag | tracks | wall [s] |"
         )
-        say("|---|---|---|---|---|---|---|---|---|---|---|")
-        cv = Config(motion="cv")
+        say("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        old = replace(cfg, velocity=False, r_rest=10.0, r_way=10.0, sojourn=(300.0, 60.0))
         grid = [
-            replace(cv, q=1e-3, velocity_std=10.0),
-            replace(cv, q=1e-3, velocity_std=0.5),
-            replace(cv, q=1e-3, velocity_std=1.0),
-            replace(cv, q=1e-3, velocity_std=3.0),
-            replace(cv, q=1e-3, velocity_std=3.0, max_var=1e5),
-            replace(cv, q=1e-4, velocity_std=1.0),
-            replace(cv, q=1e-2, velocity_std=1.0),
-            replace(cv, q=1e-2, velocity_std=1.0, gate=0.999),
-            replace(cv, q=1e-2, velocity_std=3.0),
-            replace(cfg, velocity_std=1.0),
-            replace(cfg, velocity_std=3.0),
-            replace(cfg, velocity_std=10.0),
+            old,  # the positions-only configuration before the velocity measurement
+            replace(cfg, velocity=False),
+            replace(old, velocity=True, velocity_volume=1.0),
+            replace(old, velocity=True, velocity_volume=1.0, r_rest=3.0, r_way=3.0),
+            replace(cfg, velocity_volume=1.0, r_way=3.0),
+            replace(cfg, velocity_volume=1.0, r_way=6.0),
+            replace(cfg, r_way=6.0),
+            cfg,
+            replace(cfg, r_rest=2.0, r_way=10.0),
+            replace(cfg, q=0.3),
+            replace(cfg, max_var=1e5),
+            replace(cfg, motion="cv", q=1e-2),
         ]
         for c in grid:
-            ids, made, wall = run("gnn-assoll", c, tf, zf, scans, area)
+            ids, made, wall = run("gnn-assoll", c, tf, measurements(sf, frame, c), scans, area)
             sc = identity_scores(ident[first], ids, tf)
             say(
-                f"| {c.motion} | {c.q:g} | {c.velocity_std:g} | {c.max_var:g} | {c.gate} |"
+                f"| {c.motion} | {'yes' if c.velocity else 'no'} | {c.r_rest:g} / {c.r_way:g}"
+                f" | {c.sojourn[0]:g} / {c.sojourn[1]:g} | {c.q:g} |"
+                f" {c.velocity_volume if c.velocity else '-'} | {c.max_var:g} |"
                 f" {sc.overall_purity:.4f} | {sc.overall_completeness:.4f} |"
                 f" {sc.total_id_switches} | {sc.total_fragmentations} | {made} | {wall:.1f} |"
             )
@@ -335,7 +400,15 @@ def main(argv=None):
     w0 = 0.5 * gap
     say(
         f"\nconfig: {cfg.motion}, q {cfg.q:g} (moored model {cfg.q_slow:g}) m^2/s^3,"
-        f" R {R_STD:g}^2 I m^2, velocity std {cfg.velocity_std:g} m/s,"
+        f" sojourn {cfg.sojourn[0]:g} / {cfg.sojourn[1]:g} s, position std {cfg.r_rest:g} m at"
+        f" rest (< {cfg.rest_speed:g} m/s), {cfg.r_way:g} m under way,"
+        + (
+            f" speed and course as a measurement (std {cfg.speed_std:g} m/s, {cfg.course_std:g}"
+            f" deg), velocity volume {cfg.velocity_volume:g} (m/s)^2,"
+            if cfg.velocity
+            else " positions only,"
+        )
+        + f" initiation velocity std {cfg.velocity_std:g} m/s,"
         f" score logic (Wald 1e-6 / 1e-3) with P_D per scan from a {cfg.silence:g} s silence,"
         f" CovarianceLimit {cfg.max_var:g} m^2, gate = birth gate {cfg.gate}"
     )
@@ -348,11 +421,12 @@ def main(argv=None):
         p_d = min(0.5, 6.9 / (cfg.silence * n / (t[-1] - t[0])))
         say(f"{name}: {n} scans, P_D per scan {p_d:.2e}, {multi} scans with >1 report of one ship")
 
+    meas = measurements(ships, frame, cfg)
     second = t >= half
     rows, results = [], {}
     for strategy in args.strategies.split(","):
         for name, scans in modes:
-            ids, made, wall = run(strategy, cfg, t, z, scans, area, budget=args.budget)
+            ids, made, wall = run(strategy, cfg, t, meas, scans, area, budget=args.budget)
             if ids is None:
                 rows.append(
                     f"| {strategy} | {name} | stopped after {made} of {len(scans)} scans"
@@ -373,7 +447,7 @@ def main(argv=None):
             print(rows[-1], flush=True)
         # the equivalence check for this strategy
         if (strategy, "reports") in results and strategy in args.check.split(","):
-            ids, _, _ = run(strategy, cfg, t, z, scans_window(t, w0), area, budget=args.budget)
+            ids, _, _ = run(strategy, cfg, t, meas, scans_window(t, w0), area, budget=args.budget)
             if ids is not None:
                 ref = results[strategy, "reports"]
                 same = np.array_equal(ids, ref)

@@ -12,7 +12,8 @@ Every data set is tracked from its reports themselves, with the identities hidde
   configuration of ``adsb_traffic.py`` (3-D constant velocity, 2-of-3 confirmation, 10 missed
   scans to delete), one scan per report time;
 * Solent AIS: the configuration of ``ais_reports.py`` (IMM of a moored and an under-way
-  constant-velocity model), report by report; reports over 100 km from the origin (the corrupt
+  constant-velocity model, each report's position with its speed and course over ground),
+  report by report; reports over 100 km from the origin (the corrupt
   longitude of line 8209) are left off the map;
 * the quickstart ADS-B set: ``adsb_traffic.py``'s configuration, 1 s scans, all three hours.
 
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -39,9 +41,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import adsb_traffic  # noqa: E402
 import ais_reports  # noqa: E402
 
-from tracker import Detection  # noqa: E402
-from tracker.filters.measurement.linear import H1  # noqa: E402
 from tracker.formats.surveillance import (  # noqa: E402
+    Reports,
     read_ais_csv,
     read_opensky_csv,
     read_traffic_json,
@@ -118,21 +119,33 @@ def track_3d(t, z, strategy: str, cfg: adsb_traffic.Config | None = None, window
     return paths
 
 
-def track_2d_ais(t, z, strategy: str):
-    """AIS reports tracked report by report with ``ais_reports.py``'s configuration; the
-    confirmed tracks' updated positions {id: (k, 3) time, east, north}."""
+def track_2d_ais(t, z, strategy: str, speed=None, course=None, lat=None, lon=None, frame=None):
+    """AIS reports tracked report by report with ``ais_reports.py``'s configuration (with
+    ``speed`` and ``course`` [m/s, deg] as a measurement where given, at ``lat``, ``lon`` in
+    ``frame``; positions only without them); the confirmed tracks' updated positions {id:
+    (k, 3) time, east, north}."""
     cfg = ais_reports.Config()
+    if speed is None:
+        cfg = replace(cfg, velocity=False)
+        speed = course = np.full(t.size, np.nan)
     scans = ais_reports.scans_reports(t)
     near = np.hypot(z[:, 0], z[:, 1]) < 100e3
     lo, hi = z[near, :2].min(axis=0), z[near, :2].max(axis=0)
     area = float(np.prod(np.maximum(hi - lo, 1.0)))
     duration = max(float(t[-1] - t[0]), 1.0)
     mot = ais_reports.make_tracker(strategy, cfg, len(scans), duration, area)
-    R = np.eye(2) * ais_reports.R_STD**2
+    if frame is None:  # positions only: the frame turns no velocity
+        frame = LocalFrame(0.0, 0.0)
+        lat = lon = np.zeros(t.size)
+    reports = Reports(
+        time=t, identity=np.full(t.size, ""), lat=lat, lon=lon, speed=speed, course=course
+    )
+    meas = ais_reports.measurements(reports, frame, cfg)
+    meas.z[:, :2] = z[:, :2]  # the positions as projected for the map
     rows = []
     for idx in scans:
         time = float(t[idx[-1]])
-        tracks = mot.step(time, [Detection(z[j, :2], R, H1, float(t[j])) for j in idx])
+        tracks = mot.step(time, meas.detections(idx, t))
         c = tracks.confirmed_mask & (tracks.detections >= 0)
         rows.append(
             np.column_stack([tracks.ids[c], np.full(int(c.sum()), time), tracks.positions[c]])
@@ -140,12 +153,20 @@ def track_2d_ais(t, z, strategy: str):
     return adsb_traffic.paths_of(rows)
 
 
-def tracked_map(t, lat, lon, alt, kind: str, strategy: str, max_range=None):
+def tracked_map(
+    t, lat, lon, alt, kind: str, strategy: str, max_range=None, speed=None, course=None
+):
     """Reports as arrays (time-sorted) projected, tracked (``kind`` "3d": ``track_3d``, "ais":
-    ``track_2d_ais``) and mapped (:func:`map_data`); also the frame."""
+    ``track_2d_ais``, with ``speed`` and ``course`` where given) and mapped
+    (:func:`map_data`); also the frame."""
     t = np.asarray(t, float)
     frame, z = project(lat, lon, alt)
-    paths = track_3d(t, z, strategy) if kind == "3d" else track_2d_ais(t, z, strategy)
+    if kind == "3d":
+        paths = track_3d(t, z, strategy)
+    elif speed is None:
+        paths = track_2d_ais(t, z, strategy)
+    else:
+        paths = track_2d_ais(t, z, strategy, speed, course, lat, lon, frame)
     data = map_data(z, paths, max_range)
     data["frame"] = frame
     return data
@@ -158,7 +179,9 @@ def opensky_map(path=OPENSKY, strategy="gnn-assoll"):
 
 def ais_map(path=AIS, strategy="gnn-assoll"):
     r = read_ais_csv(path)
-    return tracked_map(r.time, r.lat, r.lon, None, "ais", strategy, max_range=100e3)
+    return tracked_map(
+        r.time, r.lat, r.lon, None, "ais", strategy, 100e3, speed=r.speed, course=r.course
+    )
 
 
 def adsb_map(path=ADSB, strategy="gnn-assoll"):
