@@ -11,10 +11,10 @@ Every data set is tracked from its reports themselves, with the identities hidde
 * OpenSky (``OpenSky_Plane_States.csv``, 6,052 state vectors of 84 aircraft every 10 s): the
   configuration of ``adsb_traffic.py`` (3-D constant velocity, 2-of-3 confirmation, 10 missed
   scans to delete), one scan per report time;
-* Solent AIS: the configuration of ``ais_reports.py`` (IMM of a moored and an under-way
-  constant-velocity model, each report's position with its speed and course over ground),
-  report by report; reports over 100 km from the origin (the corrupt
-  longitude of line 8209) are left off the map;
+* Solent AIS: the configuration of ``ais_reports.py`` (IMM of a moored, an under-way and a
+  turning constant-velocity model, each report's position with its speed and course over
+  ground), report by report; reports over 100 km from the origin (the corrupt longitude of
+  line 8209) are left off the map;
 * the quickstart ADS-B set: ``adsb_traffic.py``'s configuration, 1 s scans, all three hours.
 
 The arrays drawn come from :func:`map_data` (the reports and each confirmed track's path,
