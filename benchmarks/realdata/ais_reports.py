@@ -66,10 +66,18 @@ causal, so the first-half columns of the full runs are the first-half runs):
   costs ln(1 - P_D) ~ 0. Densities with ``AssociationParams.from_rates``: the region of
   measurement space is the reports' extent (47 km x 40 km) times a velocity region of
   [-15, 15]^2 m/s (900 (m/s)^2; the measurement has four entries, so the densities are per
-  m^2 per (m/s)^2), one false report per file and 91 births per file, divided by the number
-  of scans; P_D per scan is chosen so that the score logic's default drop (6.9) takes
-  ``silence`` = 1800 s of silence: P_D = 6.9 / (1800 s x scans per second), 1.2e-3 report by
-  report (the same P_D per second in every mode);
+  m^2 per (m/s)^2), one false report per file and 91 first reports of new ships per file,
+  divided by the number of scans; P_D per scan is chosen so that the score logic's default
+  drop (6.9) takes ``silence`` = 1800 s of silence: P_D = 6.9 / (1800 s x scans per second),
+  1.2e-3 report by report (the same P_D per second in every mode). ``from_rates`` takes
+  births per scan and multiplies them by P_D (a new target is seen with P_D); the 91 are
+  reports already seen, so births_per_scan is 91 / scans / P_D and beta_NT = 91 / scans / V
+  (3.3e-15 per m^2 (m/s)^2 report by report). With 91 / scans as births (``first_reports=
+  False``, the density before), beta_NT was 4.1e-18, below beta_FD (3.7e-17): a new ship's
+  report was nine times likelier false than new, and a broad track's tail took it (the first
+  report of 235012040 at 37 s: ln of the mixture density -28.8 against ln(beta_NT / P_D)
+  -33.3, the track 320 m away). On the first half, three models: 0.955 / 0.973 with the first
+  reports' density against 0.952 / 0.967;
 * ``ScoreLogic.from_params`` (Wald alpha 1e-6, beta 1e-3: confirmation after two reports)
   inside ``CovarianceLimit`` (1e7 m^2): a time-based deletion (the engine's logics count
   scans, not seconds); 1e5 was no better on the first half (0.959 / 0.957);
@@ -80,7 +88,8 @@ causal, so the first-half columns of the full runs are the first-half runs):
 Every value above was chosen on the first half of the recording's time (``--tune`` prints
 that grid; the choice: the best mean of purity and completeness, 3 m / 8 m at 0.958 / 0.969,
 where 2 m / 10 m had the best smaller of the two, 0.961 / 0.961), then the whole recording
-scored; the third IMM model alone was added after that (above).
+scored; the third IMM model and the first reports' density (``first_reports``) were added
+after that (above).
 
 The script also prints, from the identities (never shown to the tracker), how many reports
 have another ship nearer than 15 / 30 / 50 m at their time: 8 % / 14 % / 20 %, ships alongside
@@ -140,6 +149,10 @@ class Config:
     #: (m/s)^2: the velocities of new ships and false reports, uniform over [-15, 15]^2 m/s
     #: (the densities are per m^2 per (m/s)^2 when the reports measure the velocity)
     velocity_volume: float = 900.0
+    #: beta_NT as the density of new ships' first reports (91 per file): from_rates'
+    #: births_per_scan divided by P_D, which from_rates multiplies back in (False: 91 births
+    #: per file each detected with the per-scan P_D, the density before)
+    first_reports: bool = True
 
 
 @dataclass(frozen=True)
@@ -218,7 +231,7 @@ def make_tracker(strategy: str, cfg: Config, n_scans: int, duration: float, area
     params = AssociationParams.from_rates(
         volume=area * (cfg.velocity_volume if cfg.velocity else 1.0),
         false_per_scan=1.0 / n_scans,
-        births_per_scan=91.0 / n_scans,
+        births_per_scan=91.0 / n_scans / (p_d if cfg.first_reports else 1.0),
         p_d=p_d,
         gate_probability=cfg.gate,
     )
