@@ -131,7 +131,7 @@ class Config:
     silence: float = 1800.0  # s of silence the score logic's drop takes (through P_D)
     max_var: float = 1e7  # m^2, CovarianceLimit
     gate: float = 0.9999  # assignment gate = birth gate
-    #: "cv", or "imm": two constant-velocity models, moored (q_slow) and under way (q)
+    #: "cv", or "imm": constant-velocity models moored (q_slow), under way (q), turning (q_turn)
     motion: str = "imm"
     q_slow: float = 1e-4  # m^2/s^3, the IMM's moored model
     #: s, the IMM's mean time per model (moored, under way, turning)
