@@ -55,8 +55,8 @@ causal, so the first-half columns of the full runs are the first-half runs):
   after the whole recording had been scored with the first two (chosen on the first half), for
   the sharp turns seen in the second half's losses (235061621 turns from course 171 to 11 deg
   in 13 s at 3 m/s). The whole recording scores better with it (docs/surveillance.md), but
-  that ship's track still breaks twice in the turn (three times with two models); where the
-  gain comes from was not traced. So the whole-recording figures of the three models are
+  that ship's track still breaks in the turn (three times with two models); where the gain
+  comes from was not traced. So the whole-recording figures of the three models are
   not those of a configuration chosen on the first half alone; on the first half the third
   model scores 0.952 / 0.967 against the two models' 0.958 / 0.969;
 * one-point initiation, position std 1000 m and velocity std 1 m/s: the report's own position
@@ -190,8 +190,7 @@ def measurements(ships, frame, cfg: Config) -> Measurements:
     z[has_v, 2:] = v[has_v]
     R = np.zeros((n, 4, 4))
     R[:, 0, 0] = R[:, 1, 1] = r**2
-    R[has_v, 2:, 2:] = Cv[has_v]
-    R[~has_v, 2:, 2:] = np.eye(2)  # not read: those reports are positions only
+    R[has_v, 2:, 2:] = Cv[has_v]  # the rest is not read: those reports are positions only
     return Measurements(z, R, has_v)
 
 
@@ -389,7 +388,8 @@ def main(argv=None):
             " | wall [s] |"
         )
         say("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-        two = replace(cfg, q_turn=None, sojourn=(3600.0, 600.0))
+        # the two models and the density of new ships the first half chose from
+        two = replace(cfg, q_turn=None, sojourn=(3600.0, 600.0), first_reports=False)
         old = replace(two, velocity=False, r_rest=10.0, r_way=10.0, sojourn=(300.0, 60.0))
         grid = [
             old,  # the positions-only configuration before the velocity measurement
@@ -404,13 +404,17 @@ def main(argv=None):
             replace(two, q=0.3),
             replace(two, max_var=1e5),
             replace(two, motion="cv", q=1e-2),
-            cfg,  # the third model (chosen on the whole recording: the module docstring)
+            # added after the whole recording was scored (the module docstring): the third
+            # model, then the first reports' density
+            replace(cfg, first_reports=False),
+            cfg,
         ]
         for c in grid:
             ids, made, wall = run("gnn-assoll", c, tf, measurements(sf, frame, c), scans, area)
             sc = identity_scores(ident[first], ids, tf)
             say(
-                f"| {c.motion} | {'yes' if c.velocity else 'no'} | {c.r_rest:g} / {c.r_way:g}"
+                f"| {c.motion}{', first reports' if c.first_reports else ''}"
+                f" | {'yes' if c.velocity else 'no'} | {c.r_rest:g} / {c.r_way:g}"
                 f" | {' / '.join(f'{x:g}' for x in c.sojourn)} | {c.q:g}"
                 f"{'' if c.q_turn is None else f' ({c.q_turn:g})'} |"
                 f" {c.velocity_volume if c.velocity else '-'} | {c.max_var:g} |"

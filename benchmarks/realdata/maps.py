@@ -119,29 +119,20 @@ def track_3d(t, z, strategy: str, cfg: adsb_traffic.Config | None = None, window
     return paths
 
 
-def track_2d_ais(t, z, strategy: str, speed=None, course=None, lat=None, lon=None, frame=None):
-    """AIS reports tracked report by report with ``ais_reports.py``'s configuration (with
-    ``speed`` and ``course`` [m/s, deg] as a measurement where given, at ``lat``, ``lon`` in
-    ``frame``; positions only without them); the confirmed tracks' updated positions {id:
-    (k, 3) time, east, north}."""
+def track_2d_ais(t, z, strategy: str, reports: Reports, frame: LocalFrame):
+    """AIS ``reports`` (positions ``z`` in ``frame``) tracked report by report with
+    ``ais_reports.py``'s configuration (positions only where the reports have no speed); the
+    confirmed tracks' updated positions {id: (k, 3) time, east, north}."""
     cfg = ais_reports.Config()
-    if speed is None:
+    if not np.isfinite(reports.speed).any():
         cfg = replace(cfg, velocity=False)
-        speed = course = np.full(t.size, np.nan)
     scans = ais_reports.scans_reports(t)
     near = np.hypot(z[:, 0], z[:, 1]) < 100e3
     lo, hi = z[near, :2].min(axis=0), z[near, :2].max(axis=0)
     area = float(np.prod(np.maximum(hi - lo, 1.0)))
     duration = max(float(t[-1] - t[0]), 1.0)
     mot = ais_reports.make_tracker(strategy, cfg, len(scans), duration, area)
-    if frame is None:  # positions only: the frame turns no velocity
-        frame = LocalFrame(0.0, 0.0)
-        lat = lon = np.zeros(t.size)
-    reports = Reports(
-        time=t, identity=np.full(t.size, ""), lat=lat, lon=lon, speed=speed, course=course
-    )
     meas = ais_reports.measurements(reports, frame, cfg)
-    meas.z[:, :2] = z[:, :2]  # the positions as projected for the map
     rows = []
     for idx in scans:
         time = float(t[idx[-1]])
@@ -163,10 +154,11 @@ def tracked_map(
     frame, z = project(lat, lon, alt)
     if kind == "3d":
         paths = track_3d(t, z, strategy)
-    elif speed is None:
-        paths = track_2d_ais(t, z, strategy)
     else:
-        paths = track_2d_ais(t, z, strategy, speed, course, lat, lon, frame)
+        reports = Reports(
+            time=t, identity=np.full(t.size, ""), lat=lat, lon=lon, speed=speed, course=course
+        )
+        paths = track_2d_ais(t, z, strategy, reports, frame)
     data = map_data(z, paths, max_range)
     data["frame"] = frame
     return data
