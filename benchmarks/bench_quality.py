@@ -39,7 +39,8 @@ seeds of the per-frame means of
 * ms per frame of ``Tracker.step`` over the whole run (median over the seeds).
 
 Every strategy sees the same detections (same seed, same load). ``--strategies`` accepts the
-variants of ``tracker compare`` (``NAME:KEY=VALUE,...``, e.g. ``mht:max_hypotheses=100``).
+variants of ``tracker compare`` (``NAME:KEY=VALUE,...``, e.g. ``mht:max_hypotheses=100`` or
+``gnn-maha:reacquire=false``); ``--gate P`` sets the assignment gate of every tracker.
 vs_stonesoup.py imports ``build_load``, ``score_run`` and ``measure`` from here, so that Stone
 Soup's tracker is fed and scored identically.
 """
@@ -117,6 +118,7 @@ def make_tracker(variant: Variant, clutter: bool) -> Tracker:
         params=tracker_params(clutter),
         lifecycle=HistoryLogic(confirm_m=3, confirm_n=4, delete_misses=5),
         initiation=OnePointInitiation(velocity_std=VELOCITY_STD),
+        reacquire=True if variant.reacquire is None else variant.reacquire,
     )
 
 
@@ -271,10 +273,11 @@ def add_common_arguments(ap: argparse.ArgumentParser, sizes: str) -> None:
 
 
 def load_options(args: argparse.Namespace) -> list[int]:
-    """Apply ``--clutter-mean`` and ``--p-d`` to the clutter load (and its tracker settings);
-    return the seeds."""
-    global CLUTTER_MEAN, P_D
+    """Apply ``--clutter-mean``, ``--p-d`` and ``--gate`` to the loads (and their tracker
+    settings); return the seeds."""
+    global CLUTTER_MEAN, P_D, GATE
     CLUTTER_MEAN, P_D = args.clutter_mean, args.p_d
+    GATE = getattr(args, "gate", GATE)  # bench_quality's own option
     return list(range(args.first_seed, args.first_seed + args.seeds))
 
 
@@ -302,6 +305,12 @@ def main() -> None:
     ap.add_argument("--strategies", default="gnn-maha,gnn-assoll,mht,jpda")
     add_common_arguments(ap, "10,50,200")
     ap.add_argument("--quick", action="store_true", help="N = 10, 50, one seed, 40 frames")
+    ap.add_argument(
+        "--gate",
+        type=float,
+        default=GATE,
+        help="assignment gate probability P_G (default chi2.cdf(9, 2); the birth gate is 0.9999)",
+    )
     args = ap.parse_args()
     if args.quick:
         args.sizes, args.seeds, args.frames = [10, 50], 1, 40

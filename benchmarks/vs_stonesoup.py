@@ -710,7 +710,7 @@ def markdown_maneuvering(rows: list[dict]) -> str:
 
 def with_motion(variant: Variant, motion: str) -> str:
     """The label of ``variant`` with the scenario's motion model ``motion``."""
-    return Variant(variant.name, variant.options, motion, variant.filter).label
+    return Variant(variant.name, variant.options, motion, variant.filter, variant.reacquire).label
 
 
 #: Short names of our motion models in the table

@@ -47,7 +47,9 @@ def predicted_d2(track, z, dt: float = 1.0) -> float:
 
 @pytest.mark.parametrize("strategy", ["gnn-maha", "gnn-assoll", "mht", "jpda"])
 def test_a_target_detection_just_outside_the_gate_starts_no_duplicate(strategy):
-    tr = one_confirmed(strategy)
+    """Without re-acquisition (mht and jpda have none; tests/test_reacquire.py has the gnn's
+    with it) the detection is used by nobody."""
+    tr = one_confirmed(strategy, reacquire=False)
     (t,) = tr.tracks
     gate, birth = stats.chi2.ppf(0.999, 2), stats.chi2.ppf(0.9999, 2)
     # a detection between the assignment gate and the birth gate (found by hand along x)
@@ -57,7 +59,7 @@ def test_a_target_detection_just_outside_the_gate_starts_no_duplicate(strategy):
     assert [u.id for u in tracks] == [t.id] and tracks[0].detection == -1
     assert tr.last_decision.det_kind.tolist() == [UNUSED]
     # with the birth gate no wider than the assignment gate the same detection starts a track
-    tr2 = one_confirmed(strategy, birth_gate=0.999)
+    tr2 = one_confirmed(strategy, birth_gate=0.999)  # no gap between the gates
     tracks = tr2.step(5.0, [det(x, 0.0)])
     assert len(tracks) == 2 and tr2.last_decision.det_kind.tolist() == [STARTED]
 

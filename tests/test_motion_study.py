@@ -59,6 +59,7 @@ def test_a_variant_names_the_tracker_keys_last_and_round_trips():
     [
         ("gnn-assoll:filter=kalman", "unknown filter 'kalman'"),
         ("gnn-assoll:motion=ct,motion=cv", "'motion' is given more than once"),
+        ("gnn-maha:reacquire=yes", "reacquire must be true or false, got 'yes'"),
     ],
 )
 def test_bad_tracker_keys_name_the_flag(text, message):
@@ -78,6 +79,19 @@ def test_build_tracker_takes_the_scenarios_named_motion_model_and_filter():
     assert build_tracker(sc, "jpda:motion=slow").motion == ConstantVelocity(q=0.01)
     with pytest.raises(InputError, match=r"no model 'sloow'.*did you mean 'slow'"):
         build_tracker(sc, "gnn-assoll:motion=sloow")
+
+
+def test_a_variant_turns_reacquisition_off_or_on():
+    v = parse_variant("gnn-maha:reacquire=False,motion=ct")
+    assert (v.reacquire, v.motion) == (False, "ct")
+    assert v.label == "gnn-maha:motion=ct,reacquire=false" and parse_variant(v.label) == v
+    sc = scenario_from_text(SMALL)
+    assert build_tracker(sc).reacquire is True  # the scenario's default
+    assert build_tracker(sc, "gnn-maha:reacquire=false").reacquire is False
+    off = scenario_from_text(SMALL + "  reacquire: false\n")
+    assert build_tracker(off).reacquire is False
+    assert build_tracker(off, "gnn-assoll:reacquire=true").reacquire is True
+    assert build_tracker(off, "gnn-assoll").reacquire is False
 
 
 def test_a_3d_scenarios_tracker_motion_model_is_3d():

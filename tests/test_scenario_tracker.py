@@ -54,7 +54,13 @@ def test_score_logic_with_wald_thresholds():
     tr = build_tracker(sc)
     assert tr.lifecycle is logic and tr.start_tracks == "new-track"
     assert sc.tracker.birth_gate == tr.birth_gate == 0.99995
+    assert sc.tracker.reacquire is tr.reacquire is True  # the default
     assert isinstance(tr.initiation, TwoPointInitiation) and tr.initiation is not init
+
+
+def test_reacquire_from_the_file():
+    sc = scenario_from_text(with_tracker_lines(OLD_LIFECYCLE + "\n  reacquire: false"))
+    assert sc.tracker.reacquire is False and build_tracker(sc).reacquire is False
 
 
 @pytest.mark.parametrize(
@@ -66,6 +72,7 @@ def test_score_logic_with_wald_thresholds():
         ("initiation: {method: two-point, max_sped: 3}", "did you mean 'max_speed'"),
         ("start_tracks: every", "known: unassigned, new-track"),
         ("birth_gate: 1.5", "birth_gate"),
+        ("reacquire: 1", "reacquire: expected true or false"),
     ],
 )
 def test_tracker_section_errors_name_file_line_and_key(lines, message):

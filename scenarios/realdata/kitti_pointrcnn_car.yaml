@@ -25,6 +25,9 @@ output:
 tracker:
   strategy: gnn-assoll       # gnn-maha, mht and jpda were within 0.3 MOTA of it (README)
   gate: 0.999
+  # re-acquisition (docs/lifecycle.md) off: on the training half it lowered sAMOTA 90.42 -> 88.15,
+  # the 3-D MOTA 83.81 -> 83.64 and the bird's-eye MOTA 84.06 -> 83.90 (gnn-assoll)
+  reacquire: false
   # P_D: the share of truth boxes with a detection within 2 m; beta_FD: the unmatched detections
   # per frame (2.7) over the bird's-eye field of about 80 m x 70 m; beta_NT: new cars per frame
   # over the same field, rounded. A grid of p_d 0.8 / 0.9 x beta_fd 2.5e-4 / 1e-3 stayed within

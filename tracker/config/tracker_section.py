@@ -81,6 +81,8 @@ class TrackerSpec:
     initiation: Initiation = field(default_factory=OnePointInitiation)
     start_tracks: StartTracks = "unassigned"
     birth_gate: float = 0.9999
+    #: a missed confirmed track takes a free detection inside its birth gate (Tracker reacquire)
+    reacquire: bool = True
     initial_tracks: InitialTracksSpec | None = None
     #: how a detection's confidence enters the likelihood (tracker.config.score_model)
     score_model: ScoreModel | None = None
@@ -285,6 +287,7 @@ def parse_tracker(tr: Node, names: list[str], truth_state: StateLayout = CV_2D) 
             "initiation",
             "start_tracks",
             "birth_gate",
+            "reacquire",
             "initial_tracks",
             "score_model",
         )
@@ -314,6 +317,7 @@ def parse_tracker(tr: Node, names: list[str], truth_state: StateLayout = CV_2D) 
             ("unassigned", "new-track")
         ),
         birth_gate=tr.child("birth_gate", 0.9999).number(0.0, 1.0, low_open=True),
+        reacquire=tr.child("reacquire", True).boolean(),
         initial_tracks=(
             parse_initial_tracks(tr.child("initial_tracks"), names, truth_state.dim)
             if tr.has("initial_tracks")

@@ -127,6 +127,13 @@ def birth_gate(value: float) -> float:
     return float(value)
 
 
+def flag(value: object, key: str) -> bool:
+    """A bool (not 0, 1 or a string)."""
+    if not isinstance(value, bool):
+        raise InputError(f"must be true or false, got {value!r}", key)
+    return value
+
+
 def prior(
     layout: StateLayout, time: float, x: object, P: object
 ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:

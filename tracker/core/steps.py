@@ -1,10 +1,12 @@
 """The steps of one scan that every strategy shares (docs/architecture.md, "One scan"):
-validate and predict (1-2), start tracks from detections (4c), update rows of tracks with
-their detections (5). :class:`tracker.core.Tracker` calls them in that order.
+validate and predict (1-2), re-acquire detections for missed tracks (4a'), start tracks from
+detections (4c), update rows of tracks with their detections (5).
+:class:`tracker.core.Tracker` calls them in that order.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from numbers import Real
@@ -13,7 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.association.pairs import ScanPairs
-from tracker.association.plan import SoftUpdate
+from tracker.association.params import AssociationParams
+from tracker.association.plan import ScanPlan, SoftUpdate
+from tracker.association.strategy import AssociationStrategy
 from tracker.core.imm_steps import imm_of, predict_imm, start_modes
 from tracker.core.protocols import Initiation
 from tracker.errors import DetectionError, InputError
@@ -97,6 +101,45 @@ def check_finite(tracks: TrackSet, what: str) -> None:
             " overflowed: check the magnitudes of the motion model, dt and R)",
             "scan",
         )
+
+
+def reacquire_missed(
+    strategy: AssociationStrategy,
+    plan: ScanPlan,
+    pairs: ScanPairs,
+    params: AssociationParams,
+    birth_gate: float,
+) -> ScanPlan:
+    """Step 4a': the confirmed tracks that a single-hypothesis ``plan`` leaves without a
+    detection take the free detections inside their birth gate, by the strategy's best
+    assignment of those tracks and detections alone (its costs, with ``birth_gate`` as the
+    gate). ``pairs`` are the scan's pairs, formed at the wider of the two gates.
+
+    Without it a detection between a missed track's assignment gate and its birth gate is used
+    by nobody: it updates no track and, being inside the birth gate, starts none. That is the
+    target's own detection when the track's prediction is off (a velocity estimated from a few
+    noisy detections): the track coasts, its covariance grows, the target is started again and
+    the coasting track takes a neighbour's detections (docs/lifecycle.md, "Re-acquisition").
+    The assignment of the other tracks is kept: only detections that no confirmed track took
+    and only tracks that took none are involved, so the plan stays a valid assignment (at most
+    one detection per track and one track per detection)."""
+    missed = (plan.det < 0).nonzero()[0]
+    free = plan.free()
+    if birth_gate <= params.gate_probability or not missed.size or not free.size:
+        return plan
+    near = pairs.gated(birth_gate).select(plan.src[missed], free)
+    if not near.size:
+        return plan
+    wide = dataclasses.replace(params, gate_probability=birth_gate)
+    best = strategy.assign(near, wide, k=1)[0]
+    taken = (best.det_track >= 0).nonzero()[0]
+    if not taken.size:
+        return plan
+    rows = missed[best.det_track[taken]]
+    det, label = plan.det.copy(), plan.det_label.copy()
+    det[rows] = free[taken]
+    label[free[taken]] = rows
+    return dataclasses.replace(plan, det=det, det_label=label)
 
 
 def initiate_tracks(

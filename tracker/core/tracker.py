@@ -18,7 +18,12 @@ from tracker.association.candidates import PairBudgetError
 from tracker.association.pairs import ScanPairs, scan_pairs
 from tracker.association.params import AssociationParams
 from tracker.association.plan import HypothesisManagement, ScanPlan
-from tracker.association.strategy import NEW_TRACK, AssociationStrategy, hypotheses_of
+from tracker.association.strategy import (
+    NEW_TRACK,
+    AssociationStrategy,
+    OneHypothesis,
+    hypotheses_of,
+)
 from tracker.core.decision import ScanDecision, scan_decision
 from tracker.core.imm_steps import imm_of, imm_pairs, imm_update_rows, start_modes
 from tracker.core.protocols import Initiation, StartTracks, TrackLogic
@@ -26,6 +31,7 @@ from tracker.core.steps import (
     check_finite,
     initiate_tracks,
     prepare_scan,
+    reacquire_missed,
     take_detection_extras,
     update_rows,
 )
@@ -88,6 +94,15 @@ class Tracker:
         target's own detection that fell just outside the assignment gate must not start a
         duplicate of its track. A confirmed track that got a detection excludes nothing (a
         target gives at most one detection per scan), so a target next to it can start one.
+    reacquire : bool
+        Under a single-hypothesis strategy (``gnn-maha``, ``gnn-assoll``, a registered strategy
+        without hypotheses of its own), a confirmed track that the best assignment leaves
+        without a detection takes a detection that no confirmed track took from inside its
+        birth gate, by the strategy's assignment of those tracks and detections (default
+        True; docs/lifecycle.md, "Re-acquisition"). Without it a detection between a missed
+        track's assignment gate and its birth gate updates no track and starts none.
+        ``mht`` and ``jpda`` form their hypotheses at the assignment gate; for them an
+        assignment gate equal to the birth gate closes that gap.
     filter : "ekf", "ukf" or a Filter
         How every track is predicted and updated (:mod:`tracker.filters.gaussian`): the Kalman
         filter, extended with Jacobians where a model is nonlinear (default, exact for linear
@@ -99,8 +114,9 @@ class Tracker:
         only.
 
     One scan (docs/architecture.md, "One scan"): the confirmed tracks take their detections
-    first, under the strategy's hypotheses (one for ``gnn-*``, K per cluster for ``mht``); the
-    tentative tracks then take theirs from the rest; what is left starts tentative tracks,
+    first, under the strategy's hypotheses (one for ``gnn-*``, K per cluster for ``mht``), the
+    missed ones of a single hypothesis those left inside their birth gate; the tentative tracks
+    then take theirs from the rest; what is left starts tentative tracks,
     outside the birth gate of every confirmed track left without a detection. A tentative
     track never competes with a confirmed one for a detection, so it cannot steal the
     detections of a target already held.
@@ -119,6 +135,7 @@ class Tracker:
         birth_gate: float = 0.9999,
         filter: str | Filter = "ekf",
         score_model: ScoreModel | None = None,
+        reacquire: bool = True,
     ) -> None:
         self.motion: MotionModel | ImmModels = checks.motion_model(motion)
         self.imm: ImmModels | None = self.motion if isinstance(self.motion, ImmModels) else None
@@ -131,6 +148,7 @@ class Tracker:
         self.filter_backend: FilterBackend = filter_backend
         self.start_tracks: StartTracks = checks.start_tracks(start_tracks)
         self.birth_gate = checks.birth_gate(birth_gate)
+        self.reacquire = checks.flag(reacquire, "reacquire")
         self.score_model = checks.score_model(score_model)
         checks.evidence_has_scores(self.lifecycle, self.score_model)
         self._filter_spec = filter
@@ -180,6 +198,7 @@ class Tracker:
             "filter_backend": self.filter_backend,
             "start_tracks": self.start_tracks,
             "birth_gate": self.birth_gate,
+            "reacquire": self.reacquire,
             "filter": self._filter_spec,
             "score_model": self.score_model,
         }
@@ -242,6 +261,9 @@ class Tracker:
         in_gate = pairs.gated(params.gate_probability)
         # 4a. the confirmed tracks take their detections, under the strategy's hypotheses
         plan = self.hypotheses.plan(in_gate.head(n_pool), params, predicted.id[:n_pool])
+        if self.reacquire and isinstance(self.hypotheses, OneHypothesis):
+            # 4a'. a confirmed track left without a detection takes one inside its birth gate
+            plan = reacquire_missed(self.strategy, plan, pairs, params, self.birth_gate)
         free = plan.free()
         # 4b. the tentative tracks take theirs from the detections left over
         t_det, t_label = self._tentative(in_gate, params, free, n_pool, n_tent)

@@ -39,7 +39,8 @@ def tracker_from_spec(
 
     Motion model and filter: the scenario's ``tracker.motion`` and ``tracker.filter``, or the
     variant's ``motion=NAME`` (a model of the scenario's ``tracker.motions``) and
-    ``filter=NAME``.
+    ``filter=NAME``; re-acquisition the scenario's ``tracker.reacquire`` or the variant's
+    ``reacquire=true|false``.
 
     For a scenario ``params`` are those of the first sensor; the frame loop
     (:func:`tracker.runner.loop.track_frames`) gives every scan its sensor's.
@@ -47,6 +48,7 @@ def tracker_from_spec(
     name, options = spec.strategy, dict(spec.strategy_options)
     motion = spec.motion
     filter_name = getattr(spec, "filter", "ekf")
+    reacquire = getattr(spec, "reacquire", True)
     if strategy is not None:
         variant = parse_variant(strategy, where="strategy")
         base = options if variant.name == spec.strategy else {}
@@ -63,6 +65,8 @@ def tracker_from_spec(
             motion = motions[variant.motion]
         if variant.filter is not None:
             filter_name = variant.filter
+        if variant.reacquire is not None:
+            reacquire = variant.reacquire
     kwargs.setdefault("filter", filter_name)
     kwargs.setdefault("score_model", getattr(spec, "score_model", None))
     return Tracker(
@@ -74,5 +78,6 @@ def tracker_from_spec(
         initiation=copy.deepcopy(spec.initiation),  # an initiation may keep per-tracker memory
         start_tracks=spec.start_tracks,
         birth_gate=spec.birth_gate,
+        reacquire=reacquire,
         **kwargs,
     )

@@ -398,6 +398,7 @@ def _settings(scenario: Scenario) -> dict[str, Any]:
     return {
         "gate": spec.gate,
         "birth_gate": spec.birth_gate,
+        "reacquire": spec.reacquire,
         "start_tracks": spec.start_tracks,
         "p_d": {k: v.p_d for k, v in per_sensor.items()},
         "beta_fd": {k: v.beta_fd for k, v in per_sensor.items()},

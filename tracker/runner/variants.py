@@ -15,10 +15,12 @@ A variant's options are added to the scenario's ``tracker.options`` when the sce
 is the same name, and replace them otherwise; a bare name gets the scenario's options for its own
 strategy, the defaults for any other (:func:`~tracker.runner.build.build_tracker`).
 
-Two keys are the tracker's, not the strategy's, so that one study compares motion models and
-filters on the same detections as it compares strategies: ``motion=NAME`` takes the motion
-model of that name from the scenario's ``tracker.motions`` (docs/scenarios.md), and
-``filter=ekf|ukf`` the filter: ``gnn-assoll:motion=cv,gnn-assoll:motion=ct,filter=ukf``.
+Three keys are the tracker's, not the strategy's, so that one study compares motion models,
+filters and the engine's re-acquisition on the same detections as it compares strategies:
+``motion=NAME`` takes the motion model of that name from the scenario's ``tracker.motions``
+(docs/scenarios.md), ``filter=ekf|ukf`` the filter, and ``reacquire=true|false`` replaces the
+scenario's ``tracker.reacquire`` (docs/lifecycle.md, "Re-acquisition"):
+``gnn-assoll:motion=cv,gnn-assoll:motion=ct,filter=ukf,gnn-assoll:reacquire=false``.
 """
 
 from __future__ import annotations
@@ -33,19 +35,21 @@ from tracker.strategies import make_strategy, option_names, strategy_names
 WHERE = "--strategies"
 
 #: The keys of a variant that configure the tracker rather than its strategy.
-TRACKER_KEYS = ("motion", "filter")
+TRACKER_KEYS = ("motion", "filter", "reacquire")
 
 
 @dataclass(frozen=True)
 class Variant:
     """One compared tracker: a registered strategy name and the options given to it, and the
-    scenario's motion model (by its name in ``tracker.motions``) and filter it uses (None: the
-    scenario's ``tracker.motion`` and ``tracker.filter``)."""
+    scenario's motion model (by its name in ``tracker.motions``), filter and re-acquisition it
+    uses (None: the scenario's ``tracker.motion``, ``tracker.filter`` and
+    ``tracker.reacquire``)."""
 
     name: str
     options: tuple[tuple[str, Any], ...] = ()
     motion: str | None = None
     filter: str | None = None
+    reacquire: bool | None = None
 
     @property
     def label(self) -> str:
@@ -53,6 +57,8 @@ class Variant:
         ``NAME:KEY=VALUE,...`` (the tracker's keys last)."""
         items = [f"{k}={_text(v)}" for k, v in self.options]
         items += [f"{k}={v}" for k, v in (("motion", self.motion), ("filter", self.filter)) if v]
+        if self.reacquire is not None:
+            items.append(f"reacquire={_text(self.reacquire)}")
         if not items:
             return self.name
         return self.name + ":" + ",".join(items)
@@ -124,6 +130,8 @@ def parse_variant(text: str, where: str = WHERE) -> Variant:
                     f"{text!r}: unknown filter {value!r} (known: {', '.join(FILTER_NAMES)})",
                     where,
                 )
+            if key == "reacquire" and value.lower() not in ("true", "false"):
+                raise InputError(f"{text!r}: reacquire must be true or false, got {value!r}", where)
             tracker_keys[key] = value
             continue
         if keys is not None and key not in keys:
@@ -141,8 +149,13 @@ def parse_variant(text: str, where: str = WHERE) -> Variant:
         raise InputError(f"{text!r}: {exc.detail}", where) from None
     except (TypeError, ValueError) as exc:
         raise InputError(f"{text!r}: {exc}", where) from None
+    reacquire = tracker_keys.get("reacquire")
     return Variant(
-        name, tuple(options.items()), tracker_keys.get("motion"), tracker_keys.get("filter")
+        name,
+        tuple(options.items()),
+        tracker_keys.get("motion"),
+        tracker_keys.get("filter"),
+        None if reacquire is None else reacquire.lower() == "true",
     )
 
 
