@@ -7,10 +7,11 @@ heterogeneous_sensors, heavy_clutter, births_deaths) it runs
 
     tracker compare scenarios/NAME.yaml --runs 100 --seed 2026 --mot \\
         --strategies gnn-maha,gnn-assoll,mht,jpda,gnn-assoll:log_det=false,\\
-                     gnn-assoll:dim_term=false \\
+                     gnn-assoll:dim_term=false,gnn-assoll:reacquire=false \\
         --out build/comparison/NAME
 
-(the two last are gnn-assoll without ln|S| and without n ln 2pi), keeps the full outputs in
+(the three last are gnn-assoll without ln|S|, without n ln 2pi and without re-acquisition,
+docs/lifecycle.md), keeps the full outputs in
 ``--work/<scenario>`` (an interrupted study continues where it stopped), copies ``summary.md``
 and the main plots to ``docs/figures/comparison/<scenario>/`` and writes
 ``docs/figures/comparison/tables.md``: per scenario the main metrics (mean [95 % interval])
@@ -43,7 +44,8 @@ SCENARIOS = (
 )
 NO_LOGDET = "gnn-assoll:log_det=false"
 NO_DIM = "gnn-assoll:dim_term=false"
-STRATEGIES = ("gnn-maha", "gnn-assoll", "mht", "jpda", NO_LOGDET, NO_DIM)
+NO_REACQ = "gnn-assoll:reacquire=false"
+STRATEGIES = ("gnn-maha", "gnn-assoll", "mht", "jpda", NO_LOGDET, NO_DIM, NO_REACQ)
 FIGURES = ("gospa", "correct_association_rate", "false_tracks", "missed_targets", "id_switches")
 #: Columns of the tables: run metric -> (header, digits after the point).
 TABLE = {
@@ -65,6 +67,7 @@ PAIRS = (
     ("gnn-assoll", NO_LOGDET),
     ("gnn-assoll", NO_DIM),
     (NO_LOGDET, "gnn-maha"),
+    ("gnn-assoll", NO_REACQ),
 )
 
 
