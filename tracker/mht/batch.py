@@ -1,8 +1,8 @@
 """The children of a scan's components of at most one detection in one batch of array
 operations (nearly every component of a sparse scan): a parent's tracks are all missed (and the
 detection, if any, unexplained: false), or the detection hits one of the parent's tracks in its
-gate (the others missed). Pruned by :class:`tracker.mht.pruning.Pruning`, as every component's
-children are."""
+gate (the others missed). Pruned as :class:`tracker.mht.pruning.Pruning` prunes every
+component's children."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Hypothesis, Links, ancestor, scan_links
 from tracker.mht.options import MhtOptions
-from tracker.mht.pruning import KEEP, STOP, Pruning
+from tracker.mht.pruning import kept_in_order
 from tracker.mht.scan_plan import KeptChildren
 
 
@@ -91,20 +91,9 @@ def _children(
 def _kept(
     c_h: NDArray[np.intp], c_score: NDArray[np.float64], par: _Parents, options: MhtOptions
 ) -> NDArray[np.intp]:
-    """The children that :class:`Pruning` keeps, slot by slot."""
-    c_slot = par.slot[c_h]
-    starts = np.flatnonzero(np.r_[True, c_slot[1:] != c_slot[:-1]]).tolist() + [c_h.size]
-    parent, score, anc = c_h.tolist(), c_score.tolist(), par.anc[c_h].tolist()
-    kept: list[int] = []
-    for a, b in zip(starts[:-1], starts[1:], strict=True):
-        pruning = Pruning(options)
-        for i in range(a, b):
-            verdict = pruning.offer(score[i], parent[i], anc[i])
-            if verdict == KEEP:
-                kept.append(i)
-            elif verdict == STOP:
-                break
-    return np.array(kept, np.intp)
+    """The children that :class:`Pruning` keeps, slot by slot
+    (:func:`~tracker.mht.pruning.kept_in_order`)."""
+    return kept_in_order(par.slot[c_h], c_h, c_score, par.anc[c_h], options)
 
 
 def _batch_links(

@@ -5,6 +5,9 @@ N = 0 keeps the best child only)."""
 
 from __future__ import annotations
 
+import numpy as np
+from numpy.typing import NDArray
+
 from tracker.mht.options import MhtOptions
 
 #: The verdicts of :meth:`Pruning.offer`.
@@ -53,3 +56,57 @@ class Pruning:
     def wants_more(self, parent: int) -> bool:
         """Whether a later child of ``parent`` could still be kept."""
         return self.n_kept < self.cap and self.count.get(parent, 0) < self.per_parent
+
+
+def kept_in_order(
+    slot: NDArray[np.intp],
+    parent: NDArray[np.intp],
+    score: NDArray[np.float64],
+    anc: NDArray[np.int64],
+    options: MhtOptions,
+) -> NDArray[np.intp]:
+    """The children that :class:`Pruning` keeps when every slot's children are offered to a
+    pruning of its own in the order given (the slots' runs contiguous, scores non-increasing
+    within a run): their indices, in order. ``parent`` (unique across the slots) and ``anc``
+    (its node N scans back) are per child.
+
+    The same verdicts as :meth:`Pruning.offer` in one pass of array operations: a run's first
+    child is kept; a later one is a candidate when its score is at least the first's plus
+    ``log_ratio`` and its ancestor is the first's; a parent keeps its first ``children``
+    candidates, and a run the first ``K`` (one when N = 0) of those."""
+    n = slot.size
+    if n == 0:
+        return np.zeros(0, np.intp)
+    start = _run_starts(slot)
+    run = np.repeat(np.arange(start.size), np.diff(np.r_[start, n]))
+    with np.errstate(invalid="ignore"):
+        floor = score[start] + options.log_ratio
+    ok = (score >= floor[run]) & (anc == anc[start][run])
+    ok[start] = True
+    idx = np.flatnonzero(ok)
+    idx = idx[_rank_in_group(parent[idx]) < options.children_per_parent]
+    cap = options.max_hypotheses if options.n_scan else 1
+    kept_slot = slot[idx]
+    return idx[_rank_in_run(kept_slot) < cap]
+
+
+def _run_starts(labels: NDArray[np.intp]) -> NDArray[np.intp]:
+    """Where each run of equal consecutive ``labels`` starts (``labels`` not empty)."""
+    return np.flatnonzero(np.r_[True, labels[1:] != labels[:-1]])
+
+
+def _rank_in_run(labels: NDArray[np.intp]) -> NDArray[np.intp]:
+    """Per item, how many items of its run of equal consecutive ``labels`` come before it."""
+    n = labels.size
+    if n == 0:
+        return np.zeros(0, np.intp)
+    start = _run_starts(labels)
+    return np.arange(n) - np.repeat(start, np.diff(np.r_[start, n]))
+
+
+def _rank_in_group(labels: NDArray[np.intp]) -> NDArray[np.intp]:
+    """Per item, how many earlier items have its label."""
+    order = np.argsort(labels, kind="stable")
+    rank = np.empty(labels.size, np.intp)
+    rank[order] = _rank_in_run(labels[order])
+    return rank
