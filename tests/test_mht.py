@@ -711,3 +711,86 @@ def test_closed_form_and_enumerated_children_equal_the_ranked_ones(seed, monkeyp
     monkeypatch.setattr(clusters, "_batched", lambda one, quiet: (one[:0], quiet))
     ranked = _dense_run(40, 400.0, 8, seed)
     assert _rounded(fast) == _rounded(ranked)
+
+
+def _components_of_random_scan(rng, n_comp: int):
+    """A scan of ``n_comp`` separate components (pool rows and detections of their own, pairs
+    shuffled), each with a few parents (all rows, the first row, the others, none)."""
+    from tracker.mht.hypotheses import Hypothesis
+    from tracker.mht.sources import Component
+
+    tracks, dets, hits, spec = [], [], [], []
+    row0 = det0 = 0
+    for _ in range(n_comp):
+        n_pool, n_d = int(rng.integers(1, 5)), int(rng.integers(2, 12))
+        t, d = np.nonzero(rng.random((n_pool, n_d)) < (2.0 / n_d))
+        h = rng.exponential(5.0, t.size) * 10.0 ** rng.uniform(-3, 3, t.size)
+        tracks.append(t + row0)
+        dets.append(d + det0)
+        hits.append(h)
+        spec.append((row0, n_pool, det0, n_d))
+        row0, det0 = row0 + n_pool, det0 + n_d
+    order = rng.permutation(sum(t.size for t in tracks))
+    track, det, hit = (np.concatenate(a)[order] for a in (tracks, dets, hits))
+    pairs = ScanPairs(
+        n_tracks=row0,
+        n_dets=det0,
+        track=track,
+        det=det,
+        d2_maha=hit,
+        log_det_s=np.zeros(track.size),
+        dim=np.full(track.size, 2),
+        det_dim=np.full(det0, 2),
+    )
+    comps = []
+    for r0, n_pool, d0, n_d in spec:
+        parents = [Hypothesis(np.arange(r0, r0 + n_pool), 0.0, ())]
+        if n_pool > 1:
+            parents.append(Hypothesis(np.array([r0]), -1.3, ()))
+            parents.append(Hypothesis(np.arange(r0 + 1, r0 + n_pool), -1.3, ()))
+        parents.append(Hypothesis(np.zeros(0, np.intp), -4.0, ()))
+        sel = np.flatnonzero((det >= d0) & (det < d0 + n_d))
+        comps.append(Component(parents, np.arange(d0, d0 + n_d), sel))
+    return pairs, hit, comps
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_listed_children_equal_each_components_enumeration_to_the_bit(seed):
+    """The children of several components enumerated together (array operations) are those
+    that each component's enumeration in Python hands out: the same components enumerated,
+    the same children in the same order, scores to the bit and the same detections per row;
+    also with an infinite pair cost, P_D = 1 and beta = 0."""
+    from tracker.mht.children import ScanCosts, ScanInput
+    from tracker.mht.listing import listed_children
+    from tracker.mht.sources import enumerated
+
+    rng = np.random.default_rng([seed, 5])
+    pairs, hit, comps = _components_of_random_scan(rng, int(rng.integers(1, 5)))
+    if seed % 5 == 1 and hit.size:
+        hit[0] = math.inf
+    miss = math.inf if seed % 4 == 3 else float(rng.uniform(0.5, 5))
+    false = math.inf if seed % 7 == 2 else float(rng.uniform(5, 15))
+    scan = ScanInput(
+        pairs, hit, ScanCosts(np.zeros((0, 0)), false, math.inf, miss), np.zeros(0, np.int64)
+    )
+    k = int(rng.integers(1, 30))
+    batch = listed_children(comps, scan, k)
+    first = 0
+    for i, comp in enumerate(comps):
+        source = enumerated(comp, scan, k)
+        assert bool(batch.enumerated[i]) == (source is not None)
+        if source is not None:
+            expected = []
+            while (child := source.pop()) is not None:
+                expected.append((child[0], child[1], list(child[2])))
+            mine = np.flatnonzero(batch.comp == i)
+            dets = batch.track_dets(mine).tolist()
+            got, at = [], 0
+            for c in mine.tolist():
+                n_rows = comp.parents[int(batch.parent[c]) - first].rows.size
+                got.append(
+                    (float(batch.score[c]), int(batch.parent[c]) - first, dets[at : at + n_rows])
+                )
+                at += n_rows
+            assert got == expected
+        first += len(comp.parents)

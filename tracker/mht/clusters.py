@@ -21,9 +21,11 @@ One scan (:meth:`ClusterHypotheses.plan`):
 
 The components of at most one detection, nearly all of a sparse scan, take steps 2-3 together in
 one batch of array operations (:mod:`tracker.mht.batch`: every track missed, or the detection
-hits one track). The children of a larger component come from :mod:`tracker.mht.sources`: by
-enumeration where each parent has few label vectors, the lazy merge of
-:mod:`tracker.mht.children` otherwise. A component with more detections than ``max_cluster`` is
+hits one track). The children of the larger components come by enumeration where each parent
+has few label vectors, for all such components together in array operations
+(:mod:`tracker.mht.listing`, pruned together by :func:`tracker.mht.pruning.kept_in_order`),
+and from :mod:`tracker.mht.sources` otherwise: the lazy merge of
+:mod:`tracker.mht.children`. A component with more detections than ``max_cluster`` is
 not ranked: each parent gets its best child only (:func:`tracker.mht.sources.best_only`), with a
 :class:`~tracker.errors.ClusterSizeWarning`. The plan of the scan, over a new pool of one row per
 distinct (pool row, detection), is made from every component's kept children
@@ -66,21 +68,24 @@ from tracker.errors import ClusterSizeWarning, NoHypothesisError
 from tracker.mht.batch import SimpleSlots, simple_children
 from tracker.mht.children import ScanCosts, ScanInput
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links, ancestor, scan_links
+from tracker.mht.kept import ComponentChildren, numbered
+from tracker.mht.listing import ListedBatch, listed_children
 from tracker.mht.merge import merged_hypotheses
 from tracker.mht.options import MhtOptions
-from tracker.mht.pruning import SKIP, STOP, Pruning
+from tracker.mht.pruning import SKIP, STOP, Pruning, kept_in_order
 from tracker.mht.scan_graph import Grouped, ScanGraph, scan_graph
-from tracker.mht.scan_plan import Kept, scan_plan
-from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only, enumerated
+from tracker.mht.scan_plan import KeptChildren, scan_plan
+from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only
 from tracker.mht.split import settle
 
 __all__ = ["Cluster", "ClusterHypotheses", "Hypothesis"]
 
 
-def _closed_form(comp: Component, s: ScanInput, k: int) -> ChildSource | None:
-    """The children of a component with few label vectors per parent, listed in full
-    (enumerated); None when a parent has too many (then the lazy merge)."""
-    return enumerated(comp, s, k)
+def _closed_form(comps: list[Component], s: ScanInput, k: int) -> ListedBatch | None:
+    """The children of the components ``comps`` with few label vectors per parent, listed in
+    full (enumerated together, :func:`tracker.mht.listing.listed_children`; the others by the
+    lazy merge); None for none."""
+    return listed_children(comps, s, k) if comps else None
 
 
 def _batched(
@@ -161,10 +166,10 @@ class ClusterHypotheses:
         others = self._other_slots(graph, members, np.flatnonzero(~in_batch), s)
         if others is None:
             raise _no_hypothesis(pairs, params)
-        general, links = others
+        other, other_slot, links = others
         for slot, cl_links in zip(batch_slot.tolist(), batch_links, strict=True):
             links[slot] = cl_links
-        return scan_plan(batch, batch_slot, general, links, s)
+        return scan_plan(batch, batch_slot, other, other_slot, links, s)
 
     def _scan_input(
         self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]
@@ -211,21 +216,26 @@ class ClusterHypotheses:
 
     def _other_slots(
         self, graph: ScanGraph, members: Grouped, slots: NDArray[np.intp], s: ScanInput
-    ) -> tuple[dict[int, Kept], list[Links | None]] | None:
-        """The kept children and links of the ``slots`` outside the batch, one component at a
-        time; None when one of them has no possible child."""
+    ) -> tuple[KeptChildren, NDArray[np.intp], list[Links | None]] | None:
+        """The kept children of the ``slots`` outside the batch (slot ``i`` of them:
+        ``slots[i]``) and every slot's links (theirs set); None when one of them has no
+        possible child. Their merges are made first, slot by slot, their children then
+        numbered as if each slot's followed its merges (:func:`tracker.mht.kept.numbered`)."""
         n_c = graph.n_clusters
         with_dets, quiet = graph.with_dets, graph.quiet
         pairs_by_comp = Grouped.by(graph.det_comp[s.pairs.det], graph.dets_in.size)
-        general: dict[int, Kept] = {}
         links: list[Links | None] = [None] * (with_dets.size + quiet.size)
+        comps: list[Component] = []
+        merge_first: list[int] = []
+        no_dets = np.zeros(0, np.intp)
         for slot in slots.tolist():
+            merge_first.append(self._next_node)
             if slot < with_dets.size:
                 k = int(with_dets[slot])
                 nodes = members.of(k)
                 cls = nodes[nodes < n_c].tolist()
                 sel = pairs_by_comp.of(k)
-                got = self._component(cls, nodes[nodes >= n_c] - n_c, sel, s)
+                comps.append(Component(self._merged(cls), nodes[nodes >= n_c] - n_c, sel))
                 links[slot] = scan_links(
                     [self.clusters[c].links for c in cls],
                     s.ids[s.pairs.track[sel]],
@@ -234,45 +244,96 @@ class ClusterHypotheses:
                 )
             else:
                 c = int(quiet[slot - with_dets.size])
-                no_dets = np.zeros(0, np.intp)
-                got = self._component([c], no_dets, no_dets, s)
+                comps.append(Component(self._merged([c]), no_dets, no_dets))
                 links[slot] = self.clusters[c].links
+        merge_first.append(self._next_node)
+        children = self._children(comps, s)
+        if children is None:
+            return None
+        kept, self._next_node = numbered(children, merge_first, self.options.n_scan)
+        return kept, slots, links
+
+    def _children(self, comps: list[Component], s: ScanInput) -> ComponentChildren | None:
+        """The kept children of the components ``comps``: those enumerated together
+        (:func:`_closed_form`) pruned together (:func:`~tracker.mht.pruning.kept_in_order`),
+        the others one at a time from their sources; None when one has no possible child."""
+        if not comps:
+            return ComponentChildren.none()
+        k = self.options.children_per_parent
+        costs = s.costs
+        capped = math.isfinite(costs.miss) and math.isfinite(costs.false)
+        big = [capped and c.dets.size > self.options.max_cluster for c in comps]
+        small = [i for i, b in enumerate(big) if not b]
+        listed = _closed_form([comps[i] for i in small], s, k)
+        parts = []
+        alone = [i for i, b in enumerate(big) if b]
+        if listed is not None:
+            parts.append(self._listed_kept(listed, [comps[i] for i in small], small))
+            alone += [i for i, e in zip(small, listed.enumerated.tolist(), strict=True) if not e]
+        else:
+            alone += small
+        for i in sorted(alone):
+            got = self._component(comps[i], self._source(comps[i], s, big[i]), i)
             if got is None:
                 return None
-            general[slot] = got
-        return general, links
+            parts.append(got)
+        joined = ComponentChildren.joined(parts)
+        if np.unique(joined.comp).size < len(comps):
+            return None
+        return joined
 
-    def _source(self, comp: Component, s: ScanInput) -> ChildSource:
-        """Where the children of a component come from (module docstring)."""
-        k = self.options.children_per_parent
-        limit = self.options.max_cluster
-        costs = s.costs
-        n_dets = comp.dets.size
-        if n_dets > limit and math.isfinite(costs.miss) and math.isfinite(costs.false):
+    def _listed_kept(
+        self, listed: ListedBatch, comps: list[Component], index: list[int]
+    ) -> ComponentChildren:
+        """The kept children of the enumerated components (``index``: their numbers)."""
+        n = self.options.n_scan
+        parents = [h for c in comps for h in c.parents]
+        anc = np.array([ancestor(h.path, n) for h in parents], np.int64)
+        keep = kept_in_order(
+            listed.comp, listed.parent, listed.score, anc[listed.parent], self.options
+        )
+        par = listed.parent[keep]
+        lengths = listed.flat.n_rows[par]
+        starts = listed.flat.row_start[par]
+        ends = np.cumsum(lengths)
+        idx = np.repeat(starts - (ends - lengths), lengths) + np.arange(
+            int(ends[-1]) if ends.size else 0
+        )
+        return ComponentChildren(
+            np.array(index, np.intp)[listed.comp[keep]],
+            [parents[p] for p in par.tolist()],
+            listed.score[keep],
+            lengths,
+            listed.flat.rows[idx],
+            listed.track_dets(keep),
+        )
+
+    def _source(self, comp: Component, s: ScanInput, big: bool) -> ChildSource:
+        """Where the children of a component that is not enumerated come from (module
+        docstring): its parents' best only when it is ``big`` (more detections than
+        ``max_cluster``), else the lazy merge."""
+        if big:
+            limit = self.options.max_cluster
             n_rows = sum(len(h.rows) for h in comp.parents)
             warnings.warn(
-                f"mht: a cluster of {n_dets} detections (and {len(comp.parents)} hypotheses"
-                f" over {n_rows} track rows) is larger than max_cluster = {limit}: each"
-                " hypothesis keeps only its best child in this scan (no k-best ranking)",
+                f"mht: a cluster of {comp.dets.size} detections (and {len(comp.parents)}"
+                f" hypotheses over {n_rows} track rows) is larger than max_cluster = {limit}:"
+                " each hypothesis keeps only its best child in this scan (no k-best ranking)",
                 ClusterSizeWarning,
                 stacklevel=6,
             )
             return best_only(comp, s)
-        source = _closed_form(comp, s, k)
-        if source is None:
-            source = RankedChildren.of(comp, s, k)
-        return source
+        return RankedChildren.of(comp, s, self.options.children_per_parent)
 
-    def _component(
-        self, cls: list[int], dets: NDArray[np.intp], sel: NDArray[np.intp], s: ScanInput
-    ) -> Kept | None:
-        """The kept children of the merged clusters ``cls`` that share the detections ``dets``
-        (``sel``: their gated pairs), pruned as they come off their source."""
-        parents = self._merged(cls)
-        source = self._source(Component(parents, dets, sel), s)
+    def _component(self, comp: Component, source: ChildSource, i: int) -> ComponentChildren | None:
+        """The kept children of the component ``comp`` (number ``i``), pruned as they come off
+        its ``source``; None when it has none."""
+        parents, dets = comp.parents, comp.dets
         pruning = Pruning(self.options)
         n = self.options.n_scan
-        kept: list[tuple[float, Hypothesis, NDArray[np.intp]]] = []
+        scores: list[float] = []
+        kept: list[Hypothesis] = []
+        track_dets: list[NDArray[np.intp]] = []
         while not pruning.full:
             child = source.pop()
             if child is None:
@@ -284,23 +345,22 @@ class ClusterHypotheses:
                 break
             if verdict == SKIP:
                 continue
-            kept.append((score, parent, source.track_det(child, parent, dets)))  # type: ignore[arg-type]
+            scores.append(score)
+            kept.append(parent)
+            track_dets.append(np.asarray(source.track_det(child, parent, dets), np.intp))
             if pruning.wants_more(p):
                 source.expand()
         if not kept:
             return None
-        return self._keep(kept)
-
-    def _keep(self, kept: list[tuple[float, Hypothesis, NDArray[np.intp]]]) -> Kept:
-        """Children as new hypotheses (scores, new path nodes) and their rows' detections."""
-        n = self.options.n_scan
-        hyps, track_dets = [], []
-        for score, parent, td in kept:
-            path = (parent.path + (self._next_node,))[-n:] if n else ()
-            self._next_node += 1
-            hyps.append(Hypothesis(parent.rows, score, path))
-            track_dets.append(td)
-        return hyps, track_dets
+        lengths = np.array([h.rows.size for h in kept], np.intp)
+        return ComponentChildren(
+            np.full(len(kept), i, np.intp),
+            kept,
+            np.array(scores, np.float64),
+            lengths,
+            np.concatenate([h.rows for h in kept]).astype(np.intp, copy=False),
+            np.concatenate(track_dets),
+        )
 
     def _merged(self, cls: list[int]) -> list[Hypothesis]:
         """The K most probable hypotheses of the union of the clusters ``cls``

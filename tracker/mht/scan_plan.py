@@ -15,10 +15,6 @@ from tracker.association.strategy import FALSE_TRACK
 from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
 
-Kept = tuple[list[Hypothesis], list[NDArray[np.intp]]]
-"""A component's kept children: hypotheses over the old pool rows, and the detection of each
-of their rows (-1: missed)."""
-
 
 @dataclass(frozen=True)
 class KeptChildren:
@@ -39,32 +35,24 @@ class KeptChildren:
 
 
 def _all_children(
-    batch: KeptChildren, batch_slot: NDArray[np.intp], general: dict[int, Kept], n_slots: int
+    batch: KeptChildren,
+    batch_slot: NDArray[np.intp],
+    other: KeptChildren,
+    other_slot: NDArray[np.intp],
+    n_slots: int,
 ) -> KeptChildren:
-    """The children of every slot: the batch's (of the slots ``batch_slot``), then those of the
-    other slots (``general``) after them."""
-    ch_rows, ch_dets, ch_len = [batch.rows], [batch.dets], [batch.lengths]
-    scores, paths = batch.scores, batch.paths
+    """The children of every slot: the batch's (of the slots ``batch_slot``), then the others'
+    (of the slots ``other_slot``) after them."""
     first = np.zeros(n_slots, np.intp)
     count = np.zeros(n_slots, np.intp)
-    first[batch_slot] = batch.first
-    count[batch_slot] = batch.count
-    n_child = len(batch.scores)
-    for slot, (hyps, track_dets) in general.items():
-        first[slot], count[slot] = n_child, len(hyps)
-        n_child += len(hyps)
-        for h, td in zip(hyps, track_dets, strict=True):
-            ch_rows.append(h.rows)
-            ch_dets.append(td)
-            scores.append(h.log_score)
-            paths.append(h.path)
-        ch_len.append(np.array([len(h.rows) for h in hyps], np.intp))
+    first[batch_slot], count[batch_slot] = batch.first, batch.count
+    first[other_slot], count[other_slot] = other.first + len(batch.scores), other.count
     return KeptChildren(
-        np.concatenate(ch_rows).astype(np.intp, copy=False),
-        np.concatenate(ch_dets).astype(np.intp, copy=False),
-        np.concatenate(ch_len).astype(np.intp, copy=False),
-        scores,
-        paths,
+        np.concatenate([batch.rows, other.rows]).astype(np.intp, copy=False),
+        np.concatenate([batch.dets, other.dets]).astype(np.intp, copy=False),
+        np.concatenate([batch.lengths, other.lengths]).astype(np.intp, copy=False),
+        batch.scores + other.scores,
+        batch.paths + other.paths,
         first,
         count,
     )
@@ -73,15 +61,17 @@ def _all_children(
 def scan_plan(
     batch: KeptChildren,
     batch_slot: NDArray[np.intp],
-    general: dict[int, Kept],
+    other: KeptChildren,
+    other_slot: NDArray[np.intp],
     links: list[Links | None],
     s: ScanInput,
 ) -> ScanPlan:
-    """The plan of the scan: every slot's kept children (the batch's, then the others') over
-    the new pool, one row per distinct (pool row, detection), and the best child's labels;
-    ``links`` are the slots' new clusters' links."""
+    """The plan of the scan: every slot's kept children (the batch's of the slots
+    ``batch_slot``, then the others' of ``other_slot``) over the new pool, one row per
+    distinct (pool row, detection), and the best child's labels; ``links`` are the slots' new
+    clusters' links."""
     n_slots = len(links)
-    kept = _all_children(batch, batch_slot, general, n_slots)
+    kept = _all_children(batch, batch_slot, other, other_slot, n_slots)
     base = s.pairs.n_dets + 1
     child_keys = kept.rows * base + kept.dets + 1
     keys = np.unique(child_keys)

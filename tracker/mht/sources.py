@@ -136,7 +136,9 @@ def enumerated(comp: Component, s: ScanInput, k: int) -> ListedChildren | None:
     one of the parent's gated tracks or is false; a track taken twice is no hypothesis), the
     costs and order of :func:`~tracker.mht.children.enumerated_hypotheses`; None when a parent
     has more than ``ENUMERATE_MAX`` of them. The scan costs of the mht have no new-track
-    alternative (a detection that no confirmed track explains costs ``false``)."""
+    alternative (a detection that no confirmed track explains costs ``false``). The tracker
+    enumerates many components at once (:func:`tracker.mht.listing.listed_children`, the same
+    children); this one component at a time is its reference."""
     parents, dets, sel = comp
     costs = s.costs
     det_list = dets.tolist()

@@ -1,0 +1,96 @@
+"""The kept children of the components outside the batch (more than one detection), from the
+enumeration of many components at once (:mod:`tracker.mht.listing`) and from the sources that
+hand out one component's children at a time (:mod:`tracker.mht.sources`), as
+:class:`~tracker.mht.scan_plan.KeptChildren` with their path nodes.
+
+The components' parents are merged first, one component after the other, and their merges take
+path nodes from a counter; in the order the components are listed a component's merges come
+before its kept children, so each component's merge nodes are moved up by the number of
+children kept before it (:func:`numbered`), and every node is the one that handling the
+components one at a time gives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tracker.mht.hypotheses import Hypothesis
+from tracker.mht.scan_plan import KeptChildren
+
+
+@dataclass(frozen=True)
+class ComponentChildren:
+    """Kept children, component after component (each's in the order kept): per child its
+    component (``comp``), parent, log score and number of rows (its parent's); the rows of
+    all of them and the detection of each (-1: missed), concatenated."""
+
+    comp: NDArray[np.intp]
+    parents: list[Hypothesis]
+    scores: NDArray[np.float64]
+    lengths: NDArray[np.intp]
+    rows: NDArray[np.intp]
+    dets: NDArray[np.intp]
+
+    @classmethod
+    def none(cls) -> ComponentChildren:
+        """No children."""
+        empty = np.zeros(0, np.intp)
+        return cls(empty, [], np.zeros(0), empty, empty, empty)
+
+    @classmethod
+    def joined(cls, parts: list[ComponentChildren]) -> ComponentChildren:
+        """The children of ``parts`` (each over its own components) in component order
+        (stable: a component's children keep their order)."""
+        comp = np.concatenate([p.comp for p in parts])
+        lengths = np.concatenate([p.lengths for p in parts])
+        order = np.argsort(comp, kind="stable")
+        start = np.cumsum(lengths) - lengths
+        n = lengths[order]
+        ends = np.cumsum(n)
+        idx = np.repeat(start[order] - (ends - n), n) + np.arange(int(ends[-1]) if n.size else 0)
+        parents = [h for p in parts for h in p.parents]
+        return cls(
+            comp[order],
+            [parents[i] for i in order.tolist()],
+            np.concatenate([p.scores for p in parts])[order],
+            n,
+            np.concatenate([p.rows for p in parts])[idx],
+            np.concatenate([p.dets for p in parts])[idx],
+        )
+
+
+def numbered(
+    ch: ComponentChildren, merge_first: list[int], n_scan: int
+) -> tuple[KeptChildren, int]:
+    """The children as :class:`KeptChildren` over the components (slot ``i``: component ``i``)
+    with their paths, and the next free node. ``merge_first[i]`` is the first node that the
+    merges of component ``i`` took when every component was merged before any child was
+    numbered (``merge_first[-1]``: the counter after the last); component ``i``'s merge nodes
+    and children are numbered as if each component's children were numbered right after its
+    merges."""
+    n_comps = len(merge_first) - 1
+    count = np.bincount(ch.comp, minlength=n_comps)
+    first = np.cumsum(count) - count
+    shift = first.tolist()  # children kept before each component
+    paths: list[tuple[int, ...]] = []
+    if n_scan:
+        lo, hi = merge_first[:-1], merge_first[1:]
+        for i, h, j in zip(
+            ch.comp.tolist(),
+            ch.parents,
+            (np.arange(ch.comp.size) - first[ch.comp]).tolist(),
+            strict=True,
+        ):
+            path, move = h.path, shift[i]
+            if move and hi[i] > lo[i]:  # the component's own merge nodes, moved up
+                path = tuple(x + move if x >= lo[i] else x for x in path)
+            paths.append((path + (hi[i] + move + j,))[-n_scan:])
+    else:
+        paths = [()] * ch.comp.size
+    kept = KeptChildren(
+        ch.rows, ch.dets, ch.lengths, ch.scores.tolist(), paths, first, count.astype(np.intp)
+    )
+    return kept, merge_first[-1] + int(ch.comp.size)
