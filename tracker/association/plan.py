@@ -4,6 +4,7 @@ the engine (docs/architecture.md, "One scan"), and the :class:`HypothesisManagem
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -51,7 +52,7 @@ class ScanPlan:
     src: NDArray[np.intp]
     det: NDArray[np.intp]
     det_label: NDArray[np.intp]
-    clusters: list[Any]
+    clusters: Sequence[Any]
     best: NDArray[np.bool_]
     ids: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     claimed: NDArray[np.bool_] | None = None

@@ -5,7 +5,9 @@ hypotheses over it (the new clusters), and the labels of the best children."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +34,83 @@ class KeptChildren:
     paths: list[tuple[int, ...]]
     first: NDArray[np.intp]
     count: NDArray[np.intp]
+
+
+@dataclass(frozen=True)
+class PlanClusters(Sequence[Cluster]):
+    """The plan's clusters (one per slot) in flat form: their hypotheses cluster after
+    cluster (``n_hyp`` per cluster), per hypothesis its number of rows, log score and path,
+    the rows of all of them concatenated (``rows``, over the new pool), and per cluster its
+    links. A sequence of :class:`~tracker.mht.hypotheses.Cluster`, each made when asked for
+    (:func:`tracker.mht.split.settle` reads the flat form)."""
+
+    rows: NDArray[np.intp]
+    lengths: NDArray[np.intp]
+    n_hyp: NDArray[np.intp]
+    scores: list[float]
+    paths: list[tuple[int, ...]]
+    links: list[Links]
+
+    @classmethod
+    def of_children(
+        cls, new_rows: NDArray[np.intp], kept: KeptChildren, links: list[Links]
+    ) -> PlanClusters:
+        """The clusters of the slots' kept children (``new_rows``: their rows over the new
+        pool, as ``kept.rows``)."""
+        n = kept.count
+        ends = np.cumsum(n)
+        order = np.repeat(kept.first - (ends - n), n) + np.arange(int(ends[-1]) if n.size else 0)
+        lengths = kept.lengths[order]
+        starts = np.cumsum(kept.lengths) - kept.lengths
+        r_ends = np.cumsum(lengths)
+        total = int(r_ends[-1]) if r_ends.size else 0
+        idx = np.repeat(starts[order] - (r_ends - lengths), lengths) + np.arange(total)
+        scores, paths = kept.scores, kept.paths
+        at = order.tolist()
+        return cls(
+            new_rows[idx], lengths, n, [scores[i] for i in at], [paths[i] for i in at], links
+        )
+
+    @classmethod
+    def of(cls, clusters: Sequence[Cluster]) -> PlanClusters:
+        """The flat form of ``clusters``."""
+        hyps = [h for c in clusters for h in c.hypotheses]
+        return cls(
+            np.concatenate([np.zeros(0, np.intp)] + [h.rows for h in hyps]).astype(np.intp),
+            np.array([h.rows.size for h in hyps], np.intp),
+            np.array([len(c.hypotheses) for c in clusters], np.intp),
+            [h.log_score for h in hyps],
+            [h.path for h in hyps],
+            [c.links for c in clusters],
+        )
+
+    def __len__(self) -> int:
+        return len(self.links)
+
+    @overload
+    def __getitem__(self, c: int) -> Cluster: ...
+
+    @overload
+    def __getitem__(self, c: slice) -> list[Cluster]: ...
+
+    def __getitem__(self, c: int | slice) -> Cluster | list[Cluster]:
+        """Cluster ``c`` (a list of them for a slice)."""
+        if isinstance(c, slice):
+            return [self[i] for i in range(len(self))[c]]
+        if not -len(self) <= c < len(self):
+            raise IndexError(c)
+        c %= len(self)
+        h0 = int(self.n_hyp[:c].sum())
+        r0 = int(self.lengths[:h0].sum())
+        hyps = []
+        for i in range(h0, h0 + int(self.n_hyp[c])):
+            n = int(self.lengths[i])
+            hyps.append(Hypothesis(self.rows[r0 : r0 + n], self.scores[i], self.paths[i]))
+            r0 += n
+        return Cluster(hyps, self.links[c])
+
+    def __iter__(self) -> Iterator[Cluster]:
+        return (self[c] for c in range(len(self)))
 
 
 def _all_children(
@@ -86,16 +165,6 @@ def scan_plan(
     hit_rows = best_rows[det[best_rows] >= 0]
     det_label = np.full(s.pairs.n_dets, FALSE_TRACK, np.intp)
     det_label[det[hit_rows]] = hit_rows
-    ends = np.cumsum(kept.lengths).tolist()
-    views = list(new_rows.reshape(-1, 1))  # one-element row arrays, made in one call
-    per_child = [
-        views[a] if b - a == 1 else new_rows[a:b]
-        for a, b in zip([0, *ends[:-1]], ends, strict=True)
-    ]
-    scores, paths = kept.scores, kept.paths
-    new_clusters = []
-    for slot, (a, n) in enumerate(zip(kept.first.tolist(), kept.count.tolist(), strict=True)):
-        hyps = [Hypothesis(per_child[i], scores[i], paths[i]) for i in range(a, a + n)]
-        new_clusters.append(Cluster(hyps, links[slot]))  # type: ignore[arg-type]
     src = src.astype(np.intp)
-    return ScanPlan(src, det.astype(np.intp), det_label, new_clusters, best, s.ids[src])
+    clusters = PlanClusters.of_children(new_rows, kept, links)  # type: ignore[arg-type]
+    return ScanPlan(src, det.astype(np.intp), det_label, clusters, best, s.ids[src])

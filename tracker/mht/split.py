@@ -13,16 +13,19 @@ from numpy.typing import NDArray
 from tracker.association.graph import component_labels
 from tracker.association.plan import ScanPlan
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
+from tracker.mht.scan_plan import PlanClusters
 
 
 @dataclass(frozen=True)
 class _Survivors:
-    """The plan's hypotheses flattened (``flat``; per cluster ``n_hyp``, first ``h_first``),
+    """The plan's hypotheses flattened (their log ``scores`` and ``paths``; per cluster
+    ``n_hyp``, first ``h_first``),
     their rows' new indices (``new_rows``, -1: deleted; per hypothesis from ``r_first``), the
     single surviving row of a one-row hypothesis (``single``, -1: none), and per cluster the
     first hypothesis of every distinct surviving row (``distinct``, ``n_distinct``)."""
 
-    flat: list[Hypothesis]
+    scores: list[float]
+    paths: list[tuple[int, ...]]
     n_hyp: list[int]
     h_first: list[int]
     r_first: list[int]
@@ -49,17 +52,17 @@ def one_target_clusters(
     return (~long & (id_min == id_max)).tolist()
 
 
-def _survivors(plan: ScanPlan, alive: NDArray[np.bool_]) -> _Survivors:
+def _survivors(pc: PlanClusters, ids: NDArray[np.int64], alive: NDArray[np.bool_]) -> _Survivors:
+    """The survivors of the plan's clusters ``pc`` (``ids``: the track ids of the new pool)."""
     new_index = np.cumsum(alive) - 1
     n_alive = int(alive.sum())
-    n_c = len(plan.clusters)
-    n_hyp = [len(cl.hypotheses) for cl in plan.clusters]
-    flat = [h for cl in plan.clusters for h in cl.hypotheses]
-    h_len = np.array([h.rows.size for h in flat], np.intp)
-    h_cluster = np.repeat(np.arange(n_c), n_hyp)
-    rows = np.concatenate([h.rows for h in flat]) if flat else np.zeros(0, np.intp)
-    one_target = one_target_clusters(n_c, h_cluster, h_len, rows, plan.ids)
-    single = np.full(len(flat), -1, np.intp)
+    n_c = len(pc)
+    n_hyp = pc.n_hyp.tolist()
+    h_len = pc.lengths
+    h_cluster = np.repeat(np.arange(n_c), pc.n_hyp)
+    rows = pc.rows
+    one_target = one_target_clusters(n_c, h_cluster, h_len, rows, ids)
+    single = np.full(h_len.size, -1, np.intp)
     one = h_len == 1
     got = alive[rows[np.cumsum(h_len)[one] - 1]]
     single[np.flatnonzero(one)[got]] = new_index[rows[np.cumsum(h_len)[one] - 1][got]]
@@ -69,7 +72,8 @@ def _survivors(plan: ScanPlan, alive: NDArray[np.bool_]) -> _Survivors:
     _, first_of = np.unique(key, return_index=True)
     distinct = np.sort(first_of)
     return _Survivors(
-        flat,
+        pc.scores,
+        pc.paths,
         n_hyp,
         [0, *np.cumsum(n_hyp).tolist()],
         [0, *np.cumsum(h_len).tolist()],
@@ -89,14 +93,14 @@ def _one_target(
     every hypothesis holds the same row or none."""
     if sv.n_distinct[c] == 1:
         i = sv.distinct[d]
-        settled.append(sv.flat[i].log_score)
+        settled.append(sv.scores[i])
         r = sv.single[i]
         return Cluster([Hypothesis(np.array([r]), 0.0, ())]) if r >= 0 else None
     empty = np.zeros(0, np.intp)
     hyps = []
     for i in sv.distinct[d : d + sv.n_distinct[c]]:
-        h = sv.flat[i]
-        hyps.append(Hypothesis(sv.views[i] if sv.single[i] >= 0 else empty, h.log_score, h.path))
+        rows = sv.views[i] if sv.single[i] >= 0 else empty
+        hyps.append(Hypothesis(rows, sv.scores[i], sv.paths[i]))
     return Cluster(hyps, {k: v for k, v in links.items() if v > oldest} if links else {})
 
 
@@ -110,20 +114,21 @@ def _general(
 ) -> list[Cluster]:
     """Cluster ``c``'s surviving hypotheses, distinct, with its common rows split off and its
     unlinked groups split apart."""
-    by_rows: dict[tuple[int, ...], Hypothesis] = {}
+    by_rows: dict[tuple[int, ...], int] = {}
     for i in range(sv.h_first[c], sv.h_first[c] + sv.n_hyp[c]):
         kept_rows = tuple(x for x in sv.new_rows[sv.r_first[i] : sv.r_first[i + 1]] if x >= 0)
         if kept_rows not in by_rows:  # hypotheses are best first: keep the more probable
-            by_rows[kept_rows] = sv.flat[i]
+            by_rows[kept_rows] = i
     # rows held by every hypothesis are independent of the rest: clusters of their own
     held = [set(r) for r in by_rows]
     common = sorted(held[0].intersection(*held[1:]))
     out = [Cluster([Hypothesis(np.array([r]), 0.0, ())]) for r in common]
+    scores, paths = sv.scores, sv.paths
     hyps = [
-        Hypothesis(np.array([x for x in r if x not in common], np.intp), h.log_score, h.path)
+        Hypothesis(np.array([x for x in r if x not in common], np.intp), scores[i], paths[i])
         if common
-        else Hypothesis(np.array(r, np.intp), h.log_score, h.path)
-        for r, h in by_rows.items()
+        else Hypothesis(np.array(r, np.intp), scores[i], paths[i])
+        for r, i in by_rows.items()
     ]
     if all(len(h.rows) == 0 for h in hyps):
         settled.append(hyps[0].log_score)
@@ -142,18 +147,21 @@ def settle(
     n_alive = int(alive.sum())
     row_ids = plan.ids[alive]
     oldest = scan - max(n_scan, 1)
-    sv = _survivors(plan, alive)
+    pc = (
+        plan.clusters if isinstance(plan.clusters, PlanClusters) else PlanClusters.of(plan.clusters)
+    )
+    sv = _survivors(pc, plan.ids, alive)
     clusters: list[Cluster] = []
     settled: list[float] = []
     d0 = 0
-    for c, cl in enumerate(plan.clusters):
+    for c, links in enumerate(pc.links):
         d, d0 = d0, d0 + sv.n_distinct[c]
         if sv.one_target[c]:
-            one = _one_target(sv, c, d, cl.links, oldest, settled)
+            one = _one_target(sv, c, d, links, oldest, settled)
             if one is not None:
                 clusters.append(one)
         else:
-            clusters.extend(_general(sv, c, cl.links, oldest, row_ids, settled))
+            clusters.extend(_general(sv, c, links, oldest, row_ids, settled))
     clusters.extend(Cluster([Hypothesis(np.array([n_alive + i]), 0.0, ())]) for i in range(n_new))
     return clusters, settled
 
