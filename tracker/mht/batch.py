@@ -109,15 +109,18 @@ def _batch_links(
         last_id = np.full(m, -1, np.int64)
         last_id[slot_of] = pair_ids
         several[slot_of[pair_ids != last_id[slot_of]]] = True
+    # the pairs of every slot, in pair order
+    by_slot = mine[np.argsort(pair_slot[mine], kind="stable")]
+    ends = np.cumsum(np.bincount(pair_slot[mine], minlength=m)).tolist()
     links: list[Links] = []
     for j, (old, d) in enumerate(zip(slots.links, slots.det.tolist(), strict=True)):
         if d < 0:
             links.append(old[0])
         elif several[j] or len(old) > 1:
-            sel = mine[pair_slot[mine] == j]
+            sel = by_slot[(ends[j - 1] if j else 0) : ends[j]]
             links.append(scan_links(old, s.ids[s.pairs.track[sel]], s.pairs.det[sel], scan))
-        else:
-            links.append(dict(old[0]))
+        else:  # links are never changed in place: the cluster's own
+            links.append(old[0])
     return links
 
 

@@ -29,7 +29,7 @@ def ancestor(path: tuple[int, ...], n_scan: int) -> int:
 Links = dict[tuple[int, int], int]
 
 
-@dataclass
+@dataclass(slots=True)
 class Cluster:
     """Ranked hypotheses (best first) over one set of targets.
 

@@ -74,23 +74,33 @@ def numbered(
     n_comps = len(merge_first) - 1
     count = np.bincount(ch.comp, minlength=n_comps)
     first = np.cumsum(count) - count
-    shift = first.tolist()  # children kept before each component
-    paths: list[tuple[int, ...]] = []
     if n_scan:
-        lo, hi = merge_first[:-1], merge_first[1:]
-        for i, h, j in zip(
-            ch.comp.tolist(),
-            ch.parents,
-            (np.arange(ch.comp.size) - first[ch.comp]).tolist(),
-            strict=True,
-        ):
-            path, move = h.path, shift[i]
-            if move and hi[i] > lo[i]:  # the component's own merge nodes, moved up
-                path = tuple(x + move if x >= lo[i] else x for x in path)
-            paths.append((path + (hi[i] + move + j,))[-n_scan:])
+        # child c of component i: node merge_first[i + 1] + c (its merges', then c children)
+        node = np.asarray(merge_first[1:], np.intp)[ch.comp] + np.arange(ch.comp.size)
+        paths = [(h.path + (v,))[-n_scan:] for h, v in zip(ch.parents, node.tolist(), strict=True)]
+        _move_merge_nodes(paths, first, count, merge_first)
     else:
         paths = [()] * ch.comp.size
     kept = KeptChildren(
         ch.rows, ch.dets, ch.lengths, ch.scores.tolist(), paths, first, count.astype(np.intp)
     )
     return kept, merge_first[-1] + int(ch.comp.size)
+
+
+def _move_merge_nodes(
+    paths: list[tuple[int, ...]],
+    first: NDArray[np.intp],
+    count: NDArray[np.intp],
+    merge_first: list[int],
+) -> None:
+    """Move up, in the children's ``paths`` (in place; component ``i``'s ``count[i]`` from
+    ``first[i]``), the merge nodes of every component (``merge_first[i]`` to
+    ``merge_first[i + 1]``) by the number of children kept before it, ``first[i]``; a path's
+    last node is the child's own."""
+    lo, hi = merge_first[:-1], merge_first[1:]
+    for i in [i for i in range(len(lo)) if hi[i] > lo[i] and first[i] > 0]:
+        a, move, low, high = int(first[i]), int(first[i]), lo[i], hi[i]
+        for c in range(a, a + int(count[i])):
+            path = paths[c]
+            moved = tuple(x + move if low <= x < high else x for x in path[:-1])
+            paths[c] = moved + path[-1:]

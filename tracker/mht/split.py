@@ -94,8 +94,9 @@ def _one_target(
     if sv.n_distinct[c] == 1:
         i = sv.distinct[d]
         settled.append(sv.scores[i])
-        r = sv.single[i]
-        return Cluster([Hypothesis(np.array([r]), 0.0, ())]) if r >= 0 else None
+        if sv.single[i] < 0:
+            return None
+        return Cluster([Hypothesis(sv.views[i], 0.0, ())], {})
     empty = np.zeros(0, np.intp)
     hyps = []
     for i in sv.distinct[d : d + sv.n_distinct[c]]:
