@@ -180,9 +180,10 @@ def split_unlinked(
     of every group is the projection of the best one, and the log score is kept (the best's
     goes to ``settled``).
     """
-    ids = np.unique(row_ids[np.concatenate([h.rows for h in hyps])])
-    if ids.size <= 1:
+    held = set(row_ids[np.concatenate([h.rows for h in hyps])].tolist())
+    if len(held) <= 1 or _linked(held, links):
         return [Cluster(hyps, links)]
+    ids = np.array(sorted(held), np.int64)
     index = {int(t): i for i, t in enumerate(ids.tolist())}
     u = [index[a] for a, b in links if a in index and b in index]
     v = [index[b] for a, b in links if a in index and b in index]
@@ -209,3 +210,22 @@ def split_unlinked(
         mine = set(members.tolist())
         out.append(Cluster(kept, {k: t for k, t in links.items() if k[0] in mine}))
     return out
+
+
+def _linked(ids: set[int], links: Links) -> bool:
+    """Whether the ``links`` between the targets ``ids`` join them all (one group)."""
+    root = {t: t for t in ids}
+
+    def find(a: int) -> int:
+        while root[a] != a:
+            root[a] = a = root[root[a]]
+        return a
+
+    groups = len(ids)
+    for a, b in links:
+        if a in root and b in root:
+            ra, rb = find(a), find(b)
+            if ra != rb:
+                root[max(ra, rb)] = min(ra, rb)
+                groups -= 1
+    return groups == 1
