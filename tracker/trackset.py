@@ -145,6 +145,28 @@ class TrackSet:
             }
         )
 
+    def select_concat(self, index: NDArray[np.intp], other: TrackSet) -> TrackSet:
+        """The tracks at the integer ``index`` followed by those of ``other``, as new arrays:
+        ``self.select(index).concat(other)`` with one copy of the rows instead of two."""
+        n = index.size
+        out = {}
+        for name in self._fields():
+            a, b = getattr(self, name), getattr(other, name)
+            arr = np.empty((n + b.shape[0],) + a.shape[1:], np.result_type(a.dtype, b.dtype))
+            np.take(a, index, axis=0, out=arr[:n])
+            arr[n:] = b
+            out[name] = arr
+        return TrackSet(**out)
+
+    def write_rows(self, rows: slice, part: TrackSet) -> None:
+        """Write, in place, the arrays of ``part`` (a set made from this one's ``rows``, e.g.
+        by :meth:`select` of the slice, whose fields some code then replaced) into those rows:
+        those that are not still views of this set's arrays."""
+        for name in self._fields():
+            dst, src = getattr(self, name), getattr(part, name)
+            if not np.may_share_memory(dst, src):
+                dst[rows] = src
+
     def copy(self, arrays: bool = True) -> TrackSet:
         """A copy; ``arrays=False`` shares the arrays (for a caller that assigns new ones
         instead of writing into them, as the prediction and :meth:`record_scan` do)."""

@@ -344,12 +344,17 @@ class Tracker:
         n_pool, n_tent = self._n_pool, len(self._tracks) - self._n_pool
         t_rows = np.arange(n_pool, n_pool + n_tent, dtype=np.intp)
         rows = np.concatenate([plan.src, t_rows])
-        # the plan's rows in order: the prediction itself (shared arrays: replaced below)
-        kept = predicted if _every_row(plan.src, n_pool) else predicted.select(rows)
+        # the plan's rows in order and the born ones, as new arrays (the update below writes
+        # into them); the plan's rows take their detections and counters in place
+        if _every_row(plan.src, n_pool):
+            tracks = predicted.concat(born)
+        else:
+            tracks = predicted.select_concat(rows, born)
+        kept = tracks.select(slice(0, rows.size))  # views of the kept rows
         kept.detection = np.concatenate([plan.det, t_det])
         kept.record_scan(kept.detection >= 0)
         take_detection_extras(kept, scan)
-        tracks = kept.concat(born)  # new arrays: the update below writes into them
+        tracks.write_rows(slice(0, rows.size), kept)
         n_b = len(born)
         det = np.concatenate([kept.detection, np.full(n_b, -1, np.intp)])
         rows = np.concatenate([rows, np.full(n_b, -1, np.intp)])
