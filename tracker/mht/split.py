@@ -86,23 +86,13 @@ def _survivors(pc: PlanClusters, ids: NDArray[np.int64], alive: NDArray[np.bool_
     )
 
 
-def _one_target(
-    sv: _Survivors, c: int, d: int, links: Links, oldest: int, settled: list[float]
-) -> Cluster | None:
-    """Cluster ``c`` of one target (its distinct hypotheses from ``d``): settled (None) when
-    every hypothesis holds the same row or none."""
-    if sv.n_distinct[c] == 1:
-        i = sv.distinct[d]
-        settled.append(sv.scores[i])
-        if sv.single[i] < 0:
-            return None
-        return Cluster([Hypothesis(sv.views[i], 0.0, ())], {})
+def _one_target(sv: _Survivors, hyps: list[int], links: Links, oldest: int) -> Cluster:
+    """The cluster of one target of the distinct hypotheses ``hyps`` (more than one), with
+    its links of the last N scans (those after ``oldest``)."""
     empty = np.zeros(0, np.intp)
-    hyps = []
-    for i in sv.distinct[d : d + sv.n_distinct[c]]:
-        rows = sv.views[i] if sv.single[i] >= 0 else empty
-        hyps.append(Hypothesis(rows, sv.scores[i], sv.paths[i]))
-    return Cluster(hyps, {k: v for k, v in links.items() if v > oldest} if links else {})
+    single, views, scores, paths = sv.single, sv.views, sv.scores, sv.paths
+    kept = [Hypothesis(views[i] if single[i] >= 0 else empty, scores[i], paths[i]) for i in hyps]
+    return Cluster(kept, {k: v for k, v in links.items() if v > oldest} if links else {})
 
 
 def _general(
@@ -154,15 +144,21 @@ def settle(
     sv = _survivors(pc, plan.ids, alive)
     clusters: list[Cluster] = []
     settled: list[float] = []
+    # one target: settled when every hypothesis holds the same row or none (its one row, if
+    # any, a cluster of its own), else its distinct hypotheses; the others by _general
+    distinct, single, views, scores = sv.distinct, sv.single, sv.views, sv.scores
     d0 = 0
-    for c, links in enumerate(pc.links):
-        d, d0 = d0, d0 + sv.n_distinct[c]
-        if sv.one_target[c]:
-            one = _one_target(sv, c, d, links, oldest, settled)
-            if one is not None:
-                clusters.append(one)
-        else:
+    for c, (links, one, n_d) in enumerate(zip(pc.links, sv.one_target, sv.n_distinct, strict=True)):
+        d, d0 = d0, d0 + n_d
+        if not one:
             clusters.extend(_general(sv, c, links, oldest, row_ids, settled))
+        elif n_d == 1:
+            i = distinct[d]
+            settled.append(scores[i])
+            if single[i] >= 0:
+                clusters.append(Cluster([Hypothesis(views[i], 0.0, ())], {}))
+        else:
+            clusters.append(_one_target(sv, distinct[d:d0], links, oldest))
     clusters.extend(Cluster([Hypothesis(np.array([n_alive + i]), 0.0, ())]) for i in range(n_new))
     return clusters, settled
 
