@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.children import ScanInput
-from tracker.mht.hypotheses import Hypothesis, Links, ancestor, scan_links
+from tracker.mht.hypotheses import Hypothesis, Links, scan_links
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import kept_in_order
 from tracker.mht.scan_plan import KeptChildren
@@ -45,17 +45,23 @@ class _Parents:
 
 
 def _parents(slot_parents: list[list[Hypothesis]], n_scan: int) -> _Parents:
+    """The hypotheses of the slots flattened (:class:`_Parents`); ``n_scan`` is N."""
     flat = [h for hyps in slot_parents for h in hyps]
-    n_h = np.array([len(hyps) for hyps in slot_parents], np.intp)
-    length = np.array([h.rows.size for h in flat], np.intp)
+    n_h = np.fromiter(map(len, slot_parents), np.intp, len(slot_parents))
+    rows, scores, paths = zip(*flat, strict=True) if flat else ((), (), ())
+    length = np.fromiter(map(len, rows), np.intp, len(flat))
+    if n_scan:  # ancestor(path, n_scan) of each
+        anc = [p[-n_scan] if len(p) >= n_scan else -1 for p in paths]
+    else:
+        anc = [-1] * len(flat)
     return _Parents(
         flat,
-        np.array([h.log_score for h in flat], np.float64),
+        np.array(scores, np.float64),
         length,
-        np.concatenate([h.rows for h in flat]).astype(np.intp, copy=False),
+        np.concatenate(rows).astype(np.intp, copy=False),
         np.cumsum(length) - length,
         np.repeat(np.arange(len(slot_parents)), n_h),
-        np.array([ancestor(h.path, n_scan) for h in flat], np.int64),
+        np.array(anc, np.int64),
     )
 
 

@@ -78,12 +78,11 @@ def scan_graph(clusters: list[Cluster], pairs: ScanPairs) -> ScanGraph:
     rows (every row belongs to one cluster)."""
     n_c, n_d = len(clusters), pairs.n_dets
     row_cluster = np.full(pairs.n_tracks, -1, np.intp)
-    flat = [h for cl in clusters for h in cl.hypotheses]
-    n_hyp = [len(cl.hypotheses) for cl in clusters]
-    h_len = [h.rows.size for h in flat]
-    row_cluster[np.concatenate([h.rows for h in flat])] = np.repeat(
-        np.repeat(np.arange(n_c), n_hyp), h_len
-    )
+    hyps = [cl.hypotheses for cl in clusters]
+    rows = [h.rows for hs in hyps for h in hs]
+    n_hyp = np.fromiter(map(len, hyps), np.intp, n_c)
+    h_len = np.fromiter(map(len, rows), np.intp, len(rows))
+    row_cluster[np.concatenate(rows)] = np.repeat(np.repeat(np.arange(n_c), n_hyp), h_len)
     comp = component_labels(n_c + n_d, row_cluster[pairs.track], n_c + pairs.det)
     n_comp = int(comp.max()) + 1
     cl_comp, det_comp = comp[:n_c], comp[n_c:]
