@@ -223,23 +223,30 @@ class ClusterHypotheses:
         numbered as if each slot's followed its merges (:func:`tracker.mht.kept.numbered`)."""
         n_c = graph.n_clusters
         with_dets, quiet = graph.with_dets, graph.quiet
+        n_w = with_dets.size
         pairs_by_comp = Grouped.by(graph.det_comp[s.pairs.det], graph.dets_in.size)
-        links: list[Links | None] = [None] * (with_dets.size + quiet.size)
+        p_order, p_start = pairs_by_comp.order, pairs_by_comp.starts.tolist()
+        p_ids, p_dets = s.ids[s.pairs.track[p_order]], s.pairs.det[p_order]
+        # a component's nodes: its clusters, then its detections (members are in node order)
+        n_cl = np.bincount(graph.cluster_comp, minlength=graph.dets_in.size).tolist()
+        nodes, start = members.order.tolist(), members.starts.tolist()
+        det_nodes = members.order - n_c
+        links: list[Links | None] = [None] * (n_w + quiet.size)
         comps: list[Component] = []
         merge_first: list[int] = []
         no_dets = np.zeros(0, np.intp)
         for slot in slots.tolist():
             merge_first.append(self._next_node)
-            if slot < with_dets.size:
+            if slot < n_w:
                 k = int(with_dets[slot])
-                nodes = members.of(k)
-                cls = nodes[nodes < n_c].tolist()
-                sel = pairs_by_comp.of(k)
-                comps.append(Component(self._merged(cls), nodes[nodes >= n_c] - n_c, sel))
+                a, m, b = start[k], start[k] + n_cl[k], start[k + 1]
+                cls = nodes[a:m]
+                pa, pb = p_start[k], p_start[k + 1]
+                comps.append(Component(self._merged(cls), det_nodes[m:b], p_order[pa:pb]))
                 links[slot] = scan_links(
                     [self.clusters[c].links for c in cls],
-                    s.ids[s.pairs.track[sel]],
-                    s.pairs.det[sel],
+                    p_ids[pa:pb],
+                    p_dets[pa:pb],
                     self._scan + 1,
                 )
             else:
