@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -18,6 +20,19 @@ class Hypothesis(NamedTuple):
     rows: NDArray[np.intp]
     log_score: float
     path: tuple[int, ...]
+
+
+#: Hypothesis(rows, log_score, path) from one tuple, without the named tuple's constructor in
+#: Python (``tuple.__new__`` itself): for the loops that make tens of thousands a scan.
+_new_hypothesis = functools.partial(tuple.__new__, Hypothesis)
+
+
+def hypotheses_of(
+    rows: Iterable[NDArray[np.intp]], scores: Iterable[float], paths: Iterable[tuple[int, ...]]
+) -> list[Hypothesis]:
+    """The hypotheses of the ``rows``, ``scores`` and ``paths`` taken in step, made at C speed
+    (equal to ``[Hypothesis(r, s, p) for r, s, p in zip(rows, scores, paths)]``)."""
+    return list(map(_new_hypothesis, zip(rows, scores, paths, strict=True)))  # type: ignore[arg-type]
 
 
 def ancestor(path: tuple[int, ...], n_scan: int) -> int:

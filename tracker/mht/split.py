@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from tracker.association.graph import component_labels
 from tracker.association.plan import ScanPlan
-from tracker.mht.hypotheses import Cluster, Hypothesis, Links
+from tracker.mht.hypotheses import Cluster, Hypothesis, Links, hypotheses_of
 from tracker.mht.scan_plan import PlanClusters
 
 
@@ -86,13 +86,19 @@ def _survivors(pc: PlanClusters, ids: NDArray[np.int64], alive: NDArray[np.bool_
     )
 
 
-def _one_target(sv: _Survivors, hyps: list[int], links: Links, oldest: int) -> Cluster:
-    """The cluster of one target of the distinct hypotheses ``hyps`` (more than one), with
-    its links of the last N scans (those after ``oldest``)."""
-    empty = np.zeros(0, np.intp)
-    single, views, scores, paths = sv.single, sv.views, sv.scores, sv.paths
-    kept = [Hypothesis(views[i] if single[i] >= 0 else empty, scores[i], paths[i]) for i in hyps]
-    return Cluster(kept, {k: v for k, v in links.items() if v > oldest} if links else {})
+def _several(sv: _Survivors) -> list[Hypothesis]:
+    """The distinct hypotheses of the one-target clusters that keep more than one, cluster
+    after cluster (rows: the surviving row, or none)."""
+    n_d = np.asarray(sv.n_distinct, np.intp)
+    wanted = np.repeat(np.asarray(sv.one_target, bool) & (n_d > 1), n_d)
+    index = np.asarray(sv.distinct, np.intp)[wanted].tolist()
+    views, single = sv.views, sv.single
+    rows = [views[i] if single[i] >= 0 else _NO_ROWS for i in index]
+    return hypotheses_of(rows, [sv.scores[i] for i in index], [sv.paths[i] for i in index])
+
+
+#: The rows of a hypothesis that holds none (never written: it has no element).
+_NO_ROWS = np.zeros(0, np.intp)
 
 
 def _general(
@@ -147,7 +153,8 @@ def settle(
     # one target: settled when every hypothesis holds the same row or none (its one row, if
     # any, a cluster of its own), else its distinct hypotheses; the others by _general
     distinct, single, views, scores = sv.distinct, sv.single, sv.views, sv.scores
-    d0 = 0
+    several = _several(sv)
+    d0 = h0 = 0
     for c, (links, one, n_d) in enumerate(zip(pc.links, sv.one_target, sv.n_distinct, strict=True)):
         d, d0 = d0, d0 + n_d
         if not one:
@@ -158,7 +165,9 @@ def settle(
             if single[i] >= 0:
                 clusters.append(Cluster([Hypothesis(views[i], 0.0, ())], {}))
         else:
-            clusters.append(_one_target(sv, distinct[d:d0], links, oldest))
+            kept = {k: v for k, v in links.items() if v > oldest} if links else {}
+            clusters.append(Cluster(several[h0 : h0 + n_d], kept))
+            h0 += n_d
     clusters.extend(Cluster([Hypothesis(np.array([n_alive + i]), 0.0, ())]) for i in range(n_new))
     return clusters, settled
 
