@@ -257,14 +257,25 @@ def listed_children(comps: list[Component], s: ScanInput, k: int) -> ListedBatch
         _vectors(np.flatnonzero((f.n_dets == n) & (size > 0)), n, size, stride, f, opt, s)
         for n in np.unique(f.n_dets[size > 0]).tolist()
     ]
-    parent = np.concatenate([np.zeros(0, np.intp)] + [g.parent for g in groups])
-    index = np.concatenate([np.zeros(0, np.intp)] + [g.index for g in groups])
-    cost = np.concatenate([np.zeros(0)] + [g.cost for g in groups])
-    group = np.repeat(np.arange(len(groups)), [g.parent.size for g in groups])
-    vector = np.concatenate([np.zeros(0, np.intp)] + [np.arange(g.parent.size) for g in groups])
+    # every vector in parent order, then vector order (each parent's are in one group)
+    n_vec = int(size.sum())
+    at = np.concatenate([np.zeros(0, np.intp)] + [g.index for g in groups])
+    at += (np.cumsum(size) - size)[
+        np.concatenate([np.zeros(0, np.intp)] + [g.parent for g in groups])
+    ]
+    parent = np.empty(n_vec, np.intp)
+    cost = np.empty(n_vec)
+    group = np.empty(n_vec, np.intp)
+    vector = np.empty(n_vec, np.intp)
+    start = 0
+    for gi, g in enumerate(groups):
+        mine = at[start : start + g.parent.size]
+        parent[mine], cost[mine], group[mine] = g.parent, g.cost, gi
+        vector[mine] = np.arange(g.parent.size)
+        start += g.parent.size
     # each parent's k cheapest possible vectors (ties in vector order), parent after parent
     order = np.flatnonzero(np.isfinite(cost))
-    order = order[np.lexsort((index[order], cost[order], parent[order]))]
+    order = order[np.lexsort((cost[order], parent[order]))]
     order = order[_rank_in_run(parent[order]) < k]
     score = f.score[parent[order]] - 0.5 * cost[order]
     possible = score > -math.inf  # impossible children (P_D 1, beta 0)
