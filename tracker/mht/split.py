@@ -101,6 +101,10 @@ def _several(sv: _Survivors) -> list[Hypothesis]:
 _NO_ROWS = np.zeros(0, np.intp)
 
 
+#: Whether a row's new index marks a surviving row (>= 0; -1: deleted).
+_SURVIVED = (-1).__lt__
+
+
 def _general(
     sv: _Survivors,
     c: int,
@@ -112,8 +116,9 @@ def _general(
     """Cluster ``c``'s surviving hypotheses, distinct, with its common rows split off and its
     unlinked groups split apart."""
     by_rows: dict[tuple[int, ...], int] = {}
+    new_rows, r_first = sv.new_rows, sv.r_first
     for i in range(sv.h_first[c], sv.h_first[c] + sv.n_hyp[c]):
-        kept_rows = tuple(x for x in sv.new_rows[sv.r_first[i] : sv.r_first[i + 1]] if x >= 0)
+        kept_rows = tuple(filter(_SURVIVED, new_rows[r_first[i] : r_first[i + 1]]))
         if kept_rows not in by_rows:  # hypotheses are best first: keep the more probable
             by_rows[kept_rows] = i
     # rows held by every hypothesis are independent of the rest: clusters of their own
