@@ -68,7 +68,12 @@ class PlanClusters(Sequence[Cluster]):
         scores, paths = kept.scores, kept.paths
         at = order.tolist()
         return cls(
-            new_rows[idx], lengths, n, [scores[i] for i in at], [paths[i] for i in at], links
+            new_rows[idx],
+            lengths,
+            n,
+            list(map(scores.__getitem__, at)),
+            list(map(paths.__getitem__, at)),
+            links,
         )
 
     @classmethod

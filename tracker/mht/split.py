@@ -94,7 +94,7 @@ def _several(sv: _Survivors) -> list[Hypothesis]:
     index = np.asarray(sv.distinct, np.intp)[wanted].tolist()
     views, single = sv.views, sv.single
     rows = [views[i] if single[i] >= 0 else _NO_ROWS for i in index]
-    return hypotheses_of(rows, [sv.scores[i] for i in index], [sv.paths[i] for i in index])
+    return hypotheses_of(rows, map(sv.scores.__getitem__, index), map(sv.paths.__getitem__, index))
 
 
 #: The rows of a hypothesis that holds none (never written: it has no element).
