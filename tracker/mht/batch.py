@@ -26,7 +26,7 @@ class SimpleSlots:
     none)."""
 
     parents: list[list[Hypothesis]]
-    links: list[list[Links]]
+    links: list[tuple[Links, ...]]
     det: NDArray[np.intp]
 
 

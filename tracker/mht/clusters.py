@@ -198,19 +198,19 @@ class ClusterHypotheses:
         """The batch's slots: the components ``comps`` of one detection (their clusters
         merged), then the clusters ``quiet``."""
         parents: list[list[Hypothesis]] = []
-        links: list[list[Links]] = []
+        links: list[tuple[Links, ...]] = []  # tuples: untracked by the collector when empty
         for k, c in zip(comps.tolist(), graph.comp_cluster[comps].tolist(), strict=True):
             if c >= 0:  # one cluster
                 parents.append(self.clusters[c].hypotheses)
-                links.append([self.clusters[c].links])
+                links.append((self.clusters[c].links,))
             else:
                 nodes = members.of(k)
                 cls = nodes[nodes < graph.n_clusters].tolist()
                 parents.append(self._merged(cls))
-                links.append([self.clusters[c].links for c in cls])
+                links.append(tuple(self.clusters[c].links for c in cls))
         for c in quiet.tolist():
             parents.append(self.clusters[c].hypotheses)
-            links.append([self.clusters[c].links])
+            links.append((self.clusters[c].links,))
         det = np.concatenate([graph.comp_det[comps], np.full(quiet.size, -1, np.intp)])
         return SimpleSlots(parents, links, det)
 

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import functools
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -62,7 +62,7 @@ class Cluster:
 
 
 def scan_links(
-    old: list[Links], pair_ids: NDArray[np.int64], pair_dets: NDArray[np.intp], scan: int
+    old: Sequence[Links], pair_ids: NDArray[np.int64], pair_dets: NDArray[np.intp], scan: int
 ) -> Links:
     """The links of merged clusters (``old``, theirs), with those of ``scan``: the ids whose
     tracks gate one detection (``pair_ids``, ``pair_dets``: the component's pairs)."""
