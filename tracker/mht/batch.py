@@ -16,6 +16,7 @@ from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Hypothesis, Links, scan_links
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import kept_in_order
+from tracker.mht.runs import ranges
 from tracker.mht.scan_plan import KeptChildren
 
 
@@ -156,9 +157,7 @@ def simple_children(
     k_h, k_pair, k_score = c_h[keep], c_pair[keep], c_score[keep]
     # the kept children's rows (their parents') and the detection of each (-1: missed)
     lengths = par.length[k_h]
-    ends = np.cumsum(lengths)
-    idx = np.repeat(par.start[k_h] - (ends - lengths), lengths) + np.arange(int(ends[-1]))
-    c_rows = par.rows[idx]
+    c_rows = par.rows[ranges(par.start[k_h], lengths)]
     hit_row = np.full(n_kept := k_h.size, -1, np.intp)
     hit_det = np.full(n_kept, -1, np.intp)
     hits = np.flatnonzero(k_pair >= 0)

@@ -73,6 +73,7 @@ from tracker.mht.listing import ListedBatch, listed_children
 from tracker.mht.merge import merged_hypotheses
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import SKIP, STOP, Pruning, kept_in_order
+from tracker.mht.runs import ranges
 from tracker.mht.scan_graph import Grouped, ScanGraph, scan_graph
 from tracker.mht.scan_plan import KeptChildren, scan_plan
 from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only
@@ -301,11 +302,7 @@ class ClusterHypotheses:
         )
         par = listed.parent[keep]
         lengths = listed.flat.n_rows[par]
-        starts = listed.flat.row_start[par]
-        ends = np.cumsum(lengths)
-        idx = np.repeat(starts - (ends - lengths), lengths) + np.arange(
-            int(ends[-1]) if ends.size else 0
-        )
+        idx = ranges(listed.flat.row_start[par], lengths)
         return ComponentChildren(
             np.array(index, np.intp)[listed.comp[keep]],
             [parents[p] for p in par.tolist()],

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.hypotheses import Hypothesis
+from tracker.mht.runs import ranges
 from tracker.mht.scan_plan import KeptChildren
 
 
@@ -47,10 +48,8 @@ class ComponentChildren:
         comp = np.concatenate([p.comp for p in parts])
         lengths = np.concatenate([p.lengths for p in parts])
         order = np.argsort(comp, kind="stable")
-        start = np.cumsum(lengths) - lengths
         n = lengths[order]
-        ends = np.cumsum(n)
-        idx = np.repeat(start[order] - (ends - n), n) + np.arange(int(ends[-1]) if n.size else 0)
+        idx = ranges((np.cumsum(lengths) - lengths)[order], n)
         parents = [h for p in parts for h in p.parents]
         return cls(
             comp[order],

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.children import ENUMERATE_MAX, ScanInput
-from tracker.mht.pruning import _rank_in_run
+from tracker.mht.runs import ranges, rank_in_run, within
 from tracker.mht.sources import Component
 
 
@@ -76,7 +76,7 @@ def _flat(comps: list[Component]) -> _Flat:
     n_rows = np.array([h.rows.size for h in parents], np.intp)
     rows = np.concatenate([h.rows for h in parents]).astype(np.intp, copy=False)
     row_parent = np.repeat(np.arange(len(parents)), n_rows)
-    row_col = np.arange(rows.size) - np.repeat(np.cumsum(n_rows) - n_rows, n_rows)
+    row_col = within(n_rows)
     n_dets = np.array([c.dets.size for c in comps], np.intp)[comp]
     return _Flat(
         comp,
@@ -109,9 +109,7 @@ def _options(comps: list[Component], f: _Flat, s: ScanInput) -> _Options:
     of its component with a finite pair cost."""
     det_local = np.full(s.pairs.n_dets, -1, np.intp)
     n_d = np.array([c.dets.size for c in comps], np.intp)
-    det_local[np.concatenate([c.dets for c in comps])] = np.arange(n_d.sum()) - np.repeat(
-        np.cumsum(n_d) - n_d, n_d
-    )
+    det_local[np.concatenate([c.dets for c in comps])] = within(n_d)
     sel = np.concatenate([c.sel for c in comps]).astype(np.intp, copy=False)
     hit = s.hit[sel]
     sel, hit = sel[np.isfinite(hit)], hit[np.isfinite(hit)]
@@ -122,7 +120,7 @@ def _options(comps: list[Component], f: _Flat, s: ScanInput) -> _Options:
     first = np.searchsorted(p_row, f.rows, "left")
     count = np.searchsorted(p_row, f.rows, "right") - first
     e_src = np.repeat(np.arange(f.rows.size), count)
-    e_pair = np.repeat(first - (np.cumsum(count) - count), count) + np.arange(e_src.size)
+    e_pair = ranges(first, count)
     e_col = f.row_col[e_src]
     e_slot = f.det_base[f.row_parent[e_src]] + p_det[e_pair]
     order = np.lexsort((e_col, e_slot))
@@ -188,7 +186,7 @@ def _vectors(
     :func:`tracker.mht.sources.enumerated` sums them."""
     sz = size[parents]
     parent = np.repeat(parents, sz)
-    index = np.arange(parent.size) - np.repeat(np.cumsum(sz) - sz, sz)
+    index = within(sz)
     slot = f.det_base[parent][:, None] + np.arange(n)
     digit = (index[:, None] // stride[slot]) % opt.n_opt[slot]
     hit = digit < opt.n_gated[slot]
@@ -276,7 +274,7 @@ def listed_children(comps: list[Component], s: ScanInput, k: int) -> ListedBatch
     # each parent's k cheapest possible vectors (ties in vector order), parent after parent
     order = np.flatnonzero(np.isfinite(cost))
     order = order[np.lexsort((cost[order], parent[order]))]
-    order = order[_rank_in_run(parent[order]) < k]
+    order = order[rank_in_run(parent[order]) < k]
     score = f.score[parent[order]] - 0.5 * cost[order]
     possible = score > -math.inf  # impossible children (P_D 1, beta 0)
     order, score = order[possible], score[possible]

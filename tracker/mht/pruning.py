@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.options import MhtOptions
+from tracker.mht.runs import rank_in_group, rank_in_run, run_starts
 
 #: The verdicts of :meth:`Pruning.offer`.
 KEEP, SKIP, STOP = 0, 1, 2
@@ -77,36 +78,14 @@ def kept_in_order(
     n = slot.size
     if n == 0:
         return np.zeros(0, np.intp)
-    start = _run_starts(slot)
+    start = run_starts(slot)
     run = np.repeat(np.arange(start.size), np.diff(np.r_[start, n]))
     with np.errstate(invalid="ignore"):
         floor = score[start] + options.log_ratio
     ok = (score >= floor[run]) & (anc == anc[start][run])
     ok[start] = True
     idx = np.flatnonzero(ok)
-    idx = idx[_rank_in_group(parent[idx]) < options.children_per_parent]
+    idx = idx[rank_in_group(parent[idx]) < options.children_per_parent]
     cap = options.max_hypotheses if options.n_scan else 1
     kept_slot = slot[idx]
-    return idx[_rank_in_run(kept_slot) < cap]
-
-
-def _run_starts(labels: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Where each run of equal consecutive ``labels`` starts (``labels`` not empty)."""
-    return np.flatnonzero(np.r_[True, labels[1:] != labels[:-1]])
-
-
-def _rank_in_run(labels: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Per item, how many items of its run of equal consecutive ``labels`` come before it."""
-    n = labels.size
-    if n == 0:
-        return np.zeros(0, np.intp)
-    start = _run_starts(labels)
-    return np.arange(n) - np.repeat(start, np.diff(np.r_[start, n]))
-
-
-def _rank_in_group(labels: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Per item, how many earlier items have its label."""
-    order = np.argsort(labels, kind="stable")
-    rank = np.empty(labels.size, np.intp)
-    rank[order] = _rank_in_run(labels[order])
-    return rank
+    return idx[rank_in_run(kept_slot) < cap]

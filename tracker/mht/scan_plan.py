@@ -16,6 +16,7 @@ from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK
 from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
+from tracker.mht.runs import ranges
 
 
 @dataclass(frozen=True)
@@ -58,13 +59,9 @@ class PlanClusters(Sequence[Cluster]):
         """The clusters of the slots' kept children (``new_rows``: their rows over the new
         pool, as ``kept.rows``)."""
         n = kept.count
-        ends = np.cumsum(n)
-        order = np.repeat(kept.first - (ends - n), n) + np.arange(int(ends[-1]) if n.size else 0)
+        order = ranges(kept.first, n)
         lengths = kept.lengths[order]
-        starts = np.cumsum(kept.lengths) - kept.lengths
-        r_ends = np.cumsum(lengths)
-        total = int(r_ends[-1]) if r_ends.size else 0
-        idx = np.repeat(starts[order] - (r_ends - lengths), lengths) + np.arange(total)
+        idx = ranges((np.cumsum(kept.lengths) - kept.lengths)[order], lengths)
         scores, paths = kept.scores, kept.paths
         at = order.tolist()
         return cls(
