@@ -632,6 +632,20 @@ def test_n_scan_pruning_at_n_zero_keeps_the_best_child_only(n_dets):
     assert src[cluster.hypotheses[0].rows].tolist() == [0]
 
 
+def _plain_pairs(n_tracks: int, n_dets: int, track, det, d2) -> ScanPairs:
+    """Gated pairs of 2-D detections with the Mahalanobis distances ``d2`` and ln|S| = 0."""
+    return ScanPairs(
+        n_tracks=n_tracks,
+        n_dets=n_dets,
+        track=track,
+        det=det,
+        d2_maha=d2,
+        log_det_s=np.zeros(track.size),
+        dim=np.full(track.size, 2),
+        det_dim=np.full(n_dets, 2),
+    )
+
+
 @pytest.mark.parametrize("seed", range(12))
 def test_enumerated_children_equal_enumerated_hypotheses_to_the_bit(seed):
     """The children that a component's enumeration hands out (plain Python) are each parent's
@@ -647,16 +661,7 @@ def test_enumerated_children_equal_enumerated_hypotheses_to_the_bit(seed):
     gated = rng.random((n_pool, n_d)) < (2.0 / n_d)
     track, det_ = np.nonzero(gated)
     hit = rng.exponential(5.0, track.size) * 10.0 ** rng.uniform(-3, 3, track.size)
-    pairs = ScanPairs(
-        n_tracks=n_pool,
-        n_dets=n_d,
-        track=track,
-        det=det_,
-        d2_maha=hit,
-        log_det_s=np.zeros(track.size),
-        dim=np.full(track.size, 2),
-        det_dim=np.full(n_d, 2),
-    )
+    pairs = _plain_pairs(n_pool, n_d, track, det_, hit)
     miss = math.inf if seed % 4 == 3 else float(rng.uniform(0.5, 5))
     costs = ScanCosts(np.zeros((0, 0)), float(rng.uniform(5, 15)), math.inf, miss)
     parents = [
@@ -732,16 +737,7 @@ def _components_of_random_scan(rng, n_comp: int):
         row0, det0 = row0 + n_pool, det0 + n_d
     order = rng.permutation(sum(t.size for t in tracks))
     track, det, hit = (np.concatenate(a)[order] for a in (tracks, dets, hits))
-    pairs = ScanPairs(
-        n_tracks=row0,
-        n_dets=det0,
-        track=track,
-        det=det,
-        d2_maha=hit,
-        log_det_s=np.zeros(track.size),
-        dim=np.full(track.size, 2),
-        det_dim=np.full(det0, 2),
-    )
+    pairs = _plain_pairs(row0, det0, track, det, hit)
     comps = []
     for r0, n_pool, d0, n_d in spec:
         parents = [Hypothesis(np.arange(r0, r0 + n_pool), 0.0, ())]
