@@ -433,12 +433,15 @@ class Tracker:
         """The best hypothesis's confirmed tracks and the tentative tracks, in id order."""
         n_pool = self._n_pool
         rows = self.hypotheses.best_rows(n_pool)
-        out = self._tracks
+        tracks = self._tracks
+        index = None  # every row, in order
         if not _every_row(rows, n_pool):
-            out = out.select(np.concatenate([rows, np.arange(n_pool, len(out), dtype=np.intp)]))
-        if out.id.size < 2 or bool((out.id[1:] > out.id[:-1]).all()):  # ids are distinct
-            return out
-        return out.select(np.argsort(out.id, kind="stable"))
+            index = np.concatenate([rows, np.arange(n_pool, len(tracks), dtype=np.intp)])
+        ids = tracks.id if index is None else tracks.id[index]
+        if ids.size < 2 or bool((ids[1:] > ids[:-1]).all()):  # ids are distinct
+            return tracks if index is None else tracks.select(index)
+        order = np.argsort(ids, kind="stable")  # one copy of the rows, in id order
+        return tracks.select(order if index is None else index[order])
 
     @property
     def last_decision(self) -> ScanDecision | None:
