@@ -1,5 +1,6 @@
 """The fast paths of a scan of a few tracks and detections against the general ones, bit for
-bit: the assignment's loop over a handful of pairs (tracker.association.sparse_assignment), the
+bit: the assignment's loop over a handful of pairs and its components and bookkeeping in
+Python scalars (tracker.association.sparse_assignment), the
 components' sorted distinct nodes (tracker.components), the 2 x 2 trace of the candidate bound
 (tracker.association.candidates), the linear model's shared H in the update
 (tracker.filters.gaussian), the score logic's scalars made once (tracker.lifecycle.score), and
@@ -14,6 +15,7 @@ import pytest
 from tracker import Tracker
 from tracker.association import sparse_assignment as sa
 from tracker.association.candidates import _trace
+from tracker.association.graph import component_labels
 from tracker.association.params import AssociationParams
 from tracker.components import unique_inverse
 from tracker.core.decision import scan_decision
@@ -69,6 +71,41 @@ def test_few_pairs_optimum_on_hand_made_cases():
     general = sa._components_optimum(4, 6, det, track, cost, unassigned)
     np.testing.assert_array_equal(np.sort(few), np.sort(general))
     np.testing.assert_array_equal(np.sort(few), [0, 4, 7])
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_pair_components_group_the_pairs_as_component_labels(seed):
+    """The union-find over the pairs' own nodes groups the pairs as the labels of the whole
+    graph do, each component's pairs in order and the components by their first pair."""
+    rng = np.random.default_rng(seed)
+    n_d, n_t, det, track, _, _ = small_problem(rng, ties=False)
+    order = rng.permutation(det.size)  # pairs in any order, not only sorted ones
+    det, track = det[order], track[order]
+    labels = component_labels(n_d + n_t, det, n_d + track)[det].tolist()
+    members: dict[int, list[int]] = {}
+    for e, c in enumerate(labels):
+        members.setdefault(c, []).append(e)
+    assert sa._pair_components(n_d, det.tolist(), track.tolist()) == list(members.values())
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_few_pairs_assigned_is_the_general_paths(seed):
+    """The scalar bookkeeping of a handful of pairs (some not allowed: an infinite cost) gives
+    the vectorised path's track and pair of every detection."""
+    rng = np.random.default_rng(seed)
+    n_d, n_t, det, track, cost, unassigned = small_problem(rng, ties=seed % 2 == 0)
+    cost[rng.random(cost.size) < 0.2] = np.inf
+    few = sa._few_pairs_assigned(n_d, n_t, det, track, cost, unassigned)
+    finite = np.isfinite(cost).nonzero()[0]
+    out, edge_of = np.full(n_d, -1, np.intp), np.full(n_d, -1, np.intp)
+    if finite.size:
+        take = sa._components_optimum(
+            n_d, n_t, det[finite], track[finite], cost[finite], unassigned
+        )
+        out[det[finite][take]], edge_of[det[finite][take]] = track[finite][take], finite[take]
+    for got, want in zip(few, (out, edge_of), strict=True):
+        assert got.dtype == np.intp
+        np.testing.assert_array_equal(got, want)
 
 
 @pytest.mark.parametrize("seed", range(20))

@@ -20,6 +20,8 @@ its pairs). No N_D x N_T array is formed: at 10,000 targets the scan's dense mat
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -71,6 +73,8 @@ def assigned_pairs_by_component(
 ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """:func:`assign_by_component`'s optimum as (track of each detection or -1, the index in
     ``det``/``track``/``cost`` of each detection's assigned pair or -1)."""
+    if cost.size <= FEW_PAIRS:
+        return _few_pairs_assigned(n_dets, n_tracks, det, track, cost, unassigned)
     out = np.full(n_dets, -1, np.intp)
     edge_of = np.full(n_dets, -1, np.intp)
     finite = np.isfinite(cost)
@@ -133,14 +137,10 @@ def _few_pairs_optimum(
     least gain, if below 0) and every wider component the same dense problem, so the same
     pairs; a scan's handful of pairs costs less this way than in the numpy calls over all
     components."""
-    comp = component_labels(n_dets + n_tracks, det, n_dets + track)[det].tolist()
     gain = (cost - unassigned[det]).tolist()
     dets, tracks = det.tolist(), track.tolist()
-    members: dict[int, list[int]] = {}  # the pairs of every component, in pair order
-    for e, c in enumerate(comp):
-        members.setdefault(c, []).append(e)
     picked: list[int] = []
-    for edges in members.values():
+    for edges in _pair_components(n_dets, dets, tracks):
         if len({dets[e] for e in edges}) == 1 or len({tracks[e] for e in edges}) == 1:
             best, take = 0.0, -1  # a star (star_optimum)
             for e in edges:
@@ -152,6 +152,53 @@ def _few_pairs_optimum(
             group = edge_group(np.array(edges, np.intp), det, track)
             picked.extend(_dense_component_optimum(group, cost, unassigned).tolist())
     return np.array(picked, np.intp)
+
+
+def _few_pairs_assigned(
+    n_dets: int,
+    n_tracks: int,
+    det: NDArray[np.intp],
+    track: NDArray[np.intp],
+    cost: NDArray[np.float64],
+    unassigned: NDArray[np.float64],
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """:func:`assigned_pairs_by_component` of at most :data:`FEW_PAIRS` pairs: the same
+    allowed pairs (finite cost) and the same optimum (:func:`_few_pairs_optimum`), the
+    bookkeeping in Python scalars rather than numpy calls on a handful of entries."""
+    out, edge_of = [-1] * n_dets, [-1] * n_dets
+    ok = [e for e, c in enumerate(cost.tolist()) if math.isfinite(c)]
+    if ok:
+        if len(ok) < cost.size:
+            det, track, cost = det[ok], track[ok], cost[ok]
+        dets, tracks = det.tolist(), track.tolist()
+        for e in _few_pairs_optimum(n_dets, n_tracks, det, track, cost, unassigned).tolist():
+            out[dets[e]], edge_of[dets[e]] = tracks[e], ok[e]
+    return np.array(out, np.intp), np.array(edge_of, np.intp)
+
+
+def _pair_components(n_dets: int, dets: list[int], tracks: list[int]) -> list[list[int]]:
+    """The pairs (indices into ``dets``, ``tracks``) of every connected component of the graph
+    of these pairs (detection j is node j, track i node n_dets + i), each component's in pair
+    order and the components in the order of their first pair: the grouping of
+    :func:`component_labels` (whose numbers do not matter here), by union-find over the pairs'
+    own nodes in Python scalars."""
+    parent: dict[int, int] = {}
+
+    def root(node: int) -> int:
+        up = parent.get(node, node)
+        while up != node:
+            parent[node] = node = parent.get(up, up)
+            up = parent.get(node, node)
+        return node
+
+    for j, i in zip(dets, tracks, strict=True):
+        a, b = root(j), root(n_dets + i)
+        if a != b:
+            parent[b] = a
+    members: dict[int, list[int]] = {}
+    for e, j in enumerate(dets):
+        members.setdefault(root(j), []).append(e)
+    return list(members.values())
 
 
 def _dense_component_optimum(
