@@ -1,6 +1,7 @@
 """The fast paths of a scan of a few tracks and detections against the general ones, bit for
 bit: the assignment's loop over a handful of pairs and its components and bookkeeping in
-Python scalars (tracker.association.sparse_assignment), the
+Python scalars (tracker.association.sparse_assignment), the index of a handful of pairs
+(tracker.association.pairs), a join with no tracks (tracker.trackset), the
 components' sorted distinct nodes (tracker.components), the 2 x 2 trace of the candidate bound
 (tracker.association.candidates), the linear model's shared H in the update
 (tracker.filters.gaussian), the score logic's scalars made once (tracker.lifecycle.score), and
@@ -16,6 +17,7 @@ from tracker import Tracker
 from tracker.association import sparse_assignment as sa
 from tracker.association.candidates import _trace
 from tracker.association.graph import component_labels
+from tracker.association.pairs import ScanPairs
 from tracker.association.params import AssociationParams
 from tracker.components import unique_inverse
 from tracker.core.decision import scan_decision
@@ -105,6 +107,50 @@ def test_few_pairs_assigned_is_the_general_paths(seed):
         out[det[finite][take]], edge_of[det[finite][take]] = track[finite][take], finite[take]
     for got, want in zip(few, (out, edge_of), strict=True):
         assert got.dtype == np.intp
+        np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_few_pairs_index_is_the_binary_searchs(seed):
+    """The dictionary of a handful of pairs finds the index of every wanted pair as the binary
+    search does, -1 for a pair that is not there, with the pairs in key order (one model) or
+    not (several)."""
+    rng = np.random.default_rng(seed)
+    n_d, n_t, det, track, _, _ = small_problem(rng, ties=False)
+    if seed % 2:
+        order = rng.permutation(det.size)
+        det, track = det[order], track[order]
+    m = det.size
+    pairs = ScanPairs(
+        n_tracks=n_t,
+        n_dets=n_d,
+        track=track,
+        det=det,
+        d2_maha=np.zeros(m),
+        log_det_s=np.zeros(m),
+        dim=np.full(m, 2, np.intp),
+        det_dim=np.full(n_d, 2, np.intp),
+    )
+    want_t = rng.integers(0, n_t, 12).astype(np.intp)
+    want_d = rng.integers(0, n_d, 12).astype(np.intp)
+    want_t[:m], want_d[:m] = track[:12], det[:12]
+    few = pairs.index(want_t, want_d)
+    assert few.dtype == np.intp
+    np.testing.assert_array_equal(few, pairs._searched_index(want_t, want_d))
+    np.testing.assert_array_equal(pairs.index(want_t[:0], want_d[:0]), np.zeros(0, np.intp))
+
+
+def test_concat_of_no_tracks_is_a_copy(rng):
+    """A set joined with an empty one has the concatenation's arrays, new ones."""
+    x = rng.normal(size=(3, 4))
+    P = np.broadcast_to(np.eye(4), (3, 4, 4)).copy()
+    a = TrackSet.new(np.arange(3), x, P, 1.0, np.array([0, -1, 2], np.intp))
+    empty = TrackSet.new(np.zeros(0, np.int64), x[:0], P[:0], 2.0, np.zeros(0, np.intp))
+    joined = a.concat(empty)
+    for name in a._fields():
+        want = np.concatenate([getattr(a, name), getattr(empty, name)])
+        got = getattr(joined, name)
+        assert got.dtype == want.dtype and got is not getattr(a, name)
         np.testing.assert_array_equal(got, want)
 
 

@@ -137,7 +137,10 @@ class TrackSet:
         return _FIELDS if self.log_mu is None else _ALL_FIELDS
 
     def concat(self, other: TrackSet) -> TrackSet:
-        """The tracks of ``self`` followed by those of ``other``, as new arrays."""
+        """The tracks of ``self`` followed by those of ``other``, as new arrays (a copy of
+        ``self`` when ``other`` has no tracks: a scan without births)."""
+        if len(other) == 0 and other._fields() == self._fields():
+            return self.copy()
         return TrackSet(
             **{
                 name: np.concatenate([getattr(self, name), getattr(other, name)])

@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from tracker.association.candidates import TREE_MIN_PAIRS as TREE_MIN_PAIRS
 from tracker.association.candidates import Candidates, candidate_pairs
 from tracker.association.distances import asso_ll_from_maha, gate_threshold
+from tracker.association.sparse_assignment import FEW_PAIRS
 from tracker.errors import InputError
 from tracker.filters.gaussian import ExtendedKalmanFilter, Filter
 from tracker.linalg import cholesky_lower, log_det_from_cholesky, solve_lower
@@ -220,8 +221,15 @@ class ScanPairs:
 
     def index(self, track: NDArray[np.intp], det: NDArray[np.intp]) -> NDArray[np.intp]:
         """The index of the pair (``track[a]``, ``det[a]``) for every a, -1 where that pair is not
-        among these pairs (binary search on the sorted keys track * N_D + det)."""
+        among these pairs (binary search on the sorted keys track * N_D + det; a dictionary
+        of the pairs for at most :data:`FEW_PAIRS` of them)."""
         track, det = np.asarray(track, np.intp), np.asarray(det, np.intp)
+        if self.size <= FEW_PAIRS and track.ndim == 1:
+            return self._few_index(track, det)
+        return self._searched_index(track, det)
+
+    def _searched_index(self, track: NDArray[np.intp], det: NDArray[np.intp]) -> NDArray[np.intp]:
+        """:meth:`index` by binary search on the sorted keys track * N_D + det."""
         want = track * self.n_dets + det
         if self.size == 0:
             return np.full(want.shape, -1, np.intp)
@@ -232,6 +240,15 @@ class ScanPairs:
             order = np.argsort(keys, kind="stable")
             found = order[np.minimum(np.searchsorted(keys[order], want), self.size - 1)]
         return np.where(keys[found] == want, found, -1).astype(np.intp, copy=False)
+
+    def _few_index(self, track: NDArray[np.intp], det: NDArray[np.intp]) -> NDArray[np.intp]:
+        """:meth:`index` of at most :data:`FEW_PAIRS` pairs, from a dictionary of the pairs
+        (the first of equal pairs, as the stable sort finds it) in Python scalars."""
+        at: dict[tuple[int, int], int] = {}
+        for e, key in enumerate(zip(self.track.tolist(), self.det.tolist(), strict=True)):
+            at.setdefault(key, e)
+        wanted = zip(track.tolist(), det.tolist(), strict=True)
+        return np.array([at.get(key, -1) for key in wanted], np.intp)
 
     def assigned(
         self, rows: NDArray[np.intp], det: NDArray[np.intp]
