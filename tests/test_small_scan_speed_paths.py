@@ -1,7 +1,8 @@
 """The fast paths of a scan of a few tracks and detections against the general ones, bit for
 bit: the assignment's loop over a handful of pairs and its components and bookkeeping in
 Python scalars (tracker.association.sparse_assignment), the index of a handful of pairs
-(tracker.association.pairs), a join with no tracks (tracker.trackset), the
+(tracker.association.pairs), a join with no tracks (tracker.trackset), a
+shared R tested once (tracker.scan), the
 components' sorted distinct nodes (tracker.components), the 2 x 2 trace of the candidate bound
 (tracker.association.candidates), the linear model's shared H in the update
 (tracker.filters.gaussian), the score logic's scalars made once (tracker.lifecycle.score), and
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 
 from tracker import Tracker
+from tracker import scan as scan_module
 from tracker.association import sparse_assignment as sa
 from tracker.association.candidates import _trace
 from tracker.association.graph import component_labels
@@ -21,6 +23,7 @@ from tracker.association.pairs import ScanPairs
 from tracker.association.params import AssociationParams
 from tracker.components import unique_inverse
 from tracker.core.decision import scan_decision
+from tracker.errors import DetectionError
 from tracker.filters import kalman
 from tracker.filters.gaussian import ExtendedKalmanFilter
 from tracker.filters.measurement import H1, H2, H11
@@ -229,6 +232,43 @@ def test_one_group_index_is_every_detection_in_order(rng):
 
     (group,) = make_array_scan(0.0, Arrays()).groups
     np.testing.assert_array_equal(group.index, np.arange(4))
+
+
+def test_a_shared_R_is_tested_once_and_gives_the_same_scan(rng):
+    """A configured R broadcast over the detections passes its tests once; the later scans
+    with it test only z, and hold the same arrays (the scan's own copy of R)."""
+    R_one = np.array([[0.0137, 0.0], [0.0, 0.0391]])  # a matrix no other test shares
+
+    class Arrays:
+        model, z = H1, rng.normal(size=(3, 2))
+        R = np.broadcast_to(R_one, (3, 2, 2))
+
+    assert not scan_module._is_known_shared_R(Arrays.R)
+    (first,) = make_array_scan(0.0, Arrays()).groups
+    assert scan_module._is_known_shared_R(Arrays.R)
+    (again,) = make_array_scan(1.0, Arrays()).groups
+    for group in (first, again):
+        np.testing.assert_array_equal(group.R, np.broadcast_to(R_one, (3, 2, 2)))
+        np.testing.assert_array_equal(group.z, Arrays.z)
+        assert group.R.flags.writeable and group.R.base is None  # not the caller's view
+    Arrays.z = Arrays.z.copy()
+    Arrays.z[1, 0] = np.nan  # z is still tested: the general path names the detection
+    with pytest.raises(DetectionError, match="not finite") as err:
+        make_array_scan(2.0, Arrays())
+    assert err.value.where == "detection 1"
+
+
+def test_a_shared_R_that_fails_is_refused_every_time(rng):
+    """A broadcast R that is not positive definite is not remembered: refused each scan."""
+
+    class Arrays:
+        model, z = H1, rng.normal(size=(2, 2))
+        R = np.broadcast_to(np.array([[1.0, 2.0], [2.0, 1.0]]), (2, 2, 2))
+
+    for _ in range(2):
+        with pytest.raises(DetectionError, match="not positive definite"):
+            make_array_scan(0.0, Arrays())
+    assert not scan_module._is_known_shared_R(Arrays.R)
 
 
 def walk(rng: np.random.Generator, frames: int):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Protocol, TypeGuard, cast, runtime_checkable
@@ -155,7 +156,12 @@ def _validated_group(
 ) -> DetectionGroup:
     """One model's detections, checked vectorised; errors name the scan index of the first bad
     detection. ``owned``: R is a new array of the scan's own (not a caller's), kept as it is
-    when it is exactly symmetric."""
+    when it is exactly symmetric. An R that repeats one matrix already found valid (a
+    configured R broadcast over the detections, :func:`_is_known_shared_R`) is not tested
+    again: only z is."""
+    if _is_known_shared_R(R) and np.abs(z).max() <= MAX_MAGNITUDE:
+        _check_z_domain(model, idx, z)
+        return DetectionGroup(model, idx, z, R if owned else R.copy())
     # one test for both (a NaN maximum compares False): the detailed ones only to name a failure
     abs_R = np.abs(R)
     if not (np.abs(z).max() <= MAX_MAGNITUDE and abs_R.max() <= MAX_MAGNITUDE):
@@ -181,19 +187,63 @@ def _validated_group(
     if not pd.all():
         k = int(np.argmin(pd))
         raise DetectionError(not_pd_reason(R[k]), f"detection {int(idx[k])}")
-    z_problem = getattr(model, "z_problem", None)  # a model's own domain (range >= 0)
+    _check_z_domain(model, idx, z)
+    # an exactly symmetric R is its own symmetrisation (0.5 * (a + a) == a below the
+    # magnitude bound); a caller's array is copied all the same, the scan owns its R
+    if not exact:
+        R = 0.5 * (R + np.swapaxes(R, -1, -2))
+    else:
+        _remember_shared_R(R)
+        if not owned:
+            R = R.copy()
+    return DetectionGroup(model, idx, z, R)
+
+
+def _check_z_domain(model: MeasurementModel, idx: NDArray[np.intp], z: NDArray) -> None:
+    """A DetectionError naming the first detection whose z is outside the model's own domain
+    (its ``z_problem``: a range >= 0), if the model has one."""
+    z_problem = getattr(model, "z_problem", None)
     if callable(z_problem):
         bad, reason = z_problem(z)
         if np.any(bad):
             j = int(idx[np.argmax(bad)])
             raise DetectionError(reason, f"detection {j}")
-    # an exactly symmetric R is its own symmetrisation (0.5 * (a + a) == a below the
-    # magnitude bound); a caller's array is copied all the same, the scan owns its R
-    if not exact:
-        R = 0.5 * (R + np.swapaxes(R, -1, -2))
-    elif not owned:
-        R = R.copy()
-    return DetectionGroup(model, idx, z, R)
+
+
+#: The matrices (shape and bytes) that passed every R test exactly symmetric, as one matrix
+#: repeated over a scan's detections (:func:`_remember_shared_R`); at most
+#: :data:`_SHARED_R_MEMORY` of them, the oldest forgotten first.
+_valid_shared_R: dict[tuple[tuple[int, ...], bytes], None] = {}
+_SHARED_R_MEMORY = 32
+_shared_R_lock = threading.Lock()
+
+
+def _shared_key(R: NDArray) -> tuple[tuple[int, ...], bytes] | None:
+    """The key of the one matrix that ``R (m, n, n)`` repeats over its detections (a float
+    array broadcast along its first axis, stride 0), None for any other R."""
+    if R.ndim != 3 or R.shape[0] == 0 or R.strides[0] != 0 or R.dtype != np.float64:
+        return None
+    return R.shape[1:], R[0].tobytes()
+
+
+def _is_known_shared_R(R: NDArray) -> bool:
+    """Whether ``R`` repeats one matrix that passed the R tests before (finite, within
+    :data:`MAX_MAGNITUDE`, exactly symmetric, positive definite): the same matrix passes them
+    again, so a configured R given with every scan is tested once."""
+    key = _shared_key(R)
+    return key is not None and key in _valid_shared_R
+
+
+def _remember_shared_R(R: NDArray) -> None:
+    """Remember the matrix that ``R`` repeats (if it repeats one), which has just passed the R
+    tests exactly symmetric."""
+    key = _shared_key(R)
+    if key is None or key in _valid_shared_R:
+        return
+    with _shared_R_lock:  # (scans made in several threads)
+        if len(_valid_shared_R) >= _SHARED_R_MEMORY:
+            _valid_shared_R.pop(next(iter(_valid_shared_R)), None)
+        _valid_shared_R[key] = None
 
 
 def _scan_model(model: object) -> MeasurementModel:
