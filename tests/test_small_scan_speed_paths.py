@@ -143,6 +143,38 @@ def test_few_pairs_index_is_the_binary_searchs(seed):
     np.testing.assert_array_equal(pairs.index(want_t[:0], want_d[:0]), np.zeros(0, np.intp))
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_few_pairs_select_is_the_masked_select(seed):
+    """The renumbering of a handful of pairs in Python scalars keeps the pairs, order and new
+    numbers of the array path, every field of them."""
+    rng = np.random.default_rng(seed)
+    n_d, n_t, det, track, cost, _ = small_problem(rng, ties=False)
+    m = det.size
+    pairs = ScanPairs(
+        n_tracks=n_t,
+        n_dets=n_d,
+        track=track,
+        det=det,
+        d2_maha=cost,
+        log_det_s=rng.normal(size=m),
+        dim=np.full(m, 2, np.intp),
+        det_dim=np.full(n_d, 2, np.intp),
+        white=rng.normal(size=(m, 2)),
+        chol=rng.normal(size=(m, 2, 2)),
+        log_false=rng.normal(size=n_d),
+    )
+    tracks = rng.permutation(n_t)[: rng.integers(0, n_t + 1)].astype(np.intp)
+    dets = np.sort(rng.permutation(n_d)[: rng.integers(0, n_d + 1)]).astype(np.intp)
+    few, masked = pairs.select(tracks, dets), pairs._masked_select(tracks, dets)
+    for name, value in vars(masked).items():
+        got = getattr(few, name)
+        if isinstance(value, np.ndarray):
+            assert got.dtype == value.dtype, name
+            np.testing.assert_array_equal(got, value)
+        else:
+            assert got == value, name
+
+
 def test_concat_of_no_tracks_is_a_copy(rng):
     """A set joined with an empty one has the concatenation's arrays, new ones."""
     x = rng.normal(size=(3, 4))

@@ -118,6 +118,12 @@ class ScanPairs:
         """The pairs between the tracks ``tracks`` and the detections ``dets`` (index arrays),
         renumbered: track ``tracks[a]`` becomes ``a`` and detection ``dets[b]`` becomes ``b``."""
         tracks, dets = np.asarray(tracks, np.intp), np.asarray(dets, np.intp)
+        if self.size <= FEW_PAIRS:
+            return self._few_select(tracks, dets)
+        return self._masked_select(tracks, dets)
+
+    def _masked_select(self, tracks: NDArray[np.intp], dets: NDArray[np.intp]) -> ScanPairs:
+        """:meth:`select` through arrays of every track's and detection's new number."""
         t_new = np.full(self.n_tracks, -1, np.intp)
         t_new[tracks] = np.arange(tracks.size)
         d_new = np.full(self.n_dets, -1, np.intp)
@@ -129,6 +135,27 @@ class ScanPairs:
             int(dets.size),
             t_new[self.track[keep]],
             d_new[self.det[keep]],
+            self.det_dim[dets],
+            dets,
+        )
+
+    def _few_select(self, tracks: NDArray[np.intp], dets: NDArray[np.intp]) -> ScanPairs:
+        """:meth:`select` of at most :data:`FEW_PAIRS` pairs, the renumbering in Python
+        scalars: the same pairs, in the same order, with the same new numbers."""
+        t_new = {t: a for a, t in enumerate(tracks.tolist())}
+        d_new = {d: b for b, d in enumerate(dets.tolist())}
+        keep, track, det = [], [], []
+        for e, (t, d) in enumerate(zip(self.track.tolist(), self.det.tolist(), strict=True)):
+            if t in t_new and d in d_new:
+                keep.append(e)
+                track.append(t_new[t])
+                det.append(d_new[d])
+        return self._taken(
+            np.array(keep, np.intp),
+            int(tracks.size),
+            int(dets.size),
+            np.array(track, np.intp),
+            np.array(det, np.intp),
             self.det_dim[dets],
             dets,
         )
