@@ -2,7 +2,7 @@
 bit: the assignment's loop over a handful of pairs and its components and bookkeeping in
 Python scalars (tracker.association.sparse_assignment), the index of a handful of pairs
 (tracker.association.pairs), a join with no tracks (tracker.trackset), a
-shared R tested once (tracker.scan), the
+shared R tested once (tracker.scan), a few rows compared as lists (tracker.core.tracker), the
 components' sorted distinct nodes (tracker.components), the 2 x 2 trace of the candidate bound
 (tracker.association.candidates), the linear model's shared H in the update
 (tracker.filters.gaussian), the score logic's scalars made once (tracker.lifecycle.score), and
@@ -22,6 +22,7 @@ from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
 from tracker.association.params import AssociationParams
 from tracker.components import unique_inverse
+from tracker.core import tracker as tracker_module
 from tracker.core.decision import scan_decision
 from tracker.errors import DetectionError
 from tracker.filters import kalman
@@ -173,6 +174,16 @@ def test_few_pairs_select_is_the_masked_select(seed):
             np.testing.assert_array_equal(got, value)
         else:
             assert got == value, name
+
+
+@pytest.mark.parametrize("n", [0, 1, 5, tracker_module.FEW_ROWS, tracker_module.FEW_ROWS + 1, 300])
+def test_every_row_of_lists_is_the_arrays(n):
+    """A few rows compared as lists, more as arrays: the same answer, in order or not."""
+    rows = np.arange(n, dtype=np.intp)
+    cases = [rows, rows[:-1], np.concatenate([rows, [n]]).astype(np.intp), rows[::-1].copy()]
+    for r in cases:
+        want = r.size == n and bool((r == np.arange(n)).all())
+        assert tracker_module._every_row(r, n) is want
 
 
 def test_concat_of_no_tracks_is_a_copy(rng):

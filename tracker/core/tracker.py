@@ -474,9 +474,18 @@ class Tracker:
         return [t for t in self.tracks if t.status == TrackStatus.CONFIRMED]
 
 
+#: Up to this many rows :func:`_every_row` compares Python lists (numpy's calls cost more than
+#: the comparison of a few rows), above it arrays.
+FEW_ROWS = 64
+
+
 def _every_row(rows: NDArray[np.intp], n: int) -> bool:
     """Whether ``rows`` is every row 0 .. n - 1, in order."""
-    return rows.size == n and bool((rows == np.arange(n)).all())
+    if rows.size != n:
+        return False
+    if n <= FEW_ROWS:
+        return rows.tolist() == list(range(n))
+    return bool((rows == np.arange(n)).all())
 
 
 def _add_score_ratio(
