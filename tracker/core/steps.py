@@ -169,10 +169,13 @@ def initiate_tracks(
 
 def take_detection_extras(tracks: TrackSet, scan: Scan) -> None:
     """Every track with a detection of ``scan`` (``tracks.detection >= 0``) takes its
-    attributes and score; new arrays are assigned (a shallow copy keeps the old ones)."""
+    attributes and score; new arrays are assigned (a shallow copy keeps the old ones), none
+    when no track has a detection (nothing changes)."""
     if scan.score is None and scan.attributes is None:
         return
     hit = (tracks.detection >= 0).nonzero()[0]
+    if not hit.size:
+        return
     det = tracks.detection[hit]
     if scan.score is not None:
         score = tracks.detection_score.copy()
