@@ -31,7 +31,7 @@ from tracker.filters.measurement import H1, H2, H11
 from tracker.lifecycle.score import ScoreLogic, hit_increment, initial_score, miss_increment
 from tracker.linalg import cholesky_lower, solve_lower, symmetrize
 from tracker.scan import make_array_scan, make_scan
-from tracker.trackset import TrackSet
+from tracker.trackset import CONFIRMED, DELETED, TENTATIVE, TrackSet
 from tracker.types import Detection
 
 
@@ -184,6 +184,28 @@ def test_every_row_of_lists_is_the_arrays(n):
     for r in cases:
         want = r.size == n and bool((r == np.arange(n)).all())
         assert tracker_module._every_row(r, n) is want
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_few_fates_are_the_array_formulas(seed):
+    """The rows that a scan keeps, confirms and deletes, in Python scalars for a few tracks:
+    those of the array formulas of the general path."""
+    rng = np.random.default_rng(seed)
+    n, n_c = int(rng.integers(0, 16)), int(rng.integers(0, 8))
+    n_c = min(n_c, n)
+    status = rng.choice([TENTATIVE, CONFIRMED, DELETED], n).astype(np.int8)
+    status[:n_c][status[:n_c] == TENTATIVE] = CONFIRMED  # the plan's rows are confirmed ones
+    ids = rng.permutation(100)[:n].astype(np.int64)
+    best = rng.random(n_c) < 0.7
+    alive, promoted, still, deleted = tracker_module._few_fates(
+        status.tolist(), ids.tolist(), best.tolist(), n_c
+    )
+    dead = status == DELETED
+    assert alive == (~dead[:n_c]).nonzero()[0].tolist()
+    assert promoted == ((status[n_c:] == CONFIRMED).nonzero()[0] + n_c).tolist()
+    assert still == ((status[n_c:] == TENTATIVE).nonzero()[0] + n_c).tolist()
+    reported = np.concatenate([best, np.ones(n - n_c, bool)])
+    assert deleted == sorted(ids[dead & reported].tolist())
 
 
 def test_concat_of_no_tracks_is_a_copy(rng):

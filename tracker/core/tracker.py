@@ -383,17 +383,25 @@ class Tracker:
         ``deleted_ids`` the deleted tracks of the best hypothesis."""
         n_c = len(plan.src)
         status = tracks.status
-        dead = status == DELETED
-        promoted = (status[n_c:] == CONFIRMED).nonzero()[0] + n_c
-        still = (status[n_c:] == TENTATIVE).nonzero()[0] + n_c
-        self.hypotheses.apply(plan, ~dead[:n_c], promoted.size)
-        reported = np.concatenate([plan.best, np.ones(n_tent + n_born, bool)])
-        self.deleted_ids = sorted(tracks.id[dead & reported].tolist())
-        alive = (~dead[:n_c]).nonzero()[0]
-        rows = np.concatenate([alive, promoted, still])
+        if len(tracks) <= FEW_ROWS:
+            alive, promoted, still, self.deleted_ids = _few_fates(
+                status.tolist(), tracks.id.tolist(), plan.best.tolist(), n_c
+            )
+            self.hypotheses.apply(plan, status[:n_c] != DELETED, len(promoted))
+            rows = np.array(alive + promoted + still, np.intp)
+        else:
+            dead = status == DELETED
+            promoted_rows = (status[n_c:] == CONFIRMED).nonzero()[0] + n_c
+            still_rows = (status[n_c:] == TENTATIVE).nonzero()[0] + n_c
+            self.hypotheses.apply(plan, ~dead[:n_c], promoted_rows.size)
+            reported = np.concatenate([plan.best, np.ones(n_tent + n_born, bool)])
+            self.deleted_ids = sorted(tracks.id[dead & reported].tolist())
+            alive_rows = (~dead[:n_c]).nonzero()[0]
+            rows = np.concatenate([alive_rows, promoted_rows, still_rows])
+            alive, promoted = alive_rows.tolist(), promoted_rows.tolist()
         # every row in order (nothing deleted or moved): the new set itself, no copy of it
         self._tracks = tracks if _every_row(rows, len(tracks)) else tracks.select(rows)
-        self._n_pool = alive.size + promoted.size
+        self._n_pool = len(alive) + len(promoted)
 
     def start_confirmed(
         self, time: float, x: NDArray[np.float64], P: NDArray[np.float64]
@@ -486,6 +494,22 @@ def _every_row(rows: NDArray[np.intp], n: int) -> bool:
     if n <= FEW_ROWS:
         return rows.tolist() == list(range(n))
     return bool((rows == np.arange(n)).all())
+
+
+def _few_fates(
+    status: list[int], ids: list[int], best: list[bool], n_c: int
+) -> tuple[list[int], list[int], list[int], list[int]]:
+    """:meth:`Tracker._keep`'s rows of a few tracks, in Python scalars, from every row's
+    ``status`` after the lifecycle and ``ids`` (the plan's ``n_c`` rows, whose ``best`` says
+    which the best hypothesis holds, then the tentative and born rows): the plan's rows still
+    alive, the later rows confirmed in the scan, those still tentative, and the sorted ids of
+    the deleted rows that the best hypothesis holds (every later row)."""
+    rows = range(len(status))
+    alive = [r for r in rows[:n_c] if status[r] != DELETED]
+    promoted = [r for r in rows[n_c:] if status[r] == CONFIRMED]
+    still = [r for r in rows[n_c:] if status[r] == TENTATIVE]
+    deleted = sorted(ids[r] for r in rows if status[r] == DELETED and (r >= n_c or best[r]))
+    return alive, promoted, still, deleted
 
 
 def _add_score_ratio(
