@@ -224,3 +224,31 @@ def test_motchallenge_sequences_are_tracked_by_their_box_centres(tmp_path, capsy
     assert main(["track", str(tmp_path / "det"), "--config", str(cfg), "--out", str(out)]) == 2
     assert f"{seq / 'det.txt'}:4" in capsys.readouterr().err
     assert read_motchallenge(out / "data" / "MOT-01.txt").frame.size == res.frame.size
+
+
+def test_box_attributes_have_the_box_fields_in_order():
+    """Every box's attributes: the fields of BOX_FIELDS, in that order, with its values."""
+    from tracker.formats.kitti import KittiBoxes
+    from tracker.runner.sequences import BOX_FIELDS, _attributes
+
+    n = 3
+    boxes = KittiBoxes(
+        frame=np.arange(n),
+        track_id=np.full(n, -1),
+        type=np.array(["Car", "Van", "Car"]),
+        box2d=np.arange(4.0 * n).reshape(n, 4),
+        hwl=np.arange(3.0 * n).reshape(n, 3),
+        xyz=np.arange(3.0 * n).reshape(n, 3) + 0.5,
+        rot_y=np.array([0.1, 0.2, 0.3]),
+        alpha=np.array([-1.0, 0.0, 1.0]),
+        truncated=np.array([0, 1, 2]),
+        occluded=np.array([2, 1, 0]),
+    )
+    rows = np.array([2, 0], np.intp)
+    got = _attributes(boxes, rows)
+    assert [tuple(a) for a in got] == [BOX_FIELDS] * 2
+    for a, i in zip(got, rows.tolist(), strict=True):
+        assert a["type"] == boxes.type[i] and a["box2d"] == boxes.box2d[i].tolist()
+        assert a["hwl"] == boxes.hwl[i].tolist() and a["y"] == boxes.xyz[i, 1]
+        assert (a["rot_y"], a["alpha"]) == (boxes.rot_y[i], boxes.alpha[i])
+        assert (a["truncated"], a["occluded"]) == (boxes.truncated[i], boxes.occluded[i])

@@ -90,18 +90,29 @@ def frame_scans(
 
 def _attributes(boxes: KittiBoxes, rows: NDArray[np.intp]) -> tuple[dict[str, Any], ...]:
     """The box fields other than the bird's-eye centre (:data:`BOX_FIELDS`) of ``rows``."""
-    columns = {
-        "type": boxes.type[rows].tolist(),
-        "box2d": boxes.box2d[rows].tolist(),
-        "hwl": boxes.hwl[rows].tolist(),
-        "y": boxes.xyz[rows, 1].tolist(),
-        "rot_y": boxes.rot_y[rows].tolist(),
-        "alpha": boxes.alpha[rows].tolist(),
-        "truncated": boxes.truncated[rows].tolist(),
-        "occluded": boxes.occluded[rows].tolist(),
-    }
+    columns = (
+        boxes.type[rows].tolist(),
+        boxes.box2d[rows].tolist(),
+        boxes.hwl[rows].tolist(),
+        boxes.xyz[rows, 1].tolist(),
+        boxes.rot_y[rows].tolist(),
+        boxes.alpha[rows].tolist(),
+        boxes.truncated[rows].tolist(),
+        boxes.occluded[rows].tolist(),
+    )
+    # a dict display per box (a third of dict(zip(BOX_FIELDS, ...))'s time), in BOX_FIELDS order
     return tuple(
-        dict(zip(BOX_FIELDS, values, strict=True)) for values in zip(*columns.values(), strict=True)
+        {
+            "type": kind,
+            "box2d": box2d,
+            "hwl": hwl,
+            "y": y,
+            "rot_y": rot_y,
+            "alpha": alpha,
+            "truncated": truncated,
+            "occluded": occluded,
+        }
+        for kind, box2d, hwl, y, rot_y, alpha, truncated, occluded in zip(*columns, strict=True)
     )
 
 
