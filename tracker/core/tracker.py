@@ -524,11 +524,12 @@ def _add_score_ratio(
     new array (a shallow copy keeps the old one)."""
     detection = tracks.detection
     hit = (detection[:n_kept] >= 0).nonzero()[0]
-    loglik[hit] += ratio[detection[hit]]
-    loglik[n_kept:] = ratio[detection[n_kept:]]
+    l_hit, l_born = ratio[detection[hit]], ratio[detection[n_kept:]]
+    loglik[hit] += l_hit
+    loglik[n_kept:] = l_born
     evidence = tracks.evidence.copy()
-    evidence[hit] += ratio[detection[hit]]
-    evidence[n_kept:] = ratio[detection[n_kept:]]
+    evidence[hit] += l_hit
+    evidence[n_kept:] = l_born
     tracks.evidence = evidence
 
 
