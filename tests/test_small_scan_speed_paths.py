@@ -1,6 +1,7 @@
 """The fast paths of a scan of a few tracks and detections against the general ones, bit for
 bit: the assignment's loop over a handful of pairs and its components and bookkeeping in
 Python scalars (tracker.association.sparse_assignment), the index of a handful of pairs
+and its first tracks' pairs
 (tracker.association.pairs), a join with no tracks (tracker.trackset), a
 shared R tested once (tracker.scan), a few rows compared as lists (tracker.core.tracker), the
 components' sorted distinct nodes (tracker.components), the 2 x 2 trace of the candidate bound
@@ -206,6 +207,38 @@ def test_few_fates_are_the_array_formulas(seed):
     assert still == ((status[n_c:] == TENTATIVE).nonzero()[0] + n_c).tolist()
     reported = np.concatenate([best, np.ones(n - n_c, bool)])
     assert deleted == sorted(ids[dead & reported].tolist())
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_head_of_pairs_in_track_order_is_the_selection(seed):
+    """The pairs of the first tracks (views when the pairs are in track order, copies when
+    not) are those of the selection of those tracks and every detection, field by field."""
+    rng = np.random.default_rng(seed)
+    n_d, n_t, det, track, cost, _ = small_problem(rng, ties=False)
+    if seed % 3 == 0:
+        order = rng.permutation(det.size)
+        det, track, cost = det[order], track[order], cost[order]
+    m = det.size
+    pairs = ScanPairs(
+        n_tracks=n_t,
+        n_dets=n_d,
+        track=track,
+        det=det,
+        d2_maha=cost,
+        log_det_s=rng.normal(size=m),
+        dim=np.full(m, 2, np.intp),
+        det_dim=np.full(n_d, 2, np.intp),
+        white=rng.normal(size=(m, 2)),
+        chol=rng.normal(size=(m, 2, 2)),
+    )
+    n = int(rng.integers(0, n_t + 1))
+    head = pairs.head(n)
+    want = pairs._masked_select(np.arange(n, dtype=np.intp), np.arange(n_d, dtype=np.intp))
+    for name, value in vars(want).items():
+        if isinstance(value, np.ndarray):
+            np.testing.assert_array_equal(getattr(head, name), value)
+        elif name != "log_false":
+            assert getattr(head, name) == value, name
 
 
 def test_concat_of_no_tracks_is_a_copy(rng):

@@ -165,14 +165,17 @@ class ScanPairs:
         those tracks and all detections, whose numbers stay as they are)."""
         if n_tracks == self.n_tracks:
             return self
-        keep = (self.track < n_tracks).nonzero()[0]
+        rows = (self.track < n_tracks).nonzero()[0]
+        keep: NDArray[np.intp] | slice = rows
+        if rows.size == 0 or rows[-1] == rows.size - 1:  # the first pairs (in track order): views
+            keep = slice(0, rows.size)
         return self._taken(
             keep, n_tracks, self.n_dets, self.track[keep], self.det[keep], self.det_dim
         )
 
     def _taken(
         self,
-        keep: NDArray[np.intp],
+        keep: NDArray[np.intp] | slice,
         n_tracks: int,
         n_dets: int,
         track: NDArray[np.intp],
@@ -180,9 +183,10 @@ class ScanPairs:
         det_dim: NDArray[np.intp],
         dets: NDArray[np.intp] | None = None,
     ) -> ScanPairs:
-        """The pairs ``keep`` (indices) with the track and detection numbers ``track``, ``det``
-        of the subset's ``n_tracks`` tracks and ``n_dets`` detections (dimensions ``det_dim``;
-        ``dets``: the detections kept, None for all)."""
+        """The pairs ``keep`` (indices, or a slice: views of these arrays, which no one writes
+        into) with the track and detection numbers ``track``, ``det`` of the subset's
+        ``n_tracks`` tracks and ``n_dets`` detections (dimensions ``det_dim``; ``dets``: the
+        detections kept, None for all)."""
         return ScanPairs(
             n_tracks=n_tracks,
             n_dets=n_dets,
