@@ -1,14 +1,14 @@
 """The fast paths of a scan of a few tracks and detections against the general ones, bit for
-bit: the assignment's loop over a handful of pairs and its components and bookkeeping in
-Python scalars (tracker.association.sparse_assignment), the index of a handful of pairs
-and its first tracks' pairs
-(tracker.association.pairs), a join with no tracks (tracker.trackset), a
-shared R tested once (tracker.scan), a few rows compared as lists (tracker.core.tracker), the
-components' sorted distinct nodes (tracker.components), the 2 x 2 trace of the candidate bound
-(tracker.association.candidates), the linear model's shared H in the update
-(tracker.filters.gaussian), the score logic's scalars made once (tracker.lifecycle.score), and
-the tracker's last decision made when asked for and its new set kept without a copy
-(tracker.core.tracker)."""
+bit: the assignment's loop over a handful of pairs, its components and its bookkeeping in
+Python scalars (tracker.association.sparse_assignment, and gnn-assoll's with detection scores
+in tracker.association.assoll), the index, selection and first tracks' pairs of a handful of
+pairs (tracker.association.pairs), a join with no tracks (tracker.trackset), a shared R tested
+once (tracker.scan), the components' sorted distinct nodes (tracker.components), the 2 x 2
+trace of the candidate bound (tracker.association.candidates), the linear model's shared H in
+the update (tracker.filters.gaussian), the score logic's scalars made once
+(tracker.lifecycle.score), and the tracker's last decision made when asked for, its new set
+kept without a copy, a few rows compared as lists and the rows a scan keeps found in Python
+scalars (tracker.core.tracker)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,9 @@ import pytest
 
 from tracker import Tracker
 from tracker import scan as scan_module
+from tracker.association import assoll
 from tracker.association import sparse_assignment as sa
+from tracker.association.assoll import GnnAssoLL
 from tracker.association.candidates import _trace
 from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
@@ -239,6 +241,34 @@ def test_head_of_pairs_in_track_order_is_the_selection(seed):
             np.testing.assert_array_equal(getattr(head, name), value)
         elif name != "log_false":
             assert getattr(head, name) == value, name
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_few_pairs_best_with_scores_is_the_array_paths(seed, monkeypatch):
+    """gnn-assoll's best assignment with detection scores, its bookkeeping in Python scalars
+    for a handful of pairs: the labels and the cost of the array path, bit for bit."""
+    rng = np.random.default_rng(seed)
+    n_d, n_t, det, track, cost, _ = small_problem(rng, ties=seed % 2 == 0)
+    m = det.size
+    pairs = ScanPairs(
+        n_tracks=n_t,
+        n_dets=n_d,
+        track=track,
+        det=det,
+        d2_maha=cost,
+        log_det_s=rng.normal(size=m),
+        dim=np.full(m, 2, np.intp),
+        det_dim=np.full(n_d, 2, np.intp),
+        log_false=rng.normal(scale=2.0, size=n_d),
+    )
+    params = AssociationParams(p_d=0.87, beta_fd=5e-4, beta_nt=1e-5, gate_probability=0.999)
+    strategy = GnnAssoLL()
+    (few,) = strategy.assign(pairs, params)
+    monkeypatch.setattr(assoll, "FEW_PAIRS", -1)  # the array path
+    (general,) = strategy.assign(pairs, params)
+    assert few.det_track.dtype == general.det_track.dtype
+    np.testing.assert_array_equal(few.det_track, general.det_track)
+    assert few.cost == general.cost
 
 
 def test_concat_of_no_tracks_is_a_copy(rng):

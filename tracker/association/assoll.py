@@ -63,7 +63,11 @@ from tracker.association.gnn import solve_rectangular
 from tracker.association.murty import k_best_assignments
 from tracker.association.options import check_bool, check_choice
 from tracker.association.pairs import ScanPairs
-from tracker.association.sparse_assignment import assigned_pairs_by_component
+from tracker.association.sparse_assignment import (
+    FEW_PAIRS,
+    assigned_pairs_by_component,
+    few_pairs_assignment,
+)
 from tracker.association.strategy import (
     FALSE_TRACK,
     NEW_TRACK,
@@ -401,6 +405,8 @@ def _best_with_scores(
     if pairs.size == 0:
         return Assignment(labels, math.fsum(either.tolist()) + pairs.n_tracks * miss)
     hit = pair_costs(pairs, params.p_d, log_det, dim_term)
+    if pairs.size <= FEW_PAIRS:
+        return _few_best_with_scores(pairs, hit, miss, either, labels)
     det_track, edge = assigned_pairs_by_component(
         pairs.n_dets, pairs.n_tracks, pairs.det, pairs.track, hit - miss, either
     )
@@ -413,3 +419,29 @@ def _best_with_scores(
         + (pairs.n_tracks - taken.size) * miss
     )
     return Assignment(det_track, cost)
+
+
+def _few_best_with_scores(
+    pairs: ScanPairs,
+    hit: NDArray[np.float64],
+    miss: float,
+    either: NDArray[np.float64],
+    labels: NDArray[np.intp],
+) -> Assignment:
+    """:func:`_best_with_scores` of at most :data:`FEW_PAIRS` pairs from its pairs' track
+    entries ``hit``, each detection's unassigned cost ``either`` and label ``labels``: the
+    same assignment and cost, the bookkeeping in Python scalars
+    (:func:`~tracker.association.sparse_assignment.few_pairs_assignment`)."""
+    out, edge = few_pairs_assignment(
+        pairs.n_dets, pairs.n_tracks, pairs.det, pairs.track, hit - miss, either
+    )
+    hit_l, either_l, label_l = hit.tolist(), either.tolist(), labels.tolist()
+    taken = [e for e in edge if e >= 0]
+    free = [j for j, t in enumerate(out) if t < 0]
+    det_track = [label_l[j] if t < 0 else t for j, t in enumerate(out)]
+    cost = (
+        math.fsum([hit_l[e] for e in taken])
+        + math.fsum([either_l[j] for j in free])
+        + (pairs.n_tracks - len(taken)) * miss
+    )
+    return Assignment(np.array(det_track, np.intp), cost)

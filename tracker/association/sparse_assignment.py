@@ -162,9 +162,24 @@ def _few_pairs_assigned(
     cost: NDArray[np.float64],
     unassigned: NDArray[np.float64],
 ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """:func:`assigned_pairs_by_component` of at most :data:`FEW_PAIRS` pairs: the same
-    allowed pairs (finite cost) and the same optimum (:func:`_few_pairs_optimum`), the
-    bookkeeping in Python scalars rather than numpy calls on a handful of entries."""
+    """:func:`assigned_pairs_by_component` of at most :data:`FEW_PAIRS` pairs
+    (:func:`few_pairs_assignment` as arrays)."""
+    out, edge_of = few_pairs_assignment(n_dets, n_tracks, det, track, cost, unassigned)
+    return np.array(out, np.intp), np.array(edge_of, np.intp)
+
+
+def few_pairs_assignment(
+    n_dets: int,
+    n_tracks: int,
+    det: NDArray[np.intp],
+    track: NDArray[np.intp],
+    cost: NDArray[np.float64],
+    unassigned: NDArray[np.float64],
+) -> tuple[list[int], list[int]]:
+    """:func:`assigned_pairs_by_component` of at most :data:`FEW_PAIRS` pairs, as Python lists
+    (each detection's track or -1, and its pair's index or -1): the same allowed pairs (finite
+    cost) and the same optimum (:func:`_few_pairs_optimum`), the bookkeeping in Python scalars
+    rather than numpy calls on a handful of entries."""
     out, edge_of = [-1] * n_dets, [-1] * n_dets
     ok = [e for e, c in enumerate(cost.tolist()) if math.isfinite(c)]
     if ok:
@@ -173,7 +188,7 @@ def _few_pairs_assigned(
         dets, tracks = det.tolist(), track.tolist()
         for e in _few_pairs_optimum(n_dets, n_tracks, det, track, cost, unassigned).tolist():
             out[dets[e]], edge_of[dets[e]] = tracks[e], ok[e]
-    return np.array(out, np.intp), np.array(edge_of, np.intp)
+    return out, edge_of
 
 
 def _pair_components(n_dets: int, dets: list[int], tracks: list[int]) -> list[list[int]]:
