@@ -1,14 +1,14 @@
 """The fast paths of a scan of a few tracks and detections against the general ones, bit for
 bit: the assignment's loop over a handful of pairs, its components and its bookkeeping in
 Python scalars (tracker.association.sparse_assignment, and gnn-assoll's with detection scores
-in tracker.association.assoll), the index, selection and first tracks' pairs of a handful of
-pairs (tracker.association.pairs), a join with no tracks (tracker.trackset), a shared R tested
-once (tracker.scan), the components' sorted distinct nodes (tracker.components), the 2 x 2
-trace of the candidate bound (tracker.association.candidates), the linear model's shared H in
-the update (tracker.filters.gaussian), the score logic's scalars made once
-(tracker.lifecycle.score), and the tracker's last decision made when asked for, its new set
-kept without a copy, a few rows compared as lists and the rows a scan keeps found in Python
-scalars (tracker.core.tracker)."""
+in tracker.association.assoll), the index, selection, first tracks' pairs and detections
+outside the gates of a handful of pairs (tracker.association.pairs), a join with no tracks
+(tracker.trackset), a shared R tested once (tracker.scan), the components' sorted distinct
+nodes (tracker.components), the 2 x 2 trace of the candidate bound
+(tracker.association.candidates), the linear model's shared H in the update
+(tracker.filters.gaussian), the score logic's scalars made once (tracker.lifecycle.score), and
+the tracker's last decision made when asked for, its new set kept without a copy, a few rows
+compared as lists and the rows a scan keeps found in Python scalars (tracker.core.tracker)."""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ import pytest
 from tracker import Tracker
 from tracker import scan as scan_module
 from tracker.association import assoll
+from tracker.association import pairs as pairs_module
 from tracker.association import sparse_assignment as sa
 from tracker.association.assoll import GnnAssoLL
 from tracker.association.candidates import _trace
@@ -269,6 +270,32 @@ def test_few_pairs_best_with_scores_is_the_array_paths(seed, monkeypatch):
     assert few.det_track.dtype == general.det_track.dtype
     np.testing.assert_array_equal(few.det_track, general.det_track)
     assert few.cost == general.cost
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_few_pairs_outside_gates_are_the_array_paths(seed, monkeypatch):
+    """The detections in no gate of some tracks, in Python scalars for a handful of pairs:
+    those of the array path, in order."""
+    rng = np.random.default_rng(seed)
+    n_d, n_t, det, track, cost, _ = small_problem(rng, ties=False)
+    m = det.size
+    pairs = ScanPairs(
+        n_tracks=n_t,
+        n_dets=n_d,
+        track=track,
+        det=det,
+        d2_maha=cost,
+        log_det_s=np.zeros(m),
+        dim=np.full(m, 2, np.intp),
+        det_dim=np.full(n_d, 2, np.intp),
+    )
+    tracks = rng.permutation(n_t)[: rng.integers(0, n_t + 1)].astype(np.intp)
+    dets = np.sort(rng.permutation(n_d)[: rng.integers(0, n_d + 1)]).astype(np.intp)
+    few = pairs.outside_gates(tracks, dets)
+    monkeypatch.setattr(pairs_module, "FEW_PAIRS", -1)  # the array path
+    general = pairs.outside_gates(tracks, dets)
+    assert few.dtype == general.dtype
+    np.testing.assert_array_equal(few, general)
 
 
 def test_concat_of_no_tracks_is_a_copy(rng):

@@ -233,6 +233,11 @@ class ScanPairs:
     def outside_gates(self, tracks: NDArray[np.intp], dets: NDArray[np.intp]) -> NDArray[np.intp]:
         """The detections of ``dets`` that form no pair with any track of ``tracks``, in order
         (the detections of ``select(tracks, dets)`` left out)."""
+        if self.size <= FEW_PAIRS:  # in Python scalars
+            wanted = set(tracks.tolist())
+            pairs = zip(self.track.tolist(), self.det.tolist(), strict=True)
+            near_set = {d for t, d in pairs if t in wanted}
+            return dets[np.array([d not in near_set for d in dets.tolist()], bool)]
         near = np.zeros(self.n_dets + 1, bool)  # the last entry: a pair of another track
         of_tracks = np.zeros(self.n_tracks, bool)
         of_tracks[tracks] = True
