@@ -252,3 +252,34 @@ def test_box_attributes_have_the_box_fields_in_order():
         assert a["hwl"] == boxes.hwl[i].tolist() and a["y"] == boxes.xyz[i, 1]
         assert (a["rot_y"], a["alpha"]) == (boxes.rot_y[i], boxes.alpha[i])
         assert (a["truncated"], a["occluded"]) == (boxes.truncated[i], boxes.occluded[i])
+
+
+def test_written_rows_keep_the_confirmed_tracks_up_to_their_last_detection():
+    """The delayed decisions on the joined rows of every frame: a track never confirmed is not
+    written (from_birth), a confirmed one is from its first frame, and without a detection only
+    before its last detection (fill_gaps); the order of the frames and within them is kept."""
+    from tracker.runner.sequences import _joined, _Reported, _written
+
+    def part(frame, ids, updated):
+        n = len(ids)
+        return _Reported(
+            frame,
+            np.array(ids, np.int64),
+            np.full((n, 2), float(frame)),
+            np.array([{"f": frame, "id": i} for i in ids] + [None], object)[:n],
+            np.full(n, 0.5),
+            np.array(updated, bool),
+        )
+
+    parts = [
+        part(0, [1, 2], [True, True]),
+        part(1, [1, 2, 3], [False, True, True]),
+        part(2, [1, 2, 3], [True, False, True]),
+        part(3, [1, 2], [False, False]),
+    ]
+    rows = _written(_joined(parts), np.array([1, 2]), fill_gaps=True)
+    assert rows.frame.tolist() == [0, 0, 1, 1, 2] and rows.ids.tolist() == [1, 2, 1, 2, 1]
+    assert [a["f"] for a in rows.attributes.tolist()] == [0, 0, 1, 1, 2]
+    assert rows.updated.tolist() == [True, True, False, True, True]
+    every = _written(_joined(parts), None, fill_gaps=False)
+    assert every.ids.tolist() == [1, 2, 1, 2, 3, 1, 2, 3, 1, 2]

@@ -157,11 +157,11 @@ def track_sequence(
                 )
             )
     ever_confirmed = np.concatenate(confirmed) if config.from_birth else None
-    parts = _written(parts, ever_confirmed, config.fill_gaps)
+    rows = _written(_joined(parts), ever_confirmed, config.fill_gaps) if parts else None
     seconds = clock.perf_counter() - start
     if isinstance(boxes, MotBoxes):
-        return SequenceResult(_mot_result(parts), frames, seconds)
-    return SequenceResult(_result_boxes(parts), frames, seconds)
+        return SequenceResult(_mot_result(rows), frames, seconds)
+    return SequenceResult(_result_boxes(rows), frames, seconds)
 
 
 def _shown(tracks: TrackList, config: SequenceConfig) -> NDArray[np.bool_]:
@@ -189,9 +189,23 @@ class _Reported:
     scores: NDArray[np.float64]
     updated: NDArray[np.bool_]
 
-    def take(self, rows: NDArray[np.bool_]) -> _Reported:
-        return _Reported(
-            self.frame,
+
+@dataclass(frozen=True)
+class _Rows:
+    """The reported rows of every frame of a sequence, one after the other (a frame's in its
+    order): each row's frame and the columns of :class:`_Reported`."""
+
+    frame: NDArray[np.int64]
+    ids: NDArray[np.int64]
+    positions: NDArray[np.float64]
+    attributes: NDArray[np.object_]
+    scores: NDArray[np.float64]
+    updated: NDArray[np.bool_]
+
+    def take(self, rows: NDArray[np.bool_]) -> _Rows:
+        """The rows ``rows`` (a mask)."""
+        return _Rows(
+            self.frame[rows],
             self.ids[rows],
             self.positions[rows],
             self.attributes[rows],
@@ -200,39 +214,49 @@ class _Reported:
         )
 
 
-def _written(
-    parts: Sequence[_Reported], confirmed: NDArray[np.int64] | None, fill_gaps: bool
-) -> list[_Reported]:
-    """The rows of ``parts`` to write: of a track among ``confirmed`` (None: every track),
-    and with ``fill_gaps`` a row without a detection only before its track's last detection."""
-    if not parts or (confirmed is None and not fill_gaps):
-        return list(parts)
-    ids = np.concatenate([p.ids for p in parts])
+def _joined(parts: Sequence[_Reported]) -> _Rows:
+    """The rows of ``parts`` (at least one frame's) in one set of columns, frame by frame."""
+    sizes = [p.ids.size for p in parts]
+    return _Rows(
+        np.repeat(np.array([p.frame for p in parts], np.int64), sizes),
+        np.concatenate([p.ids for p in parts]),
+        np.concatenate([p.positions for p in parts]),
+        np.concatenate([p.attributes for p in parts]),
+        np.concatenate([p.scores for p in parts]),
+        np.concatenate([p.updated for p in parts]),
+    )
+
+
+def _written(rows: _Rows, confirmed: NDArray[np.int64] | None, fill_gaps: bool) -> _Rows:
+    """The rows to write: of a track among ``confirmed`` (None: every track), and with
+    ``fill_gaps`` a row without a detection only before its track's last detection."""
+    if confirmed is None and not fill_gaps:
+        return rows
+    ids = rows.ids
     keep = np.ones(ids.size, dtype=bool) if confirmed is None else np.isin(ids, confirmed)
     if fill_gaps:
-        frame = np.concatenate([np.full(p.ids.size, p.frame, np.int64) for p in parts])
-        updated = np.concatenate([p.updated for p in parts])
+        frame, updated = rows.frame, rows.updated
         track, row_track = np.unique(ids, return_inverse=True)
         last = np.full(track.size, -1, np.int64)
         np.maximum.at(last, row_track[updated], frame[updated])
         keep &= frame <= last[row_track]
-    cuts = np.cumsum([p.ids.size for p in parts])[:-1]
-    return [p.take(k) for p, k in zip(parts, np.split(keep, cuts), strict=True) if k.any()]
+    return rows.take(keep)
 
 
-def _result_boxes(parts: Sequence[_Reported]) -> KittiBoxes:
-    """The result boxes of every reported track: its centre, the rest from its attributes."""
-    if not parts:
+def _result_boxes(rows: _Rows | None) -> KittiBoxes:
+    """The result boxes of every reported row (None: none): its centre, the rest from its
+    attributes."""
+    if rows is None or not rows.ids.size:
         return KittiBoxes.empty()
-    attrs = [a for p in parts for a in p.attributes.tolist()]
+    attrs = rows.attributes.tolist()
 
     def column(key: str) -> NDArray[Any]:
         return np.array([a[key] for a in attrs])
 
-    centre = np.concatenate([p.positions for p in parts])
+    centre = rows.positions
     return KittiBoxes(
-        frame=np.concatenate([np.full(p.ids.size, p.frame, np.int64) for p in parts]),
-        track_id=np.concatenate([p.ids for p in parts]),
+        frame=rows.frame,
+        track_id=rows.ids,
         type=column("type"),
         box2d=column("box2d"),
         hwl=column("hwl"),
@@ -241,20 +265,17 @@ def _result_boxes(parts: Sequence[_Reported]) -> KittiBoxes:
         alpha=column("alpha"),
         truncated=column("truncated"),
         occluded=column("occluded"),
-        score=np.concatenate([p.scores for p in parts]),
+        score=rows.scores,
     )
 
 
-def _mot_result(parts: Sequence[_Reported]) -> MotBoxes:
-    """The MOTChallenge result boxes of every reported track (:mod:`.mot_sequences`)."""
-    if not parts:
+def _mot_result(rows: _Rows | None) -> MotBoxes:
+    """The MOTChallenge result boxes of every reported row (None: none;
+    :mod:`.mot_sequences`)."""
+    if rows is None or not rows.ids.size:
         return MotBoxes.empty()
     return mot_result_boxes(
-        np.concatenate([np.full(p.ids.size, p.frame, np.int64) for p in parts]),
-        np.concatenate([p.ids for p in parts]),
-        np.concatenate([p.positions for p in parts]),
-        [a for p in parts for a in p.attributes.tolist()],
-        np.concatenate([p.scores for p in parts]),
+        rows.frame, rows.ids, rows.positions, rows.attributes.tolist(), rows.scores
     )
 
 
