@@ -251,8 +251,9 @@ def update_rows(
     assert pairs.chol is not None and pairs.white is not None
     hit, k, loglik = pairs.assigned(rows, det)
     n_soft = 0 if soft is None else soft.miss.size
-    hard = hit >= n_soft
-    hit, k = hit[hard], k[hard]
+    if n_soft:  # the soft rows take their mixture below, not a hard update
+        hard = hit >= n_soft
+        hit, k = hit[hard], k[hard]
     alt = None if soft is None else soft.pairs
     src = rows[:n_soft]  # the soft rows' predicted rows
     if alt is not None and alt.size:
