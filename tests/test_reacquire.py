@@ -134,6 +134,18 @@ def test_a_track_with_a_detection_takes_no_second_one(strategy):
     assert tr.last_decision.det_kind.tolist() == [CONFIRMED_HIT, STARTED]
 
 
+def test_mht_with_one_hypothesis_reacquires_as_gnn_assoll():
+    """mht with K = 1 is the single hypothesis of gnn-assoll (docs/strategies.md)."""
+    out = []
+    for strategy, options in (("gnn-assoll", None), ("mht", {"max_hypotheses": 1})):
+        tr = confirmed(strategy, [(0.0, 0.0)], strategy_options=options)
+        x = in_gap(tr.tracks[0])
+        (u,) = tr.step(5.0, [det(x, 0.0)])
+        assert u.detection == 0
+        out.append(u.state)
+    np.testing.assert_array_equal(out[0], out[1])
+
+
 @pytest.mark.parametrize("strategy", ["mht", "jpda"])
 def test_the_hypotheses_of_mht_and_jpda_do_not_reacquire(strategy):
     """Their hypotheses are formed at the assignment gate: the option changes nothing."""

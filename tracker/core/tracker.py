@@ -101,7 +101,8 @@ class Tracker:
         birth gate, by the strategy's assignment of those tracks and detections (default
         True; docs/lifecycle.md, "Re-acquisition"). Without it a detection between a missed
         track's assignment gate and its birth gate updates no track and starts none.
-        ``mht`` and ``jpda`` form their hypotheses at the assignment gate; for them an
+        ``mht`` (K > 1; with K = 1 it is a single hypothesis) and ``jpda`` form their
+        hypotheses at the assignment gate; for them an
         assignment gate equal to the birth gate closes that gap.
     filter : "ekf", "ukf" or a Filter
         How every track is predicted and updated (:mod:`tracker.filters.gaussian`): the Kalman
