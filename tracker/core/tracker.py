@@ -102,8 +102,8 @@ class Tracker:
         True; docs/lifecycle.md, "Re-acquisition"). Without it a detection between a missed
         track's assignment gate and its birth gate updates no track and starts none.
         ``mht`` (K > 1; with K = 1 it is a single hypothesis) and ``jpda`` form their
-        hypotheses at the assignment gate; for them an
-        assignment gate equal to the birth gate closes that gap.
+        hypotheses at the assignment gate; for them an assignment gate equal to the birth
+        gate closes that gap.
     filter : "ekf", "ukf" or a Filter
         How every track is predicted and updated (:mod:`tracker.filters.gaussian`): the Kalman
         filter, extended with Jacobians where a model is nonlinear (default, exact for linear
@@ -115,9 +115,9 @@ class Tracker:
         only.
 
     One scan (docs/architecture.md, "One scan"): the confirmed tracks take their detections
-    first, under the strategy's hypotheses (one for ``gnn-*``, K per cluster for ``mht``), the
-    missed ones of a single hypothesis those left inside their birth gate; the tentative tracks
-    then take theirs from the rest; what is left starts tentative tracks,
+    first, under the strategy's hypotheses (one for ``gnn-*``, K per cluster for ``mht``), and
+    under one hypothesis a missed one takes a free detection inside its birth gate; the
+    tentative tracks then take theirs from the rest; what is left starts tentative tracks,
     outside the birth gate of every confirmed track left without a detection. A tentative
     track never competes with a confirmed one for a detection, so it cannot steal the
     detections of a target already held.
