@@ -57,6 +57,22 @@ def small_problem(rng: np.random.Generator, ties: bool):
     return n_d, n_t, det, track, cost, unassigned
 
 
+def pairs_of(n_d: int, n_t: int, det, track, d2_maha, **fields) -> ScanPairs:
+    """Gated 2-D pairs of ``n_t`` tracks and ``n_d`` detections with the given d2_Maha and
+    further fields (``log_det_s`` zeros unless given)."""
+    fields.setdefault("log_det_s", np.zeros(det.size))
+    return ScanPairs(
+        n_tracks=n_t,
+        n_dets=n_d,
+        track=track,
+        det=det,
+        d2_maha=d2_maha,
+        dim=np.full(det.size, 2, np.intp),
+        det_dim=np.full(n_d, 2, np.intp),
+        **fields,
+    )
+
+
 @pytest.mark.parametrize("ties", [False, True])
 @pytest.mark.parametrize("seed", range(60))
 def test_few_pairs_optimum_takes_the_pairs_of_the_components_optimum(seed, ties):
@@ -129,16 +145,7 @@ def test_few_pairs_index_is_the_binary_searchs(seed):
         order = rng.permutation(det.size)
         det, track = det[order], track[order]
     m = det.size
-    pairs = ScanPairs(
-        n_tracks=n_t,
-        n_dets=n_d,
-        track=track,
-        det=det,
-        d2_maha=np.zeros(m),
-        log_det_s=np.zeros(m),
-        dim=np.full(m, 2, np.intp),
-        det_dim=np.full(n_d, 2, np.intp),
-    )
+    pairs = pairs_of(n_d, n_t, det, track, np.zeros(m))
     want_t = rng.integers(0, n_t, 12).astype(np.intp)
     want_d = rng.integers(0, n_d, 12).astype(np.intp)
     want_t[:m], want_d[:m] = track[:12], det[:12]
@@ -155,15 +162,13 @@ def test_few_pairs_select_is_the_masked_select(seed):
     rng = np.random.default_rng(seed)
     n_d, n_t, det, track, cost, _ = small_problem(rng, ties=False)
     m = det.size
-    pairs = ScanPairs(
-        n_tracks=n_t,
-        n_dets=n_d,
-        track=track,
-        det=det,
-        d2_maha=cost,
+    pairs = pairs_of(
+        n_d,
+        n_t,
+        det,
+        track,
+        cost,
         log_det_s=rng.normal(size=m),
-        dim=np.full(m, 2, np.intp),
-        det_dim=np.full(n_d, 2, np.intp),
         white=rng.normal(size=(m, 2)),
         chol=rng.normal(size=(m, 2, 2)),
         log_false=rng.normal(size=n_d),
@@ -222,15 +227,13 @@ def test_head_of_pairs_in_track_order_is_the_selection(seed):
         order = rng.permutation(det.size)
         det, track, cost = det[order], track[order], cost[order]
     m = det.size
-    pairs = ScanPairs(
-        n_tracks=n_t,
-        n_dets=n_d,
-        track=track,
-        det=det,
-        d2_maha=cost,
+    pairs = pairs_of(
+        n_d,
+        n_t,
+        det,
+        track,
+        cost,
         log_det_s=rng.normal(size=m),
-        dim=np.full(m, 2, np.intp),
-        det_dim=np.full(n_d, 2, np.intp),
         white=rng.normal(size=(m, 2)),
         chol=rng.normal(size=(m, 2, 2)),
     )
@@ -251,15 +254,13 @@ def test_few_pairs_best_with_scores_is_the_array_paths(seed, monkeypatch):
     rng = np.random.default_rng(seed)
     n_d, n_t, det, track, cost, _ = small_problem(rng, ties=seed % 2 == 0)
     m = det.size
-    pairs = ScanPairs(
-        n_tracks=n_t,
-        n_dets=n_d,
-        track=track,
-        det=det,
-        d2_maha=cost,
+    pairs = pairs_of(
+        n_d,
+        n_t,
+        det,
+        track,
+        cost,
         log_det_s=rng.normal(size=m),
-        dim=np.full(m, 2, np.intp),
-        det_dim=np.full(n_d, 2, np.intp),
         log_false=rng.normal(scale=2.0, size=n_d),
     )
     params = AssociationParams(p_d=0.87, beta_fd=5e-4, beta_nt=1e-5, gate_probability=0.999)
@@ -278,17 +279,7 @@ def test_few_pairs_outside_gates_are_the_array_paths(seed, monkeypatch):
     those of the array path, in order."""
     rng = np.random.default_rng(seed)
     n_d, n_t, det, track, cost, _ = small_problem(rng, ties=False)
-    m = det.size
-    pairs = ScanPairs(
-        n_tracks=n_t,
-        n_dets=n_d,
-        track=track,
-        det=det,
-        d2_maha=cost,
-        log_det_s=np.zeros(m),
-        dim=np.full(m, 2, np.intp),
-        det_dim=np.full(n_d, 2, np.intp),
-    )
+    pairs = pairs_of(n_d, n_t, det, track, cost)
     tracks = rng.permutation(n_t)[: rng.integers(0, n_t + 1)].astype(np.intp)
     dets = np.sort(rng.permutation(n_d)[: rng.integers(0, n_d + 1)]).astype(np.intp)
     few = pairs.outside_gates(tracks, dets)
