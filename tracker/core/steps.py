@@ -127,7 +127,8 @@ def reacquire_missed(
     free = plan.free()
     if birth_gate <= params.gate_probability or not missed.size or not free.size:
         return plan
-    near = pairs.gated(birth_gate).select(plan.src[missed], free)
+    # pairs is formed at the wider gate, here the birth gate: no narrowing needed
+    near = pairs.select(plan.src[missed], free)
     if not near.size:
         return plan
     wide = dataclasses.replace(params, gate_probability=birth_gate)
