@@ -12,6 +12,8 @@ compared as lists and the rows a scan keeps found in Python scalars (tracker.cor
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -31,7 +33,8 @@ from tracker.core.decision import scan_decision
 from tracker.errors import DetectionError
 from tracker.filters import kalman
 from tracker.filters.gaussian import ExtendedKalmanFilter
-from tracker.filters.measurement import H1, H2, H11
+from tracker.filters.measurement import CV_2D, CV_3D, H1, H2, H11, XYZ
+from tracker.lifecycle.one_point import OnePointInitiation
 from tracker.lifecycle.score import ScoreLogic, hit_increment, initial_score, miss_increment
 from tracker.linalg import cholesky_lower, solve_lower, symmetrize
 from tracker.scan import make_array_scan, make_scan
@@ -339,6 +342,44 @@ def test_linear_update_with_its_shared_H_is_the_jacobians(rng, model):
         np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.parametrize("d, n", [(4, 2), (6, 3), (4, 1)])
+def test_a_shared_gain_update_is_the_general_update(rng, d, n):
+    """The update of rows that share P, H and R from their one gain (what a one-point
+    initiation with a configured R does) gives the bits of kalman.update for every row count."""
+    H = np.zeros((n, d))
+    H[np.arange(n), np.arange(n)] = 1.0
+    P0 = np.diag(rng.uniform(1.0, 1e4, d))
+    B = rng.normal(size=(n, n))
+    R1 = B @ B.T + 0.1 * np.eye(n)
+    gain = kalman.shared_gain(P0, H, R1)
+    for k in range(1, 15):
+        x = rng.normal(size=(k, d))
+        dz = rng.normal(size=(k, n)) * 5.0
+        got = kalman.update_shared(x, dz, gain)
+        ref = kalman.update(x, P0, dz, H, np.broadcast_to(R1, (k, n, n)))
+        for a, b in zip(got, ref, strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("state, model", [(CV_2D, H1), (CV_3D, XYZ)])
+def test_one_point_births_with_a_configured_R_are_the_general_updates(rng, state, model):
+    """One-point births from detections with one configured R (broadcast: the shared gain,
+    made once and reused) give the bits of the update with R per detection."""
+    model = model.for_state(state)
+    init = OnePointInitiation(position_std=300.0, velocity_std=20.0)
+    n = model.dim
+    R1 = np.diag(np.linspace(0.5, 2.0, n))
+    for k in (1, 3, 1, 7):  # the second call of each row count reuses the gain
+        z = rng.normal(size=(k, n)) * 50.0
+        R_shared = np.broadcast_to(R1, (k, n, n))
+        shared = make_array_scan(0.0, SimpleNamespace(model=model, z=z, R=R_shared), state)
+        R_own = np.repeat(R1[None], k, axis=0)
+        own = make_array_scan(0.0, SimpleNamespace(model=model, z=z, R=R_own), state)
+        got, ref = init.initiate(shared, np.arange(k)), init.initiate(own, np.arange(k))
+        for a, b in zip(got, ref, strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_score_advance_is_the_increments_of_the_module(rng):
     """The scan's scalars made once give the bits of hit_increment, miss_increment and
     initial_score, for the logic's parameters and for a scan's own."""
@@ -382,7 +423,7 @@ def test_one_group_index_is_every_detection_in_order(rng):
 
 def test_a_shared_R_is_tested_once_and_gives_the_same_scan(rng):
     """A configured R broadcast over the detections passes its tests once; the later scans
-    with it test only z, and hold the same arrays (the scan's own copy of R)."""
+    with it test only z, and hold the same arrays (the scan's own copy of the matrix, broadcast)."""
     R_one = np.array([[0.0137, 0.0], [0.0, 0.0391]])  # a matrix no other test shares
 
     class Arrays:
@@ -396,7 +437,9 @@ def test_a_shared_R_is_tested_once_and_gives_the_same_scan(rng):
     for group in (first, again):
         np.testing.assert_array_equal(group.R, np.broadcast_to(R_one, (3, 2, 2)))
         np.testing.assert_array_equal(group.z, Arrays.z)
-        assert group.R.flags.writeable and group.R.base is None  # not the caller's view
+        # the scan's own matrix (not the caller's), broadcast read-only as the caller's was
+        assert not np.shares_memory(group.R, R_one) and group.R.strides[0] == 0
+        assert not group.R.flags.writeable
     Arrays.z = Arrays.z.copy()
     Arrays.z[1, 0] = np.nan  # z is still tested: the general path names the detection
     with pytest.raises(DetectionError, match="not finite") as err:

@@ -161,7 +161,7 @@ def _validated_group(
     again: only z is."""
     if _is_known_shared_R(R) and np.abs(z).max() <= MAX_MAGNITUDE:
         _check_z_domain(model, idx, z)
-        return DetectionGroup(model, idx, z, R if owned else R.copy())
+        return DetectionGroup(model, idx, z, _own_shared(R))
     # one test for both (a NaN maximum compares False): the detailed ones only to name a failure
     abs_R = np.abs(R)
     if not (np.abs(z).max() <= MAX_MAGNITUDE and abs_R.max() <= MAX_MAGNITUDE):
@@ -192,11 +192,19 @@ def _validated_group(
     # magnitude bound); a caller's array is copied all the same, the scan owns its R
     if not exact:
         R = 0.5 * (R + np.swapaxes(R, -1, -2))
-    else:
+    elif _shared_key(R) is not None:
         _remember_shared_R(R)
-        if not owned:
-            R = R.copy()
+        R = _own_shared(R)
+    elif not owned:
+        R = R.copy()
     return DetectionGroup(model, idx, z, R)
+
+
+def _own_shared(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The scan's own R for ``R``, one matrix broadcast over the detections: a copy of that
+    matrix broadcast the same way (read-only, stride 0), so that the steps can tell the
+    detections share it (the one-point initiation's one gain)."""
+    return np.broadcast_to(R[0].copy(), R.shape)
 
 
 def _check_z_domain(model: MeasurementModel, idx: NDArray[np.intp], z: NDArray) -> None:

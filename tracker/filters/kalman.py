@@ -12,6 +12,8 @@ Shapes: ``x (N, 4)``, ``P (N, 4, 4)``; per-update ``H (N, n, 4)``, ``R (N, n, n)
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -66,6 +68,43 @@ def update(
     return update_factored(x, P, H, R, L, solve_lower(L, dz), HP)
 
 
+class SharedGain(NamedTuple):
+    """What :func:`update` forms alike for every row when the rows share their prior covariance
+    P (d, d), H (n, d) and R (n, n): the Cholesky factor ``L (1, n, n)`` of S = H P H^T + R,
+    ``W = L^-1 H P (1, n, d)`` and the posterior covariance ``P (1, d, d)`` (read-only)."""
+
+    L: NDArray[np.float64]
+    W: NDArray[np.float64]
+    P: NDArray[np.float64]
+
+
+def shared_gain(
+    P: NDArray[np.float64], H: NDArray[np.float64], R: NDArray[np.float64]
+) -> SharedGain:
+    """The :class:`SharedGain` of rows with the prior covariance ``P (d, d)``, ``H (n, d)`` and
+    ``R (n, n)``, by :func:`update`'s operations on one row."""
+    HP = H @ P
+    R1 = R[None]
+    L = cholesky_lower(symmetrize(HP @ H.T + R1))
+    W, Kt = _whitened_gain(L, HP)
+    P_new = _joseph(P, H, R1, Kt)
+    for a in (L, W, P_new):
+        a.setflags(write=False)
+    return SharedGain(L, W, P_new)
+
+
+def update_shared(
+    x: NDArray[np.float64], dz: NDArray[np.float64], gain: SharedGain
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`update` of rows ``x (k, d)`` with innovations ``dz (k, n)`` that share one prior
+    covariance, H and R, from their :func:`shared_gain`: x^+ = x^- + W^T L^-1 dz per row and
+    the one P^+ for all (new arrays; :func:`update`'s values bit for bit)."""
+    k = x.shape[0]
+    y = solve_lower(gain.L, dz)
+    W = np.repeat(gain.W, k, axis=0)  # update's layout of W: the same summation below
+    return x + np.einsum("...ji,...j->...i", W, y), np.repeat(gain.P, k, axis=0)
+
+
 def update_factored(
     x: NDArray[np.float64],
     P: NDArray[np.float64],
@@ -80,12 +119,21 @@ def update_factored(
     :class:`~tracker.association.pairs.ScanPairs`); ``HP``, H P when the caller has it.
 
     With W = L^-1 H P: K^T = S^-1 H P = L^-T W and K dz = W^T L^-1 dz = W^T y, so neither S nor
-    its factor is formed again. For n = 2 the two triangular solves are written out on the rows
-    of H P (the operations of :func:`~tracker.linalg.forward_solve_matrix` and
-    :func:`~tracker.linalg.backward_solve_transposed`, in their order).
+    its factor is formed again.
     """
     if HP is None:
         HP = H @ P
+    W, Kt = _whitened_gain(L, HP)
+    x_new = x + np.einsum("...ji,...j->...i", W, y)
+    return x_new, _joseph(P, H, R, Kt)
+
+
+def _whitened_gain(
+    L: NDArray[np.float64], HP: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """W = L^-1 H P and K^T = L^-T W. For n = 2 the two triangular solves are written out on
+    the rows of H P (the operations of :func:`~tracker.linalg.forward_solve_matrix` and
+    :func:`~tracker.linalg.backward_solve_transposed`, in their order)."""
     if L.shape[-1] == 2 and (HP.ndim == 2 or L.shape[:-2] == HP.shape[:-2]):
         l00, l10, l11 = L[..., 0, 0, None], L[..., 1, 0, None], L[..., 1, 1, None]
         shape = L.shape[:-2] + HP.shape[-2:]
@@ -95,11 +143,15 @@ def update_factored(
         Kt = np.empty(shape)
         k1 = np.divide(W[..., 1, :], l11, out=Kt[..., 1, :])
         Kt[..., 0, :] = (w0 - l10 * k1) / l00
-    else:
-        W = forward_solve_matrix(L, HP)  # (N, n, 4)
-        Kt = backward_solve_transposed(L, W)
-    x_new = x + np.einsum("...ji,...j->...i", W, y)
+        return W, Kt
+    W = forward_solve_matrix(L, HP)  # (N, n, d)
+    return W, backward_solve_transposed(L, W)
+
+
+def _joseph(
+    P: NDArray[np.float64], H: NDArray[np.float64], R: NDArray[np.float64], Kt: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """P^+ = (I - K H) P (I - K H)^T + K R K^T (Joseph form, as filterpy), symmetrised."""
     K = Kt.swapaxes(-1, -2)
     A = _eye(P.shape[-1]) - K @ H
-    P_new = A @ P @ A.swapaxes(-1, -2) + K @ R @ K.swapaxes(-1, -2)
-    return x_new, symmetrize(P_new)
+    return symmetrize(A @ P @ A.swapaxes(-1, -2) + K @ R @ K.swapaxes(-1, -2))

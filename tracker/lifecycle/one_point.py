@@ -110,7 +110,7 @@ class OnePointInitiation:
             # one model (its group's index is 0 .. size - 1) and increasing detections: the
             # rows of the result are the group's rows det_index
             g = scan.groups[0]
-            x, P = _one_point(g.model, g.z[det_index], g.R[det_index], P0, scan.state, mean)
+            x, P = _one_point(g.model, g.z[det_index], _rows(g.R, det_index), P0, scan.state, mean)
             return x, P, np.ones(k, bool)
         x = np.zeros((k, d))
         P = np.zeros((k, d, d))
@@ -123,8 +123,18 @@ class OnePointInitiation:
             if not sel.any():
                 continue
             rows = order[g.index[sel]]
-            x[rows], P[rows] = _one_point(g.model, g.z[sel], g.R[sel], P0, scan.state, mean)
+            R = _rows(g.R, sel)
+            x[rows], P[rows] = _one_point(g.model, g.z[sel], R, P0, scan.state, mean)
         return x, P, np.ones(k, bool)
+
+
+def _rows(R: NDArray[np.float64], index: NDArray) -> NDArray[np.float64]:
+    """``R[index]``; for one matrix broadcast over the detections (a configured R, stride 0)
+    that matrix broadcast over the rows chosen, which the update recognises as shared."""
+    if R.ndim == 3 and R.shape[0] and R.strides[0] == 0:
+        k = int(index.sum()) if index.dtype == bool else len(index)
+        return np.broadcast_to(R[0], (k,) + R.shape[1:])
+    return R[index]
 
 
 @functools.lru_cache(maxsize=16)
@@ -151,7 +161,10 @@ def _one_point(
     m0 = np.zeros((len(z), d)) if mean is None else np.tile(mean, (len(z), 1))
     m0[:, position_columns(state)] = model.position_guess(z)
     if type(model) is LinearMeasurement:  # H finite and shared: H P0 formed once
-        return kalman.update(m0, P0, model.residual(z, model.h(m0)), model.H, R)
+        dz = model.residual(z, model.h(m0))
+        if R.ndim == 3 and R.strides[0] == 0 and P0.ndim == 2:  # one R for all (configured)
+            return kalman.update_shared(m0, dz, _gain_of(P0, model.H, R[0]))
+        return kalman.update(m0, P0, dz, model.H, R)
     P_prior = np.broadcast_to(P0, (len(z), d, d))
     H = np.asarray(model.jacobian(m0), dtype=float)
     dz = model.residual(z, model.h(m0))
@@ -165,3 +178,21 @@ def _one_point(
     if lin.any():
         xs[lin], Ps[lin] = kalman.update(m0[lin], P_prior[lin], dz[lin], H[lin], R[lin])
     return xs, Ps
+
+
+#: The gains of :func:`_gain_of` by (P0, H, R) bytes, the oldest forgotten first.
+_GAINS: dict[tuple[bytes, ...], kalman.SharedGain] = {}
+_GAINS_MEMORY = 16
+
+
+def _gain_of(P0: NDArray, H: NDArray, R: NDArray) -> kalman.SharedGain:
+    """The one-point update's gain and covariance of detections with one configured ``R``
+    (:func:`tracker.filters.kalman.shared_gain`): every such birth's, made once."""
+    key = (repr((P0.shape, H.shape, R.shape)).encode(), P0.tobytes(), H.tobytes(), R.tobytes())
+    gain = _GAINS.get(key)
+    if gain is None:
+        gain = kalman.shared_gain(np.asarray(P0, float), np.asarray(H, float), np.asarray(R, float))
+        if len(_GAINS) >= _GAINS_MEMORY:
+            _GAINS.pop(next(iter(_GAINS)), None)
+        _GAINS[key] = gain
+    return gain
