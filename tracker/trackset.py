@@ -130,7 +130,8 @@ class TrackSet:
     def select(self, index: NDArray | slice) -> TrackSet:
         """The tracks at ``index``: copies for a boolean mask or integer indices, views of these
         arrays for a slice."""
-        return TrackSet(**{name: getattr(self, name)[index] for name in self._fields()})
+        arrays = self.__dict__
+        return _made({name: arrays[name][index] for name in self._fields()})
 
     def _fields(self) -> tuple[str, ...]:
         """The names of the arrays this set has (the IMM arrays only for IMM tracks)."""
@@ -141,25 +142,22 @@ class TrackSet:
         ``self`` when ``other`` has no tracks: a scan without births)."""
         if len(other) == 0 and other._fields() == self._fields():
             return self.copy()
-        return TrackSet(
-            **{
-                name: np.concatenate([getattr(self, name), getattr(other, name)])
-                for name in self._fields()
-            }
-        )
+        mine, theirs = self.__dict__, other.__dict__
+        return _made({name: np.concatenate([mine[name], theirs[name]]) for name in self._fields()})
 
     def select_concat(self, index: NDArray[np.intp], other: TrackSet) -> TrackSet:
         """The tracks at the integer ``index`` followed by those of ``other``, as new arrays:
         ``self.select(index).concat(other)`` with one copy of the rows instead of two."""
         n = index.size
         out = {}
+        mine, theirs = self.__dict__, other.__dict__
         for name in self._fields():
-            a, b = getattr(self, name), getattr(other, name)
+            a, b = mine[name], theirs[name]
             arr = np.empty((n + b.shape[0],) + a.shape[1:], np.result_type(a.dtype, b.dtype))
             np.take(a, index, axis=0, out=arr[:n])
             arr[n:] = b
             out[name] = arr
-        return TrackSet(**out)
+        return _made(out)
 
     def write_rows(self, rows: slice, part: TrackSet) -> None:
         """Write, in place, the arrays of ``part`` (a set made from this one's ``rows``, e.g.
@@ -173,9 +171,10 @@ class TrackSet:
     def copy(self, arrays: bool = True) -> TrackSet:
         """A copy; ``arrays=False`` shares the arrays (for a caller that assigns new ones
         instead of writing into them, as the prediction and :meth:`record_scan` do)."""
+        mine = self.__dict__
         if not arrays:
-            return TrackSet(**{name: getattr(self, name) for name in self._fields()})
-        return TrackSet(**{name: getattr(self, name).copy() for name in self._fields()})
+            return _made({name: mine[name] for name in self._fields()})
+        return _made({name: mine[name].copy() for name in self._fields()})
 
     def record_scan(self, hit: NDArray[np.bool_]) -> None:
         """Advance the hit/miss counters of existing tracks by one scan.
@@ -222,6 +221,17 @@ class TrackSet:
 _MODE_FIELDS = ("mode_x", "mode_P", "log_mu")
 _ALL_FIELDS = tuple(f.name for f in fields(TrackSet))
 _FIELDS = tuple(n for n in _ALL_FIELDS if n not in _MODE_FIELDS)
+_NO_MODES = dict.fromkeys(_MODE_FIELDS)
+
+
+def _made(arrays: dict[str, NDArray]) -> TrackSet:
+    """A set of ``arrays`` (every field of a single-model set, or of an IMM set, by name)
+    without the dataclass's ``__init__`` (the same fields; an operation on a set runs several
+    times a scan, and its keyword arguments cost as much as its handful of rows)."""
+    out = object.__new__(TrackSet)
+    out.__dict__.update(_NO_MODES)
+    out.__dict__.update(arrays)
+    return out
 
 
 class TrackList(Sequence[Track]):
