@@ -159,9 +159,10 @@ def _validated_group(
     when it is exactly symmetric. An R that repeats one matrix already found valid (a
     configured R broadcast over the detections, :func:`_is_known_shared_R`) is not tested
     again: only z is."""
-    if _is_known_shared_R(R) and np.abs(z).max() <= MAX_MAGNITUDE:
+    known = _known_shared_R(R)
+    if known is not None and np.abs(z).max() <= MAX_MAGNITUDE:
         _check_z_domain(model, idx, z)
-        return DetectionGroup(model, idx, z, _own_shared(R))
+        return DetectionGroup(model, idx, z, known)
     # one test for both (a NaN maximum compares False): the detailed ones only to name a failure
     abs_R = np.abs(R)
     if not (np.abs(z).max() <= MAX_MAGNITUDE and abs_R.max() <= MAX_MAGNITUDE):
@@ -193,18 +194,10 @@ def _validated_group(
     if not exact:
         R = 0.5 * (R + np.swapaxes(R, -1, -2))
     elif _shared_key(R) is not None:
-        _remember_shared_R(R)
-        R = _own_shared(R)
+        R = _remember_shared_R(R)
     elif not owned:
         R = R.copy()
     return DetectionGroup(model, idx, z, R)
-
-
-def _own_shared(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The scan's own R for ``R``, one matrix broadcast over the detections: a copy of that
-    matrix broadcast the same way (read-only, stride 0), so that the steps can tell the
-    detections share it (the one-point initiation's one gain)."""
-    return np.broadcast_to(R[0].copy(), R.shape)
 
 
 def _check_z_domain(model: MeasurementModel, idx: NDArray[np.intp], z: NDArray) -> None:
@@ -219,9 +212,11 @@ def _check_z_domain(model: MeasurementModel, idx: NDArray[np.intp], z: NDArray) 
 
 
 #: The matrices (shape and bytes) that passed every R test exactly symmetric, as one matrix
-#: repeated over a scan's detections (:func:`_remember_shared_R`); at most
+#: repeated over a scan's detections (:func:`_remember_shared_R`), each with the scans' own
+#: copy of it broadcast over some detections (read-only, stride 0: the steps can tell that the
+#: detections share it, e.g. the one-point initiation's one gain); at most
 #: :data:`_SHARED_R_MEMORY` of them, the oldest forgotten first.
-_valid_shared_R: dict[tuple[tuple[int, ...], bytes], None] = {}
+_valid_shared_R: dict[tuple[tuple[int, ...], bytes], NDArray[np.float64]] = {}
 _SHARED_R_MEMORY = 32
 _shared_R_lock = threading.Lock()
 
@@ -238,20 +233,33 @@ def _is_known_shared_R(R: NDArray) -> bool:
     """Whether ``R`` repeats one matrix that passed the R tests before (finite, within
     :data:`MAX_MAGNITUDE`, exactly symmetric, positive definite): the same matrix passes them
     again, so a configured R given with every scan is tested once."""
-    key = _shared_key(R)
-    return key is not None and key in _valid_shared_R
+    return _known_shared_R(R) is not None
 
 
-def _remember_shared_R(R: NDArray) -> None:
-    """Remember the matrix that ``R`` repeats (if it repeats one), which has just passed the R
-    tests exactly symmetric."""
+def _known_shared_R(R: NDArray) -> NDArray[np.float64] | None:
+    """The scan's own R for an ``R (m, n, n)`` that repeats a matrix known to be valid
+    (:func:`_is_known_shared_R`): that matrix's copy broadcast over m detections; None
+    otherwise."""
     key = _shared_key(R)
-    if key is None or key in _valid_shared_R:
-        return
+    own = None if key is None else _valid_shared_R.get(key)
+    if own is None:
+        return None
+    return own[: R.shape[0]] if own.shape[0] >= R.shape[0] else _remember_shared_R(R)
+
+
+def _remember_shared_R(R: NDArray) -> NDArray[np.float64]:
+    """Remember the matrix that ``R (m, n, n)`` repeats (which has just passed the R tests
+    exactly symmetric); the scan's own R for it: a copy of the matrix broadcast over the m
+    detections (read-only)."""
+    key = _shared_key(R)
+    assert key is not None
+    # broadcast over more detections than this scan's: later scans take its first rows
+    own = np.broadcast_to(R[0].copy(), (max(64, 2 * R.shape[0]),) + R.shape[1:])
     with _shared_R_lock:  # (scans made in several threads)
-        if len(_valid_shared_R) >= _SHARED_R_MEMORY:
+        if key not in _valid_shared_R and len(_valid_shared_R) >= _SHARED_R_MEMORY:
             _valid_shared_R.pop(next(iter(_valid_shared_R)), None)
-        _valid_shared_R[key] = None
+        _valid_shared_R[key] = own
+    return own[: R.shape[0]]
 
 
 def _scan_model(model: object) -> MeasurementModel:

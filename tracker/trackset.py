@@ -163,8 +163,9 @@ class TrackSet:
         """Write, in place, the arrays of ``part`` (a set made from this one's ``rows``, e.g.
         by :meth:`select` of the slice, whose fields some code then replaced) into those rows:
         those that are not still views of this set's arrays."""
+        mine, theirs = self.__dict__, part.__dict__
         for name in self._fields():
-            dst, src = getattr(self, name), getattr(part, name)
+            dst, src = mine[name], theirs[name]
             if not np.may_share_memory(dst, src):
                 dst[rows] = src
 
