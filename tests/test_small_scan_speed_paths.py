@@ -380,6 +380,25 @@ def test_one_point_births_with_a_configured_R_are_the_general_updates(rng, state
             np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.parametrize("seed", range(5))
+def test_few_all_pairs_bound_is_cdists(seed, monkeypatch):
+    """The all-pairs trace bound of a handful of 2-D pairs, its squares written out, finds the
+    candidates that scipy's cdist finds, in the same order, with the same dz."""
+    from tracker.association import candidates
+
+    rng = np.random.default_rng(seed)
+    n_t, m = int(rng.integers(1, 20)), int(rng.integers(1, 20))
+    z_pred, z = rng.normal(size=(n_t, 2)) * 30.0, rng.normal(size=(m, 2)) * 30.0
+    tr_t, tr_d = rng.uniform(1.0, 200.0, n_t), rng.uniform(0.5, 5.0, m)
+    got = candidates._all_pairs_rows(H1, z, z_pred, tr_t, tr_d, 9.21)
+    monkeypatch.setattr(candidates, "FEW_ALL_PAIRS", 0)
+    ref = candidates._all_pairs_rows(H1, z, z_pred, tr_t, tr_d, 9.21)
+    assert ref[0].size  # some pairs inside the bound, some outside
+    assert ref[0].size < n_t * m or n_t * m == 1
+    for a, b in zip(got, ref, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_score_advance_is_the_increments_of_the_module(rng):
     """The scan's scalars made once give the bits of hit_increment, miss_increment and
     initial_score, for the logic's parameters and for a scan's own."""

@@ -63,6 +63,11 @@ def _over_budget(found: int, n_tracks: int, n_dets: int) -> PairBudgetError:
     )
 
 
+#: At most this many track x detection pairs of 2-D detections have their squared distances
+#: of the all-pairs bound computed by numpy's broadcast rather than scipy's cdist.
+FEW_ALL_PAIRS = 1024
+
+
 def _row_chunks(n_rows: int, per_row: int) -> Iterator[slice]:
     """Slices of ``n_rows`` rows of at most :data:`MAX_CANDIDATE_PAIRS` pairs each (a row has
     ``per_row`` pairs; at least one row a chunk)."""
@@ -102,7 +107,13 @@ def _all_pairs_rows(
     if isinstance(model, LinearMeasurement) and math.isfinite(threshold):
         # dz = z - H x: |dz|^2 of every pair in one call (a numpy broadcast over the short last
         # axis n costs one inner loop per pair); dz only for the candidates
-        dist2 = cdist(z_pred, z, "sqeuclidean")
+        if z_pred.shape[0] * z.shape[0] <= FEW_ALL_PAIRS and z.shape[1] == 2:
+            # a scan's handful: the two squares written out (cdist's call costs more)
+            dx = z_pred[:, None, 0] - z[None, :, 0]
+            dy = z_pred[:, None, 1] - z[None, :, 1]
+            dist2 = dx * dx + dy * dy
+        else:
+            dist2 = cdist(z_pred, z, "sqeuclidean")
         ti, mj = np.nonzero(dist2 <= threshold * (tr_t[:, None] + tr_d[None, :]))
         return ti, mj, z[mj] - z_pred[ti]
     dz_all = model.residual(z[None, :, :], z_pred[:, None, :])  # (N_T, m, n)
