@@ -419,7 +419,7 @@ def _extras(
                 "scan.attributes",
             )
         for j, a in enumerate(out_attributes):
-            if a is not None and not isinstance(a, Mapping):
+            if a is not None and type(a) is not dict and not isinstance(a, Mapping):
                 raise DetectionError(
                     f"attributes must be mappings or None, got {type(a).__name__}",
                     f"detection {j}",
