@@ -4,6 +4,7 @@ on the detection's position guess (:mod:`tracker.lifecycle.initiation`)."""
 from __future__ import annotations
 
 import functools
+import threading
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -183,6 +184,7 @@ def _one_point(
 #: The gains of :func:`_gain_of` by (P0, H, R) bytes, the oldest forgotten first.
 _GAINS: dict[tuple[bytes, ...], kalman.SharedGain] = {}
 _GAINS_MEMORY = 16
+_GAINS_LOCK = threading.Lock()
 
 
 def _gain_of(P0: NDArray, H: NDArray, R: NDArray) -> kalman.SharedGain:
@@ -192,7 +194,8 @@ def _gain_of(P0: NDArray, H: NDArray, R: NDArray) -> kalman.SharedGain:
     gain = _GAINS.get(key)
     if gain is None:
         gain = kalman.shared_gain(np.asarray(P0, float), np.asarray(H, float), np.asarray(R, float))
-        if len(_GAINS) >= _GAINS_MEMORY:
-            _GAINS.pop(next(iter(_GAINS)), None)
-        _GAINS[key] = gain
+        with _GAINS_LOCK:  # (trackers stepped in several threads)
+            if len(_GAINS) >= _GAINS_MEMORY:
+                _GAINS.pop(next(iter(_GAINS)), None)
+            _GAINS[key] = gain
     return gain
