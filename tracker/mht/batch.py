@@ -13,30 +13,31 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.children import ScanInput
-from tracker.mht.hypotheses import Hypothesis, Links, scan_links
+from tracker.mht.hypotheses import Links, scan_links
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import kept_in_order
 from tracker.mht.runs import ranges
 from tracker.mht.scan_plan import KeptChildren
+from tracker.mht.table import ClusterTable
 
 
 @dataclass(frozen=True)
 class SimpleSlots:
     """The components of the batch: per slot the hypotheses of its (merged) clusters, best
-    first (``parents``), its clusters' links (``links``) and its detection (``det``, -1:
-    none)."""
+    first (``parents``: one cluster per slot), its clusters' links (``links``) and its
+    detection (``det``, -1: none)."""
 
-    parents: list[list[Hypothesis]]
+    parents: ClusterTable
     links: list[tuple[Links, ...]]
     det: NDArray[np.intp]
 
 
 @dataclass(frozen=True)
 class _Parents:
-    """The batch's hypotheses (parents) flattened: ``flat`` in slot order, per parent its
-    log score, number of rows, first row in ``rows``, slot and node N scans back."""
+    """The batch's hypotheses (parents) flattened, in slot order: per parent its path, log
+    score, number of rows, first row in ``rows``, slot and node N scans back."""
 
-    flat: list[Hypothesis]
+    paths: list[tuple[int, ...]]
     score: NDArray[np.float64]
     length: NDArray[np.intp]
     rows: NDArray[np.intp]
@@ -45,23 +46,21 @@ class _Parents:
     anc: NDArray[np.int64]
 
 
-def _parents(slot_parents: list[list[Hypothesis]], n_scan: int) -> _Parents:
-    """The hypotheses of the slots flattened (:class:`_Parents`); ``n_scan`` is N."""
-    flat = [h for hyps in slot_parents for h in hyps]
-    n_h = np.fromiter(map(len, slot_parents), np.intp, len(slot_parents))
-    rows, scores, paths = zip(*flat, strict=True) if flat else ((), (), ())
-    length = np.fromiter(map(len, rows), np.intp, len(flat))
+def _parents(table: ClusterTable, n_scan: int) -> _Parents:
+    """The hypotheses of the slots (``table``: one cluster per slot) flattened
+    (:class:`_Parents`); ``n_scan`` is N."""
+    paths = table.paths
     if n_scan:  # ancestor(path, n_scan) of each
         anc = [p[-n_scan] if len(p) >= n_scan else -1 for p in paths]
     else:
-        anc = [-1] * len(flat)
+        anc = [-1] * len(paths)
     return _Parents(
-        flat,
-        np.array(scores, np.float64),
-        length,
-        np.concatenate(rows).astype(np.intp, copy=False),
-        np.cumsum(length) - length,
-        np.repeat(np.arange(len(slot_parents)), n_h),
+        paths,
+        table.scores,
+        table.lengths,
+        table.rows,
+        table.r_first[:-1],
+        table.hyp_cluster(),
         np.array(anc, np.int64),
     )
 
@@ -78,7 +77,7 @@ def _children(
         misses = np.where(par.length > 0, half_miss * par.length, 0.0)
         false = np.where(has_det[par.slot], 0.5 * s.costs.false, 0.0)
     miss_score = (par.score - misses) - false
-    e_h = np.repeat(np.arange(len(par.flat)), par.length)
+    e_h = np.repeat(np.arange(len(par.paths)), par.length)
     e_pair = row_pair[par.rows]
     got = e_pair >= 0
     e_h, e_pair = e_h[got], e_pair[got]
@@ -86,8 +85,8 @@ def _children(
     with np.errstate(invalid="ignore"):
         e_misses = np.where(e_len > 0, half_miss * e_len, 0.0)
     hit_score = (par.score[e_h] - e_misses) - 0.5 * s.hit[e_pair]
-    c_h = np.concatenate([np.arange(len(par.flat)), e_h])
-    c_pair = np.concatenate([np.full(len(par.flat), -1, np.intp), e_pair])
+    c_h = np.concatenate([np.arange(len(par.paths)), e_h])
+    c_pair = np.concatenate([np.full(len(par.paths), -1, np.intp), e_pair])
     c_score = np.concatenate([miss_score, hit_score])
     possible = np.flatnonzero(c_score > -math.inf)  # impossible children (P_D 1, beta 0)
     c_h, c_pair, c_score = c_h[possible], c_pair[possible], c_score[possible]
@@ -165,9 +164,7 @@ def simple_children(
     c_dets = np.where(c_rows == np.repeat(hit_row, lengths), np.repeat(hit_det, lengths), -1)
     if n:
         nodes = range(next_node, next_node + n_kept)
-        paths = [
-            (par.flat[h].path + (node,))[-n:] for h, node in zip(k_h.tolist(), nodes, strict=True)
-        ]
+        paths = [(par.paths[h] + (node,))[-n:] for h, node in zip(k_h.tolist(), nodes, strict=True)]
     else:
         paths = [()] * n_kept
     k_slot = par.slot[k_h]

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,6 +79,7 @@ from tracker.mht.scan_graph import Grouped, ScanGraph, scan_graph
 from tracker.mht.scan_plan import KeptChildren, scan_plan
 from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only
 from tracker.mht.split import settle
+from tracker.mht.table import ClusterTable
 
 __all__ = ["Cluster", "ClusterHypotheses", "Hypothesis"]
 
@@ -119,22 +121,30 @@ class ClusterHypotheses:
     def __init__(self, options: MhtOptions, log_det: bool = True, dim_term: bool = True) -> None:
         self.options = options
         self.log_det, self.dim_term = log_det, dim_term
-        self.clusters: list[Cluster] = []
+        self._table = ClusterTable.empty()  # the clusters, in flat form
         self._next_node = 1
         self._settled = 0.0  # log score of clusters that have dissolved into single tracks
         self._scan = 0  # scans applied
 
     # -- inspection -------------------------------------------------------------------------
     @property
+    def clusters(self) -> ClusterTable:
+        """The clusters (a sequence of :class:`~tracker.mht.hypotheses.Cluster`, each made
+        when asked for, from the flat form that is kept between scans)."""
+        return self._table
+
+    @clusters.setter
+    def clusters(self, clusters: Sequence[Cluster]) -> None:
+        self._table = ClusterTable.of(clusters)
+
+    @property
     def log_score(self) -> float:
         """ln P of the best joint hypothesis of the confirmed tracks, summed over the scans."""
-        return self._settled + math.fsum(c.hypotheses[0].log_score for c in self.clusters)
+        return self._settled + math.fsum(self._table.scores[self._table.best].tolist())
 
     def best_rows(self, n_pool: int = 0) -> NDArray[np.intp]:
         """The pool rows of every cluster's best hypothesis (``n_pool`` is not needed)."""
-        if not self.clusters:
-            return np.zeros(0, np.intp)
-        return np.concatenate([c.hypotheses[0].rows for c in self.clusters])
+        return self._table.best_rows()
 
     # -- one scan ---------------------------------------------------------------------------
     def plan(self, pairs: ScanPairs, params: AssociationParams, ids: NDArray[np.int64]) -> ScanPlan:
@@ -145,10 +155,10 @@ class ClusterHypotheses:
         without a detection of its own in its gate, or beta_FD = beta_NT = 0 and a detection
         that its cluster cannot explain).
         """
-        if not self.clusters:
+        if not len(self._table):
             return _empty_plan(pairs.n_dets)
         s = self._scan_input(pairs, params, ids)
-        graph = scan_graph(self.clusters, pairs)
+        graph = scan_graph(self._table, pairs)
         members = graph.members()
         with_dets, quiet = graph.with_dets, graph.quiet
         # one slot per component with a detection in some gate (in component order), then one
@@ -198,22 +208,26 @@ class ClusterHypotheses:
     ) -> SimpleSlots:
         """The batch's slots: the components ``comps`` of one detection (their clusters
         merged), then the clusters ``quiet``."""
-        parents: list[list[Hypothesis]] = []
-        links: list[tuple[Links, ...]] = []  # tuples: untracked by the collector when empty
-        for k, c in zip(comps.tolist(), graph.comp_cluster[comps].tolist(), strict=True):
-            if c >= 0:  # one cluster
-                parents.append(self.clusters[c].hypotheses)
-                links.append((self.clusters[c].links,))
-            else:
-                nodes = members.of(k)
-                cls = nodes[nodes < graph.n_clusters].tolist()
-                parents.append(self._merged(cls))
-                links.append(tuple(self.clusters[c].links for c in cls))
-        for c in quiet.tolist():
-            parents.append(self.clusters[c].hypotheses)
-            links.append((self.clusters[c].links,))
+        table = self._table
+        n_c = len(table)
+        # per slot the cluster it takes (merged clusters: n_c + the merge's number)
+        source = np.concatenate([graph.comp_cluster[comps], quiet]).astype(np.intp)
+        merged: list[list[Hypothesis]] = []
+        cl_links = table.links
+        links: list[tuple[Links, ...]] = [
+            (lk,) for lk in map(cl_links.__getitem__, source.tolist())
+        ]
+        for i in np.flatnonzero(source < 0).tolist():
+            nodes = members.of(int(comps[i]))
+            cls = nodes[nodes < graph.n_clusters].tolist()
+            source[i] = n_c + len(merged)
+            merged.append(self._merged(cls))
+            links[i] = tuple(cl_links[c] for c in cls)
+        if merged:
+            extra = ClusterTable.of_hypotheses(merged, [{} for _ in merged])
+            table = ClusterTable.joined([table, extra])
         det = np.concatenate([graph.comp_det[comps], np.full(quiet.size, -1, np.intp)])
-        return SimpleSlots(parents, links, det)
+        return SimpleSlots(table.take(source), links, det)
 
     def _other_slots(
         self, graph: ScanGraph, members: Grouped, slots: NDArray[np.intp], s: ScanInput
@@ -245,7 +259,7 @@ class ClusterHypotheses:
                 pa, pb = p_start[k], p_start[k + 1]
                 comps.append(Component(self._merged(cls), det_nodes[m:b], p_order[pa:pb]))
                 links[slot] = scan_links(
-                    [self.clusters[c].links for c in cls],
+                    [self._table.links[c] for c in cls],
                     p_ids[pa:pb],
                     p_dets[pa:pb],
                     self._scan + 1,
@@ -253,7 +267,7 @@ class ClusterHypotheses:
             else:
                 c = int(quiet[slot - with_dets.size])
                 comps.append(Component(self._merged([c]), no_dets, no_dets))
-                links[slot] = self.clusters[c].links
+                links[slot] = self._table.links[c]
         merge_first.append(self._next_node)
         children = self._children(comps, s)
         if children is None:
@@ -370,7 +384,7 @@ class ClusterHypotheses:
         """The K most probable hypotheses of the union of the clusters ``cls``
         (:func:`tracker.mht.merge.merged_hypotheses`), best first."""
         hyps, self._next_node = merged_hypotheses(
-            [self.clusters[c].hypotheses for c in cls], self.options.max_hypotheses, self._next_node
+            [self._table.hypotheses(c) for c in cls], self.options.max_hypotheses, self._next_node
         )
         return hyps
 
@@ -380,6 +394,6 @@ class ClusterHypotheses:
         plan's new pool), then split them (:func:`tracker.mht.split.settle`); ``n_new`` tracks
         confirmed in this scan join as clusters of their own."""
         self._scan += 1
-        self.clusters, settled = settle(plan, alive, n_new, self.options.n_scan, self._scan)
+        self._table, settled = settle(plan, alive, n_new, self.options.n_scan, self._scan)
         for log_score in settled:
             self._settled += log_score

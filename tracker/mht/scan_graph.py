@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
-from tracker.mht.hypotheses import Cluster
+from tracker.mht.table import ClusterTable
 
 
 class Grouped(NamedTuple):
@@ -73,16 +73,12 @@ class ScanGraph:
         return Grouped.by(self.comp, self.dets_in.size)
 
 
-def scan_graph(clusters: list[Cluster], pairs: ScanPairs) -> ScanGraph:
+def scan_graph(clusters: ClusterTable, pairs: ScanPairs) -> ScanGraph:
     """The scan's graph of ``clusters`` and detections from the gated ``pairs`` of the pool
     rows (every row belongs to one cluster)."""
     n_c, n_d = len(clusters), pairs.n_dets
     row_cluster = np.full(pairs.n_tracks, -1, np.intp)
-    hyps = [cl.hypotheses for cl in clusters]
-    rows = [h.rows for hs in hyps for h in hs]
-    n_hyp = np.fromiter(map(len, hyps), np.intp, n_c)
-    h_len = np.fromiter(map(len, rows), np.intp, len(rows))
-    row_cluster[np.concatenate(rows)] = np.repeat(np.repeat(np.arange(n_c), n_hyp), h_len)
+    row_cluster[clusters.rows] = np.repeat(clusters.hyp_cluster(), clusters.lengths)
     comp = component_labels(n_c + n_d, row_cluster[pairs.track], n_c + pairs.det)
     n_comp = int(comp.max()) + 1
     cl_comp, det_comp = comp[:n_c], comp[n_c:]

@@ -5,9 +5,7 @@ hypotheses over it (the new clusters), and the labels of the best children."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,8 +13,9 @@ from numpy.typing import NDArray
 from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK
 from tracker.mht.children import ScanInput
-from tracker.mht.hypotheses import Cluster, Hypothesis, Links
+from tracker.mht.hypotheses import Links
 from tracker.mht.runs import ranges
+from tracker.mht.table import ClusterTable
 
 
 @dataclass(frozen=True)
@@ -37,82 +36,24 @@ class KeptChildren:
     count: NDArray[np.intp]
 
 
-@dataclass(frozen=True)
-class PlanClusters(Sequence[Cluster]):
-    """The plan's clusters (one per slot) in flat form: their hypotheses cluster after
-    cluster (``n_hyp`` per cluster), per hypothesis its number of rows, log score and path,
-    the rows of all of them concatenated (``rows``, over the new pool), and per cluster its
-    links. A sequence of :class:`~tracker.mht.hypotheses.Cluster`, each made when asked for
-    (:func:`tracker.mht.split.settle` reads the flat form)."""
-
-    rows: NDArray[np.intp]
-    lengths: NDArray[np.intp]
-    n_hyp: NDArray[np.intp]
-    scores: list[float]
-    paths: list[tuple[int, ...]]
-    links: list[Links]
-
-    @classmethod
-    def of_children(
-        cls, new_rows: NDArray[np.intp], kept: KeptChildren, links: list[Links]
-    ) -> PlanClusters:
-        """The clusters of the slots' kept children (``new_rows``: their rows over the new
-        pool, as ``kept.rows``)."""
-        n = kept.count
-        order = ranges(kept.first, n)
-        lengths = kept.lengths[order]
-        idx = ranges((np.cumsum(kept.lengths) - kept.lengths)[order], lengths)
-        scores, paths = kept.scores, kept.paths
-        at = order.tolist()
-        return cls(
-            new_rows[idx],
-            lengths,
-            n,
-            list(map(scores.__getitem__, at)),
-            list(map(paths.__getitem__, at)),
-            links,
-        )
-
-    @classmethod
-    def of(cls, clusters: Sequence[Cluster]) -> PlanClusters:
-        """The flat form of ``clusters``."""
-        hyps = [h for c in clusters for h in c.hypotheses]
-        return cls(
-            np.concatenate([np.zeros(0, np.intp)] + [h.rows for h in hyps]).astype(np.intp),
-            np.array([h.rows.size for h in hyps], np.intp),
-            np.array([len(c.hypotheses) for c in clusters], np.intp),
-            [h.log_score for h in hyps],
-            [h.path for h in hyps],
-            [c.links for c in clusters],
-        )
-
-    def __len__(self) -> int:
-        return len(self.links)
-
-    @overload
-    def __getitem__(self, c: int) -> Cluster: ...
-
-    @overload
-    def __getitem__(self, c: slice) -> list[Cluster]: ...
-
-    def __getitem__(self, c: int | slice) -> Cluster | list[Cluster]:
-        """Cluster ``c`` (a list of them for a slice)."""
-        if isinstance(c, slice):
-            return [self[i] for i in range(len(self))[c]]
-        if not -len(self) <= c < len(self):
-            raise IndexError(c)
-        c %= len(self)
-        h0 = int(self.n_hyp[:c].sum())
-        r0 = int(self.lengths[:h0].sum())
-        hyps = []
-        for i in range(h0, h0 + int(self.n_hyp[c])):
-            n = int(self.lengths[i])
-            hyps.append(Hypothesis(self.rows[r0 : r0 + n], self.scores[i], self.paths[i]))
-            r0 += n
-        return Cluster(hyps, self.links[c])
-
-    def __iter__(self) -> Iterator[Cluster]:
-        return (self[c] for c in range(len(self)))
+def plan_clusters(
+    new_rows: NDArray[np.intp], kept: KeptChildren, links: list[Links]
+) -> ClusterTable:
+    """The clusters of the slots' kept children (``new_rows``: their rows over the new pool,
+    as ``kept.rows``), one per slot."""
+    n = kept.count
+    order = ranges(kept.first, n)
+    lengths = kept.lengths[order]
+    idx = ranges((np.cumsum(kept.lengths) - kept.lengths)[order], lengths)
+    paths = kept.paths
+    return ClusterTable(
+        new_rows[idx],
+        lengths,
+        n,
+        np.array(kept.scores, np.float64)[order],
+        list(map(paths.__getitem__, order.tolist())),
+        links,
+    )
 
 
 def _all_children(
@@ -168,5 +109,5 @@ def scan_plan(
     det_label = np.full(s.pairs.n_dets, FALSE_TRACK, np.intp)
     det_label[det[hit_rows]] = hit_rows
     src = src.astype(np.intp)
-    clusters = PlanClusters.of_children(new_rows, kept, links)  # type: ignore[arg-type]
+    clusters = plan_clusters(new_rows, kept, links)  # type: ignore[arg-type]
     return ScanPlan(src, det.astype(np.intp), det_label, clusters, best, s.ids[src])

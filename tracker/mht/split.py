@@ -12,17 +12,17 @@ from numpy.typing import NDArray
 
 from tracker.association.graph import component_labels
 from tracker.association.plan import ScanPlan
-from tracker.mht.hypotheses import Cluster, Hypothesis, Links, hypotheses_of
-from tracker.mht.scan_plan import PlanClusters
+from tracker.mht.hypotheses import Cluster, Hypothesis, Links
+from tracker.mht.table import ClusterTable
 
 
 @dataclass(frozen=True)
 class _Survivors:
     """The plan's hypotheses flattened (their log ``scores`` and ``paths``; per cluster
-    ``n_hyp``, first ``h_first``),
-    their rows' new indices (``new_rows``, -1: deleted; per hypothesis from ``r_first``), the
-    single surviving row of a one-row hypothesis (``single``, -1: none), and per cluster the
-    first hypothesis of every distinct surviving row (``distinct``, ``n_distinct``)."""
+    ``n_hyp``, first ``h_first``), their rows' new indices (``new_rows``, -1: deleted; per
+    hypothesis from ``r_first``), the single surviving row of a one-row hypothesis
+    (``single``, -1: none), per cluster the first hypothesis of every distinct surviving row
+    (``distinct``, ``n_distinct``) and whether it is of one target (``one_target``)."""
 
     scores: list[float]
     paths: list[tuple[int, ...]]
@@ -30,16 +30,15 @@ class _Survivors:
     h_first: list[int]
     r_first: list[int]
     new_rows: list[int]
-    single: list[int]
-    views: list[NDArray[np.intp]]
-    distinct: list[int]
-    n_distinct: list[int]
-    one_target: list[bool]
+    single: NDArray[np.intp]
+    distinct: NDArray[np.intp]
+    n_distinct: NDArray[np.intp]
+    one_target: NDArray[np.bool_]
 
 
 def one_target_clusters(
     n_clusters: int, h_cluster: NDArray, h_len: NDArray, rows: NDArray, ids: NDArray
-) -> list[bool]:
+) -> NDArray[np.bool_]:
     """Per cluster: one target whose hypotheses hold at most one row each (nearly all of a
     sparse scan), settled or kept from one array operation."""
     id_min = np.full(n_clusters, np.iinfo(np.int64).max, np.int64)
@@ -49,56 +48,80 @@ def one_target_clusters(
     np.maximum.at(id_max, r_cluster, ids[rows])
     long = np.zeros(n_clusters, bool)
     long[h_cluster[h_len > 1]] = True
-    return (~long & (id_min == id_max)).tolist()
+    return ~long & (id_min == id_max)
 
 
-def _survivors(pc: PlanClusters, ids: NDArray[np.int64], alive: NDArray[np.bool_]) -> _Survivors:
+def _survivors(pc: ClusterTable, ids: NDArray[np.int64], alive: NDArray[np.bool_]) -> _Survivors:
     """The survivors of the plan's clusters ``pc`` (``ids``: the track ids of the new pool)."""
     new_index = np.cumsum(alive) - 1
     n_alive = int(alive.sum())
     n_c = len(pc)
-    n_hyp = pc.n_hyp.tolist()
     h_len = pc.lengths
-    h_cluster = np.repeat(np.arange(n_c), pc.n_hyp)
+    h_cluster = pc.hyp_cluster()
     rows = pc.rows
-    one_target = one_target_clusters(n_c, h_cluster, h_len, rows, ids)
+    one_target = np.asarray(one_target_clusters(n_c, h_cluster, h_len, rows, ids), bool)
     single = np.full(h_len.size, -1, np.intp)
     one = h_len == 1
-    got = alive[rows[np.cumsum(h_len)[one] - 1]]
-    single[np.flatnonzero(one)[got]] = new_index[rows[np.cumsum(h_len)[one] - 1][got]]
+    last = rows[pc.r_first[1:][one] - 1]
+    got = alive[last]
+    single[np.flatnonzero(one)[got]] = new_index[last[got]]
     # the first hypothesis of every distinct surviving row, per cluster (the more probable:
     # hypotheses are best first), in hypothesis order
     key = h_cluster * (n_alive + 2) + single + 1
     _, first_of = np.unique(key, return_index=True)
     distinct = np.sort(first_of)
+    general = ~one_target
     return _Survivors(
-        pc.scores,
+        pc.scores.tolist(),
         pc.paths,
-        n_hyp,
-        [0, *np.cumsum(n_hyp).tolist()],
-        [0, *np.cumsum(h_len).tolist()],
-        np.where(alive[rows], new_index[rows], -1).tolist(),
-        single.tolist(),
-        list(single.reshape(-1, 1)),  # one-element row arrays, made in one call
-        distinct.tolist(),
-        np.bincount(h_cluster[distinct], minlength=n_c).tolist(),
+        pc.n_hyp.tolist(),
+        pc.h_first.tolist(),
+        pc.r_first.tolist(),
+        np.where(alive[rows], new_index[rows], -1).tolist() if general.any() else [],
+        single,
+        distinct,
+        np.bincount(h_cluster[distinct], minlength=n_c),
         one_target,
     )
 
 
-def _several(sv: _Survivors) -> list[Hypothesis]:
-    """The distinct hypotheses of the one-target clusters that keep more than one, cluster
-    after cluster (rows: the surviving row, or none)."""
-    n_d = np.asarray(sv.n_distinct, np.intp)
-    wanted = np.repeat(np.asarray(sv.one_target, bool) & (n_d > 1), n_d)
-    index = np.asarray(sv.distinct, np.intp)[wanted].tolist()
-    views, single = sv.views, sv.single
-    rows = [views[i] if single[i] >= 0 else _NO_ROWS for i in index]
-    return hypotheses_of(rows, map(sv.scores.__getitem__, index), map(sv.paths.__getitem__, index))
+def _one_target(sv: _Survivors, links: list[Links], oldest: int) -> tuple[ClusterTable, NDArray]:
+    """The clusters of the one-target clusters: per cluster (in order) whose hypotheses all
+    hold the same surviving row or none (settled), its row as a cluster of its own if it has
+    one; per cluster with several distinct hypotheses, them (rows: the surviving row or none)
+    with its links of the last N scans. Returns them and, per cluster made, its cluster."""
+    n_d = sv.n_distinct
+    d_cluster = np.repeat(np.arange(n_d.size), n_d)
+    one_d = sv.one_target[d_cluster]
+    several = one_d & (n_d[d_cluster] > 1)
+    lone = one_d & (n_d[d_cluster] == 1)
+    sel = several | (lone & (sv.single[sv.distinct] >= 0))
+    index, is_lone, h_cl = sv.distinct[sel], lone[sel], d_cluster[sel]
+    single = sv.single[index]
+    has_row = single >= 0
+    scores = np.where(is_lone, 0.0, np.asarray(sv.scores, np.float64)[index])
+    paths = sv.paths
+    out_paths = [
+        () if lo else paths[i] for i, lo in zip(index.tolist(), is_lone.tolist(), strict=True)
+    ]
+    made = np.unique(h_cl)
+    n_hyp = np.bincount(h_cl, minlength=n_d.size)[made]
+    out_links = [
+        {} if n == 1 or not links[c] else {k: v for k, v in links[c].items() if v > oldest}
+        for c, n in zip(made.tolist(), n_d[made].tolist(), strict=True)
+    ]
+    table = ClusterTable(
+        single[has_row], has_row.astype(np.intp), n_hyp, scores, out_paths, out_links
+    )
+    return table, made
 
 
-#: The rows of a hypothesis that holds none (never written: it has no element).
-_NO_ROWS = np.zeros(0, np.intp)
+def _settled_one_target(sv: _Survivors) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+    """The one-target clusters that are settled (every hypothesis holds the same surviving row
+    or none) and the log score of each (its best hypothesis's)."""
+    lone = np.flatnonzero(sv.one_target & (sv.n_distinct == 1))
+    d_first = np.cumsum(sv.n_distinct) - sv.n_distinct
+    return lone, np.asarray(sv.scores, np.float64)[sv.distinct[d_first[lone]]]
 
 
 #: Whether a row's new index marks a surviving row (>= 0; -1: deleted).
@@ -141,7 +164,7 @@ def _general(
 
 def settle(
     plan: ScanPlan, alive: NDArray[np.bool_], n_new: int, n_scan: int, scan: int
-) -> tuple[list[Cluster], list[float]]:
+) -> tuple[ClusterTable, list[float]]:
     """The plan's clusters with the rows that survived the lifecycle (``alive`` over the plan's
     new pool), split; ``n_new`` tracks confirmed in this scan follow the surviving rows and
     join as clusters of their own. Returns the clusters and the log scores of the clusters
@@ -149,32 +172,36 @@ def settle(
     n_alive = int(alive.sum())
     row_ids = plan.ids[alive]
     oldest = scan - max(n_scan, 1)
-    pc = (
-        plan.clusters if isinstance(plan.clusters, PlanClusters) else PlanClusters.of(plan.clusters)
-    )
+    pc = ClusterTable.of(plan.clusters)
     sv = _survivors(pc, plan.ids, alive)
-    clusters: list[Cluster] = []
-    settled: list[float] = []
     # one target: settled when every hypothesis holds the same row or none (its one row, if
     # any, a cluster of its own), else its distinct hypotheses; the others by _general
-    distinct, single, views, scores = sv.distinct, sv.single, sv.views, sv.scores
-    several = _several(sv)
-    d0 = h0 = 0
-    for c, (links, one, n_d) in enumerate(zip(pc.links, sv.one_target, sv.n_distinct, strict=True)):
-        d, d0 = d0, d0 + n_d
-        if not one:
-            clusters.extend(_general(sv, c, links, oldest, row_ids, settled))
-        elif n_d == 1:
-            i = distinct[d]
-            settled.append(scores[i])
-            if single[i] >= 0:
-                clusters.append(Cluster([Hypothesis(views[i], 0.0, ())], {}))
-        else:
-            kept = {k: v for k, v in links.items() if v > oldest} if links else {}
-            clusters.append(Cluster(several[h0 : h0 + n_d], kept))
-            h0 += n_d
-    clusters.extend(Cluster([Hypothesis(np.array([n_alive + i]), 0.0, ())]) for i in range(n_new))
-    return clusters, settled
+    one, one_made = _one_target(sv, pc.links, oldest)
+    lone, lone_scores = _settled_one_target(sv)
+    general: list[Cluster] = []
+    general_made: list[int] = []
+    settled: list[float] = []
+    settled_at: list[int] = []
+    for c in np.flatnonzero(~sv.one_target).tolist():
+        n_settled = len(settled)
+        got = _general(sv, c, pc.links[c], oldest, row_ids, settled)
+        general.extend(got)
+        general_made.extend([c] * len(got))
+        settled_at.extend([c] * (len(settled) - n_settled))
+    new = np.arange(n_alive, n_alive + n_new, dtype=np.intp)
+    ones = np.ones(n_new, np.intp)
+    tables = [
+        one,
+        ClusterTable.of(general),
+        ClusterTable(new, ones, ones, np.zeros(n_new), [()] * n_new, [{} for _ in range(n_new)]),
+    ]
+    made = np.concatenate(
+        [one_made, np.array(general_made, np.intp), np.full(n_new, len(pc), np.intp)]
+    )
+    clusters = ClusterTable.joined(tables).take(np.argsort(made, kind="stable"))
+    at = np.concatenate([lone, np.array(settled_at, np.intp)])
+    values = np.concatenate([lone_scores, np.array(settled, np.float64)])
+    return clusters, values[np.argsort(at, kind="stable")].tolist()
 
 
 def split_unlinked(
