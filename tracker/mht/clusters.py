@@ -79,16 +79,19 @@ from tracker.mht.scan_graph import Grouped, ScanGraph, scan_graph
 from tracker.mht.scan_plan import KeptChildren, scan_plan
 from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only
 from tracker.mht.split import settle
-from tracker.mht.table import ClusterTable
+from tracker.mht.table import ClusterTable, ClusterView
 
 __all__ = ["Cluster", "ClusterHypotheses", "Hypothesis"]
 
 
-def _closed_form(comps: list[Component], s: ScanInput, k: int) -> ListedBatch | None:
-    """The children of the components ``comps`` with few label vectors per parent, listed in
-    full (enumerated together, :func:`tracker.mht.listing.listed_children`; the others by the
-    lazy merge); None for none."""
-    return listed_children(comps, s, k) if comps else None
+def _closed_form(
+    comps: list[Component], s: ScanInput, k: int, parents: ClusterTable
+) -> ListedBatch | None:
+    """The children of the components ``comps`` (``parents``: theirs in flat form) with few
+    label vectors per parent, listed in full (enumerated together,
+    :func:`tracker.mht.listing.listed_children`; the others by the lazy merge); None for
+    none."""
+    return listed_children(comps, s, k, parents) if comps else None
 
 
 def _batched(
@@ -247,7 +250,11 @@ class ClusterHypotheses:
         nodes, start = members.order.tolist(), members.starts.tolist()
         det_nodes = members.order - n_c
         links: list[Links | None] = [None] * (n_w + quiet.size)
-        comps: list[Component] = []
+        cl_links = self._table.links
+        # per slot the cluster whose hypotheses are its parents (merged: n_c + its number)
+        source: list[int] = []
+        merged: list[list[Hypothesis]] = []
+        dets_sel: list[tuple[NDArray[np.intp], NDArray[np.intp]]] = []
         merge_first: list[int] = []
         no_dets = np.zeros(0, np.intp)
         for slot in slots.tolist():
@@ -257,28 +264,40 @@ class ClusterHypotheses:
                 a, m, b = start[k], start[k] + n_cl[k], start[k + 1]
                 cls = nodes[a:m]
                 pa, pb = p_start[k], p_start[k + 1]
-                comps.append(Component(self._merged(cls), det_nodes[m:b], p_order[pa:pb]))
+                if len(cls) == 1:
+                    source.append(cls[0])
+                else:
+                    source.append(n_c + len(merged))
+                    merged.append(self._merged(cls))
+                dets_sel.append((det_nodes[m:b], p_order[pa:pb]))
                 links[slot] = scan_links(
-                    [self._table.links[c] for c in cls],
-                    p_ids[pa:pb],
-                    p_dets[pa:pb],
-                    self._scan + 1,
+                    [cl_links[c] for c in cls], p_ids[pa:pb], p_dets[pa:pb], self._scan + 1
                 )
             else:
                 c = int(quiet[slot - with_dets.size])
-                comps.append(Component(self._merged([c]), no_dets, no_dets))
-                links[slot] = self._table.links[c]
+                source.append(c)
+                dets_sel.append((no_dets, no_dets))
+                links[slot] = cl_links[c]
         merge_first.append(self._next_node)
-        children = self._children(comps, s)
+        table = self._table
+        if merged:
+            extra = ClusterTable.of_hypotheses(merged, [{} for _ in merged])
+            table = ClusterTable.joined([table, extra])
+        parents = table.take(np.array(source, np.intp))
+        comps = [Component(ClusterView(parents, i), d, sel) for i, (d, sel) in enumerate(dets_sel)]
+        children = self._children(comps, s, parents)
         if children is None:
             return None
         kept, self._next_node = numbered(children, merge_first, self.options.n_scan)
         return kept, slots, links
 
-    def _children(self, comps: list[Component], s: ScanInput) -> ComponentChildren | None:
-        """The kept children of the components ``comps``: those enumerated together
-        (:func:`_closed_form`) pruned together (:func:`~tracker.mht.pruning.kept_in_order`),
-        the others one at a time from their sources; None when one has no possible child."""
+    def _children(
+        self, comps: list[Component], s: ScanInput, parents: ClusterTable
+    ) -> ComponentChildren | None:
+        """The kept children of the components ``comps`` (``parents``: their parents in flat
+        form, one cluster per component): those enumerated together (:func:`_closed_form`)
+        pruned together (:func:`~tracker.mht.pruning.kept_in_order`), the others one at a
+        time from their sources; None when one has no possible child."""
         if not comps:
             return ComponentChildren.none()
         k = self.options.children_per_parent
@@ -286,11 +305,13 @@ class ClusterHypotheses:
         capped = math.isfinite(costs.miss) and math.isfinite(costs.false)
         big = [capped and c.dets.size > self.options.max_cluster for c in comps]
         small = [i for i, b in enumerate(big) if not b]
-        listed = _closed_form([comps[i] for i in small], s, k)
+        listed = _closed_form(
+            [comps[i] for i in small], s, k, parents.take(np.array(small, np.intp))
+        )
         parts = []
         alone = [i for i, b in enumerate(big) if b]
         if listed is not None:
-            parts.append(self._listed_kept(listed, [comps[i] for i in small], small))
+            parts.append(self._listed_kept(listed, small))
             alone += [i for i, e in zip(small, listed.enumerated.tolist(), strict=True) if not e]
         else:
             alone += small
@@ -304,13 +325,11 @@ class ClusterHypotheses:
             return None
         return joined
 
-    def _listed_kept(
-        self, listed: ListedBatch, comps: list[Component], index: list[int]
-    ) -> ComponentChildren:
+    def _listed_kept(self, listed: ListedBatch, index: list[int]) -> ComponentChildren:
         """The kept children of the enumerated components (``index``: their numbers)."""
         n = self.options.n_scan
-        parents = [h for c in comps for h in c.parents]
-        anc = np.array([ancestor(h.path, n) for h in parents], np.int64)
+        paths = listed.flat.paths
+        anc = np.array([ancestor(p, n) for p in paths], np.int64)
         keep = kept_in_order(
             listed.comp, listed.parent, listed.score, anc[listed.parent], self.options
         )
@@ -319,7 +338,7 @@ class ClusterHypotheses:
         idx = ranges(listed.flat.row_start[par], lengths)
         return ComponentChildren(
             np.array(index, np.intp)[listed.comp[keep]],
-            [parents[p] for p in par.tolist()],
+            list(map(paths.__getitem__, par.tolist())),
             listed.score[keep],
             lengths,
             listed.flat.rows[idx],
@@ -346,7 +365,7 @@ class ClusterHypotheses:
     def _component(self, comp: Component, source: ChildSource, i: int) -> ComponentChildren | None:
         """The kept children of the component ``comp`` (number ``i``), pruned as they come off
         its ``source``; None when it has none."""
-        parents, dets = comp.parents, comp.dets
+        parents, dets = list(comp.parents), comp.dets
         pruning = Pruning(self.options)
         n = self.options.n_scan
         scores: list[float] = []
@@ -373,7 +392,7 @@ class ClusterHypotheses:
         lengths = np.array([h.rows.size for h in kept], np.intp)
         return ComponentChildren(
             np.full(len(kept), i, np.intp),
-            kept,
+            [h.path for h in kept],
             np.array(scores, np.float64),
             lengths,
             np.concatenate([h.rows for h in kept]).astype(np.intp, copy=False),

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.mht.hypotheses import Hypothesis
 from tracker.mht.runs import ranges
 from tracker.mht.scan_plan import KeptChildren
 
@@ -25,11 +24,12 @@ from tracker.mht.scan_plan import KeptChildren
 @dataclass(frozen=True)
 class ComponentChildren:
     """Kept children, component after component (each's in the order kept): per child its
-    component (``comp``), parent, log score and number of rows (its parent's); the rows of
-    all of them and the detection of each (-1: missed), concatenated."""
+    component (``comp``), its parent's path (``paths``), log score and number of rows (its
+    parent's); the rows of all of them and the detection of each (-1: missed),
+    concatenated."""
 
     comp: NDArray[np.intp]
-    parents: list[Hypothesis]
+    paths: list[tuple[int, ...]]
     scores: NDArray[np.float64]
     lengths: NDArray[np.intp]
     rows: NDArray[np.intp]
@@ -50,10 +50,10 @@ class ComponentChildren:
         order = np.argsort(comp, kind="stable")
         n = lengths[order]
         idx = ranges((np.cumsum(lengths) - lengths)[order], n)
-        parents = [h for p in parts for h in p.parents]
+        paths = [h for p in parts for h in p.paths]
         return cls(
             comp[order],
-            [parents[i] for i in order.tolist()],
+            list(map(paths.__getitem__, order.tolist())),
             np.concatenate([p.scores for p in parts])[order],
             n,
             np.concatenate([p.rows for p in parts])[idx],
@@ -76,7 +76,7 @@ def numbered(
     if n_scan:
         # child c of component i: node merge_first[i + 1] + c (its merges', then c children)
         node = np.asarray(merge_first[1:], np.intp)[ch.comp] + np.arange(ch.comp.size)
-        paths = [(h.path + (v,))[-n_scan:] for h, v in zip(ch.parents, node.tolist(), strict=True)]
+        paths = [(p + (v,))[-n_scan:] for p, v in zip(ch.paths, node.tolist(), strict=True)]
         _move_merge_nodes(paths, first, count, merge_first)
     else:
         paths = [()] * ch.comp.size

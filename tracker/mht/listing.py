@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from tracker.mht.children import ENUMERATE_MAX, ScanInput
 from tracker.mht.runs import ranges, rank_in_run, within
 from tracker.mht.sources import Component
+from tracker.mht.table import ClusterTable
 
 
 def column_pairwise_sum(terms: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -52,12 +53,13 @@ def column_pairwise_sum(terms: NDArray[np.float64]) -> NDArray[np.float64]:
 
 @dataclass(frozen=True)
 class _Flat:
-    """The batch's parents flattened: per parent its component, log score, number of rows,
-    first row (in ``rows``), number of detections and first detection slot (``det_base``; a
-    parent has one slot per detection of its component); the rows of all of them (``rows``)
-    with each row's parent and column."""
+    """The batch's parents flattened: per parent its component, path, log score, number of
+    rows, first row (in ``rows``), number of detections and first detection slot
+    (``det_base``; a parent has one slot per detection of its component); the rows of all of
+    them (``rows``) with each row's parent and column."""
 
     comp: NDArray[np.intp]
+    paths: list[tuple[int, ...]]
     score: NDArray[np.float64]
     n_rows: NDArray[np.intp]
     row_start: NDArray[np.intp]
@@ -68,26 +70,23 @@ class _Flat:
     row_col: NDArray[np.intp]
 
 
-def _flat(comps: list[Component]) -> _Flat:
-    """The parents of ``comps`` flattened (:class:`_Flat`)."""
-    parents = [h for c in comps for h in c.parents]
-    n_par = np.array([len(c.parents) for c in comps], np.intp)
-    comp = np.repeat(np.arange(len(comps)), n_par)
-    n_rows = np.array([h.rows.size for h in parents], np.intp)
-    rows = np.concatenate([h.rows for h in parents]).astype(np.intp, copy=False)
-    row_parent = np.repeat(np.arange(len(parents)), n_rows)
-    row_col = within(n_rows)
+def _flat(comps: list[Component], parents: ClusterTable) -> _Flat:
+    """The parents of ``comps`` flattened (:class:`_Flat`; ``parents``: theirs in flat form,
+    one cluster per component)."""
+    n_rows = parents.lengths
+    comp = parents.hyp_cluster()
     n_dets = np.array([c.dets.size for c in comps], np.intp)[comp]
     return _Flat(
         comp,
-        np.array([h.log_score for h in parents], np.float64),
+        parents.paths,
+        parents.scores,
         n_rows,
-        np.cumsum(n_rows) - n_rows,
+        parents.r_first[:-1],
         n_dets,
         np.cumsum(n_dets) - n_dets,
-        rows,
-        row_parent,
-        row_col,
+        parents.rows,
+        np.repeat(np.arange(n_rows.size), n_rows),
+        within(n_rows),
     )
 
 
@@ -244,11 +243,16 @@ class ListedBatch:
         return out
 
 
-def listed_children(comps: list[Component], s: ScanInput, k: int) -> ListedBatch:
+def listed_children(
+    comps: list[Component], s: ScanInput, k: int, parents: ClusterTable | None = None
+) -> ListedBatch:
     """The children of the components ``comps`` (each of more than one detection) whose
     parents have few enough label vectors, enumerated together, each parent's k best
-    (module text)."""
-    f = _flat(comps)
+    (module text); ``parents``: the components' parents in flat form (one cluster per
+    component), if the caller has them."""
+    if parents is None:
+        parents = ClusterTable.of_hypotheses([list(c.parents) for c in comps], [{}] * len(comps))
+    f = _flat(comps, parents)
     opt = _options(comps, f, s)
     size, stride, enumerated = _sizes(f, opt, len(comps))
     groups = [

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -35,7 +36,7 @@ class Component(NamedTuple):
     """One component of the scan: the hypotheses of its (merged) clusters, best first
     (``parents``), its detections (sorted) and the indices of its gated pairs (``sel``)."""
 
-    parents: list[Hypothesis]
+    parents: Sequence[Hypothesis]
     dets: NDArray[np.intp]
     sel: NDArray[np.intp]
 
@@ -216,7 +217,7 @@ class RankedChildren(ChildSource):
 
     def __init__(
         self,
-        parents: list[Hypothesis],
+        parents: Sequence[Hypothesis],
         local: ScanCosts,
         local_row: NDArray[np.intp],
         rows: NDArray[np.intp],
@@ -234,6 +235,7 @@ class RankedChildren(ChildSource):
     def of(cls, comp: Component, s: ScanInput, k: int) -> RankedChildren:
         """The component's costs over its own rows and detections (local indices)."""
         parents, dets, sel = comp
+        parents = list(parents)
         pairs, costs = s.pairs, s.costs
         rows = np.unique(np.concatenate([h.rows for h in parents]))
         local_row = np.full(pairs.n_tracks, -1, np.intp)

@@ -151,3 +151,35 @@ class ClusterTable(Sequence[Cluster]):
 
     def __iter__(self) -> Iterator[Cluster]:
         return (self[c] for c in range(len(self)))
+
+
+@dataclass(frozen=True)
+class ClusterView(Sequence[Hypothesis]):
+    """The hypotheses of cluster ``c`` of ``table``, best first, each made when asked for."""
+
+    table: ClusterTable
+    c: int
+
+    def __len__(self) -> int:
+        return int(self.table.n_hyp[self.c])
+
+    @overload
+    def __getitem__(self, i: int) -> Hypothesis: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> list[Hypothesis]: ...
+
+    def __getitem__(self, i: int | slice) -> Hypothesis | list[Hypothesis]:
+        """Hypothesis ``i`` of the cluster (a list of them for a slice)."""
+        if isinstance(i, slice):
+            return self.table.hypotheses(self.c)[i]
+        n = len(self)
+        if not -n <= i < n:
+            raise IndexError(i)
+        h = int(self.table.h_first[self.c]) + i % n
+        t = self.table
+        r0, r1 = int(t.r_first[h]), int(t.r_first[h + 1])
+        return Hypothesis(t.rows[r0:r1], float(t.scores[h]), t.paths[h])
+
+    def __iter__(self) -> Iterator[Hypothesis]:
+        return iter(self.table.hypotheses(self.c))
