@@ -5,7 +5,7 @@ targets that no link of the last N scans joins become separate clusters."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from tracker.association.graph import component_labels
 from tracker.association.plan import ScanPlan
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
+from tracker.mht.settle_arrays import settled_arrays
 from tracker.mht.table import ClusterTable
 
 
@@ -70,14 +71,13 @@ def _survivors(pc: ClusterTable, ids: NDArray[np.int64], alive: NDArray[np.bool_
     key = h_cluster * (n_alive + 2) + single + 1
     _, first_of = np.unique(key, return_index=True)
     distinct = np.sort(first_of)
-    general = ~one_target
     return _Survivors(
         pc.scores.tolist(),
         pc.paths,
         pc.n_hyp.tolist(),
         pc.h_first.tolist(),
         pc.r_first.tolist(),
-        np.where(alive[rows], new_index[rows], -1).tolist() if general.any() else [],
+        [],
         single,
         distinct,
         np.bincount(h_cluster[distinct], minlength=n_c),
@@ -178,11 +178,17 @@ def settle(
     # any, a cluster of its own), else its distinct hypotheses; the others by _general
     one, one_made = _one_target(sv, pc.links, oldest)
     lone, lone_scores = _settled_one_target(sv)
+    # the others with array operations, where they fit (tracker.mht.settle_arrays)
+    arr = settled_arrays(pc, np.flatnonzero(~sv.one_target), alive, row_ids, oldest)
+    if arr.left.size:
+        new_index = np.cumsum(alive) - 1
+        rows = pc.rows
+        sv = replace(sv, new_rows=np.where(alive[rows], new_index[rows], -1).tolist())
     general: list[Cluster] = []
     general_made: list[int] = []
     settled: list[float] = []
     settled_at: list[int] = []
-    for c in np.flatnonzero(~sv.one_target).tolist():
+    for c in arr.left.tolist():
         n_settled = len(settled)
         got = _general(sv, c, pc.links[c], oldest, row_ids, settled)
         general.extend(got)
@@ -192,15 +198,21 @@ def settle(
     ones = np.ones(n_new, np.intp)
     tables = [
         one,
+        arr.table,
         ClusterTable.of(general),
         ClusterTable(new, ones, ones, np.zeros(n_new), [()] * n_new, [{} for _ in range(n_new)]),
     ]
     made = np.concatenate(
-        [one_made, np.array(general_made, np.intp), np.full(n_new, len(pc), np.intp)]
+        [
+            one_made,
+            arr.made,
+            np.array(general_made, np.intp),
+            np.full(n_new, len(pc), np.intp),
+        ]
     )
     clusters = ClusterTable.joined(tables).take(np.argsort(made, kind="stable"))
-    at = np.concatenate([lone, np.array(settled_at, np.intp)])
-    values = np.concatenate([lone_scores, np.array(settled, np.float64)])
+    at = np.concatenate([lone, arr.settled_at, np.array(settled_at, np.intp)])
+    values = np.concatenate([lone_scores, arr.settled, np.array(settled, np.float64)])
     return clusters, values[np.argsort(at, kind="stable")].tolist()
 
 
