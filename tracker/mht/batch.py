@@ -118,15 +118,13 @@ def _batch_links(
     # the pairs of every slot, in pair order
     by_slot = mine[np.argsort(pair_slot[mine], kind="stable")]
     ends = np.cumsum(np.bincount(pair_slot[mine], minlength=m)).tolist()
-    links: list[Links] = []
-    for j, (old, d) in enumerate(zip(slots.links, slots.det.tolist(), strict=True)):
-        if d < 0:
-            links.append(old[0])
-        elif several[j] or len(old) > 1:
-            sel = by_slot[(ends[j - 1] if j else 0) : ends[j]]
-            links.append(scan_links(old, s.ids[s.pairs.track[sel]], s.pairs.det[sel], scan))
-        else:  # links are never changed in place: the cluster's own
-            links.append(old[0])
+    # links are never changed in place: a slot keeps its cluster's own unless its detection
+    # gates several targets or joins several clusters
+    links = [old[0] for old in slots.links]
+    n_old = np.fromiter(map(len, slots.links), np.intp, m)
+    for j in np.flatnonzero((slots.det >= 0) & (several | (n_old > 1))).tolist():
+        sel = by_slot[(ends[j - 1] if j else 0) : ends[j]]
+        links[j] = scan_links(slots.links[j], s.ids[s.pairs.track[sel]], s.pairs.det[sel], scan)
     return links
 
 

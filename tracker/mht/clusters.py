@@ -71,7 +71,7 @@ from tracker.mht.children import ScanCosts, ScanInput
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links, ancestor, scan_links
 from tracker.mht.kept import ComponentChildren, numbered
 from tracker.mht.listing import ListedBatch, listed_children
-from tracker.mht.merge import merged_hypotheses
+from tracker.mht.merge_arrays import merged_tables
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import SKIP, STOP, Pruning, kept_in_order
 from tracker.mht.runs import ranges
@@ -215,7 +215,7 @@ class ClusterHypotheses:
         n_c = len(table)
         # per slot the cluster it takes (merged clusters: n_c + the merge's number)
         source = np.concatenate([graph.comp_cluster[comps], quiet]).astype(np.intp)
-        merged: list[list[Hypothesis]] = []
+        merged: list[list[int]] = []
         cl_links = table.links
         links: list[tuple[Links, ...]] = [
             (lk,) for lk in map(cl_links.__getitem__, source.tolist())
@@ -224,10 +224,12 @@ class ClusterHypotheses:
             nodes = members.of(int(comps[i]))
             cls = nodes[nodes < graph.n_clusters].tolist()
             source[i] = n_c + len(merged)
-            merged.append(self._merged(cls))
+            merged.append(cls)
             links[i] = tuple(cl_links[c] for c in cls)
         if merged:
-            extra = ClusterTable.of_hypotheses(merged, [{} for _ in merged])
+            extra, _, self._next_node = merged_tables(
+                table, merged, self.options.max_hypotheses, self._next_node
+            )
             table = ClusterTable.joined([table, extra])
         det = np.concatenate([graph.comp_det[comps], np.full(quiet.size, -1, np.intp)])
         return SimpleSlots(table.take(source), links, det)
@@ -253,12 +255,11 @@ class ClusterHypotheses:
         cl_links = self._table.links
         # per slot the cluster whose hypotheses are its parents (merged: n_c + its number)
         source: list[int] = []
-        merged: list[list[Hypothesis]] = []
+        merged: list[list[int]] = []
+        merged_slot: list[int] = []
         dets_sel: list[tuple[NDArray[np.intp], NDArray[np.intp]]] = []
-        merge_first: list[int] = []
         no_dets = np.zeros(0, np.intp)
-        for slot in slots.tolist():
-            merge_first.append(self._next_node)
+        for i, slot in enumerate(slots.tolist()):
             if slot < n_w:
                 k = int(with_dets[slot])
                 a, m, b = start[k], start[k] + n_cl[k], start[k + 1]
@@ -268,7 +269,8 @@ class ClusterHypotheses:
                     source.append(cls[0])
                 else:
                     source.append(n_c + len(merged))
-                    merged.append(self._merged(cls))
+                    merged.append(cls)
+                    merged_slot.append(i)
                 dets_sel.append((det_nodes[m:b], p_order[pa:pb]))
                 links[slot] = scan_links(
                     [cl_links[c] for c in cls], p_ids[pa:pb], p_dets[pa:pb], self._scan + 1
@@ -278,11 +280,17 @@ class ClusterHypotheses:
                 source.append(c)
                 dets_sel.append((no_dets, no_dets))
                 links[slot] = cl_links[c]
-        merge_first.append(self._next_node)
+        # the merges, in slot order: the nodes each slot's took (none for one cluster)
         table = self._table
+        took = np.zeros(slots.size, np.intp)
+        node0 = self._next_node
         if merged:
-            extra = ClusterTable.of_hypotheses(merged, [{} for _ in merged])
+            extra, first, self._next_node = merged_tables(
+                table, merged, self.options.max_hypotheses, node0
+            )
+            took[merged_slot] = np.diff(np.r_[first, self._next_node])
             table = ClusterTable.joined([table, extra])
+        merge_first = (node0 + np.r_[0, np.cumsum(took)]).tolist()
         parents = table.take(np.array(source, np.intp))
         comps = [Component(ClusterView(parents, i), d, sel) for i, (d, sel) in enumerate(dets_sel)]
         children = self._children(comps, s, parents)
@@ -398,14 +406,6 @@ class ClusterHypotheses:
             np.concatenate([h.rows for h in kept]).astype(np.intp, copy=False),
             np.concatenate(track_dets),
         )
-
-    def _merged(self, cls: list[int]) -> list[Hypothesis]:
-        """The K most probable hypotheses of the union of the clusters ``cls``
-        (:func:`tracker.mht.merge.merged_hypotheses`), best first."""
-        hyps, self._next_node = merged_hypotheses(
-            [self._table.hypotheses(c) for c in cls], self.options.max_hypotheses, self._next_node
-        )
-        return hyps
 
     # -- after the lifecycle ----------------------------------------------------------------
     def apply(self, plan: ScanPlan, alive: NDArray[np.bool_], n_new: int) -> None:
