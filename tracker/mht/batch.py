@@ -18,7 +18,7 @@ from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import kept_in_order
 from tracker.mht.runs import ranges
 from tracker.mht.scan_plan import KeptChildren
-from tracker.mht.table import ClusterTable
+from tracker.mht.table import ClusterTable, ancestors, child_paths
 
 
 @dataclass(frozen=True)
@@ -37,7 +37,7 @@ class _Parents:
     """The batch's hypotheses (parents) flattened, in slot order: per parent its path, log
     score, number of rows, first row in ``rows``, slot and node N scans back."""
 
-    paths: list[tuple[int, ...]]
+    paths: NDArray[np.int64]
     score: NDArray[np.float64]
     length: NDArray[np.intp]
     rows: NDArray[np.intp]
@@ -49,19 +49,14 @@ class _Parents:
 def _parents(table: ClusterTable, n_scan: int) -> _Parents:
     """The hypotheses of the slots (``table``: one cluster per slot) flattened
     (:class:`_Parents`); ``n_scan`` is N."""
-    paths = table.paths
-    if n_scan:  # ancestor(path, n_scan) of each
-        anc = [p[-n_scan] if len(p) >= n_scan else -1 for p in paths]
-    else:
-        anc = [-1] * len(paths)
     return _Parents(
-        paths,
+        table.paths,
         table.scores,
         table.lengths,
         table.rows,
         table.r_first[:-1],
         table.hyp_cluster(),
-        np.array(anc, np.int64),
+        ancestors(table.paths, n_scan),
     )
 
 
@@ -77,7 +72,7 @@ def _children(
         misses = np.where(par.length > 0, half_miss * par.length, 0.0)
         false = np.where(has_det[par.slot], 0.5 * s.costs.false, 0.0)
     miss_score = (par.score - misses) - false
-    e_h = np.repeat(np.arange(len(par.paths)), par.length)
+    e_h = np.repeat(np.arange(len(par.score)), par.length)
     e_pair = row_pair[par.rows]
     got = e_pair >= 0
     e_h, e_pair = e_h[got], e_pair[got]
@@ -85,8 +80,8 @@ def _children(
     with np.errstate(invalid="ignore"):
         e_misses = np.where(e_len > 0, half_miss * e_len, 0.0)
     hit_score = (par.score[e_h] - e_misses) - 0.5 * s.hit[e_pair]
-    c_h = np.concatenate([np.arange(len(par.paths)), e_h])
-    c_pair = np.concatenate([np.full(len(par.paths), -1, np.intp), e_pair])
+    c_h = np.concatenate([np.arange(len(par.score)), e_h])
+    c_pair = np.concatenate([np.full(len(par.score), -1, np.intp), e_pair])
     c_score = np.concatenate([miss_score, hit_score])
     possible = np.flatnonzero(c_score > -math.inf)  # impossible children (P_D 1, beta 0)
     c_h, c_pair, c_score = c_h[possible], c_pair[possible], c_score[possible]
@@ -137,7 +132,7 @@ def simple_children(
     n = options.n_scan
     none = np.zeros(0, np.intp)
     if m == 0:
-        return KeptChildren(none, none, none, [], [], none, none), []
+        return KeptChildren(none, none, none, [], np.zeros((0, 0), np.int64), none, none), []
     par = _parents(slots.parents, n)
     # the pair of each row with its component's detection (one at most: one detection)
     det_slot = np.full(s.pairs.n_dets, -1, np.intp)
@@ -160,11 +155,7 @@ def simple_children(
     hits = np.flatnonzero(k_pair >= 0)
     hit_row[hits], hit_det[hits] = s.pairs.track[k_pair[hits]], s.pairs.det[k_pair[hits]]
     c_dets = np.where(c_rows == np.repeat(hit_row, lengths), np.repeat(hit_det, lengths), -1)
-    if n:
-        nodes = range(next_node, next_node + n_kept)
-        paths = [(par.paths[h] + (node,))[-n:] for h, node in zip(k_h.tolist(), nodes, strict=True)]
-    else:
-        paths = [()] * n_kept
+    paths = child_paths(par.paths[k_h], np.arange(next_node, next_node + n_kept), n)
     k_slot = par.slot[k_h]
     kept = KeptChildren(
         c_rows,

@@ -79,7 +79,7 @@ from tracker.mht.scan_graph import Grouped, ScanGraph, scan_graph
 from tracker.mht.scan_plan import KeptChildren, scan_plan
 from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only
 from tracker.mht.split import settle
-from tracker.mht.table import ClusterTable, ClusterView
+from tracker.mht.table import ClusterTable, ClusterView, ancestors, path_array
 
 __all__ = ["Cluster", "ClusterHypotheses", "Hypothesis"]
 
@@ -337,7 +337,7 @@ class ClusterHypotheses:
         """The kept children of the enumerated components (``index``: their numbers)."""
         n = self.options.n_scan
         paths = listed.flat.paths
-        anc = np.array([ancestor(p, n) for p in paths], np.int64)
+        anc = ancestors(paths, n)
         keep = kept_in_order(
             listed.comp, listed.parent, listed.score, anc[listed.parent], self.options
         )
@@ -346,7 +346,7 @@ class ClusterHypotheses:
         idx = ranges(listed.flat.row_start[par], lengths)
         return ComponentChildren(
             np.array(index, np.intp)[listed.comp[keep]],
-            list(map(paths.__getitem__, par.tolist())),
+            paths[par],
             listed.score[keep],
             lengths,
             listed.flat.rows[idx],
@@ -400,7 +400,7 @@ class ClusterHypotheses:
         lengths = np.array([h.rows.size for h in kept], np.intp)
         return ComponentChildren(
             np.full(len(kept), i, np.intp),
-            [h.path for h in kept],
+            path_array([h.path for h in kept]),
             np.array(scores, np.float64),
             lengths,
             np.concatenate([h.rows for h in kept]).astype(np.intp, copy=False),

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from tracker.mht.runs import ranges
 from tracker.mht.scan_plan import KeptChildren
+from tracker.mht.table import child_paths, joined_paths
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,7 @@ class ComponentChildren:
     concatenated."""
 
     comp: NDArray[np.intp]
-    paths: list[tuple[int, ...]]
+    paths: NDArray[np.int64]
     scores: NDArray[np.float64]
     lengths: NDArray[np.intp]
     rows: NDArray[np.intp]
@@ -39,7 +40,7 @@ class ComponentChildren:
     def none(cls) -> ComponentChildren:
         """No children."""
         empty = np.zeros(0, np.intp)
-        return cls(empty, [], np.zeros(0), empty, empty, empty)
+        return cls(empty, np.zeros((0, 0), np.int64), np.zeros(0), empty, empty, empty)
 
     @classmethod
     def joined(cls, parts: list[ComponentChildren]) -> ComponentChildren:
@@ -50,10 +51,9 @@ class ComponentChildren:
         order = np.argsort(comp, kind="stable")
         n = lengths[order]
         idx = ranges((np.cumsum(lengths) - lengths)[order], n)
-        paths = [h for p in parts for h in p.paths]
         return cls(
             comp[order],
-            list(map(paths.__getitem__, order.tolist())),
+            joined_paths([p.paths for p in parts])[order],
             np.concatenate([p.scores for p in parts])[order],
             n,
             np.concatenate([p.rows for p in parts])[idx],
@@ -73,13 +73,11 @@ def numbered(
     n_comps = len(merge_first) - 1
     count = np.bincount(ch.comp, minlength=n_comps)
     first = np.cumsum(count) - count
+    # child c of component i: node merge_first[i + 1] + c (its merges', then c children)
+    node = np.asarray(merge_first[1:], np.intp)[ch.comp] + np.arange(ch.comp.size)
+    paths = child_paths(ch.paths, node, n_scan)
     if n_scan:
-        # child c of component i: node merge_first[i + 1] + c (its merges', then c children)
-        node = np.asarray(merge_first[1:], np.intp)[ch.comp] + np.arange(ch.comp.size)
-        paths = [(p + (v,))[-n_scan:] for p, v in zip(ch.paths, node.tolist(), strict=True)]
-        _move_merge_nodes(paths, first, count, merge_first)
-    else:
-        paths = [()] * ch.comp.size
+        _move_merge_nodes(paths, ch.comp, first, merge_first)
     kept = KeptChildren(
         ch.rows, ch.dets, ch.lengths, ch.scores.tolist(), paths, first, count.astype(np.intp)
     )
@@ -87,19 +85,17 @@ def numbered(
 
 
 def _move_merge_nodes(
-    paths: list[tuple[int, ...]],
+    paths: NDArray[np.int64],
+    comp: NDArray[np.intp],
     first: NDArray[np.intp],
-    count: NDArray[np.intp],
     merge_first: list[int],
 ) -> None:
-    """Move up, in the children's ``paths`` (in place; component ``i``'s ``count[i]`` from
-    ``first[i]``), the merge nodes of every component (``merge_first[i]`` to
+    """Move up, in the children's ``paths`` (in place; ``comp``: each child's component, whose
+    first child is ``first[comp]``), the merge nodes of every component (``merge_first[i]`` to
     ``merge_first[i + 1]``) by the number of children kept before it, ``first[i]``; a path's
     last node is the child's own."""
-    lo, hi = merge_first[:-1], merge_first[1:]
-    for i in [i for i in range(len(lo)) if hi[i] > lo[i] and first[i] > 0]:
-        a, move, low, high = int(first[i]), int(first[i]), lo[i], hi[i]
-        for c in range(a, a + int(count[i])):
-            path = paths[c]
-            moved = tuple(x + move if low <= x < high else x for x in path[:-1])
-            paths[c] = moved + path[-1:]
+    bounds = np.asarray(merge_first, np.int64)
+    low, high = bounds[:-1][comp, None], bounds[1:][comp, None]
+    old = paths[:, :-1]
+    moved = (old >= low) & (old < high)
+    old += np.where(moved, first[comp, None].astype(np.int64), 0)

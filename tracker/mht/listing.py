@@ -59,7 +59,7 @@ class _Flat:
     them (``rows``) with each row's parent and column."""
 
     comp: NDArray[np.intp]
-    paths: list[tuple[int, ...]]
+    paths: NDArray[np.int64]
     score: NDArray[np.float64]
     n_rows: NDArray[np.intp]
     row_start: NDArray[np.intp]

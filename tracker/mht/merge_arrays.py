@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.runs import ranges, rank_in_run, within
-from tracker.mht.table import ClusterTable
+from tracker.mht.table import ClusterTable, widened
 
 
 @dataclass(frozen=True)
@@ -37,13 +37,6 @@ class _Level:
     lengths: NDArray[np.intp]
 
 
-def _paths(paths: list[tuple[int, ...]], width: int) -> NDArray[np.int64]:
-    """``paths`` right-aligned in ``width`` columns, -1 before a shorter path."""
-    pad = (-1,) * width
-    padded = [pad[len(p) :] + p for p in paths]
-    return np.array(padded, np.int64).reshape(len(paths), width)
-
-
 def _hypotheses(table: ClusterTable, clusters: NDArray[np.intp], width: int) -> _Level:
     """The hypotheses of ``clusters`` of the ``table`` (group ``g``: ``clusters[g]``)."""
     hyps = ranges(table.h_first[clusters], table.n_hyp[clusters])
@@ -51,7 +44,7 @@ def _hypotheses(table: ClusterTable, clusters: NDArray[np.intp], width: int) -> 
     return _Level(
         np.repeat(np.arange(clusters.size), table.n_hyp[clusters]),
         table.scores[hyps],
-        _paths(list(map(table.paths.__getitem__, hyps.tolist())), width),
+        widened(table.paths[hyps], width),
         table.rows[ranges(table.r_first[hyps], lengths)],
         lengths,
     )
@@ -115,9 +108,7 @@ def merged_tables(
     the next free node."""
     n_g = len(groups)
     n_parts = np.array([len(gr) for gr in groups], np.intp)
-    every = np.array([c for gr in groups for c in gr], np.intp)
-    hyps = ranges(table.h_first[every], table.n_hyp[every]).tolist()
-    width = max(1, max(map(len, map(table.paths.__getitem__, hyps)), default=0))
+    width = max(1, table.paths.shape[1])
     cur = _hypotheses(table, np.array([gr[0] for gr in groups], np.intp), width)
     taken = np.zeros(n_g, np.intp)  # nodes taken by each group's levels before its last
     last = np.zeros(n_g, np.intp)  # nodes taken by each group's last level so far
@@ -149,10 +140,7 @@ def merged_tables(
         cur.lengths,
         np.bincount(cur.group, minlength=n_g).astype(np.intp),
         cur.score,
-        [
-            tuple(p[a:])
-            for p, a in zip(paths.tolist(), (paths < 0).sum(axis=1).tolist(), strict=True)
-        ],
+        paths,
         [{} for _ in range(n_g)],
     )
     return out, first.astype(np.intp), next_node + int(total.sum())

@@ -15,7 +15,7 @@ from tracker.association.strategy import FALSE_TRACK
 from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Links
 from tracker.mht.runs import ranges
-from tracker.mht.table import ClusterTable
+from tracker.mht.table import ClusterTable, joined_paths
 
 
 @dataclass(frozen=True)
@@ -24,14 +24,15 @@ class KeptChildren:
 
     rows, dets : the old pool rows of every child (its parent's, in order) and the detection
         each takes (-1: missed), concatenated; lengths the rows per child.
-    scores, paths : per child. first, count : per slot, its first child and how many.
+    scores, paths : per child (paths: a path array, :func:`tracker.mht.table.path_array`).
+    first, count : per slot, its first child and how many.
     """
 
     rows: NDArray[np.intp]
     dets: NDArray[np.intp]
     lengths: NDArray[np.intp]
     scores: list[float]
-    paths: list[tuple[int, ...]]
+    paths: NDArray[np.int64]
     first: NDArray[np.intp]
     count: NDArray[np.intp]
 
@@ -45,13 +46,12 @@ def plan_clusters(
     order = ranges(kept.first, n)
     lengths = kept.lengths[order]
     idx = ranges((np.cumsum(kept.lengths) - kept.lengths)[order], lengths)
-    paths = kept.paths
     return ClusterTable(
         new_rows[idx],
         lengths,
         n,
         np.array(kept.scores, np.float64)[order],
-        list(map(paths.__getitem__, order.tolist())),
+        kept.paths[order],
         links,
     )
 
@@ -74,7 +74,7 @@ def _all_children(
         np.concatenate([batch.dets, other.dets]).astype(np.intp, copy=False),
         np.concatenate([batch.lengths, other.lengths]).astype(np.intp, copy=False),
         batch.scores + other.scores,
-        batch.paths + other.paths,
+        joined_paths([batch.paths, other.paths]),
         first,
         count,
     )

@@ -146,7 +146,7 @@ def settled_arrays(
         ones,
         ones,
         np.zeros(n_common),
-        [()] * n_common,
+        np.zeros((n_common, 0), np.int64),
         [{} for _ in range(n_common)],
     )
     # the distinct hypotheses of the others, without their common rows
@@ -155,13 +155,12 @@ def settled_arrays(
     is_d[d_main] = True
     keep = is_d[e_hyp] & ~u_common[e_u]
     d_hyp = hyp[d_main]
-    paths = pc.paths
     mains = ClusterTable(
         e_row[keep].astype(np.intp),
         np.bincount(e_hyp[keep], minlength=hyp.size)[d_main].astype(np.intp),
         np.bincount(h_cl[d_main], minlength=n_g)[main].astype(np.intp),
         pc.scores[d_hyp],
-        list(map(paths.__getitem__, d_hyp.tolist())),
+        pc.paths[d_hyp],
         [lk for lk, m in zip(kept_links, (~split[fits & ~empty]).tolist(), strict=True) if m],
     )
     cl = np.concatenate([u_cl[c_sel], np.flatnonzero(main)])

@@ -14,7 +14,7 @@ from tracker.association.graph import component_labels
 from tracker.association.plan import ScanPlan
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
 from tracker.mht.settle_arrays import settled_arrays
-from tracker.mht.table import ClusterTable
+from tracker.mht.table import ClusterTable, path_tuples
 
 
 @dataclass(frozen=True)
@@ -26,7 +26,7 @@ class _Survivors:
     (``distinct``, ``n_distinct``) and whether it is of one target (``one_target``)."""
 
     scores: list[float]
-    paths: list[tuple[int, ...]]
+    paths: NDArray[np.int64]
     n_hyp: list[int]
     h_first: list[int]
     r_first: list[int]
@@ -100,10 +100,7 @@ def _one_target(sv: _Survivors, links: list[Links], oldest: int) -> tuple[Cluste
     single = sv.single[index]
     has_row = single >= 0
     scores = np.where(is_lone, 0.0, np.asarray(sv.scores, np.float64)[index])
-    paths = sv.paths
-    out_paths = [
-        () if lo else paths[i] for i, lo in zip(index.tolist(), is_lone.tolist(), strict=True)
-    ]
+    out_paths = np.where(is_lone[:, None], -1, sv.paths[index])
     made = np.unique(h_cl)
     n_hyp = np.bincount(h_cl, minlength=n_d.size)[made]
     out_links = [
@@ -148,11 +145,13 @@ def _general(
     held = [set(r) for r in by_rows]
     common = sorted(held[0].intersection(*held[1:]))
     out = [Cluster([Hypothesis(np.array([r]), 0.0, ())]) for r in common]
-    scores, paths = sv.scores, sv.paths
+    scores = sv.scores
+    h0 = sv.h_first[c]
+    paths = path_tuples(sv.paths[h0 : h0 + sv.n_hyp[c]])
     hyps = [
-        Hypothesis(np.array([x for x in r if x not in common], np.intp), scores[i], paths[i])
+        Hypothesis(np.array([x for x in r if x not in common], np.intp), scores[i], paths[i - h0])
         if common
-        else Hypothesis(np.array(r, np.intp), scores[i], paths[i])
+        else Hypothesis(np.array(r, np.intp), scores[i], paths[i - h0])
         for r, i in by_rows.items()
     ]
     if all(len(h.rows) == 0 for h in hyps):
@@ -200,7 +199,9 @@ def settle(
         one,
         arr.table,
         ClusterTable.of(general),
-        ClusterTable(new, ones, ones, np.zeros(n_new), [()] * n_new, [{} for _ in range(n_new)]),
+        ClusterTable(
+            new, ones, ones, np.zeros(n_new), np.zeros((n_new, 0), np.int64), [{} for _ in new]
+        ),
     ]
     made = np.concatenate(
         [

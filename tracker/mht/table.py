@@ -18,6 +18,58 @@ from tracker.mht.hypotheses import Cluster, Hypothesis, Links
 from tracker.mht.runs import ranges
 
 
+def path_array(paths: Sequence[tuple[int, ...]], width: int | None = None) -> NDArray[np.int64]:
+    """The ``paths`` (node ids, each's last its own) right-aligned in ``width`` columns
+    (default: the longest path's), -1 before a shorter path."""
+    if width is None:
+        width = max(map(len, paths), default=0)
+    pad = (-1,) * width
+    padded = [pad[len(p) :] + tuple(p) for p in paths]
+    return np.array(padded, np.int64).reshape(len(paths), width)
+
+
+def path_tuples(paths: NDArray[np.int64]) -> list[tuple[int, ...]]:
+    """The paths of the rows of a path array (:func:`path_array`) as tuples."""
+    absent = (paths < 0).sum(axis=1).tolist()
+    return [tuple(p[a:]) for p, a in zip(paths.tolist(), absent, strict=True)]
+
+
+def widened(paths: NDArray[np.int64], width: int) -> NDArray[np.int64]:
+    """A path array in ``width`` columns (at least its own): -1 columns added on the left."""
+    extra = width - paths.shape[1]
+    if extra <= 0:
+        return paths
+    return np.concatenate([np.full((paths.shape[0], extra), -1, np.int64), paths], axis=1)
+
+
+def joined_paths(parts: Sequence[NDArray[np.int64]]) -> NDArray[np.int64]:
+    """The rows of the path arrays ``parts``, one after the other, in the widest's columns."""
+    width = max((p.shape[1] for p in parts), default=0)
+    return np.concatenate([np.zeros((0, width), np.int64)] + [widened(p, width) for p in parts])
+
+
+def ancestors(paths: NDArray[np.int64], n_scan: int) -> NDArray[np.int64]:
+    """Per path of a path array the node N = ``n_scan`` scans back (``path[-N]``; -1 when the
+    path is shorter or N = 0), as :func:`tracker.mht.hypotheses.ancestor` gives it."""
+    width = paths.shape[1]
+    if n_scan == 0 or width < n_scan:
+        return np.full(paths.shape[0], -1, np.int64)
+    return paths[:, width - n_scan]
+
+
+def child_paths(
+    parents: NDArray[np.int64], nodes: NDArray[np.intp], n_scan: int
+) -> NDArray[np.int64]:
+    """The paths of children whose parents' paths are the rows ``parents`` and whose own
+    nodes are ``nodes``: the parent's path and the node, its last N = ``n_scan`` (none for
+    N = 0), in N columns."""
+    if n_scan == 0:
+        return np.zeros((nodes.size, 0), np.int64)
+    wide = widened(parents, n_scan - 1)
+    keep = wide[:, wide.shape[1] - (n_scan - 1) :]
+    return np.concatenate([keep, np.asarray(nodes, np.int64)[:, None]], axis=1)
+
+
 @dataclass(frozen=True)
 class ClusterTable(Sequence[Cluster]):
     """Clusters (a sequence of :class:`~tracker.mht.hypotheses.Cluster`, each made when asked
@@ -28,7 +80,9 @@ class ClusterTable(Sequence[Cluster]):
         cluster's best first).
     n_hyp : (C,) the number of hypotheses of every cluster.
     scores : (H,) the log score of every hypothesis.
-    paths : per hypothesis its last N ancestors' node ids (``path[-1]`` itself).
+    paths : (H, W) per hypothesis the node ids of its last ancestors (its path, at most W),
+        right-aligned: the last column is the hypothesis itself, -1 before a shorter path
+        (:func:`path_array`).
     links : per cluster its links (:class:`~tracker.mht.hypotheses.Cluster`); never changed in
         place.
     """
@@ -37,14 +91,14 @@ class ClusterTable(Sequence[Cluster]):
     lengths: NDArray[np.intp]
     n_hyp: NDArray[np.intp]
     scores: NDArray[np.float64]
-    paths: list[tuple[int, ...]]
+    paths: NDArray[np.int64]
     links: list[Links]
 
     @classmethod
     def empty(cls) -> ClusterTable:
         """No cluster."""
         none = np.zeros(0, np.intp)
-        return cls(none, none, none, np.zeros(0), [], [])
+        return cls(none, none, none, np.zeros(0), np.zeros((0, 0), np.int64), [])
 
     @classmethod
     def of(cls, clusters: Sequence[Cluster]) -> ClusterTable:
@@ -57,7 +111,7 @@ class ClusterTable(Sequence[Cluster]):
             np.array([h.rows.size for h in hyps], np.intp),
             np.array([len(c.hypotheses) for c in clusters], np.intp),
             np.array([h.log_score for h in hyps], np.float64),
-            [h.path for h in hyps],
+            path_array([h.path for h in hyps]),
             [c.links for c in clusters],
         )
 
@@ -95,9 +149,9 @@ class ClusterTable(Sequence[Cluster]):
         """The hypotheses of cluster ``c`` (0 <= c < C), best first."""
         h0, h1 = int(self.h_first[c]), int(self.h_first[c + 1])
         r = self.r_first[h0 : h1 + 1].tolist()
-        rows, scores, paths = self.rows, self.scores, self.paths
+        rows, scores, paths = self.rows, self.scores, path_tuples(self.paths[h0:h1])
         return [
-            Hypothesis(rows[r[i] : r[i + 1]], float(scores[h0 + i]), paths[h0 + i])
+            Hypothesis(rows[r[i] : r[i + 1]], float(scores[h0 + i]), paths[i])
             for i in range(h1 - h0)
         ]
 
@@ -112,7 +166,7 @@ class ClusterTable(Sequence[Cluster]):
             lengths,
             self.n_hyp[clusters],
             self.scores[hyps],
-            list(map(self.paths.__getitem__, hyps.tolist())),
+            self.paths[hyps],
             list(map(links.__getitem__, clusters.tolist())),
         )
 
@@ -126,7 +180,7 @@ class ClusterTable(Sequence[Cluster]):
             np.concatenate([t.lengths for t in tables]).astype(np.intp, copy=False),
             np.concatenate([t.n_hyp for t in tables]).astype(np.intp, copy=False),
             np.concatenate([t.scores for t in tables]).astype(np.float64, copy=False),
-            [p for t in tables for p in t.paths],
+            joined_paths([t.paths for t in tables]),
             [lk for t in tables for lk in t.links],
         )
 
@@ -179,7 +233,7 @@ class ClusterView(Sequence[Hypothesis]):
         h = int(self.table.h_first[self.c]) + i % n
         t = self.table
         r0, r1 = int(t.r_first[h]), int(t.r_first[h + 1])
-        return Hypothesis(t.rows[r0:r1], float(t.scores[h]), t.paths[h])
+        return Hypothesis(t.rows[r0:r1], float(t.scores[h]), path_tuples(t.paths[h : h + 1])[0])
 
     def __iter__(self) -> Iterator[Hypothesis]:
         return iter(self.table.hypotheses(self.c))
