@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import tracker.mht.merge_arrays as merge_arrays
 from tracker.mht.hypotheses import Cluster, Hypothesis
 from tracker.mht.merge import merged_hypotheses
 from tracker.mht.merge_arrays import merged_tables
@@ -34,8 +35,12 @@ def _random_table(rng, n_clusters: int, max_path: int) -> ClusterTable:
     return ClusterTable.of(clusters)
 
 
+@pytest.mark.parametrize("max_parts", [1, 3, 10])
 @pytest.mark.parametrize("seed", range(40))
-def test_merged_tables_equal_the_merges_one_after_the_other(seed):
+def test_merged_tables_equal_the_merges_one_after_the_other(seed, max_parts, monkeypatch):
+    """Groups of 2 to 4 clusters, merged with array operations up to ``max_parts`` clusters
+    (the larger groups one factor at a time by merged_hypotheses), in one call."""
+    monkeypatch.setattr(merge_arrays, "MAX_PARTS", max_parts)
     rng = np.random.default_rng([seed, 27])
     table = _random_table(rng, 12, int(rng.integers(0, 4)))
     order = rng.permutation(12).tolist()

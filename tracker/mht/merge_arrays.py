@@ -6,11 +6,12 @@ factors' ancestors at one depth, the shorter path padded with 0 at its old end),
 hypotheses and the same node numbers, as if the groups were merged one after the other.
 
 A group of more than two clusters is merged one factor at a time, as there: the products of
-the first two, then those with the third, ... Within a level the nodes are numbered per group
-from 1 in the order they are first met (products best first, each path from its old end); the
-nodes of a group's earlier levels are used up and never appear in its last level's paths, so
-every group's final nodes are moved up at the end by the nodes that the groups before it and
-its own earlier levels took.
+the first two, then those with the third, ... (a group of more than :data:`MAX_PARTS`
+clusters by :func:`~tracker.mht.merge.merged_hypotheses` itself). Within a level the nodes
+are numbered per group from 1 in the order they are first met (products best first, each path
+from its old end); the nodes of a group's earlier levels are used up and never appear in its
+last level's paths, so every group's final nodes are moved up at the end by the nodes that
+the groups before it and its own earlier levels took.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.mht.merge import merged_hypotheses
 from tracker.mht.runs import ranges, rank_in_run, within
 from tracker.mht.table import ClusterTable, widened
 
@@ -99,6 +101,13 @@ def _products(cur: _Level, other: _Level, n_groups: int, k: int) -> tuple[_Level
     )
 
 
+#: Groups of more clusters than this are merged one after the other by
+#: :func:`tracker.mht.merge.merged_hypotheses` (a level of array operations per factor would
+#: copy every group's hypotheses once per factor: slower for the clusters of thousands that
+#: a dense scan merges).
+MAX_PARTS = 3
+
+
 def merged_tables(
     table: ClusterTable, groups: list[list[int]], max_hypotheses: int, next_node: int
 ) -> tuple[ClusterTable, NDArray[np.intp], int]:
@@ -106,6 +115,35 @@ def merged_tables(
     cluster per group (links empty), as :func:`tracker.mht.merge.merged_hypotheses` makes them
     one group after the other from ``next_node``; per group the first node its merge took, and
     the next free node."""
+    n_g = len(groups)
+    few = [g for g, gr in enumerate(groups) if len(gr) <= MAX_PARTS]
+    many = [g for g, gr in enumerate(groups) if len(gr) > MAX_PARTS]
+    # every group's merge numbered from node 1 (its nodes' offset comes last)
+    total = np.zeros(n_g, np.intp)
+    tables = []
+    if few:
+        merged, total[few] = _merged_few(table, [groups[g] for g in few], max_hypotheses)
+        tables.append(merged)
+    hyps = []
+    for g in many:
+        got, end = merged_hypotheses([table.hypotheses(c) for c in groups[g]], max_hypotheses, 1)
+        hyps.append(got)
+        total[g] = end - 1
+    if many:
+        tables.append(ClusterTable.of_hypotheses(hyps, [{} for _ in many]))
+    out = ClusterTable.joined(tables).take(np.argsort(np.array(few + many, np.intp)))
+    first = next_node + np.cumsum(total) - total
+    shift = (first - 1)[out.hyp_cluster()]
+    paths = np.where(out.paths >= 0, out.paths + shift[:, None], -1)
+    out = ClusterTable(out.rows, out.lengths, out.n_hyp, out.scores, paths, out.links)
+    return out, first.astype(np.intp), next_node + int(total.sum())
+
+
+def _merged_few(
+    table: ClusterTable, groups: list[list[int]], max_hypotheses: int
+) -> tuple[ClusterTable, NDArray[np.intp]]:
+    """The merges of the ``groups`` by array operations, one level per factor, each group's
+    nodes numbered from 1, and the number of nodes each took."""
     n_g = len(groups)
     n_parts = np.array([len(gr) for gr in groups], np.intp)
     width = max(1, table.paths.shape[1])
@@ -131,9 +169,7 @@ def merged_tables(
         cur = _join(
             cur, ~mine, _Level(active[got.group], got.score, got.path, got.rows, got.lengths)
         )
-    total = taken + last
-    first = next_node + np.cumsum(total) - total
-    offset = (first + taken - 1)[cur.group]
+    offset = taken[cur.group]
     paths = np.where(cur.path >= 0, cur.path + offset[:, None], -1)
     out = ClusterTable(
         cur.rows,
@@ -143,7 +179,7 @@ def merged_tables(
         paths,
         [{} for _ in range(n_g)],
     )
-    return out, first.astype(np.intp), next_node + int(total.sum())
+    return out, taken + last
 
 
 def _join(cur: _Level, keep: NDArray[np.bool_], new: _Level) -> _Level:

@@ -144,12 +144,15 @@ def _general(
     # rows held by every hypothesis are independent of the rest: clusters of their own
     held = [set(r) for r in by_rows]
     common = sorted(held[0].intersection(*held[1:]))
+    in_common = set(common)
     out = [Cluster([Hypothesis(np.array([r]), 0.0, ())]) for r in common]
     scores = sv.scores
     h0 = sv.h_first[c]
     paths = path_tuples(sv.paths[h0 : h0 + sv.n_hyp[c]])
     hyps = [
-        Hypothesis(np.array([x for x in r if x not in common], np.intp), scores[i], paths[i - h0])
+        Hypothesis(
+            np.array([x for x in r if x not in in_common], np.intp), scores[i], paths[i - h0]
+        )
         if common
         else Hypothesis(np.array(r, np.intp), scores[i], paths[i - h0])
         for r, i in by_rows.items()
