@@ -5,6 +5,9 @@ ranked hypotheses, each a set of rows of the tracker's pool of distinct tracks (
 target and history: the same birth and the same detections since) and a log score. Independent
 clusters never compete for one budget: the K of ``max_hypotheses`` applies per cluster, and a
 cluster of one target with one detection in its gate costs what a single assignment costs.
+Between scans the clusters are kept in flat form (:class:`~tracker.mht.table.ClusterTable`:
+a few arrays, whatever the number of hypotheses); :attr:`ClusterHypotheses.clusters` is a
+sequence view of them that makes a :class:`~tracker.mht.hypotheses.Cluster` when asked for.
 
 One scan (:meth:`ClusterHypotheses.plan`):
 

@@ -3,8 +3,7 @@
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -15,24 +14,12 @@ from numpy.typing import NDArray
 class Hypothesis(NamedTuple):
     """One hypothesis of a cluster: its pool rows (sorted), its log score (the sum over scans of
     ln P of its association events), and the node ids of its last N ancestors (``path[-1]`` is
-    itself) for N-scan pruning. (A named tuple: tens of thousands are made per scan at scale.)"""
+    itself) for N-scan pruning. The mht keeps its hypotheses in flat form
+    (:class:`tracker.mht.table.ClusterTable`) and makes these when one is asked for."""
 
     rows: NDArray[np.intp]
     log_score: float
     path: tuple[int, ...]
-
-
-#: Hypothesis(rows, log_score, path) from one tuple, without the named tuple's constructor in
-#: Python (``tuple.__new__`` itself): for the loops that make tens of thousands a scan.
-_new_hypothesis = functools.partial(tuple.__new__, Hypothesis)
-
-
-def hypotheses_of(
-    rows: Iterable[NDArray[np.intp]], scores: Iterable[float], paths: Iterable[tuple[int, ...]]
-) -> list[Hypothesis]:
-    """The hypotheses of the ``rows``, ``scores`` and ``paths`` taken in step, made at C speed
-    (equal to ``[Hypothesis(r, s, p) for r, s, p in zip(rows, scores, paths)]``)."""
-    return list(map(_new_hypothesis, zip(rows, scores, paths, strict=True)))  # type: ignore[arg-type]
 
 
 def ancestor(path: tuple[int, ...], n_scan: int) -> int:
