@@ -399,6 +399,36 @@ def test_few_all_pairs_bound_is_cdists(seed, monkeypatch):
         np.testing.assert_array_equal(a, b)
 
 
+def test_pairs_made_without_init_are_the_dataclass(rng):
+    """Pairs made without the frozen dataclass's __init__ (a selection, scores added) have
+    exactly its fields, the optional ones None, and stay frozen."""
+    import dataclasses
+
+    n = 6
+    track, det = np.arange(n) % 3, np.arange(n)
+    made = pairs_module._made_pairs(
+        n_tracks=3,
+        n_dets=n,
+        track=track,
+        det=det,
+        d2_maha=rng.uniform(0.0, 9.0, n),
+        log_det_s=rng.normal(size=n),
+        dim=np.full(n, 2),
+        det_dim=np.full(n, 2),
+    )
+    names = {f.name for f in dataclasses.fields(ScanPairs)}
+    assert set(vars(made)) == names
+    assert made.white is None and made.log_false is None and made.d2_gate is None
+    scored = made.with_log_false(np.zeros(n))
+    assert set(vars(scored)) == names and scored.log_false is not None
+    ref = dataclasses.replace(made, log_false=np.zeros(n))
+    for name in names:
+        a, b = getattr(scored, name), getattr(ref, name)
+        assert (a is None and b is None) or np.array_equal(a, b)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        made.n_tracks = 4  # type: ignore[misc]
+
+
 def test_score_advance_is_the_increments_of_the_module(rng):
     """The scan's scalars made once give the bits of hit_increment, miss_increment and
     initial_score, for the logic's parameters and for a scan's own."""

@@ -187,7 +187,7 @@ class ScanPairs:
         into) with the track and detection numbers ``track``, ``det`` of the subset's
         ``n_tracks`` tracks and ``n_dets`` detections (dimensions ``det_dim``; ``dets``: the
         detections kept, None for all)."""
-        return ScanPairs(
+        return _made_pairs(
             n_tracks=n_tracks,
             n_dets=n_dets,
             track=track,
@@ -209,7 +209,7 @@ class ScanPairs:
         """These pairs with every detection's ln(beta_FD,j / beta_FD) (N_D,), from its score
         (:mod:`tracker.lifecycle.confidence`)."""
         # a new frozen instance of the same fields (dataclasses.replace costs twice as much)
-        return type(self)(**{**vars(self), "log_false": np.asarray(log_false, dtype=float)})
+        return _made_pairs(**{**vars(self), "log_false": np.asarray(log_false, dtype=float)})
 
     def false_costs(self, beta_fd: float) -> NDArray[np.float64]:
         """-2 ln beta_FD,j of every detection (N_D,): -2 ln beta_FD where no score says more."""
@@ -309,6 +309,20 @@ class ScanPairs:
         return out
 
 
+#: The fields of :class:`ScanPairs` that default to None.
+_PAIR_DEFAULTS = dict.fromkeys(("white", "chol", "log_false", "log_lik", "d2_gate"))
+
+
+def _made_pairs(**fields: object) -> ScanPairs:
+    """``ScanPairs(**fields)`` without the frozen dataclass's ``__init__`` (which sets each of
+    its fields through ``object.__setattr__``: more than a scan's handful of pairs costs to
+    select): the same fields, None for an optional one not given."""
+    out = object.__new__(ScanPairs)
+    out.__dict__.update(_PAIR_DEFAULTS)
+    out.__dict__.update(fields)
+    return out
+
+
 class _GroupPairs(NamedTuple):
     """The gated pairs of one detection group (one measurement model, dimension ``dim``):
     ``track``, ``det`` (scan indices), ``d2_maha``, ``log_det_s``, the whitened innovation
@@ -390,7 +404,7 @@ def scan_pairs(
     ]
     if len(groups) == 1:  # one model: nothing to join
         (g,) = groups
-        return ScanPairs(
+        return _made_pairs(
             n_tracks=int(x.shape[0]),
             n_dets=scan.size,
             track=g.track.astype(np.intp, copy=False),
