@@ -151,8 +151,12 @@ def mixture_covariance(w: Array, C: Array, x: Array) -> Array:
     for weights ``w (..., r)`` that sum to 1 over their last axis, component covariances
     ``C (..., r, n, n)`` and means ``x (..., r, n)`` (each broadcast against ``w``'s leading
     axes): ``(..., n, n)``. The spread is summed over pairs of components (one outer product
-    per pair, r = 2 has one), which needs neither the mean nor a sum that cancels."""
+    per pair, r = 2 has one), which needs neither the mean nor a sum that cancels. For r = 2
+    the sums are written out, w_1 C_1 + w_2 C_2 + w_1 w_2 (x_1 - x_2)(x_1 - x_2)^T in that
+    order (:func:`_mixture_covariance2`)."""
     r, n = w.shape[-1], C.shape[-1]
+    if r == 2:
+        return _mixture_covariance2(w, C, x)
     lead = w.shape[:-1]
     covs = w[..., None, :] @ np.reshape(C, C.shape[:-2] + (n * n,))
     i, k = np.triu_indices(r, 1)
@@ -160,6 +164,20 @@ def mixture_covariance(w: Array, C: Array, x: Array) -> Array:
     outer = np.reshape(diff[..., :, None] * diff[..., None, :], diff.shape[:-1] + (n * n,))
     spread = (w[..., i] * w[..., k])[..., None, :] @ outer
     return np.reshape(covs + spread, lead + (n, n))
+
+
+def _mixture_covariance2(w: Array, C: Array, x: Array) -> Array:
+    """:func:`mixture_covariance` for r = 2: w_1 C_1 + w_2 C_2 + (w_1 w_2) (x_1 - x_2)(x_1 -
+    x_2)^T, the products and sums of the general form in its order, in two buffers."""
+    w1, w2 = w[..., 0, None, None], w[..., 1, None, None]
+    out = np.multiply(w1, C[..., 0, :, :])
+    tmp = np.multiply(w2, C[..., 1, :, :], out=np.empty_like(out))
+    out += tmp
+    diff = x[..., 0, :] - x[..., 1, :]
+    np.multiply(diff[..., :, None], diff[..., None, :], out=tmp)
+    tmp *= w1 * w2
+    out += tmp
+    return out
 
 
 def moment_matched_measurement(proj: ImmProjection) -> tuple[Array, Array]:
