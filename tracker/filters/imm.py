@@ -53,8 +53,10 @@ from tracker.filters.imm_models import (
     StateMap,
     check_mode_probabilities,
     check_transition,
+    model_rows,
     state_map,
     to_common,
+    to_common_into,
     to_model,
     transition_from_sojourn,
     union_state,
@@ -200,7 +202,7 @@ def predict_models(models: ImmModels, filt: Filter, tracks: ImmTracks, dt: float
     for j, (motion, m) in enumerate(zip(models.motions, models.maps, strict=True)):
         xj, Pj = to_model(m, tracks.x[:, j], tracks.P[:, j])
         xj, Pj = filt.predict(motion, xj, Pj, dt)
-        x[:, j], P[:, j] = to_common(m, xj, Pj)
+        to_common_into(m, xj, Pj, x[:, j], P[:, j])
     return ImmTracks(x, P, tracks.log_mu)
 
 
@@ -245,10 +247,10 @@ def update(
     x = np.empty((k,) + tracks.x.shape[1:])
     P = np.empty((k,) + tracks.P.shape[1:])
     for j, (motion, m) in enumerate(zip(models.motions, models.maps, strict=True)):
-        xj, Pj = to_model(m, tracks.x[pairs.track, j], tracks.P[pairs.track, j])
+        xj, Pj = model_rows(m, tracks.x, tracks.P, pairs.track, j)
         bound = meas.for_state(motion.state)
         xj, Pj = filt.update(bound, xj, Pj, z, R, pairs.L[:, j], pairs.y[:, j])
-        x[:, j], P[:, j] = to_common(m, xj, Pj)
+        to_common_into(m, xj, Pj, x[:, j], P[:, j])
     log_mu = mode_log_posterior(tracks.log_mu[pairs.track], pairs.log_model, pairs.log_lik)
     return ImmTracks(x, P, log_mu)
 

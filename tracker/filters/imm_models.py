@@ -122,13 +122,59 @@ def state_map(
     return StateMap(model, common, index, tuple(common.index(n) for n in lacks), mean, var)
 
 
+def _run(m: StateMap) -> slice | None:
+    """The model's entries as one slice of the common state when they are a run of it in
+    order (a constant velocity inside a coordinated turn: entries 0-3), else None."""
+    a = m.index[0] if m.index else 0
+    if m.index == tuple(range(a, a + len(m.index))):
+        return slice(a, a + len(m.index))
+    return None
+
+
 def to_model(m: StateMap, x: Array, P: Array) -> tuple[Array, Array]:
     """The model's entries of common means ``x (..., d)`` and covariances ``P (..., d, d)``:
-    ``(x (..., d_j), P (..., d_j, d_j))`` (down; module docstring)."""
+    ``(x (..., d_j), P (..., d_j, d_j))`` (down; module docstring); new C-ordered arrays
+    unless the model's state is the common state."""
     if m.identity:
         return x, P
+    run = _run(m)
+    if run is not None:  # a slice, copied: the layout of the gather below
+        return np.ascontiguousarray(x[..., run]), np.ascontiguousarray(P[..., run, run])
     idx = np.asarray(m.index)
     return x[..., idx], P[..., idx[:, None], idx[None, :]]
+
+
+def model_rows(
+    m: StateMap, x: Array, P: Array, rows: NDArray[np.intp], j: int
+) -> tuple[Array, Array]:
+    """:func:`to_model` of model ``j``'s estimates of tracks ``rows``, ``x[rows, j]`` and
+    ``P[rows, j]`` of ``x (N, r, d)``, ``P (N, r, d, d)``, gathered in one step where the
+    model's entries are a run of the common state."""
+    run = _run(m)
+    if m.identity or run is None:
+        return to_model(m, x[rows, j], P[rows, j])
+    return np.ascontiguousarray(x[rows, j, run]), np.ascontiguousarray(P[rows, j, run, run])
+
+
+def to_common_into(m: StateMap, x: Array, P: Array, x_out: Array, P_out: Array) -> None:
+    """:func:`to_common` written into ``x_out (..., d)`` and ``P_out (..., d, d)`` (e.g. one
+    model's rows of an (N, r, d) array) instead of new arrays."""
+    if m.identity:
+        x_out[...] = x
+        P_out[...] = P
+        return
+    run = _run(m)
+    fill = np.asarray(m.fill, dtype=np.intp)
+    P_out[...] = 0.0
+    if run is not None:
+        x_out[..., run] = x
+        P_out[..., run, run] = P
+    else:
+        idx = np.asarray(m.index)
+        x_out[..., idx] = x
+        P_out[..., idx[:, None], idx[None, :]] = P
+    x_out[..., fill] = m.fill_mean
+    P_out[..., fill, fill] = m.fill_var
 
 
 def to_common(m: StateMap, x: Array, P: Array) -> tuple[Array, Array]:
@@ -138,13 +184,9 @@ def to_common(m: StateMap, x: Array, P: Array) -> tuple[Array, Array]:
     if m.identity:
         return x, P
     d = m.common.dim
-    idx, fill = np.asarray(m.index), np.asarray(m.fill, dtype=np.intp)
     x_out = np.empty(x.shape[:-1] + (d,))
-    x_out[..., idx] = x
-    x_out[..., fill] = m.fill_mean
-    P_out = np.zeros(P.shape[:-2] + (d, d))
-    P_out[..., idx[:, None], idx[None, :]] = P
-    P_out[..., fill, fill] = m.fill_var
+    P_out = np.empty(P.shape[:-2] + (d, d))
+    to_common_into(m, x, P, x_out, P_out)
     return x_out, P_out
 
 
