@@ -50,11 +50,28 @@ def logsumexp(a: Array, axis: int = -1) -> Array:
     """ln sum exp(a) along ``axis``, the largest term taken out first: -inf where every term is
     -inf (an impossible event), nan where a term is nan."""
     a = np.asarray(a, dtype=float)
+    if a.shape[axis] == 2:
+        return _logsumexp2(a, axis)
     m = np.max(a, axis=axis, keepdims=True)
     shift = np.where(np.isfinite(m), m, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         out = np.log(np.sum(np.exp(a - shift), axis=axis, keepdims=True)) + shift
     return np.squeeze(out, axis=axis)
+
+
+def _logsumexp2(a: Array, axis: int) -> Array:
+    """:func:`logsumexp` of two terms a_0, a_1 along ``axis``: ln(e^(a_0 - m) + e^(a_1 - m))
+    + m with m = max(a_0, a_1) (0 where m is not finite), the general form's operations on
+    the two terms without the stacked intermediates."""
+    a0, a1 = np.take(a, 0, axis=axis), np.take(a, 1, axis=axis)
+    m = np.maximum(a0, a1)
+    shift = np.where(np.isfinite(m), m, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.exp(a0 - shift)
+        e += np.exp(a1 - shift)
+        out = np.log(e, out=e)
+    out += shift
+    return out
 
 
 @dataclass(frozen=True)
