@@ -164,7 +164,6 @@ def to_common_into(m: StateMap, x: Array, P: Array, x_out: Array, P_out: Array) 
         P_out[...] = P
         return
     run = _run(m)
-    fill = np.asarray(m.fill, dtype=np.intp)
     P_out[...] = 0.0
     if run is not None:
         x_out[..., run] = x
@@ -173,8 +172,9 @@ def to_common_into(m: StateMap, x: Array, P: Array, x_out: Array, P_out: Array) 
         idx = np.asarray(m.index)
         x_out[..., idx] = x
         P_out[..., idx[:, None], idx[None, :]] = P
-    x_out[..., fill] = m.fill_mean
-    P_out[..., fill, fill] = m.fill_var
+    for e, mean, var in zip(m.fill, m.fill_mean, m.fill_var, strict=True):  # the few entries
+        x_out[..., e] = mean
+        P_out[..., e, e] = var
 
 
 def to_common(m: StateMap, x: Array, P: Array) -> tuple[Array, Array]:
