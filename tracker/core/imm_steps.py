@@ -104,6 +104,8 @@ def update_imm_pairs(
         z, R = g.z[j], g.R[j]
         lik = pair_likelihoods(proj, track[sel], z, R)
         out = update(models, filt, g.model, imm, lik, z, R)
+        if sel.size == k:  # every pair of this group, in order: the update's arrays themselves
+            return out
         x[sel], P[sel], log_mu[sel] = out.x, out.P, out.log_mu
     return ImmTracks(x, P, log_mu)
 
