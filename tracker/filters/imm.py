@@ -258,7 +258,12 @@ def update(
 def combine(tracks: ImmTracks) -> tuple[Array, Array]:
     """The moment-matched estimate of every track's mixture (step 5; docs/imm.md,
     "Combination"): x = sum_j mu_j x_j, P = sum_j mu_j (P_j + (x_j - x)(x_j - x)^T),
-    ``(x (N, d), P (N, d, d))``, P symmetric."""
+    ``(x (N, d), P (N, d, d))``, P symmetric. For r = 2 the mean is written out,
+    mu_1 x_1 + mu_2 x_2 (the product's terms in its order)."""
     mu = tracks.mu
-    x = (mu[:, None, :] @ tracks.x)[:, 0]
+    if tracks.r == 2:
+        x = mu[:, 0, None] * tracks.x[:, 0]
+        x += mu[:, 1, None] * tracks.x[:, 1]
+    else:
+        x = (mu[:, None, :] @ tracks.x)[:, 0]
     return x, symmetrize(mixture_covariance(mu, tracks.P, tracks.x))

@@ -191,8 +191,8 @@ def _mixture_covariance2(w: Array, C: Array, x: Array) -> Array:
     tmp = np.multiply(w2, C[..., 1, :, :], out=np.empty_like(out))
     out += tmp
     diff = x[..., 0, :] - x[..., 1, :]
-    np.multiply(diff[..., :, None], diff[..., None, :], out=tmp)
-    tmp *= w1 * w2
+    outer = diff[..., :, None] * diff[..., None, :]  # once, however many weights share it
+    np.multiply(outer, w1 * w2, out=tmp)
     out += tmp
     return out
 

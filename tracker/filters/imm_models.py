@@ -133,8 +133,8 @@ def _run(m: StateMap) -> slice | None:
 
 def to_model(m: StateMap, x: Array, P: Array) -> tuple[Array, Array]:
     """The model's entries of common means ``x (..., d)`` and covariances ``P (..., d, d)``:
-    ``(x (..., d_j), P (..., d_j, d_j))`` (down; module docstring); new C-ordered arrays
-    unless the model's state is the common state."""
+    ``(x (..., d_j), P (..., d_j, d_j))`` (down; module docstring); new arrays unless the
+    model's state is the common state."""
     if m.identity:
         return x, P
     run = _run(m)
