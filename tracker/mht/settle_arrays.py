@@ -13,6 +13,7 @@ left to :func:`tracker.mht.split._general`.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,8 +46,9 @@ class SettledArrays:
     left: NDArray[np.intp]
 
 
-def _linked(ids: list[int], links: Links) -> bool:
-    """Whether the ``links`` between the targets ``ids`` join them all (one group)."""
+def linked(ids: Iterable[int], links: Links) -> bool:
+    """Whether the ``links`` between the targets ``ids`` join them all (one group; union-find
+    over the targets in Python scalars)."""
     root = {t: t for t in ids}
 
     def find(a: int) -> int:
@@ -133,7 +135,7 @@ def settled_arrays(
     id_list = t_ids.tolist()
     for c in np.flatnonzero(n_ids > 1).tolist():
         lk = kept_links[main_index[c]]
-        if not lk or not _linked(id_list[ends[c] - n_ids[c] : ends[c]], lk):
+        if not lk or not linked(id_list[ends[c] - n_ids[c] : ends[c]], lk):
             split[c] = True
     fast = fits & ~split
     main &= ~split

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from tracker.association.graph import component_labels
 from tracker.association.plan import ScanPlan
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
-from tracker.mht.settle_arrays import settled_arrays
+from tracker.mht.settle_arrays import linked, settled_arrays
 from tracker.mht.table import ClusterTable, path_tuples
 
 
@@ -234,7 +234,7 @@ def split_unlinked(
     goes to ``settled``).
     """
     held = set(row_ids[np.concatenate([h.rows for h in hyps])].tolist())
-    if len(held) <= 1 or _linked(held, links):
+    if len(held) <= 1 or linked(held, links):
         return [Cluster(hyps, links)]
     ids = np.array(sorted(held), np.int64)
     index = {int(t): i for i, t in enumerate(ids.tolist())}
@@ -263,22 +263,3 @@ def split_unlinked(
         mine = set(members.tolist())
         out.append(Cluster(kept, {k: t for k, t in links.items() if k[0] in mine}))
     return out
-
-
-def _linked(ids: set[int], links: Links) -> bool:
-    """Whether the ``links`` between the targets ``ids`` join them all (one group)."""
-    root = {t: t for t in ids}
-
-    def find(a: int) -> int:
-        while root[a] != a:
-            root[a] = a = root[root[a]]
-        return a
-
-    groups = len(ids)
-    for a, b in links:
-        if a in root and b in root:
-            ra, rb = find(a), find(b)
-            if ra != rb:
-                root[max(ra, rb)] = min(ra, rb)
-                groups -= 1
-    return groups == 1
