@@ -19,7 +19,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "tracker"
 #: lower rank. The package root (the public API) re-exports from the library below the CLI.
 LAYERS: list[set[str]] = [
     {"errors", "version"},
-    {"linalg", "io", "yamlio", "lazy", "components", "pose", "geodetic"},
+    {"linalg", "arrays", "io", "yamlio", "lazy", "components", "pose", "geodetic"},
     {"nodes", "filters", "metrics", "formats"},
     {"types"},
     {"trackset"},

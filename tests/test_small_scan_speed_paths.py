@@ -102,6 +102,24 @@ def test_few_pairs_optimum_on_hand_made_cases():
     np.testing.assert_array_equal(np.sort(few), [0, 4, 7])
 
 
+@pytest.mark.parametrize("seed", range(30))
+def test_few_pairs_optimum_of_pairs_sharing_no_node_is_the_general_paths(seed):
+    """Pairs of which no two share a detection or a track (each its own component): the pairs
+    whose gain is below 0 (not those of gain 0), as the vectorised path's stars take them."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 8))
+    n_d, n_t = k + int(rng.integers(0, 3)), k + int(rng.integers(0, 3))
+    det = np.sort(rng.permutation(n_d)[:k]).astype(np.intp)
+    track = rng.permutation(n_t)[:k].astype(np.intp)
+    unassigned = rng.integers(2, 6, n_d).astype(float)
+    cost = unassigned[det] + rng.integers(-2, 3, k)  # gains -2 .. 2, 0 among them
+    few = sa._few_pairs_optimum(n_d, n_t, det, track, cost, unassigned)
+    general = sa._components_optimum(n_d, n_t, det, track, cost, unassigned)
+    assert few.dtype == np.intp
+    np.testing.assert_array_equal(np.sort(few), np.sort(general))
+    np.testing.assert_array_equal(few, np.flatnonzero(cost - unassigned[det] < 0))
+
+
 @pytest.mark.parametrize("seed", range(60))
 def test_pair_components_group_the_pairs_as_component_labels(seed):
     """The union-find over the pairs' own nodes groups the pairs as the labels of the whole
@@ -550,3 +568,68 @@ def test_returned_tracks_stay_as_returned(rng):
         np.testing.assert_array_equal(tracks.ids, ids)
         np.testing.assert_array_equal(tracks.states, states)
         np.testing.assert_array_equal(tracks.statuses, statuses)
+
+
+def test_check_finite_names_the_first_track_not_finite_and_passes_huge_finite_values():
+    """An inf or NaN entry of a state or covariance is refused naming its track; huge finite
+    entries are not."""
+    from tracker.core.steps import check_finite
+    from tracker.errors import InputError
+
+    x = np.zeros((3, 4))
+    P = np.broadcast_to(np.eye(4), (3, 4, 4)).copy()
+    tracks = TrackSet.new(np.array([4, 7, 9]), x, P, 0.0, np.full(3, -1, np.intp))
+    check_finite(tracks, "update")
+    tracks.x = x.copy()
+    tracks.x[1, 2] = np.inf
+    with pytest.raises(InputError, match="the update of track 7 is not finite"):
+        check_finite(tracks, "update")
+    tracks.x = x
+    tracks.P = P.copy()
+    tracks.P[2, 0, 1] = np.nan
+    with pytest.raises(InputError, match="the prediction of track 9 is not finite"):
+        check_finite(tracks, "prediction")
+    tracks.P = np.full((3, 4, 4), 1e308)
+    check_finite(tracks, "update")
+
+
+def test_scores_with_no_possible_label_name_the_detection():
+    """beta_FD = beta_NT = 0 with detection scores: a detection in no gate can be neither false
+    nor new, an InputError naming it (the sum test of the unassigned costs finds it)."""
+    from tracker.errors import InputError
+
+    pairs = pairs_of(
+        2,
+        1,
+        np.array([1], np.intp),
+        np.array([0], np.intp),
+        np.array([1.0]),
+        log_false=np.array([0.5, -0.5]),
+    )
+    params = AssociationParams(p_d=0.9, beta_fd=0.0, beta_nt=0.0)
+    with pytest.raises(InputError, match="detection 0 can be neither false nor new"):
+        GnnAssoLL().assign(pairs, params)
+
+
+def test_a_scan_without_births_gives_a_new_set_of_no_tracks_each_time(rng):
+    """No detection to start from: a set of no tracks of the state's entries, a new object each
+    scan (its rows none, so nothing a caller writes reaches another scan's)."""
+    from tracker.core.steps import initiate_tracks
+
+    scan = make_array_scan(
+        1.0,
+        SimpleNamespace(
+            model=H1, z=rng.normal(size=(3, 2)), R=np.broadcast_to(np.eye(2), (3, 2, 2))
+        ),
+    )
+    init = OnePointInitiation()
+    a = initiate_tracks(init, scan, np.zeros(0, np.intp), 5)
+    b = initiate_tracks(init, scan, np.zeros(0, np.intp), 5)
+    assert len(a) == len(b) == 0 and a is not b
+    assert a.x.shape == (0, 4) and a.P.shape == (0, 4, 4)
+    empty = TrackSet.empty(4)
+    for name in ("id", "x", "P", "status", "hits", "history", "score", "attributes"):
+        assert getattr(a, name).dtype == getattr(empty, name).dtype, name
+    born = initiate_tracks(init, scan, np.array([0, 2], np.intp), 5)
+    np.testing.assert_array_equal(born.id, [5, 6])
+    np.testing.assert_array_equal(born.x[:, :2], scan.groups[0].z[[0, 2]])

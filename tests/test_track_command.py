@@ -67,6 +67,25 @@ def test_boxes_become_scans_of_the_type_and_score(data):
     assert all(len(s.score) == (1 if f == 6 else 2) for f, s in scans)
 
 
+def test_frame_scans_of_boxes_in_any_order_are_each_frames_rows(data):
+    """Boxes whose frames are not in order (a set built by hand): every frame's scan holds that
+    frame's boxes in their order in the set, as the rows of each frame selected one by one."""
+    det, cfg = data
+    config = load_sequence_config(cfg)
+    boxes = read_sequence(config, det / "0003.txt")
+    mixed = boxes.take(np.random.default_rng(3).permutation(len(boxes)))
+    scans = dict(frame_scans(mixed, config))
+    assert sorted(scans) == list(range(12))
+    for frame, scan in scans.items():
+        rows = np.flatnonzero(mixed.frame == frame)
+        np.testing.assert_array_equal(scan.z, mixed.xyz[rows][:, [0, 2]])
+        np.testing.assert_array_equal(scan.score, mixed.score[rows])
+        assert [a["y"] for a in scan.attributes] == mixed.xyz[rows, 1].tolist()
+        assert [a["rot_y"] for a in scan.attributes] == mixed.rot_y[rows].tolist()
+        assert scan.R.shape == (rows.size, 2, 2)
+        np.testing.assert_array_equal(scan.R, np.broadcast_to(config.R, (rows.size, 2, 2)))
+
+
 def test_track_writes_kitti_results_with_each_tracks_box(data, tmp_path, capsys):
     det, cfg = data
     out = tmp_path / "out"

@@ -14,6 +14,7 @@ from typing import overload
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import filled
 from tracker.filters.state import CV_2D, StateLayout
 from tracker.types import Track, TrackStatus
 
@@ -99,24 +100,24 @@ class TrackSet:
         detection's ``attributes`` and ``detection_score`` (None and nan by default); ``modes``
         the IMM arrays ``(mode_x, mode_P, log_mu)`` (None: a single-model tracker)."""
         n = len(ids)
-        s = _filled(n, np.nan, float) if score is None else np.asarray(score, float)
+        s = filled(n, np.nan, float) if score is None else np.asarray(score, float)
         return cls(
             id=np.asarray(ids, np.int64),
             x=np.asarray(x, float),
             P=np.asarray(P, float),
-            status=_filled(n, TENTATIVE, np.int8),
-            hits=_filled(n, 1, np.int64),
+            status=filled(n, TENTATIVE, np.int8),
+            hits=filled(n, 1, np.int64),
             misses=np.zeros(n, np.int64),
             consecutive_misses=np.zeros(n, np.int64),
-            age=_filled(n, 1, np.int64),
-            history=_filled(n, 1, np.uint64),
+            age=filled(n, 1, np.int64),
+            history=filled(n, 1, np.uint64),
             score=s,
             max_score=s.copy(),
-            birth_time=_filled(n, float(time), float),
+            birth_time=filled(n, float(time), float),
             detection=np.asarray(detection, np.intp),
-            attributes=_filled(n, None, object) if attributes is None else attributes,
+            attributes=filled(n, None, object) if attributes is None else attributes,
             detection_score=(
-                _filled(n, np.nan, float)
+                filled(n, np.nan, float)
                 if detection_score is None
                 else np.asarray(detection_score, float)
             ),
@@ -223,14 +224,6 @@ _MODE_FIELDS = ("mode_x", "mode_P", "log_mu")
 _ALL_FIELDS = tuple(f.name for f in fields(TrackSet))
 _FIELDS = tuple(n for n in _ALL_FIELDS if n not in _MODE_FIELDS)
 _NO_MODES = dict.fromkeys(_MODE_FIELDS)
-
-
-def _filled(n: int, value: object, dtype: type) -> NDArray:
-    """``np.full(n, value, dtype)`` in two calls at C speed (np.full's own Python costs more
-    than a few rows)."""
-    out: NDArray = np.empty(n, dtype)
-    out.fill(value)
-    return out
 
 
 def _made(arrays: dict[str, NDArray]) -> TrackSet:

@@ -396,7 +396,9 @@ def _best_with_scores(
     false = pairs.false_costs(params.beta_fd)
     new = neg2_log(params.beta_nt)
     either = np.minimum(false, new)
-    if pairs.n_dets and not np.isfinite(either).all():
+    # (a finite sum: every cost finite, the test of each only when it is not; the costs are
+    # finite or +inf, whose sum neither overflows from finite terms nor warns)
+    if not math.isfinite(np.add.reduce(either)) and not np.isfinite(either).all():
         j = int(np.argmax(~np.isfinite(either)))
         raise InputError(
             f"detection {j} can be neither false nor new (beta_fd = beta_nt = 0)", "beta_fd"

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import filled
 from tracker.association.candidates import TREE_MIN_PAIRS as TREE_MIN_PAIRS
 from tracker.association.candidates import Candidates, candidate_pairs
 from tracker.association.distances import asso_ll_from_maha, gate_threshold
@@ -298,7 +299,7 @@ class ScanPairs:
         k = self.index(rows[hit], det[hit])
         if (k < 0).any():
             raise InputError("a track was assigned a detection outside its gate", "strategy")
-        loglik = np.full(det.size, np.nan)
+        loglik = filled(det.size, np.nan, float)
         loglik[hit] = -0.5 * self.neg_log_likelihood2()[k]
         return hit, k, loglik
 
@@ -365,7 +366,9 @@ def _group_pairs(
     ln|S| from L. A pair whose S is not positive definite (nan) is not gated.
     """
     ti, mj, dz = candidate_pairs(group.model, group.z, group.R, z_pred, HPHt, threshold, candidates)
-    L = cholesky_lower(HPHt[ti] + group.R[mj])
+    R = group.R
+    # one R broadcast over the detections (stride 0, a configured R): added as one matrix
+    L = cholesky_lower(HPHt[ti] + (R[0] if R.strides[0] == 0 and R.shape[0] else R[mj]))
     y = solve_lower(L, dz)
     d2 = (y * y).sum(axis=-1)
     logdet = log_det_from_cholesky(L)
@@ -411,8 +414,8 @@ def scan_pairs(
             det=g.det.astype(np.intp, copy=False),
             d2_maha=g.d2_maha,
             log_det_s=g.log_det_s,
-            dim=np.full(g.track.shape, g.dim, dtype=np.intp),
-            det_dim=np.full(scan.size, g.dim, dtype=np.intp),
+            dim=filled(g.track.shape, g.dim, np.intp),
+            det_dim=filled(scan.size, g.dim, np.intp),
             white=g.white,
             chol=g.chol,
         )

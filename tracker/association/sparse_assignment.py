@@ -139,6 +139,10 @@ def _few_pairs_optimum(
     components."""
     gain = (cost - unassigned[det]).tolist()
     dets, tracks = det.tolist(), track.tolist()
+    if len(set(dets)) == len(dets) and len(set(tracks)) == len(tracks):
+        # no detection or track in two pairs: every pair is a component of its own, a star
+        # whose optimum is the pair if it saves against its detection left unassigned
+        return np.array([e for e, g in enumerate(gain) if g < 0.0], np.intp)
     picked: list[int] = []
     for edges in _pair_components(n_dets, dets, tracks):
         if len({dets[e] for e in edges}) == 1 or len({tracks[e] for e in edges}) == 1:

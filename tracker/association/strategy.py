@@ -17,6 +17,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import filled
 from tracker.association.pairs import ScanPairs
 from tracker.association.params import AssociationParams
 from tracker.association.plan import HypothesisManagement, ScanPlan
@@ -58,7 +59,7 @@ class Assignment:
 def track_detection(det_track: NDArray[np.intp], n_tracks: int) -> NDArray[np.intp]:
     """The inverse of a hypothesis's labels ``det_track`` (N_D,): for each of ``n_tracks``
     tracks the detection that updates it, -1 for a missed track."""
-    out = np.full(n_tracks, -1, dtype=np.intp)
+    out = filled(n_tracks, -1, np.intp)
     assigned = (det_track >= 0).nonzero()[0]
     out[det_track[assigned]] = assigned
     return out

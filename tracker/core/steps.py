@@ -7,6 +7,7 @@ detections (4c), update rows of tracks with their detections (5).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from numbers import Real
@@ -159,6 +160,8 @@ def initiate_tracks(
     det = det_index
     if not started.all():  # (every detection started: nothing to select)
         det, x0, P0 = det_index[started], x0[started], P0[started]
+    if not det.size and models is None:  # no births (most scans): no arrays to make
+        return _no_tracks(x0.shape[1]).copy(arrays=False)
     ids = np.arange(first_id, first_id + det.size, dtype=np.int64)
     modes = None if models is None else start_modes(models, x0, P0)
     born = TrackSet.new(ids, x0, P0, scan.time, det, modes=modes)
@@ -166,6 +169,13 @@ def initiate_tracks(
         born.x, born.P = combine(imm_of(born))
     take_detection_extras(born, scan)
     return born
+
+
+@functools.lru_cache(maxsize=16)
+def _no_tracks(dim: int) -> TrackSet:
+    """A set of no single-model tracks of ``dim`` entries, made once per ``dim`` (its arrays
+    have no rows: nothing can be written into them; callers get a shallow copy)."""
+    return TrackSet.empty(dim)
 
 
 def take_detection_extras(tracks: TrackSet, scan: Scan) -> None:

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import tracker.core.checks as checks
+from tracker.arrays import filled
 from tracker.association.candidates import PairBudgetError
 from tracker.association.pairs import ScanPairs, scan_pairs
 from tracker.association.params import AssociationParams
@@ -305,7 +306,7 @@ class Tracker:
         each tentative track's detection (-1: none) and each free detection's label."""
         rows = np.arange(n_pool, n_pool + n_tent, dtype=np.intp)
         best = self.strategy.assign(in_gate.select(rows, free), params, k=1)[0]
-        t_det = np.full(n_tent, -1, np.intp)
+        t_det = filled(n_tent, -1, np.intp)
         hit = (best.det_track >= 0).nonzero()[0]
         t_det[best.det_track[hit]] = free[hit]
         return t_det, best.det_track
@@ -346,19 +347,20 @@ class Tracker:
         t_rows = np.arange(n_pool, n_pool + n_tent, dtype=np.intp)
         rows = np.concatenate([plan.src, t_rows])
         # the plan's rows in order and the born ones, as new arrays (the update below writes
-        # into them); the plan's rows take their detections and counters in place
-        if _every_row(plan.src, n_pool):
-            tracks = predicted.concat(born)
+        # into them), the plan's rows with their detections and counters
+        if _every_row(plan.src, n_pool):  # every predicted row, in order
+            kept = predicted.copy(arrays=False)  # the counters below are new arrays
+            _take_detections(kept, np.concatenate([plan.det, t_det]), scan)
+            tracks = kept.concat(born)
         else:
             tracks = predicted.select_concat(rows, born)
-        kept = tracks.select(slice(0, rows.size))  # views of the kept rows
-        kept.detection = np.concatenate([plan.det, t_det])
-        kept.record_scan(kept.detection >= 0)
-        take_detection_extras(kept, scan)
-        tracks.write_rows(slice(0, rows.size), kept)
+            kept = tracks.select(slice(0, rows.size))  # views of the kept rows
+            _take_detections(kept, np.concatenate([plan.det, t_det]), scan)
+            tracks.write_rows(slice(0, rows.size), kept)
         n_b = len(born)
-        det = np.concatenate([kept.detection, np.full(n_b, -1, np.intp)])
-        rows = np.concatenate([rows, np.full(n_b, -1, np.intp)])
+        none = filled(n_b, -1, np.intp)  # the born rows: no predicted row, no detection
+        det = np.concatenate([kept.detection, none])
+        rows = np.concatenate([rows, none])
         if self.imm is None:
             loglik = update_rows(self.filter, predicted, scan, pairs, rows, det, plan.soft, tracks)
         else:
@@ -486,6 +488,14 @@ class Tracker:
 #: Up to this many rows :func:`_every_row` compares Python lists (numpy's calls cost more than
 #: the comparison of a few rows), above it arrays.
 FEW_ROWS = 64
+
+
+def _take_detections(kept: TrackSet, detection: NDArray[np.intp], scan: Scan) -> None:
+    """The kept rows' detections of the scan (-1: none), their hit/miss counters and the
+    attributes and scores of the detections they took, as new arrays."""
+    kept.detection = detection
+    kept.record_scan(detection >= 0)
+    take_detection_extras(kept, scan)
 
 
 def _every_row(rows: NDArray[np.intp], n: int) -> bool:

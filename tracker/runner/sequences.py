@@ -77,15 +77,19 @@ def frame_scans(
         return
     groups = boxes.frame_groups()
     last = max(groups, default=-1)
-    empty = np.zeros(0, np.intp)
-    bev = boxes.xyz[:, [0, 2]]
-    attributes = _attributes(boxes, np.arange(len(boxes)))  # once for the whole sequence
+    # the boxes frame by frame (each frame's in file order), so that a frame's are one slice
+    # of arrays made once for the whole sequence
+    order = np.concatenate(list(groups.values())) if groups else np.zeros(0, np.intp)
+    bev = boxes.xyz[order][:, [0, 2]]
+    score = boxes.score[order]
+    attributes = _attributes(boxes, order)
+    bounds = np.cumsum([0] + [g.size for g in groups.values()]).tolist()
+    span = {frame: (bounds[i], bounds[i + 1]) for i, frame in enumerate(groups)}
     # every frame's R: the first rows of one broadcast of the configured R (made once)
     R_all = np.broadcast_to(config.R, (max((g.size for g in groups.values()), default=0), 2, 2))
     for frame in range(last + 1):
-        rows = groups.get(frame, empty)
-        taken = tuple(attributes[i] for i in rows.tolist())
-        yield frame, BoxScan(H1, bev[rows], R_all[: rows.size], boxes.score[rows], taken)
+        lo, hi = span.get(frame, (0, 0))
+        yield frame, BoxScan(H1, bev[lo:hi], R_all[: hi - lo], score[lo:hi], attributes[lo:hi])
 
 
 def _attributes(boxes: KittiBoxes, rows: NDArray[np.intp]) -> tuple[dict[str, Any], ...]:
@@ -143,8 +147,10 @@ def track_sequence(
     for frame, scan in frame_scans(boxes, config):
         tracks = tracker.step(frame * config.dt, scan)
         frames += 1
-        confirmed.append(tracks.ids[tracks.confirmed_mask])
-        keep = _shown(tracks, config)
+        confirmed_now = tracks.confirmed_mask
+        if config.from_birth:
+            confirmed.append(tracks.ids[confirmed_now])
+        keep = _shown(tracks, config, confirmed_now)
         if keep.any():
             parts.append(
                 _Reported(
@@ -164,11 +170,14 @@ def track_sequence(
     return SequenceResult(_result_boxes(rows), frames, seconds)
 
 
-def _shown(tracks: TrackList, config: SequenceConfig) -> NDArray[np.bool_]:
+def _shown(
+    tracks: TrackList, config: SequenceConfig, confirmed: NDArray[np.bool_]
+) -> NDArray[np.bool_]:
     """The tracks of a frame that may be written: the confirmed ones (and the tentative ones,
     ``from_birth``) that have a detection's box; with ``report: updated`` only those updated
-    in the frame, unless ``fill_gaps`` keeps the others for :func:`_written` to decide."""
-    shown = tracks.confirmed_mask
+    in the frame, unless ``fill_gaps`` keeps the others for :func:`_written` to decide.
+    ``confirmed``: the tracks' confirmed mask."""
+    shown = confirmed
     if config.from_birth:
         shown = shown | (tracks.statuses == TENTATIVE)
     keep = shown & (tracks.attributes != None)  # noqa: E711 (elementwise)
