@@ -151,15 +151,19 @@ def track_sequence(
         if config.from_birth:
             confirmed.append(tracks.ids[confirmed_now])
         keep = _shown(tracks, config, confirmed_now)
-        if keep.any():
+        n_kept = np.count_nonzero(keep)
+        if n_kept:
+            # every track shown (the common case): the returned arrays themselves, which no
+            # later scan writes into
+            rows = slice(None) if n_kept == keep.size else keep
             parts.append(
                 _Reported(
                     frame,
-                    tracks.ids[keep],
-                    tracks.positions[keep],
-                    tracks.attributes[keep],
-                    tracks.detection_scores[keep],
-                    tracks.detections[keep] >= 0,
+                    tracks.ids[rows],
+                    tracks.positions[rows],
+                    tracks.attributes[rows],
+                    tracks.detection_scores[rows],
+                    tracks.detections[rows] >= 0,
                 )
             )
     ever_confirmed = np.concatenate(confirmed) if config.from_birth else None
