@@ -633,3 +633,34 @@ def test_a_scan_without_births_gives_a_new_set_of_no_tracks_each_time(rng):
     born = initiate_tracks(init, scan, np.array([0, 2], np.intp), 5)
     np.testing.assert_array_equal(born.id, [5, 6])
     np.testing.assert_array_equal(born.x[:, :2], scan.groups[0].z[[0, 2]])
+
+
+@pytest.mark.parametrize("r", [0, 2])
+def test_select_of_integer_rows_is_indexing(rng, r):
+    """A selection by integer rows (gathered by take for the arrays of several axes) gives
+    every field's indexed rows, dtype and layout; a mask and a slice as before."""
+    n, d = 7, 4
+    modes = None
+    if r:
+        modes = (rng.normal(size=(n, r, d)), rng.normal(size=(n, r, d, d)), rng.normal(size=(n, r)))
+    tracks = TrackSet.new(
+        np.arange(n) + 3,
+        rng.normal(size=(n, d)),
+        rng.normal(size=(n, d, d)),
+        1.5,
+        rng.integers(-1, 4, n).astype(np.intp),
+        score=rng.normal(size=n),
+        attributes=np.array([{"k": i} for i in range(n)] + [None], object)[:n],
+        modes=modes,
+    )
+    for index in (np.array([4, 0, 6, 6], np.intp), np.array([-1, 2], np.int64), np.arange(0)):
+        part = tracks.select(index)
+        for name in tracks._fields():
+            want = getattr(tracks, name)[index]
+            got = getattr(part, name)
+            assert got.dtype == want.dtype and got.shape == want.shape, name
+            assert got.flags.c_contiguous, name
+            np.testing.assert_array_equal(got, want)
+    mask = np.array([True, False, True, True, False, False, True])
+    np.testing.assert_array_equal(tracks.select(mask).P, tracks.P[mask])
+    assert np.shares_memory(tracks.select(slice(1, 3)).x, tracks.x)

@@ -132,6 +132,17 @@ class TrackSet:
         """The tracks at ``index``: copies for a boolean mask or integer indices, views of these
         arrays for a slice."""
         arrays = self.__dict__
+        if type(index) is np.ndarray and index.dtype.kind in "iu":
+            # integer rows: the arrays of several axes gathered by take (the same arrays,
+            # several times faster than indexing for a few rows), the others by indexing
+            return _made(
+                {
+                    name: arrays[name].take(index, axis=0)
+                    if name in _MATRIX_FIELDS
+                    else arrays[name][index]
+                    for name in self._fields()
+                }
+            )
         return _made({name: arrays[name][index] for name in self._fields()})
 
     def _fields(self) -> tuple[str, ...]:
@@ -224,6 +235,8 @@ _MODE_FIELDS = ("mode_x", "mode_P", "log_mu")
 _ALL_FIELDS = tuple(f.name for f in fields(TrackSet))
 _FIELDS = tuple(n for n in _ALL_FIELDS if n not in _MODE_FIELDS)
 _NO_MODES = dict.fromkeys(_MODE_FIELDS)
+#: the arrays of more than one axis (a row per track and more)
+_MATRIX_FIELDS = frozenset(("x", "P", *_MODE_FIELDS))
 
 
 def _made(arrays: dict[str, NDArray]) -> TrackSet:

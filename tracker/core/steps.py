@@ -219,8 +219,15 @@ def update_pairs(
     if len(groups) == 1:  # one model: every pair at once (its group's index is 0 .. size - 1)
         g = groups[0]
         n = g.model.dim
+        # (rows gathered by take: the same arrays, faster than indexing for a few rows)
         return filter.update(
-            g.model, x[track], P[track], g.z[det], g.R[det], chol[:, :n, :n], white[:, :n]
+            g.model,
+            x.take(track, axis=0),
+            P.take(track, axis=0),
+            g.z.take(det, axis=0),
+            g.R.take(det, axis=0),
+            chol[:, :n, :n],
+            white[:, :n],
         )
     pos = np.empty(scan.size, np.intp)  # of each detection in its group
     for g in groups:
@@ -274,7 +281,8 @@ def update_rows(
         chol = np.concatenate([alt.chol, pairs.chol[k]])
         white = np.concatenate([alt.white, pairs.white[k]])
     else:
-        track, dets, chol, white = rows[hit], det[hit], pairs.chol[k], pairs.white[k]
+        track, dets = rows[hit], det[hit]
+        chol, white = pairs.chol.take(k, axis=0), pairs.white.take(k, axis=0)
     if track.size:
         x_k, P_k = update_pairs(filter, predicted.x, predicted.P, scan, track, dets, chol, white)
     else:

@@ -111,7 +111,8 @@ class OnePointInitiation:
             # one model (its group's index is 0 .. size - 1) and increasing detections: the
             # rows of the result are the group's rows det_index
             g = scan.groups[0]
-            x, P = _one_point(g.model, g.z[det_index], _rows(g.R, det_index), P0, scan.state, mean)
+            z = g.z.take(det_index, axis=0)  # (faster than indexing for a few rows)
+            x, P = _one_point(g.model, z, _rows(g.R, det_index), P0, scan.state, mean)
             return x, P, np.ones(k, bool)
         x = np.zeros((k, d))
         P = np.zeros((k, d, d))
