@@ -155,15 +155,15 @@ def track_sequence(
         if n_kept:
             # every track shown (the common case): the returned arrays themselves, which no
             # later scan writes into
-            rows = slice(None) if n_kept == keep.size else keep
+            shown = slice(None) if n_kept == keep.size else keep
             parts.append(
                 _Reported(
                     frame,
-                    tracks.ids[rows],
-                    tracks.positions[rows],
-                    tracks.attributes[rows],
-                    tracks.detection_scores[rows],
-                    tracks.detections[rows] >= 0,
+                    tracks.ids[shown],
+                    tracks.positions[shown],
+                    tracks.attributes[shown],
+                    tracks.detection_scores[shown],
+                    tracks.detections[shown] >= 0,
                 )
             )
     ever_confirmed = np.concatenate(confirmed) if config.from_birth else None
