@@ -283,7 +283,7 @@ class TrackList(Sequence[Track]):
     @property
     def positions(self) -> NDArray[np.float64]:
         """(N, s): every track's position along the state's axes (x, y or x, y, z)."""
-        return self._set.x[:, list(self.layout.position)]
+        return self._set.x.take(self.layout.position, axis=1)  # (a new array)
 
     @property
     def detections(self) -> NDArray[np.intp]:
