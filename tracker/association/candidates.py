@@ -162,6 +162,10 @@ def tree_candidates(
         ]
         for members in _bands(np.sqrt(s_t[ok] + s_d.min())):
             rows = ok[members]
+            if rows.size * z.shape[0] > MAX_CANDIDATE_PAIRS:
+                # chunks of neighbouring tracks (strips along the first axis), so that each
+                # chunk's search meets only the detections near it
+                rows = rows[np.argsort(z_pred[rows, 0], kind="stable")]
             for chunk in _row_chunks(rows.size, z.shape[0]):  # one chunk below the limit
                 sub = rows[chunk]
                 tree, s_max = cKDTree(z_pred[sub]), float(s_t[sub].max())
