@@ -39,6 +39,7 @@ from tracker.filters.gaussian import Filter
 from tracker.filters.imm import ImmModels, ImmTracks, project
 from tracker.filters.imm_likelihood import (
     ImmProjection,
+    PairLikelihood,
     logsumexp,
     model_log_densities,
     moment_matched_measurement,
@@ -62,9 +63,10 @@ def _widened_trace(proj: ImmProjection, z_bar: Array, C_bar: Array, threshold: f
 
 def _group_pairs(
     proj: ImmProjection, group: DetectionGroup, threshold: float, candidates: Candidates
-) -> tuple[_GroupPairs, Array | None, Array | None]:
+) -> tuple[_GroupPairs, Array | None, Array | None, PairLikelihood | None]:
     """One detection group's gated pairs (module docstring): the pairs with the moment-matched
-    d2 and ln|S|, and their mixture log-likelihood and gate statistic (None for r = 1)."""
+    d2 and ln|S|, their mixture log-likelihood and gate statistic, and every model's density,
+    factor and whitened innovation of the pairs (:class:`PairLikelihood`; None for r = 1)."""
     r = proj.z.shape[1]
     if r == 1:  # the one Gaussian itself
         z_bar, C_bar = proj.z[:, 0], proj.C[:, 0]
@@ -82,9 +84,10 @@ def _group_pairs(
     logdet = log_det_from_cholesky(L)
     if r == 1:
         log_lik = gate = None
+        log_model = L_j = y_j = None
         inside = d2 <= threshold
     else:
-        log_model, _, y_j = model_log_densities(
+        log_model, L_j, y_j = model_log_densities(
             proj.z[ti], proj.C[ti], group.z[mj][:, None, :], group.R[mj][:, None], proj.residual
         )
         log_c = proj.log_mu[ti]
@@ -97,7 +100,12 @@ def _group_pairs(
         ti, mj, d2, logdet, y, L = ti[keep], mj[keep], d2[keep], logdet[keep], y[keep], L[keep]
         if log_lik is not None and gate is not None:
             log_lik, gate = log_lik[keep], gate[keep]
-    return _GroupPairs(ti, group.index[mj], d2, logdet, y, L, n), log_lik, gate
+        if log_model is not None and L_j is not None and y_j is not None:
+            log_model, L_j, y_j = log_model[keep], L_j[keep], y_j[keep]
+    models = None
+    if log_lik is not None and log_model is not None and L_j is not None and y_j is not None:
+        models = PairLikelihood(ti, log_model, log_lik, L_j, y_j)
+    return _GroupPairs(ti, group.index[mj], d2, logdet, y, L, n), log_lik, gate, models
 
 
 def imm_projections(
@@ -118,6 +126,20 @@ def imm_scan_pairs(
     """The gated pairs of IMM tracks (module docstring), from each group's projection
     (:func:`imm_projections`). ``white`` and ``chol`` are None: an IMM pair's update factors
     each model's S_j (:func:`tracker.filters.imm.update`)."""
+    return imm_gated_pairs(projections, n_tracks, scan, gate_probability, candidates)[0]
+
+
+def imm_gated_pairs(
+    projections: list[ImmProjection],
+    n_tracks: int,
+    scan: Scan,
+    gate_probability: float,
+    candidates: Candidates = "auto",
+) -> tuple[ScanPairs, list[ImmProjection]]:
+    """:func:`imm_scan_pairs` and the projections with the gate's
+    :class:`~tracker.filters.imm_likelihood.PairLikelihood` of each group's gated pairs
+    (``gated``, in the order of the group's pairs; r = 1: the projections themselves), which
+    :func:`tracker.core.imm_steps.update_imm_pairs` takes instead of computing them again."""
     parts = [
         _group_pairs(proj, g, _gate(gate_probability, g.model.dim), candidates)
         for proj, g in zip(projections, scan.groups, strict=True)
@@ -126,11 +148,16 @@ def imm_scan_pairs(
     log_liks = [p[1] for p in parts if p[1] is not None]
     gates = [p[2] for p in parts if p[2] is not None]
     if not log_liks:  # one model: its one Gaussian's pairs
-        return replace(joined, white=None, chol=None)
-    return replace(
+        return replace(joined, white=None, chol=None), projections
+    kept = [
+        proj if p[3] is None else replace(proj, gated=p[3])
+        for proj, p in zip(projections, parts, strict=True)
+    ]
+    pairs = replace(
         joined,
         white=None,
         chol=None,
         log_lik=np.concatenate(log_liks),
         d2_gate=np.concatenate(gates),
     )
+    return pairs, kept

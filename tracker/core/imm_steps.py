@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from tracker.association.imm_pairs import imm_projections, imm_scan_pairs
+from tracker.association.imm_pairs import imm_gated_pairs, imm_projections
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import SoftUpdate
 from tracker.filters.gaussian import Filter
@@ -29,7 +29,7 @@ from tracker.filters.imm import (
     start_tracks,
     update,
 )
-from tracker.filters.imm_likelihood import ImmProjection
+from tracker.filters.imm_likelihood import ImmProjection, PairLikelihood
 from tracker.filters.pda import mixture_moments
 from tracker.scan import Scan
 from tracker.trackset import TrackSet
@@ -70,9 +70,10 @@ def imm_pairs(
     models: ImmModels, filt: Filter, predicted: TrackSet, scan: Scan, gate_probability: float
 ) -> tuple[ScanPairs, list[ImmProjection]]:
     """The gated pairs of the predicted IMM tracks (:mod:`tracker.association.imm_pairs`) and
-    every detection group's projection, which the update reuses."""
+    every detection group's projection, with the likelihoods of its gated pairs, which the
+    update reuses (:func:`~tracker.association.imm_pairs.imm_gated_pairs`)."""
     proj = imm_projections(models, filt, imm_of(predicted), scan)
-    return imm_scan_pairs(proj, len(predicted), scan, gate_probability), proj
+    return imm_gated_pairs(proj, len(predicted), scan, gate_probability)
 
 
 def update_imm_pairs(
@@ -83,10 +84,15 @@ def update_imm_pairs(
     projections: list[ImmProjection],
     track: NDArray[np.intp],
     det: NDArray[np.intp],
+    pair: NDArray[np.intp] | None = None,
 ) -> ImmTracks:
     """The IMM update of predicted row ``track[k]`` with detection ``det[k]`` for every k
     (:func:`tracker.filters.imm.update`: every model by the filter, the mode probabilities
-    mu_j = c_j Lambda_j / sum_i c_i Lambda_i), one call per measurement model of the scan."""
+    mu_j = c_j Lambda_j / sum_i c_i Lambda_i), one call per measurement model of the scan.
+    ``pair``: each one's index among the scan's gated pairs (group after group), whose
+    likelihoods the projections hold from the gate (``gated``,
+    :func:`~tracker.association.imm_pairs.imm_gated_pairs`): they are taken instead of
+    computed again (the same values)."""
     imm = imm_of(predicted)
     k = track.size
     x = np.empty((k,) + imm.x.shape[1:])
@@ -96,13 +102,20 @@ def update_imm_pairs(
     group = np.empty(scan.size, np.intp)
     for gi, g in enumerate(scan.groups):
         pos[g.index], group[g.index] = np.arange(g.index.size), gi
+    start = 0  # of the group's gated pairs
     for gi, (g, proj) in enumerate(zip(scan.groups, projections, strict=True)):
+        gated = proj.gated
+        first, start = start, start + (0 if gated is None else gated.track.size)
         sel = np.flatnonzero(group[det] == gi)
         if sel.size == 0:
             continue
         j = pos[det[sel]]
         z, R = g.z[j], g.R[j]
-        lik = pair_likelihoods(proj, track[sel], z, R)
+        lik = None
+        if pair is not None and gated is not None:
+            lik = gated_likelihoods(gated, pair[sel] - first, track[sel])
+        if lik is None:
+            lik = pair_likelihoods(proj, track[sel], z, R)
         out = update(models, filt, g.model, imm, lik, z, R)
         if sel.size == k:  # every pair of this group, in order: the update's arrays themselves
             return out
@@ -130,13 +143,30 @@ def imm_update_rows(
     prediction (nan for a row without a detection)."""
     hit, k, loglik = pairs.assigned(rows, det)
     n_soft = 0 if soft is None else soft.miss.size
-    hit = hit[hit >= n_soft]
+    hard = hit >= n_soft
+    hit, k = hit[hard], k[hard]
     if soft is not None and n_soft:
         soft_imm_update(models, filt, predicted, scan, projections, rows[:n_soft], soft, tracks)
     if hit.size:
-        out = update_imm_pairs(models, filt, predicted, scan, projections, rows[hit], det[hit])
+        out = update_imm_pairs(models, filt, predicted, scan, projections, rows[hit], det[hit], k)
         set_modes(tracks, hit, out)
     return loglik
+
+
+def gated_likelihoods(
+    gated: PairLikelihood, local: NDArray[np.intp], track: NDArray[np.intp]
+) -> PairLikelihood | None:
+    """The pairs ``local`` of a group's gated pairs ``gated`` (indices in the group), which
+    must be of the rows ``track``: their :class:`PairLikelihood` as the gate computed it, or
+    None when the indices do not match those pairs (then the caller computes them)."""
+    n = gated.track.size
+    if local.size and (local.min() < 0 or local.max() >= n):
+        return None
+    if not np.array_equal(gated.track[local], track):
+        return None
+    return PairLikelihood(
+        track, gated.log_model[local], gated.log_lik[local], gated.L[local], gated.y[local]
+    )
 
 
 def soft_imm_update(

@@ -80,13 +80,17 @@ class ImmProjection:
 
     ``z (N, r, n)``: each model's predicted measurement z_j; ``C (N, r, n, n)``: its
     covariance without R (S_j = C_j + R); ``log_mu (N, r)``: the predicted mode
-    log-probabilities ln c_j; ``residual``: the measurement model's z - z_hat.
+    log-probabilities ln c_j; ``residual``: the measurement model's z - z_hat; ``gated``: the
+    :class:`PairLikelihood` of the group's gated pairs, in their order, as the gate computed
+    them (:func:`tracker.association.imm_pairs.imm_gated_pairs`; None: not at hand), which the
+    update takes instead of computing them again.
     """
 
     z: Array
     C: Array
     log_mu: Array
     residual: Residual = subtract
+    gated: PairLikelihood | None = None
 
 
 @dataclass(frozen=True)
