@@ -128,6 +128,45 @@ def update_factored(
     return x_new, _joseph(P, H, R, Kt)
 
 
+def selection(H: NDArray[np.float64]) -> NDArray[np.intp] | None:
+    """The columns that the rows of ``H (n, d)`` pick when H is a selection matrix (every entry
+    0 or 1, exactly one 1 in each row, in distinct columns: H x = x[cols]); None otherwise."""
+    if H.ndim != 2:
+        return None
+    ones = H == 1.0
+    if not np.all(ones | (H == 0.0)) or not np.all(np.count_nonzero(ones, axis=1) == 1):
+        return None
+    cols = np.argmax(ones, axis=1)
+    return cols if np.unique(cols).size == cols.size else None
+
+
+def update_selected(
+    x: NDArray[np.float64],
+    P: NDArray[np.float64],
+    cols: NDArray[np.intp],
+    R: NDArray[np.float64],
+    L: NDArray[np.float64],
+    y: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`update_factored` of rows ``x (k, d)``, ``P (k, d, d)`` (finite) for an H that is a
+    selection matrix (:func:`selection`, H x = x[cols]): H P is the rows ``cols`` of P and
+    I - K H the identity less K's columns at ``cols``, which are the products' values exactly
+    (every term but one of each sum is a zero); the rest is :func:`update_factored`'s."""
+    HP = P[..., cols, :]  # a new array: the layout of the product's
+    W, Kt = _whitened_gain(L, HP)
+    x_new = x + np.einsum("...ji,...j->...i", W, y)
+    K = Kt.swapaxes(-1, -2)
+    d = P.shape[-1]
+    A = np.empty(K.shape[:-2] + (d, d))
+    A[...] = _eye(d)
+    c0 = int(cols[0])
+    if np.array_equal(cols, np.arange(c0, c0 + cols.size)):  # a run: a slice, not a gather
+        A[..., c0 : c0 + cols.size] -= K
+    else:
+        A[..., cols] -= K
+    return x_new, symmetrize(A @ P @ A.swapaxes(-1, -2) + K @ R @ K.swapaxes(-1, -2))
+
+
 def _whitened_gain(
     L: NDArray[np.float64], HP: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
