@@ -6,11 +6,12 @@ bit."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tracker.association import candidates as cand
 from tracker.association.imm_pairs import imm_gated_pairs, imm_projections, imm_scan_pairs
 from tracker.core.imm_steps import gated_likelihoods, update_imm_pairs
-from tracker.filters import imm
+from tracker.filters import imm, kalman
 from tracker.filters.gaussian import ExtendedKalmanFilter
 from tracker.filters.imm import ImmModels
 from tracker.filters.imm_likelihood import pair_likelihoods
@@ -127,3 +128,77 @@ def test_gated_likelihoods_refuse_indices_of_other_pairs():
     assert gated_likelihoods(gated, local, gated.track[local] + 1) is None
     assert gated_likelihoods(gated, np.array([n]), gated.track[:1]) is None
     assert gated_likelihoods(gated, np.array([-1]), gated.track[:1]) is None
+
+
+class _GeneralEkf(ExtendedKalmanFilter):
+    """The ekf through its own projection and update (the IMM takes the selection's path only
+    for the ekf itself)."""
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a).view(np.uint64)
+
+
+def test_selection_is_found_only_for_selection_matrices():
+    from tracker.filters.kalman import selection
+
+    assert selection(np.eye(2, 4)).tolist() == [0, 1]
+    assert selection(np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0]])).tolist() == [2, 0]
+    assert selection(np.array([[1.0, -1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])) is None  # H2
+    assert selection(np.array([[2.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])) is None
+    assert selection(np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])) is None  # one column twice
+    assert selection(np.array([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0]])) is None  # two in a row
+    assert selection(np.zeros((2, 2, 4))) is None
+
+
+@pytest.mark.parametrize("cols", [[0, 1], [2, 0]])
+@pytest.mark.parametrize("d", [4, 5])
+def test_update_of_a_selection_is_update_factored_bit_for_bit(cols, d):
+    from tracker.linalg import cholesky_lower, solve_lower
+
+    rng = np.random.default_rng(d + 10 * cols[0])
+    k = 500
+    P = _spd(rng, k, d)
+    P[:7, 0, 2] = P[:7, 2, 0] = 0.0  # some zero covariances
+    H = np.zeros((2, d))
+    H[0, cols[0]] = H[1, cols[1]] = 1.0
+    R = _spd(rng, k, 2)
+    x = rng.standard_normal((k, d))
+    L = cholesky_lower(symmetrize(H @ P @ H.T + R))
+    y = solve_lower(L, rng.standard_normal((k, 2)))
+    sel = kalman.selection(H)
+    assert sel is not None
+    got = kalman.update_selected(x, P, sel, R, L, y)
+    want = kalman.update_factored(x, P, H, R, L, y)
+    for a, b in zip(got, want, strict=True):
+        assert np.array_equal(a, b)
+        assert np.array_equal(_bits(a[7:]), _bits(b[7:]))
+
+
+def test_imm_projection_and_update_of_a_selection_equal_the_filters_own():
+    ms, tracks, scan = _imm_case(8)
+    (g,) = scan.groups
+    fast, general = ExtendedKalmanFilter(), _GeneralEkf()
+    p_fast = imm.project(ms, fast, g.model, tracks)
+    p_general = imm.project(ms, general, g.model, tracks)
+    assert np.array_equal(_bits(p_fast.z), _bits(p_general.z))
+    assert np.array_equal(_bits(p_fast.C), _bits(p_general.C))
+    pairs = imm_scan_pairs([p_general], tracks.n, scan, 0.999)
+    pos = np.empty(scan.size, np.intp)
+    pos[g.index] = np.arange(g.index.size)
+    z, R = g.z[pos[pairs.det]], g.R[pos[pairs.det]]
+    lik = pair_likelihoods(p_general, pairs.track, z, R)
+    got = imm.update(ms, fast, g.model, tracks, lik, z, R)
+    want = imm.update(ms, general, g.model, tracks, lik, z, R)
+    for name in ("x", "P", "log_mu"):
+        assert np.array_equal(_bits(getattr(got, name)), _bits(getattr(want, name)))
+
+
+def test_imm_takes_the_filters_own_path_for_a_covariance_that_is_not_finite():
+    from tracker.filters.imm import _selected
+
+    P = np.broadcast_to(np.eye(4), (3, 4, 4)).copy()
+    assert _selected(ExtendedKalmanFilter(), H1, P) is not None
+    assert _selected(_GeneralEkf(), H1, P) is None
+    P[1, 3, 2] = np.inf
+    assert _selected(ExtendedKalmanFilter(), H1, P) is None

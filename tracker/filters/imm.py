@@ -36,7 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tracker.filters.gaussian import Filter
+from tracker.filters import kalman
+from tracker.filters.gaussian import ExtendedKalmanFilter, Filter
 from tracker.filters.imm_likelihood import (
     ImmProjection,
     PairLikelihood,
@@ -61,7 +62,7 @@ from tracker.filters.imm_models import (
     transition_from_sojourn,
     union_state,
 )
-from tracker.filters.measurement import MeasurementModel
+from tracker.filters.measurement import LinearMeasurement, MeasurementModel
 from tracker.linalg import symmetrize
 
 __all__ = [
@@ -221,7 +222,12 @@ def project(
     z, C = [], []
     for j, (motion, m) in enumerate(zip(models.motions, models.maps, strict=True)):
         xj, Pj = to_model(m, tracks.x[:, j], tracks.P[:, j])
-        zj, Cj = filt.project(meas.for_state(motion.state), xj, Pj)
+        bound = meas.for_state(motion.state)
+        cols = _selected(filt, bound, Pj)
+        if cols is None:
+            zj, Cj = filt.project(bound, xj, Pj)
+        else:  # the ekf's h(x^-) and H P^- H^T, the latter the entries of P^- that H picks
+            zj, Cj = bound.h(xj), symmetrize(Pj[..., cols[:, None], cols[None, :]])
         z.append(np.broadcast_to(zj, (tracks.n, meas.dim)))
         C.append(np.broadcast_to(Cj, (tracks.n, meas.dim, meas.dim)))
     return ImmProjection(np.stack(z, axis=1), np.stack(C, axis=1), tracks.log_mu, meas.residual)
@@ -249,10 +255,28 @@ def update(
     for j, (motion, m) in enumerate(zip(models.motions, models.maps, strict=True)):
         xj, Pj = model_rows(m, tracks.x, tracks.P, pairs.track, j)
         bound = meas.for_state(motion.state)
-        xj, Pj = filt.update(bound, xj, Pj, z, R, pairs.L[:, j], pairs.y[:, j])
+        cols = _selected(filt, bound, Pj)
+        if cols is None:
+            xj, Pj = filt.update(bound, xj, Pj, z, R, pairs.L[:, j], pairs.y[:, j])
+        else:  # the ekf's update, H P and I - K H taken rather than multiplied
+            xj, Pj = kalman.update_selected(xj, Pj, cols, R, pairs.L[:, j], pairs.y[:, j])
         to_common_into(m, xj, Pj, x[:, j], P[:, j])
     log_mu = mode_log_posterior(tracks.log_mu[pairs.track], pairs.log_model, pairs.log_lik)
     return ImmTracks(x, P, log_mu)
+
+
+def _selected(filt: Filter, meas: MeasurementModel, P: Array) -> NDArray[np.intp] | None:
+    """The columns that ``meas`` picks when ``filt`` is the ekf, ``meas`` a linear model whose H
+    is a selection matrix (:func:`tracker.filters.kalman.selection`) and every entry of ``P``
+    is finite: then the ekf's products with H are those entries of P exactly (each sum has one
+    term that is not a zero), which :func:`project` and :func:`update` take instead of
+    multiplying. None otherwise (the filter's own projection and update)."""
+    if type(filt) is not ExtendedKalmanFilter or not isinstance(meas, LinearMeasurement):
+        return None
+    cols = kalman.selection(meas.H)
+    if cols is None or not np.isfinite(P).all():
+        return None
+    return cols
 
 
 def combine(tracks: ImmTracks) -> tuple[Array, Array]:
