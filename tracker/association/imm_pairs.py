@@ -40,8 +40,9 @@ from tracker.filters.imm import ImmModels, ImmTracks, project
 from tracker.filters.imm_likelihood import (
     ImmProjection,
     PairLikelihood,
+    log_density,
     logsumexp,
-    model_log_densities,
+    model_factors,
     moment_matched_measurement,
 )
 from tracker.linalg import cholesky_lower, log_det_from_cholesky, solve_lower
@@ -81,31 +82,30 @@ def _group_pairs(
     L = cholesky_lower(C_bar[ti] + group.R[mj])
     y = solve_lower(L, dz)
     d2 = np.sum(y * y, axis=-1)
-    logdet = log_det_from_cholesky(L)
     if r == 1:
-        log_lik = gate = None
-        log_model = L_j = y_j = None
         inside = d2 <= threshold
+        models = gate = None
     else:
-        log_model, L_j, y_j = model_log_densities(
+        # every model's factor and d2 for the gate; the densities only for the pairs inside
+        L_j, y_j, d2_j = model_factors(
             proj.z[ti], proj.C[ti], group.z[mj][:, None, :], group.R[mj][:, None], proj.residual
         )
         log_c = proj.log_mu[ti]
-        log_lik = logsumexp(log_c + log_model, axis=-1)
-        d2_j = np.where(np.isneginf(log_c), np.inf, np.sum(y_j * y_j, axis=-1))
-        gate = np.minimum(d2, d2_j.min(axis=1))
+        gate = np.minimum(d2, np.where(np.isneginf(log_c), np.inf, d2_j).min(axis=1))
         inside = gate <= threshold  # nan (a covariance not PD) compares False: dropped
     if not inside.all():
         keep = np.flatnonzero(inside)
-        ti, mj, d2, logdet, y, L = ti[keep], mj[keep], d2[keep], logdet[keep], y[keep], L[keep]
-        if log_lik is not None and gate is not None:
-            log_lik, gate = log_lik[keep], gate[keep]
-        if log_model is not None and L_j is not None and y_j is not None:
-            log_model, L_j, y_j = log_model[keep], L_j[keep], y_j[keep]
-    models = None
-    if log_lik is not None and log_model is not None and L_j is not None and y_j is not None:
+        ti, mj, d2, y, L = ti[keep], mj[keep], d2[keep], y[keep], L[keep]
+        if gate is not None:
+            gate, log_c = gate[keep], log_c[keep]
+            L_j, y_j, d2_j = L_j[keep], y_j[keep], d2_j[keep]
+    logdet = log_det_from_cholesky(L)
+    if gate is not None:
+        log_model = log_density(d2_j, L_j)
+        log_lik = logsumexp(log_c + log_model, axis=-1)
         models = PairLikelihood(ti, log_model, log_lik, L_j, y_j)
-    return _GroupPairs(ti, group.index[mj], d2, logdet, y, L, n), log_lik, gate, models
+    pairs = _GroupPairs(ti, group.index[mj], d2, logdet, y, L, n)
+    return pairs, (None if models is None else models.log_lik), gate, models
 
 
 def imm_projections(

@@ -117,11 +117,24 @@ def model_log_densities(
     ``(log_density (...), L (..., n, n), y (..., n))`` (module docstring; the terms summed in
     the order |y|^2, ln|S|, n ln 2 pi of d2_AssoLL). A covariance that is not positive
     definite gives nan."""
+    L, y, d2 = model_factors(z_hat, C, z, R, residual)
+    return log_density(d2, L), L, y
+
+
+def model_factors(
+    z_hat: Array, C: Array, z: Array, R: Array, residual: Residual = subtract
+) -> tuple[Array, Array, Array]:
+    """The first half of :func:`model_log_densities`: the factor L of C + R, the whitened
+    innovation y and d2 = |y|^2, ``(L (..., n, n), y (..., n), d2 (...))``."""
     L = cholesky_lower(np.asarray(C) + np.asarray(R))
     y = solve_lower(L, residual(np.asarray(z, dtype=float), z_hat))
-    n = L.shape[-1]
-    d2 = np.sum(y * y, axis=-1)
-    return -0.5 * (d2 + log_det_from_cholesky(L) + n * LOG_2PI), L, y
+    return L, y, np.sum(y * y, axis=-1)
+
+
+def log_density(d2: Array, L: Array) -> Array:
+    """The second half of :func:`model_log_densities`: ln N = -1/2 (d2 + ln|S| + n ln 2 pi)
+    from d2 and the factor L of S."""
+    return -0.5 * (d2 + log_det_from_cholesky(L) + L.shape[-1] * LOG_2PI)
 
 
 def pair_likelihoods(
