@@ -16,7 +16,7 @@ from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Links, scan_links
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import kept_in_order
-from tracker.mht.runs import ranges
+from tracker.mht.runs import ranges, sorted_unique
 from tracker.mht.scan_plan import KeptChildren
 from tracker.mht.table import ClusterTable, ancestors, child_paths
 
@@ -143,7 +143,7 @@ def simple_children(
     row_pair = np.full(s.pairs.n_tracks, -1, np.intp)
     row_pair[s.pairs.track[mine]] = mine
     c_h, c_pair, c_score = _children(par, has_det, row_pair, s)
-    if np.unique(par.slot[c_h]).size < m:
+    if sorted_unique(par.slot[c_h]).size < m:
         return None
     keep = _kept(c_h, c_score, par, options)
     k_h, k_pair, k_score = c_h[keep], c_pair[keep], c_score[keep]

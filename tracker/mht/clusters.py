@@ -77,7 +77,7 @@ from tracker.mht.listing import ListedBatch, listed_children
 from tracker.mht.merge_arrays import merged_tables
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import SKIP, STOP, Pruning, kept_in_order
-from tracker.mht.runs import ranges
+from tracker.mht.runs import ranges, sorted_unique
 from tracker.mht.scan_graph import Grouped, ScanGraph, scan_graph
 from tracker.mht.scan_plan import KeptChildren, scan_plan
 from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only
@@ -332,7 +332,7 @@ class ClusterHypotheses:
                 return None
             parts.append(got)
         joined = ComponentChildren.joined(parts)
-        if np.unique(joined.comp).size < len(comps):
+        if sorted_unique(joined.comp).size < len(comps):
             return None
         return joined
 

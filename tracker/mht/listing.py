@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.children import ENUMERATE_MAX, ScanInput
-from tracker.mht.runs import ranges, rank_in_run, within
+from tracker.mht.runs import ranges, rank_in_run, sorted_unique, within
 from tracker.mht.sources import Component
 from tracker.mht.table import ClusterTable
 
@@ -257,7 +257,7 @@ def listed_children(
     size, stride, enumerated = _sizes(f, opt, len(comps))
     groups = [
         _vectors(np.flatnonzero((f.n_dets == n) & (size > 0)), n, size, stride, f, opt, s)
-        for n in np.unique(f.n_dets[size > 0]).tolist()
+        for n in sorted_unique(f.n_dets[size > 0]).tolist()
     ]
     # every vector in parent order, then vector order (each parent's are in one group)
     n_vec = int(size.sum())

@@ -42,3 +42,19 @@ def rank_in_group(labels: NDArray[np.intp]) -> NDArray[np.intp]:
     rank = np.empty(labels.size, np.intp)
     rank[order] = rank_in_run(labels[order])
     return rank
+
+
+def sorted_unique(a: NDArray) -> NDArray:
+    """``np.unique(a)`` of an integer array: its distinct values in increasing order, from one
+    sort and a comparison of neighbours (numpy's unique hashes them first, several times
+    slower at a scan's tens of thousands of values); other dtypes by ``np.unique`` itself."""
+    a = np.asarray(a)
+    if a.dtype.kind not in "iub":
+        return np.unique(a)
+    s = np.sort(a, axis=None)
+    if s.size < 2:
+        return s
+    keep = np.empty(s.size, bool)
+    keep[0] = True
+    np.not_equal(s[1:], s[:-1], out=keep[1:])
+    return s[keep]

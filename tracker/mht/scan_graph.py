@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from tracker.association.graph import component_labels
 from tracker.association.pairs import ScanPairs
+from tracker.mht.runs import sorted_unique
 from tracker.mht.table import ClusterTable
 
 
@@ -61,7 +62,7 @@ class ScanGraph:
     def with_dets(self) -> NDArray[np.intp]:
         """The components with a detection in some gate, in order."""
         cl_comp = self.cluster_comp
-        return np.unique(cl_comp[self.dets_in[cl_comp] > 0])
+        return sorted_unique(cl_comp[self.dets_in[cl_comp] > 0])
 
     @property
     def quiet(self) -> NDArray[np.intp]:

@@ -14,7 +14,7 @@ from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK
 from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Links
-from tracker.mht.runs import ranges
+from tracker.mht.runs import ranges, sorted_unique
 from tracker.mht.table import ClusterTable, joined_paths
 
 
@@ -96,7 +96,7 @@ def scan_plan(
     kept = _all_children(batch, batch_slot, other, other_slot, n_slots)
     base = s.pairs.n_dets + 1
     child_keys = kept.rows * base + kept.dets + 1
-    keys = np.unique(child_keys)
+    keys = sorted_unique(child_keys)
     src, det = keys // base, keys % base - 1
     new_rows = np.searchsorted(keys, child_keys)  # sorted per child, as its old rows are
     # the best child of every slot
