@@ -202,3 +202,37 @@ def test_imm_takes_the_filters_own_path_for_a_covariance_that_is_not_finite():
     assert _selected(_GeneralEkf(), H1, P) is None
     P[1, 3, 2] = np.inf
     assert _selected(ExtendedKalmanFilter(), H1, P) is None
+
+
+def test_model_densities_in_two_halves_are_the_one_formula():
+    from tracker.filters.imm_likelihood import log_density, model_factors, model_log_densities
+    from tracker.linalg import LOG_2PI, cholesky_lower, log_det_from_cholesky, solve_lower
+
+    rng = np.random.default_rng(9)
+    k, r = 400, 2
+    z_hat = rng.normal(0, 30, (k, r, 2))
+    C = _spd(rng, k * r, 2).reshape(k, r, 2, 2)
+    z = rng.normal(0, 30, (k, 1, 2))
+    R = np.broadcast_to(np.diag([25.0, 16.0]), (k, 1, 2, 2))
+    L = cholesky_lower(C + R)
+    y = solve_lower(L, z - z_hat)
+    want = -0.5 * (np.sum(y * y, axis=-1) + log_det_from_cholesky(L) + 2 * LOG_2PI)
+    got, L_got, y_got = model_log_densities(z_hat, C, z, R)
+    assert np.array_equal(_bits(got), _bits(want))
+    assert np.array_equal(_bits(L_got), _bits(L)) and np.array_equal(_bits(y_got), _bits(y))
+    L2, y2, d2 = model_factors(z_hat, C, z, R)
+    keep = rng.random(k) < 0.6  # the densities of a subset: those of the whole, taken
+    assert np.array_equal(_bits(log_density(d2[keep], L2[keep])), _bits(want[keep]))
+
+
+@pytest.mark.parametrize("dtype", [np.intp, np.int32, np.uint8, bool])
+def test_sorted_unique_is_numpys_unique(dtype):
+    from tracker.mht.runs import sorted_unique
+
+    rng = np.random.default_rng(10)
+    for n in (0, 1, 2, 7, 5000):
+        a = rng.integers(0, 2 if dtype is bool else 100, n).astype(dtype)
+        got, want = sorted_unique(a), np.unique(a)
+        assert got.dtype == want.dtype and np.array_equal(got, want)
+    f = np.array([3.0, np.nan, 1.0, 3.0, np.nan])
+    assert np.array_equal(sorted_unique(f), np.unique(f), equal_nan=True)
