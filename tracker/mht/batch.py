@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.children import ScanInput
-from tracker.mht.hypotheses import Links, scan_links
+from tracker.mht.hypotheses import Links, links_with, scan_link_keys
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import kept_in_order
 from tracker.mht.runs import ranges, sorted_unique
@@ -112,14 +112,16 @@ def _batch_links(
         several[slot_of[pair_ids != last_id[slot_of]]] = True
     # the pairs of every slot, in pair order
     by_slot = mine[np.argsort(pair_slot[mine], kind="stable")]
-    ends = np.cumsum(np.bincount(pair_slot[mine], minlength=m)).tolist()
     # links are never changed in place: a slot keeps its cluster's own unless its detection
     # gates several targets or joins several clusters
     links = [old[0] for old in slots.links]
     n_old = np.fromiter(map(len, slots.links), np.intp, m)
-    for j in np.flatnonzero((slots.det >= 0) & (several | (n_old > 1))).tolist():
-        sel = by_slot[(ends[j - 1] if j else 0) : ends[j]]
-        links[j] = scan_links(slots.links[j], s.ids[s.pairs.track[sel]], s.pairs.det[sel], scan)
+    redo = (slots.det >= 0) & (several | (n_old > 1))
+    # the keys that the detections of those slots add, for all of them at once
+    sel = by_slot[redo[pair_slot[by_slot]]]
+    keys, k_start = scan_link_keys(pair_slot[sel], s.ids[s.pairs.track[sel]], s.pairs.det[sel], m)
+    for j in np.flatnonzero(redo).tolist():
+        links[j] = links_with(slots.links[j], keys[k_start[j] : k_start[j + 1]], scan)
     return links
 
 

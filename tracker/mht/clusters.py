@@ -71,7 +71,14 @@ from tracker.association.strategy import FALSE_TRACK, AssociationParams
 from tracker.errors import ClusterSizeWarning, NoHypothesisError
 from tracker.mht.batch import SimpleSlots, simple_children
 from tracker.mht.children import ScanCosts, ScanInput
-from tracker.mht.hypotheses import Cluster, Hypothesis, Links, ancestor, scan_links
+from tracker.mht.hypotheses import (
+    Cluster,
+    Hypothesis,
+    Links,
+    ancestor,
+    links_with,
+    scan_link_keys,
+)
 from tracker.mht.kept import ComponentChildren, numbered
 from tracker.mht.listing import ListedBatch, listed_children
 from tracker.mht.merge_arrays import merged_tables
@@ -262,6 +269,13 @@ class ClusterHypotheses:
         merged_slot: list[int] = []
         dets_sel: list[tuple[NDArray[np.intp], NDArray[np.intp]]] = []
         no_dets = np.zeros(0, np.intp)
+        # the keys that every slot's detections add to its links, for all slots at once
+        comp_of = graph.det_comp[p_dets]  # of every pair, in component order
+        need = np.zeros(graph.dets_in.size, bool)
+        need[with_dets[slots[slots < n_w]]] = True
+        sub = np.flatnonzero(need[comp_of])
+        keys, k_start = scan_link_keys(comp_of[sub], p_ids[sub], p_dets[sub], need.size)
+        next_scan = self._scan + 1
         for i, slot in enumerate(slots.tolist()):
             if slot < n_w:
                 k = int(with_dets[slot])
@@ -275,8 +289,8 @@ class ClusterHypotheses:
                     merged.append(cls)
                     merged_slot.append(i)
                 dets_sel.append((det_nodes[m:b], p_order[pa:pb]))
-                links[slot] = scan_links(
-                    [cl_links[c] for c in cls], p_ids[pa:pb], p_dets[pa:pb], self._scan + 1
+                links[slot] = links_with(
+                    [cl_links[c] for c in cls], keys[k_start[k] : k_start[k + 1]], next_scan
                 )
             else:
                 c = int(quiet[slot - with_dets.size])

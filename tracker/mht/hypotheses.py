@@ -66,3 +66,44 @@ def scan_links(
             for a, b in zip(srt, srt[1:], strict=False):
                 out[(a, b)] = scan
     return out
+
+
+def scan_link_keys(
+    group: NDArray[np.intp], pair_ids: NDArray[np.int64], pair_dets: NDArray[np.intp], n_groups: int
+) -> tuple[list[tuple[int, int]], list[int]]:
+    """The keys that :func:`scan_links` adds for each of ``n_groups`` groups of pairs at once:
+    ``group`` the group of every pair (non-decreasing: the pairs in order of their group, each
+    group's in its order), ``pair_ids`` and ``pair_dets`` theirs. Returns ``(keys, starts)``,
+    group g's keys ``keys[starts[g]:starts[g + 1]]`` in scan_links's order: its detections in
+    the order they first occur, each one's distinct ids sorted, the neighbours linked."""
+    n = pair_ids.size
+    if n == 0:
+        return [], [0] * (n_groups + 1)
+    # (group, detection, position) as one key (unique): each run of a (group, detection)
+    gd = group.astype(np.int64) * (int(pair_dets.max()) + 1) + pair_dets
+    order = np.argsort(gd * n + np.arange(n))
+    sorted_gd = gd[order]
+    head = np.r_[True, sorted_gd[1:] != sorted_gd[:-1]]
+    first = np.empty(n, np.int64)  # per pair, where the pairs of its (group, detection) start
+    first[order] = order[head][np.cumsum(head) - 1]
+    # by first (which orders the groups too: they are in order), then id; equal keys are
+    # equal in both, so their order does not matter
+    ids = pair_ids.astype(np.int64)
+    low = int(ids.min())
+    o2 = np.argsort(first * (int(ids.max()) - low + 1) + (ids - low))
+    f2, i2 = first[o2], pair_ids[o2]
+    link = (f2[1:] == f2[:-1]) & (i2[1:] != i2[:-1])
+    a, b = i2[:-1][link], i2[1:][link]
+    starts = np.searchsorted(group[o2][1:][link], np.arange(n_groups + 1))
+    return list(zip(a.tolist(), b.tolist(), strict=True)), starts.tolist()
+
+
+def links_with(old: Sequence[Links], keys: Sequence[tuple[int, int]], scan: int) -> Links:
+    """:func:`scan_links` from the keys it adds (:func:`scan_link_keys`): the links of the
+    clusters ``old`` with every key at ``scan``."""
+    out: Links = {}
+    for links in old:
+        out.update(links)
+    for key in keys:
+        out[key] = scan
+    return out
