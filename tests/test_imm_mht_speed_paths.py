@@ -236,3 +236,27 @@ def test_sorted_unique_is_numpys_unique(dtype):
         assert got.dtype == want.dtype and np.array_equal(got, want)
     f = np.array([3.0, np.nan, 1.0, 3.0, np.nan])
     assert np.array_equal(sorted_unique(f), np.unique(f), equal_nan=True)
+
+
+def test_scan_link_keys_give_the_links_of_scan_links_in_their_order():
+    from tracker.mht.hypotheses import links_with, scan_link_keys, scan_links
+
+    rng = np.random.default_rng(11)
+    for trial in range(200):
+        n_groups = int(rng.integers(1, 25))
+        sizes = rng.integers(0, 12, n_groups)
+        group = np.repeat(np.arange(n_groups), sizes)
+        ids = rng.integers(0, 15, group.size).astype(np.int64)  # an id may recur in a group
+        dets = rng.integers(0, 20, group.size).astype(np.intp)
+        keys, starts = scan_link_keys(group, ids, dets, n_groups)
+        first = np.r_[0, np.cumsum(sizes)]
+        for g in range(n_groups):
+            old = [[{(1, 2): 3, (7, 9): 1}], [{(0, 5): 2}, {(3, 4): 1}], [{}]][(trial + g) % 3]
+            a, b = first[g], first[g + 1]
+            want = scan_links(old, ids[a:b], dets[a:b], 9)
+            got = links_with(old, keys[starts[g] : starts[g + 1]], 9)
+            assert list(got.items()) == list(want.items())
+    assert scan_link_keys(np.zeros(0, np.intp), np.zeros(0, np.int64), np.zeros(0, np.intp), 3) == (
+        [],
+        [0, 0, 0, 0],
+    )
