@@ -164,7 +164,13 @@ def to_common_into(m: StateMap, x: Array, P: Array, x_out: Array, P_out: Array) 
         P_out[...] = P
         return
     run = _run(m)
-    P_out[...] = 0.0
+    d = P_out.shape[-1]
+    if run is not None and run.start == 0 and run.stop < d:
+        # the model's block is written next: zero only the rows and columns after it
+        P_out[..., run.stop :, :] = 0.0
+        P_out[..., : run.stop, run.stop :] = 0.0
+    else:
+        P_out[...] = 0.0
     if run is not None:
         x_out[..., run] = x
         P_out[..., run, run] = P
