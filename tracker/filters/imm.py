@@ -267,14 +267,15 @@ def update(
 
 def _selected(filt: Filter, meas: MeasurementModel, P: Array) -> NDArray[np.intp] | None:
     """The columns that ``meas`` picks when ``filt`` is the ekf, ``meas`` a linear model whose H
-    is a selection matrix (:func:`tracker.filters.kalman.selection`) and every entry of ``P``
-    is finite: then the ekf's products with H are those entries of P exactly (each sum has one
-    term that is not a zero), which :func:`project` and :func:`update` take instead of
-    multiplying. None otherwise (the filter's own projection and update)."""
+    is a selection matrix (:func:`tracker.filters.kalman.selection`) and the sum of ``P``'s
+    entries is finite (so is every entry): then the ekf's products with H are those entries of
+    P exactly (each sum has one term that is not a zero), which :func:`project` and
+    :func:`update` take instead of multiplying. None otherwise (the filter's own projection
+    and update)."""
     if type(filt) is not ExtendedKalmanFilter or not isinstance(meas, LinearMeasurement):
         return None
     cols = kalman.selection(meas.H)
-    if cols is None or not np.isfinite(P).all():
+    if cols is None or not np.isfinite(np.sum(P)):  # a sum of finite entries, or not finite
         return None
     return cols
 
