@@ -51,6 +51,12 @@ from tracker.scan import DetectionGroup, Scan
 Array = NDArray[np.float64]
 
 
+def _rows(a: NDArray, index: NDArray[np.intp]) -> NDArray:
+    """``a[index]`` for integer ``index`` (a new array of those rows; numpy's take, several
+    times faster than indexing for rows of a few entries)."""
+    return np.take(a, index, axis=0)
+
+
 def _widened_trace(proj: ImmProjection, z_bar: Array, C_bar: Array, threshold: float) -> Array:
     """Per track the trace of the module docstring's widened bound (N,)."""
     tr_bar = np.einsum("nii->n", C_bar)
@@ -79,7 +85,8 @@ def _group_pairs(
     n = group.model.dim
     bound_C = C_bar if tr is None else tr[:, None, None] * (np.eye(n) / n)
     ti, mj, dz = candidate_pairs(group.model, group.z, group.R, z_bar, bound_C, wide, candidates)
-    L = cholesky_lower(C_bar[ti] + group.R[mj])
+    R_m = _rows(group.R, mj)
+    L = cholesky_lower(_rows(C_bar, ti) + R_m)
     y = solve_lower(L, dz)
     d2 = np.sum(y * y, axis=-1)
     if r == 1:
@@ -88,17 +95,21 @@ def _group_pairs(
     else:
         # every model's factor and d2 for the gate; the densities only for the pairs inside
         L_j, y_j, d2_j = model_factors(
-            proj.z[ti], proj.C[ti], group.z[mj][:, None, :], group.R[mj][:, None], proj.residual
+            _rows(proj.z, ti),
+            _rows(proj.C, ti),
+            _rows(group.z, mj)[:, None, :],
+            R_m[:, None],
+            proj.residual,
         )
-        log_c = proj.log_mu[ti]
+        log_c = _rows(proj.log_mu, ti)
         gate = np.minimum(d2, np.where(np.isneginf(log_c), np.inf, d2_j).min(axis=1))
         inside = gate <= threshold  # nan (a covariance not PD) compares False: dropped
     if not inside.all():
         keep = np.flatnonzero(inside)
-        ti, mj, d2, y, L = ti[keep], mj[keep], d2[keep], y[keep], L[keep]
+        ti, mj, d2, y, L = ti[keep], mj[keep], d2[keep], _rows(y, keep), _rows(L, keep)
         if gate is not None:
-            gate, log_c = gate[keep], log_c[keep]
-            L_j, y_j, d2_j = L_j[keep], y_j[keep], d2_j[keep]
+            gate, log_c = gate[keep], _rows(log_c, keep)
+            L_j, y_j, d2_j = _rows(L_j, keep), _rows(y_j, keep), _rows(d2_j, keep)
     logdet = log_det_from_cholesky(L)
     if gate is not None:
         log_model = log_density(d2_j, L_j)

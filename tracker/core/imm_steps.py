@@ -110,7 +110,7 @@ def update_imm_pairs(
         if sel.size == 0:
             continue
         j = pos[det[sel]]
-        z, R = g.z[j], g.R[j]
+        z, R = np.take(g.z, j, axis=0), np.take(g.R, j, axis=0)
         lik = None
         if pair is not None and gated is not None:
             lik = gated_likelihoods(gated, pair[sel] - first, track[sel])
@@ -165,7 +165,11 @@ def gated_likelihoods(
     if not np.array_equal(gated.track[local], track):
         return None
     return PairLikelihood(
-        track, gated.log_model[local], gated.log_lik[local], gated.L[local], gated.y[local]
+        track,
+        np.take(gated.log_model, local, axis=0),
+        gated.log_lik[local],
+        np.take(gated.L, local, axis=0),
+        np.take(gated.y, local, axis=0),
     )
 
 

@@ -261,7 +261,8 @@ def update(
         else:  # the ekf's update, H P and I - K H taken rather than multiplied
             xj, Pj = kalman.update_selected(xj, Pj, cols, R, pairs.L[:, j], pairs.y[:, j])
         to_common_into(m, xj, Pj, x[:, j], P[:, j])
-    log_mu = mode_log_posterior(tracks.log_mu[pairs.track], pairs.log_model, pairs.log_lik)
+    log_c = np.take(tracks.log_mu, pairs.track, axis=0)
+    log_mu = mode_log_posterior(log_c, pairs.log_model, pairs.log_lik)
     return ImmTracks(x, P, log_mu)
 
 

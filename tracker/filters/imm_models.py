@@ -151,9 +151,9 @@ def model_rows(
     ``P[rows, j]`` of ``x (N, r, d)``, ``P (N, r, d, d)``, gathered in one step where the
     model's entries are a run of the common state."""
     run = _run(m)
-    if m.identity or run is None:
-        return to_model(m, x[rows, j], P[rows, j])
-    return np.ascontiguousarray(x[rows, j, run]), np.ascontiguousarray(P[rows, j, run, run])
+    if m.identity or run is None:  # numpy's take: faster than indexing for rows this short
+        return to_model(m, np.take(x[:, j], rows, axis=0), np.take(P[:, j], rows, axis=0))
+    return np.take(x[:, j, run], rows, axis=0), np.take(P[:, j, run, run], rows, axis=0)
 
 
 def to_common_into(m: StateMap, x: Array, P: Array, x_out: Array, P_out: Array) -> None:
