@@ -187,11 +187,12 @@ def tree_candidates(
         parts_d.append(bj)
     ti = np.concatenate(parts_t) if parts_t else np.zeros(0, np.intp)
     mj = np.concatenate(parts_d) if parts_d else np.zeros(0, np.intp)
-    dz = model.residual(z[mj], z_pred[ti])
-    keep = np.einsum("kn,kn->k", dz, dz) <= threshold * (tr_t[ti] + tr_d[mj])
-    ti, mj, dz = ti[keep], mj[keep], dz[keep]
+    # rows by numpy's take (faster than indexing for rows of n entries)
+    dz = model.residual(np.take(z, mj, axis=0), np.take(z_pred, ti, axis=0))
+    keep = np.flatnonzero(np.einsum("kn,kn->k", dz, dz) <= threshold * (tr_t[ti] + tr_d[mj]))
+    ti, mj = ti[keep], mj[keep]
     order = np.argsort(ti * z.shape[0] + mj)  # the row-major order of the all-pairs bound
-    return ti[order], mj[order], dz[order]
+    return ti[order], mj[order], np.take(dz, keep[order], axis=0)
 
 
 def _trace(A: NDArray[np.float64]) -> NDArray[np.float64]:
