@@ -16,7 +16,7 @@ from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Links, links_with, scan_link_keys
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import kept_in_order
-from tracker.mht.runs import ranges, sorted_unique
+from tracker.mht.runs import ranges, sorted_unique, take_rows
 from tracker.mht.scan_plan import KeptChildren
 from tracker.mht.table import ClusterTable, ancestors, child_paths
 
@@ -157,7 +157,7 @@ def simple_children(
     hits = np.flatnonzero(k_pair >= 0)
     hit_row[hits], hit_det[hits] = s.pairs.track[k_pair[hits]], s.pairs.det[k_pair[hits]]
     c_dets = np.where(c_rows == np.repeat(hit_row, lengths), np.repeat(hit_det, lengths), -1)
-    paths = child_paths(par.paths[k_h], np.arange(next_node, next_node + n_kept), n)
+    paths = child_paths(take_rows(par.paths, k_h), np.arange(next_node, next_node + n_kept), n)
     k_slot = par.slot[k_h]
     kept = KeptChildren(
         c_rows,

@@ -84,7 +84,7 @@ from tracker.mht.listing import ListedBatch, listed_children
 from tracker.mht.merge_arrays import merged_tables
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import SKIP, STOP, Pruning, kept_in_order
-from tracker.mht.runs import ranges, sorted_unique
+from tracker.mht.runs import ranges, sorted_unique, take_rows
 from tracker.mht.scan_graph import Grouped, ScanGraph, scan_graph
 from tracker.mht.scan_plan import KeptChildren, scan_plan
 from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only
@@ -363,7 +363,7 @@ class ClusterHypotheses:
         idx = ranges(listed.flat.row_start[par], lengths)
         return ComponentChildren(
             np.array(index, np.intp)[listed.comp[keep]],
-            paths[par],
+            take_rows(paths, par),
             listed.score[keep],
             lengths,
             listed.flat.rows[idx],

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.merge import merged_hypotheses
-from tracker.mht.runs import ranges, rank_in_run, within
+from tracker.mht.runs import ranges, rank_in_run, take_rows, within
 from tracker.mht.table import ClusterTable, widened
 
 
@@ -46,7 +46,7 @@ def _hypotheses(table: ClusterTable, clusters: NDArray[np.intp], width: int) -> 
     return _Level(
         np.repeat(np.arange(clusters.size), table.n_hyp[clusters]),
         table.scores[hyps],
-        widened(table.paths[hyps], width),
+        widened(take_rows(table.paths, hyps), width),
         table.rows[ranges(table.r_first[hyps], lengths)],
         lengths,
     )

@@ -14,7 +14,7 @@ from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK
 from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Links
-from tracker.mht.runs import ranges, sorted_unique
+from tracker.mht.runs import ranges, sorted_unique, take_rows
 from tracker.mht.table import ClusterTable, joined_paths
 
 
@@ -51,7 +51,7 @@ def plan_clusters(
         lengths,
         n,
         np.array(kept.scores, np.float64)[order],
-        kept.paths[order],
+        take_rows(kept.paths, order),
         links,
     )
 

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.hypotheses import Links
-from tracker.mht.runs import ranges, rank_in_run, run_starts
+from tracker.mht.runs import ranges, rank_in_run, run_starts, take_rows
 from tracker.mht.table import ClusterTable
 
 #: The most distinct surviving rows of a cluster settled here (the bits of one uint64, less one).
@@ -162,7 +162,7 @@ def settled_arrays(
         np.bincount(e_hyp[keep], minlength=hyp.size)[d_main].astype(np.intp),
         np.bincount(h_cl[d_main], minlength=n_g)[main].astype(np.intp),
         pc.scores[d_hyp],
-        pc.paths[d_hyp],
+        take_rows(pc.paths, d_hyp),
         [lk for lk, m in zip(kept_links, (~split[fits & ~empty]).tolist(), strict=True) if m],
     )
     cl = np.concatenate([u_cl[c_sel], np.flatnonzero(main)])

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from tracker.association.graph import component_labels
 from tracker.association.plan import ScanPlan
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
-from tracker.mht.runs import sorted_unique
+from tracker.mht.runs import sorted_unique, take_rows
 from tracker.mht.settle_arrays import linked, settled_arrays
 from tracker.mht.table import ClusterTable, path_tuples
 
@@ -101,7 +101,7 @@ def _one_target(sv: _Survivors, links: list[Links], oldest: int) -> tuple[Cluste
     single = sv.single[index]
     has_row = single >= 0
     scores = np.where(is_lone, 0.0, np.asarray(sv.scores, np.float64)[index])
-    out_paths = np.where(is_lone[:, None], -1, sv.paths[index])
+    out_paths = np.where(is_lone[:, None], -1, take_rows(sv.paths, index))
     made = sorted_unique(h_cl)
     n_hyp = np.bincount(h_cl, minlength=n_d.size)[made]
     out_links = [

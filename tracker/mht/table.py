@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
-from tracker.mht.runs import ranges
+from tracker.mht.runs import ranges, take_rows
 
 
 def path_array(paths: Sequence[tuple[int, ...]], width: int | None = None) -> NDArray[np.int64]:
@@ -166,7 +166,7 @@ class ClusterTable(Sequence[Cluster]):
             lengths,
             self.n_hyp[clusters],
             self.scores[hyps],
-            self.paths[hyps],
+            take_rows(self.paths, hyps),
             list(map(links.__getitem__, clusters.tolist())),
         )
 
