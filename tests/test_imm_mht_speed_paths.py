@@ -260,3 +260,14 @@ def test_scan_link_keys_give_the_links_of_scan_links_in_their_order():
         [],
         [0, 0, 0, 0],
     )
+
+
+def test_take_rows_is_indexing():
+    from tracker.mht.runs import take_rows
+
+    rng = np.random.default_rng(12)
+    paths = rng.integers(-1, 50, (300, 4))
+    for index in (rng.integers(0, 300, 500), np.zeros(0, np.intp), np.array([299, 0, -1])):
+        assert np.array_equal(take_rows(paths, index), paths[index])
+    mask = rng.random(300) < 0.5
+    assert np.array_equal(take_rows(paths, mask), paths[mask])
