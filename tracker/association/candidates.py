@@ -115,7 +115,7 @@ def _all_pairs_rows(
         else:
             dist2 = cdist(z_pred, z, "sqeuclidean")
         ti, mj = np.nonzero(dist2 <= threshold * (tr_t[:, None] + tr_d[None, :]))
-        return ti, mj, z[mj] - z_pred[ti]
+        return ti, mj, z.take(mj, axis=0) - z_pred.take(ti, axis=0)  # (take: faster, the same)
     dz_all = model.residual(z[None, :, :], z_pred[:, None, :])  # (N_T, m, n)
     if not np.isfinite(threshold):
         ti, mj = (a.ravel() for a in np.indices(dz_all.shape[:2]))
