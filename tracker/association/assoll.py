@@ -337,11 +337,14 @@ class GnnAssoLL:
         connected component of the gated pairs, larger k by Murty on the truncated matrix.
         Raises InputError when no hypothesis is possible."""
         miss = neg2_log(1.0 - params.p_d)
-        if pairs.log_false is not None:  # each detection's own beta_FD, from its score
+        if pairs.log_false is not None or pairs.log_new is not None:
+            # each detection's own beta_FD (from its score) and beta_NT (from a birth model)
             if not (k == 1 and self.form == "truncated" and math.isfinite(miss)):
+                key = "score_model" if pairs.log_false is not None else "birth_model"
                 raise InputError(
-                    "detection scores (a score model) need k = 1, the truncated form and p_d < 1",
-                    "score_model",
+                    f"per-detection densities (a {key.replace('_', ' ')}) need k = 1, the"
+                    " truncated form and p_d < 1",
+                    key,
                 )
             return [_best_with_scores(pairs, params, miss, self.log_det, self.dim_term)]
         if k == 1 and self.form == "truncated" and math.isfinite(miss):
@@ -391,10 +394,12 @@ def _best_with_scores(
     pairs: ScanPairs, params: AssociationParams, miss: float, log_det: bool, dim_term: bool
 ) -> Assignment:
     """:meth:`GnnAssoLL._best` with each detection's own false cost -2 ln beta_FD,j
-    (:meth:`ScanPairs.false_costs`, tracker.lifecycle.confidence): an unassigned detection costs
-    the cheaper of its false cost and -2 ln beta_NT and is labelled by it."""
+    (:meth:`ScanPairs.false_costs`, tracker.lifecycle.confidence) and new-track cost
+    -2 ln beta_NT,j (:meth:`ScanPairs.new_costs`, tracker.lifecycle.birth; -2 ln beta_NT
+    without a birth model): an unassigned detection costs the cheaper of the two and is
+    labelled by it."""
     false = pairs.false_costs(params.beta_fd)
-    new = neg2_log(params.beta_nt)
+    new = neg2_log(params.beta_nt) if pairs.log_new is None else pairs.new_costs(params.beta_nt)
     either = np.minimum(false, new)
     # (a finite sum: every cost finite, the test of each only when it is not; the costs are
     # finite or +inf, whose sum neither overflows from finite terms nor warns)

@@ -138,14 +138,18 @@ def star_best_labels(
     """The labels of ``gnn-assoll``'s best hypothesis (:class:`GnnAssoLL`) when every cluster of
     the marginals ``m`` is a star or has no pair (width <= 1), else None (also for P_D = 1 or
     beta_FD = beta_NT = 0, where GnnAssoLL explains what is impossible, and with detection
-    scores, whose per-detection densities GnnAssoLL handles).
+    scores or a birth model, whose per-detection densities GnnAssoLL handles).
 
     A star's hypotheses are "no pair" and one per edge, so its best is the edge of least
     truncated-matrix cost d2_AssoLL - (-2 ln(1 - P_D)) (the first on a tie) if that is below an
     unassigned detection's cost min(-2 ln beta_FD, -2 ln beta_NT), else no pair; an unassigned
     detection is labelled false or new as GnnAssoLL labels it.
     """
-    if (m.width.size and int(m.width.max()) > 1) or pairs.log_false is not None:
+    if (
+        (m.width.size and int(m.width.max()) > 1)
+        or pairs.log_false is not None
+        or pairs.log_new is not None
+    ):
         return None  # (per-detection densities: GnnAssoLL's own path)
     miss = neg2_log(1.0 - params.p_d)
     false, new = neg2_log(params.beta_fd), neg2_log(params.beta_nt)

@@ -75,6 +75,9 @@ class ScanPairs:
         model's S_j, :func:`tracker.filters.imm.update`).
     log_false : float array (N_D,) or None
         Every detection's ln(beta_FD,j / beta_FD) from its score (None: none).
+    log_new : float array (N_D,) or None
+        Every detection's ln(beta_NT,j / beta_NT) from a new target's state prior
+        (:mod:`tracker.lifecycle.birth`; None: none).
     log_lik : float array (M,) or None
         IMM pairs (:mod:`tracker.association.imm_pairs`): the mixture log-likelihood
         ln sum_j c_j N(z; z_j, S_j) of each pair, which replaces the single Gaussian's
@@ -100,6 +103,7 @@ class ScanPairs:
     log_false: NDArray[np.float64] | None = None
     log_lik: NDArray[np.float64] | None = None
     d2_gate: NDArray[np.float64] | None = None
+    log_new: NDArray[np.float64] | None = None
 
     @property
     def size(self) -> int:
@@ -204,6 +208,7 @@ class ScanPairs:
             ),
             log_lik=None if self.log_lik is None else self.log_lik[keep],
             d2_gate=None if self.d2_gate is None else self.d2_gate[keep],
+            log_new=self.log_new if self.log_new is None or dets is None else self.log_new[dets],
         )
 
     def with_log_false(self, log_false: NDArray[np.float64]) -> ScanPairs:
@@ -211,6 +216,19 @@ class ScanPairs:
         (:mod:`tracker.lifecycle.confidence`)."""
         # a new frozen instance of the same fields (dataclasses.replace costs twice as much)
         return _made_pairs(**{**vars(self), "log_false": np.asarray(log_false, dtype=float)})
+
+    def with_log_new(self, log_new: NDArray[np.float64]) -> ScanPairs:
+        """These pairs with every detection's ln(beta_NT,j / beta_NT) (N_D,), from a new
+        target's state prior (:mod:`tracker.lifecycle.birth`)."""
+        return _made_pairs(**{**vars(self), "log_new": np.asarray(log_new, dtype=float)})
+
+    def new_costs(self, beta_nt: float) -> NDArray[np.float64]:
+        """-2 ln beta_NT,j of every detection (N_D,): -2 ln beta_NT where no birth model says
+        more (+inf where beta_NT,j = 0)."""
+        new = math.inf if beta_nt <= 0.0 else -2.0 * math.log(beta_nt)
+        if self.log_new is None:
+            return np.full(self.n_dets, new)
+        return new - 2.0 * self.log_new
 
     def false_costs(self, beta_fd: float) -> NDArray[np.float64]:
         """-2 ln beta_FD,j of every detection (N_D,): -2 ln beta_FD where no score says more."""
@@ -224,7 +242,10 @@ class ScanPairs:
         density of a detection no track explains and lambda = beta_FD + beta_NT: added to a
         pair's -2 ln-likelihood it gives a strategy with one unassigned density lambda (jpda,
         the mht) each detection's own (every hypothesis holds every detection once, so a
-        factor per detection changes no ranking). None without scores."""
+        factor per detection changes no ranking). With a birth model (:attr:`log_new`)
+        lambda_j = beta_FD,j + beta_NT,j. None without scores and without a birth model."""
+        if self.log_new is not None:
+            return _unassigned_shift(beta_fd, beta_nt, self.log_false, self.log_new)
         if self.log_false is None:
             return None
         lam = beta_fd + beta_nt
@@ -311,7 +332,24 @@ class ScanPairs:
 
 
 #: The fields of :class:`ScanPairs` that default to None.
-_PAIR_DEFAULTS = dict.fromkeys(("white", "chol", "log_false", "log_lik", "d2_gate"))
+_PAIR_DEFAULTS = dict.fromkeys(("white", "chol", "log_false", "log_lik", "d2_gate", "log_new"))
+
+
+@np.errstate(divide="ignore")
+def _unassigned_shift(
+    beta_fd: float,
+    beta_nt: float,
+    log_false: NDArray[np.float64] | None,
+    log_new: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """:meth:`ScanPairs.unassigned_shift` with each detection's beta_NT,j = beta_NT
+    exp(``log_new``) (and beta_FD,j = beta_FD exp(``log_false``) when given), in the log
+    domain: 2 (ln(beta_FD,j + beta_NT,j) - ln(beta_FD + beta_NT))."""
+    ln_fd = math.log(beta_fd) if beta_fd > 0.0 else -math.inf
+    ln_nt = math.log(beta_nt) if beta_nt > 0.0 else -math.inf
+    fd_j = ln_fd if log_false is None else ln_fd + log_false
+    lam_j = np.logaddexp(fd_j, ln_nt + log_new)
+    return 2.0 * (lam_j - np.logaddexp(ln_fd, ln_nt))
 
 
 def _made_pairs(**fields: object) -> ScanPairs:

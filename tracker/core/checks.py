@@ -16,6 +16,7 @@ from tracker.errors import InputError
 from tracker.filters.imm import ImmModels
 from tracker.filters.motion import ConstantVelocity, MotionModel, check_motion_model
 from tracker.filters.state import StateLayout
+from tracker.lifecycle.birth import BirthModel
 from tracker.lifecycle.confidence import ScoreModel
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
@@ -167,6 +168,15 @@ def score_model(model: ScoreModel | None) -> ScoreModel | None:
     """None, or a score model (an object with ``log_ratio(scores)``)."""
     if model is not None:
         require(model, ("log_ratio",), "score_model", "a score model such as LogisticScore(...)")
+    return model
+
+
+def birth_model(model: BirthModel | None) -> BirthModel | None:
+    """None, or a birth model (an object with ``log_factor(scan)``)."""
+    if model is not None:
+        require(
+            model, ("log_factor",), "birth_model", "a birth model such as VelocityMixtureBirth(...)"
+        )
     return model
 
 

@@ -43,6 +43,7 @@ from tracker.filters.imm_likelihood import ImmProjection
 from tracker.filters.motion import MotionModel
 from tracker.filters.registry import make_filter
 from tracker.filters.state import StateLayout
+from tracker.lifecycle.birth import BirthModel, new_log_factor
 from tracker.lifecycle.confidence import ScoreModel, false_log_factor
 from tracker.linalg import symmetrize
 from tracker.pose import Pose
@@ -114,6 +115,12 @@ class Tracker:
         density beta_FD exp(-l(s)) (:mod:`tracker.lifecycle.confidence`), in the strategies'
         hypotheses and the score logic's increments. None (default): scores are carried along
         only.
+    birth_model : BirthModel or None
+        A new target's state prior, which turns each detection into its own new-target density
+        beta_NT,j (:mod:`tracker.lifecycle.birth`, e.g. ``VelocityMixtureBirth``: a report at
+        rest likelier new than one at speed), in the strategies' hypotheses (gnn-assoll's
+        new-track cost, jpda's and the mht's unassigned density) and the score logic's initial
+        score. None (default): beta_NT for every detection.
 
     One scan (docs/architecture.md, "One scan"): the confirmed tracks take their detections
     first, under the strategy's hypotheses (one for ``gnn-*``, K per cluster for ``mht``), and
@@ -138,6 +145,7 @@ class Tracker:
         filter: str | Filter = "ekf",
         score_model: ScoreModel | None = None,
         reacquire: bool = True,
+        birth_model: BirthModel | None = None,
     ) -> None:
         self.motion: MotionModel | ImmModels = checks.motion_model(motion)
         self.imm: ImmModels | None = self.motion if isinstance(self.motion, ImmModels) else None
@@ -153,6 +161,7 @@ class Tracker:
         self.reacquire = checks.flag(reacquire, "reacquire")
         self.score_model = checks.score_model(score_model)
         checks.evidence_has_scores(self.lifecycle, self.score_model)
+        self.birth_model = checks.birth_model(birth_model)
         self._filter_spec = filter
         self.reset()
 
@@ -203,6 +212,7 @@ class Tracker:
             "reacquire": self.reacquire,
             "filter": self._filter_spec,
             "score_model": self.score_model,
+            "birth_model": self.birth_model,
         }
 
     def __repr__(self) -> str:
@@ -260,6 +270,9 @@ class Tracker:
         log_false = false_log_factor(self.score_model, scan.score, scan.size)
         if log_false is not None:  # each detection's own beta_FD (tracker.lifecycle.confidence)
             pairs = pairs.with_log_false(log_false)
+        log_new = new_log_factor(self.birth_model, scan)
+        if log_new is not None:  # each detection's own beta_NT (tracker.lifecycle.birth)
+            pairs = pairs.with_log_new(log_new)
         in_gate = pairs.gated(params.gate_probability)
         # 4a. the confirmed tracks take their detections, under the strategy's hypotheses
         plan = self.hypotheses.plan(in_gate.head(n_pool), params, predicted.id[:n_pool])
@@ -278,6 +291,8 @@ class Tracker:
             tracks, loglik = self._update(predicted, scan, pairs, plan, t_det, born, projections)
             if log_false is not None:  # the score logic's increments with each detection's l
                 _add_score_ratio(tracks, loglik, -log_false, len(tracks) - len(born))
+            if log_new is not None:  # the born rows' initial scores with each beta_NT,j
+                _add_birth_ratio(tracks, loglik, log_new, len(tracks) - len(born))
             self.lifecycle.update(tracks, loglik, params)
         except BaseException:
             if saved is not None:
@@ -542,6 +557,19 @@ def _add_score_ratio(
     evidence[hit] += l_hit
     evidence[n_kept:] = l_born
     tracks.evidence = evidence
+
+
+def _add_birth_ratio(
+    tracks: TrackSet, loglik: NDArray[np.float64], log_new: NDArray[np.float64], n_kept: int
+) -> None:
+    """Every row born from detection j (the rows from ``n_kept`` on) adds ln(beta_NT,j /
+    beta_NT) = ``log_new[j]`` to its log-likelihood (in place; nan, a row without a score
+    ratio, counts as 0), which the score logic adds to its initial score
+    (:class:`~tracker.lifecycle.score.ScoreLogic`): ln(beta_NT,j / beta_FD,j)."""
+    if len(tracks) == n_kept:
+        return
+    born = loglik[n_kept:]
+    loglik[n_kept:] = np.where(np.isnan(born), 0.0, born) + log_new[tracks.detection[n_kept:]]
 
 
 def _memory_of(initiation: Initiation) -> object | None:
