@@ -309,3 +309,25 @@ def test_without_a_birth_model_and_with_a_factor_of_one_the_tracks_are_the_old_o
     assert ids0 == ids1
     np.testing.assert_allclose(tr0.states, tr1.states, rtol=0, atol=1e-12)
     np.testing.assert_allclose([a.score for a in tr0], [b.score for b in tr1], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("strategy", ["gnn-assoll", "mht", "jpda"])
+def test_without_a_birth_gate_a_report_the_hypotheses_call_new_starts_a_track(strategy):
+    """A report at rest 30 m from a confirmed track under way: inside the track's birth gate,
+    so it starts nothing with one (and the track, whose likelihood is below beta_NT,j, does
+    not take it either); with birth_gate=None it starts a track."""
+    from tracker.core.decision import STARTED, UNUSED
+
+    z = np.array([30.0, 1.0, 0.0, 0.0])
+    kinds = []
+    for gate in (0.9999, None):
+        t = Tracker(strategy=strategy, params=P, birth_model=BIRTH, birth_gate=gate)
+        t.start_confirmed(
+            0.0, np.array([[0.0, 0.0, 1.0, 0.0]]), np.diag([400.0, 400.0, 0.5, 0.5])[None]
+        )
+        t.step(1.0, [Detection(z, R4, XY_VXVY, 1.0)])
+        kinds.append(int(t.last_decision.det_kind[0]))
+    assert kinds == [UNUSED, STARTED]
+    with pytest.raises(InputError) as e:
+        Tracker(birth_gate=0.0)
+    assert e.value.where == "birth_gate"

@@ -121,10 +121,12 @@ def start_tracks(value: StartTracks) -> StartTracks:
     return value
 
 
-def birth_gate(value: float) -> float:
-    """A probability in (0, 1]."""
+def birth_gate(value: float | None) -> float | None:
+    """A probability in (0, 1], or None (no birth gate)."""
+    if value is None:
+        return None
     if isinstance(value, bool) or not (isinstance(value, int | float) and 0.0 < value <= 1.0):
-        raise InputError(f"must be a probability in (0, 1], got {value!r}", "birth_gate")
+        raise InputError(f"must be a probability in (0, 1] or None, got {value!r}", "birth_gate")
     return float(value)
 
 

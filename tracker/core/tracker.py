@@ -90,12 +90,16 @@ class Tracker:
         detection alike: false when beta_FD > beta_NT, so following the label alone starts no
         track in clutter denser than the births; by default the tentative track carries the
         doubt and the track logic decides).
-    birth_gate : float
+    birth_gate : float or None
         A detection inside this chi-square gate (probability, at least the assignment gate's) of
         a confirmed track that got no detection in the scan starts no track (default 0.9999): a
         target's own detection that fell just outside the assignment gate must not start a
         duplicate of its track. A confirmed track that got a detection excludes nothing (a
         target gives at most one detection per scan), so a target next to it can start one.
+        None: no birth gate, a detection that the hypotheses leave unexplained starts a track
+        wherever it is (and no re-acquisition): whether it is new is the hypotheses'
+        comparison of the track's likelihood with beta_NT,j alone, for a birth model
+        (``birth_model``) whose beta_NT,j says where new targets are likely (docs/lifecycle.md).
     reacquire : bool
         Under a single-hypothesis strategy (``gnn-maha``, ``gnn-assoll``, a registered strategy
         without hypotheses of its own), a confirmed track that the best assignment leaves
@@ -141,7 +145,7 @@ class Tracker:
         filter_backend: FilterBackend = "batched",
         strategy_options: dict | None = None,
         start_tracks: StartTracks = "unassigned",
-        birth_gate: float = 0.9999,
+        birth_gate: float | None = 0.9999,
         filter: str | Filter = "ekf",
         score_model: ScoreModel | None = None,
         reacquire: bool = True,
@@ -258,7 +262,8 @@ class Tracker:
             self._tracks, self.time, time, detections, self.motion, self.filter, pose
         )
         # 3. pairs, gated once at the wider of the assignment and birth gates
-        wide = max(params.gate_probability, self.birth_gate)
+        gate = self.birth_gate
+        wide = params.gate_probability if gate is None else max(params.gate_probability, gate)
         try:
             if self.imm is None:
                 pairs = scan_pairs(predicted.x, predicted.P, scan, wide, filter=self.filter)
@@ -276,9 +281,9 @@ class Tracker:
         in_gate = pairs.gated(params.gate_probability)
         # 4a. the confirmed tracks take their detections, under the strategy's hypotheses
         plan = self.hypotheses.plan(in_gate.head(n_pool), params, predicted.id[:n_pool])
-        if self.reacquire and isinstance(self.hypotheses, OneHypothesis):
+        if self.reacquire and gate is not None and isinstance(self.hypotheses, OneHypothesis):
             # 4a'. a confirmed track left without a detection takes one inside its birth gate
-            plan = reacquire_missed(self.strategy, plan, pairs, params, self.birth_gate)
+            plan = reacquire_missed(self.strategy, plan, pairs, params, gate)
         free = plan.free()
         # 4b. the tentative tracks take theirs from the detections left over
         t_det, t_label = self._tentative(in_gate, params, free, n_pool, n_tent)
@@ -339,6 +344,8 @@ class Tracker:
         confirmed track that the best hypothesis leaves without a detection (a track that has
         its detection cannot have another: a target gives at most one detection per scan)."""
         left = free[t_label == NEW_TRACK] if self.start_tracks == "new-track" else free[t_label < 0]
+        if self.birth_gate is None:  # no birth gate: every detection left starts a track
+            return initiate_tracks(self.initiation, scan, left, self._next_id, self.imm)
         missed = plan.src[plan.best & (plan.det < 0)]
         candidates = pairs.outside_gates(missed, left)
         return initiate_tracks(self.initiation, scan, candidates, self._next_id, self.imm)
