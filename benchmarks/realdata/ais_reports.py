@@ -2,7 +2,7 @@
 
     python benchmarks/realdata/ais_reports.py [--strategies gnn-maha,gnn-assoll,mht,jpda]
         [--windows 1,10] [--budget 300] [--check gnn-assoll] [--motion imm|cv] [--tune]
-        [--md FILE] [--save FILE.npz]
+        [--tune-birth] [--birth-rest W] [--birth-rest-std S] [--md FILE] [--save FILE.npz]
 
 What it measures: 18,620 AIS position reports of 91 ships over 84 minutes
 (``../shared/realdata/stonesoup_demos/SolentAIS_20160112_130211.csv``, read with
@@ -78,6 +78,32 @@ causal, so the first-half columns of the full runs are the first-half runs):
   report of 235012040 at 37 s: ln of the mixture density -28.8 against ln(beta_NT / P_D)
   -33.3, the track 320 m away). On the first half, three models: 0.955 / 0.973 with the first
   reports' density against 0.952 / 0.967;
+* a birth model (:class:`tracker.lifecycle.birth.VelocityMixtureBirth`, ``Tracker(birth_model=
+  ...)``): a new ship's velocity is "at rest", N(0, 0.1^2 I) m/s, with weight 0.25 and uniform
+  over the 900 (m/s)^2 with weight 0.75, so each report has its own beta_NT,j = beta_NT (0.75 +
+  0.25 x 900 N(v; 0, 0.1^2 I + R_v)): 1,800 times beta_NT for a report at rest (R_v = 0.1^2 I),
+  0.75 times for one under way. Without it a moored ship's first report (v = 0 +- 0.1 m/s) was
+  no likelier new than any and went into a neighbour's broad tentative track
+  (docs/surveillance.md). Chosen on the first half with ``--tune-birth`` (gnn-assoll, report by
+  report, the configuration above; weights 0.25, 0.5, 0.75, 0.9 times std 0.1, 0.3 m/s, and no
+  model): the best mean of purity and completeness, 0.25 / 0.1 m/s at 0.972 / 0.974 (no model:
+  0.955 / 0.973; ID switches 65 against 149), which also has the best smaller of the two. The
+  larger weights raise purity (0.979 / 0.961 at 0.9 / 0.1) and cost completeness; std 0.3 m/s
+  was worse than 0.1 at the weights 0.25 and 0.5. The first half's first reports (84 ships)
+  are at rest for 58, but most of them are the ships present at the start, not new ones.
+  ``--birth-rest 0`` leaves the model out. ``--free-births`` drops the birth gate with it
+  (``Tracker(birth_gate=None)``; not for gnn-maha), a change made after the whole recording
+  had been scored with the model: traced there under gnn-assoll, 453 reports (260 at rest,
+  against 15 without the model) updated no track and started none: each lay inside the birth
+  gate of a confirmed track without a report, whose likelihood the report's beta_NT,j beat, so
+  the hypothesis labelled it new and the gate refused the track (123 inside its own ship's
+  moored track, whose prediction had spread; 330 inside another ship's). Two changes were
+  tried on the first half: no birth gate, 0.972 / 0.979 (ID switches 98, fragmentations 0,
+  against 0.972 / 0.974, 65 and 17 with the gate), and such a report re-acquired by the
+  missed track with new impossible inside its gate, 0.953 / 0.968 (185 ID switches). The
+  first scores better on the first half but worse on the whole recording (docs/surveillance.md:
+  a moored ship's report beats its own spread track and starts a duplicate that takes over),
+  so it is not the default;
 * ``ScoreLogic.from_params`` (Wald alpha 1e-6, beta 1e-3: confirmation after two reports)
   inside ``CovarianceLimit`` (1e7 m^2): a time-based deletion (the engine's logics count
   scans, not seconds); 1e5 was no better on the first half (0.959 / 0.957);
@@ -89,7 +115,9 @@ Every value above was chosen on the first half of the recording's time (``--tune
 that grid; the choice: the best mean of purity and completeness, 3 m / 8 m at 0.958 / 0.969,
 where 2 m / 10 m had the best smaller of the two, 0.961 / 0.961), then the whole recording
 scored; the third IMM model and the first reports' density (``first_reports``) were added
-after that (above).
+after that (above). The birth model's weight and std were then chosen on the first half alone
+(``--tune-birth``), with everything else as it was, before the whole recording was scored
+with it; ``--free-births`` came after that whole-recording run (above).
 
 The script also prints, from the identities (never shown to the tracker), how many reports
 have another ship nearer than 15 / 30 / 50 m at their time: 8 % / 14 % / 20 %, ships alongside
@@ -115,6 +143,7 @@ from tracker.filters.imm import ImmModels
 from tracker.filters.measurement import XY_VXVY
 from tracker.formats.surveillance import read_ais_csv
 from tracker.geodetic import LocalFrame
+from tracker.lifecycle.birth import VelocityMixtureBirth
 from tracker.lifecycle.history import CovarianceLimit
 from tracker.lifecycle.one_point import OnePointInitiation
 from tracker.lifecycle.score import ScoreLogic
@@ -153,6 +182,15 @@ class Config:
     #: births_per_scan divided by P_D, which from_rates multiplies back in (False: 91 births
     #: per file each detected with the per-scan P_D, the density before)
     first_reports: bool = True
+    #: a new ship's velocity prior (tracker.lifecycle.birth.VelocityMixtureBirth): weight
+    #: ``birth_rest`` on "at rest", N(0, birth_rest_std^2 I), the rest uniform over
+    #: ``velocity_volume`` as beta_NT assumes (0: no birth model, beta_NT for every report)
+    birth_rest: float = 0.25
+    birth_rest_std: float = 0.1  # m/s
+    #: with the birth model, True (``--free-births``): no birth gate (Tracker(birth_gate=
+    #: None)), a report the hypotheses leave unexplained starts a track wherever it is; gnn-maha,
+    #: whose assignment reads no density, keeps the gate. False: the gate ``gate``
+    free_births: bool = False
 
 
 @dataclass(frozen=True)
@@ -235,13 +273,20 @@ def make_tracker(strategy: str, cfg: Config, n_scans: int, duration: float, area
         gate_probability=cfg.gate,
     )
     logic = CovarianceLimit(ScoreLogic.from_params(params), cfg.max_var)
+    birth = None
+    if cfg.velocity and cfg.birth_rest > 0.0:
+        birth = VelocityMixtureBirth(cfg.velocity_volume, (cfg.birth_rest,), (cfg.birth_rest_std,))
+    # no birth gate where the hypotheses weigh beta_NT,j against the track (not gnn-maha's
+    # Mahalanobis assignment, which reads no density)
+    free = birth is not None and cfg.free_births and strategy != "gnn-maha"
     return Tracker(
+        birth_model=birth,
         motion=motion_of(cfg),
         strategy=strategy,
         params=params,
         lifecycle=logic,
         initiation=OnePointInitiation(position_std=1000.0, velocity_std=cfg.velocity_std),
-        birth_gate=cfg.gate,
+        birth_gate=None if free else cfg.gate,
     )
 
 
@@ -338,6 +383,15 @@ def main(argv=None):
         help="strategies whose tiny-window run is compared with report by report",
     )
     ap.add_argument("--tune", action="store_true", help="the first-half grid (gnn-assoll)")
+    ap.add_argument(
+        "--tune-birth", action="store_true", help="the first-half grid of the birth model"
+    )
+    ap.add_argument("--tune-strategy", default="gnn-assoll", help="the strategy of --tune-birth")
+    ap.add_argument("--birth-weights", default="0.25,0.5,0.75,0.9")
+    ap.add_argument("--birth-stds", default="0.1,0.3")
+    ap.add_argument("--birth-rest", type=float, help="the birth model's weight at rest (0: none)")
+    ap.add_argument("--birth-rest-std", type=float, help="the birth model's std at rest [m/s]")
+    ap.add_argument("--free-births", action="store_true", help="no birth gate with the birth model")
     ap.add_argument("--md", type=Path, help="also write the tables to this file")
     ap.add_argument("--save", type=Path, help="save every run's track ids (.npz)")
     ap.add_argument("--motion", choices=("imm", "cv"), default="imm")
@@ -376,6 +430,53 @@ def main(argv=None):
     cfg = Config() if args.motion == "imm" else Config(motion="cv", q=1e-2)
     if args.positions_only:
         cfg = replace(cfg, velocity=False)
+    if args.birth_rest is not None:
+        cfg = replace(cfg, birth_rest=args.birth_rest)
+    if args.birth_rest_std is not None:
+        cfg = replace(cfg, birth_rest_std=args.birth_rest_std)
+    if args.free_births:
+        cfg = replace(cfg, free_births=True)
+
+    if args.tune_birth:
+        first = t < half
+        tf, sf = t[first], ships.take(first)
+        scans = scans_reports(tf)
+        # the first reports of the ships that appear in the first half, at rest or not (the
+        # identities used to choose the prior's weight only, as the position errors above)
+        _, first_idx = np.unique(ident[first], return_index=True)
+        spd = np.nan_to_num(sf.speed[first_idx], nan=np.inf)
+        say(
+            f"\nfirst half: {first_idx.size} ships, {int((spd < cfg.rest_speed).sum())} of them"
+            f" first at rest (< {cfg.rest_speed:g} m/s)"
+        )
+        say("\nfirst-half grid of the birth model, gnn-assoll, report by report\n")
+        say(
+            "| at rest: weight | std [m/s] | birth gate | purity | completeness | IDSW | frag"
+            " | tracks | wall [s] |"
+        )
+        say("|---|---|---|---|---|---|---|---|---|")
+        # the weights and stds with the birth gate, then the chosen one without it (--free-births)
+        grid = [replace(cfg, birth_rest=0.0)] + [
+            replace(cfg, birth_rest=w, birth_rest_std=sd, free_births=False)
+            for w in (float(x) for x in args.birth_weights.split(","))
+            for sd in (float(x) for x in args.birth_stds.split(","))
+        ]
+        grid.append(replace(cfg, free_births=True))
+        for c in grid:
+            ids, made, wall = run(
+                args.tune_strategy, c, tf, measurements(sf, frame, c), scans, area
+            )
+            sc = identity_scores(ident[first], ids, tf)
+            say(
+                f"| {c.birth_rest:g} | {c.birth_rest_std:g}"
+                f" | {'no' if c.birth_rest > 0 and c.free_births else 'yes'}"
+                f" | {sc.overall_purity:.4f}"
+                f" | {sc.overall_completeness:.4f} | {sc.total_id_switches}"
+                f" | {sc.total_fragmentations} | {made} | {wall:.1f} |"
+            )
+        if args.md:
+            args.md.write_text("\n".join(out) + "\n")
+        return
 
     if args.tune:
         first = t < half
@@ -389,7 +490,9 @@ def main(argv=None):
         )
         say("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         # the two models and the density of new ships the first half chose from
-        two = replace(cfg, q_turn=None, sojourn=(3600.0, 600.0), first_reports=False)
+        two = replace(
+            cfg, q_turn=None, sojourn=(3600.0, 600.0), first_reports=False, birth_rest=0.0
+        )
         old = replace(two, velocity=False, r_rest=10.0, r_way=10.0, sojourn=(300.0, 60.0))
         grid = [
             old,  # the positions-only configuration before the velocity measurement
@@ -405,8 +508,9 @@ def main(argv=None):
             replace(two, max_var=1e5),
             replace(two, motion="cv", q=1e-2),
             # added after the whole recording was scored (the module docstring): the third
-            # model, then the first reports' density
-            replace(cfg, first_reports=False),
+            # model, then the first reports' density, then the birth model (--tune-birth)
+            replace(cfg, first_reports=False, birth_rest=0.0),
+            replace(cfg, birth_rest=0.0),
             cfg,
         ]
         for c in grid:
@@ -414,6 +518,7 @@ def main(argv=None):
             sc = identity_scores(ident[first], ids, tf)
             say(
                 f"| {c.motion}{', first reports' if c.first_reports else ''}"
+                f"{f', birth {c.birth_rest:g} / {c.birth_rest_std:g}' if c.birth_rest else ''}"
                 f" | {'yes' if c.velocity else 'no'} | {c.r_rest:g} / {c.r_way:g}"
                 f" | {' / '.join(f'{x:g}' for x in c.sojourn)} | {c.q:g}"
                 f"{'' if c.q_turn is None else f' ({c.q_turn:g})'} |"
@@ -442,7 +547,13 @@ def main(argv=None):
         )
         + f" initiation velocity std {cfg.velocity_std:g} m/s,"
         f" score logic (Wald 1e-6 / 1e-3) with P_D per scan from a {cfg.silence:g} s silence,"
-        f" CovarianceLimit {cfg.max_var:g} m^2, gate = birth gate {cfg.gate}"
+        f" CovarianceLimit {cfg.max_var:g} m^2, gate = birth gate {cfg.gate}, "
+        + (
+            f"birth model: weight {cfg.birth_rest:g} at rest (std {cfg.birth_rest_std:g} m/s)"
+            + (", no birth gate (but gnn-maha)" if cfg.free_births else "")
+            if cfg.velocity and cfg.birth_rest > 0.0
+            else "no birth model"
+        )
     )
     for name, scans in modes:
         multi = 0
