@@ -331,3 +331,63 @@ def test_without_a_birth_gate_a_report_the_hypotheses_call_new_starts_a_track(st
     with pytest.raises(InputError) as e:
         Tracker(birth_gate=0.0)
     assert e.value.where == "birth_gate"
+
+
+SCENARIO = """\
+name: births
+seed: 3
+timing: {frames: 5, dt: 1.0}
+region: {x: [-1000, 1000], y: [-1000, 1000]}
+targets:
+  - {state: [0, 0, 1, 0], motion: {q: 0.01}}
+sensors:
+  - name: radar
+    model: H1
+    p_d: 0.9
+    noise: {R: [[25, 0], [0, 25]]}
+tracker:
+  strategy: gnn-assoll
+BIRTH
+"""
+
+
+def test_a_scenario_tracker_takes_a_birth_model_and_no_birth_gate():
+    """``tracker.birth_model`` and ``tracker.birth_gate: null`` reach the Tracker; a mistake is
+    a ScenarioError naming the key."""
+    from tracker.errors import ScenarioError
+    from tracker.runner.build import build_tracker
+    from tracker.simulation.scenario import scenario_from_text
+
+    def built(text):
+        return build_tracker(scenario_from_text(SCENARIO.replace("BIRTH\n", text)))
+
+    t = built(
+        "  birth_model: {velocity_mixture: {velocity_volume: 900, weights: [0.2, 0.3],"
+        " stds: [0.1, 2.0], means: [[0, 0], [4, -3]]}}\n  birth_gate: null\n"
+    )
+    assert t.birth_model == VelocityMixtureBirth(
+        900.0, (0.2, 0.3), (0.1, 2.0), means=((0.0, 0.0), (4.0, -3.0))
+    )
+    assert t.birth_gate is None
+    plain = built("")
+    assert plain.birth_model is None and plain.birth_gate == 0.9999
+    for text, key in (
+        (
+            "  birth_model: {velocity_mixture: {velocity_volume: 900, weights: [0.7, 0.6],"
+            " stds: [0.1, 1.0]}}\n",
+            "weights",
+        ),
+        (
+            "  birth_model: {velocity_mixture: {velocity_volume: 0, weights: [0.5],"
+            " stds: [0.1]}}\n",
+            "velocity_volume",
+        ),
+        (
+            "  birth_model: {velocity_mixture: {velocity_volume: 900, weights: [0.5],"
+            " stds: [0.1, 0.2]}}\n",
+            "stds",
+        ),
+        ("  birth_model: {gaussian: {}}\n", "gaussian"),
+    ):
+        with pytest.raises(ScenarioError, match=key):
+            built(text)

@@ -26,6 +26,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from tracker.config.birth_model import parse_birth_model
 from tracker.config.imm_section import parse_imm
 from tracker.config.initial_tracks import InitialTracksSpec, parse_initial_tracks
 from tracker.config.lifecycle import parse_initiation
@@ -45,6 +46,7 @@ from tracker.filters.motion import (
 )
 from tracker.filters.registry import FILTER_NAMES
 from tracker.filters.state import CV_2D, StateLayout
+from tracker.lifecycle.birth import BirthModel
 from tracker.lifecycle.confidence import ScoreModel
 from tracker.lifecycle.history import HistoryLogic
 from tracker.lifecycle.initiation import OnePointInitiation
@@ -80,12 +82,14 @@ class TrackerSpec:
     lifecycle: TrackLogic = field(default_factory=HistoryLogic)
     initiation: Initiation = field(default_factory=OnePointInitiation)
     start_tracks: StartTracks = "unassigned"
-    birth_gate: float = 0.9999
+    birth_gate: float | None = 0.9999
     #: a missed confirmed track takes a free detection inside its birth gate (Tracker reacquire)
     reacquire: bool = True
     initial_tracks: InitialTracksSpec | None = None
     #: how a detection's confidence enters the likelihood (tracker.config.score_model)
     score_model: ScoreModel | None = None
+    #: a new target's state prior, each detection's own beta_NT (tracker.config.birth_model)
+    birth_model: BirthModel | None = None
 
 
 def tracker_state(motion: MotionModel | ImmModels) -> StateLayout:
@@ -290,6 +294,7 @@ def parse_tracker(tr: Node, names: list[str], truth_state: StateLayout = CV_2D) 
             "reacquire",
             "initial_tracks",
             "score_model",
+            "birth_model",
         )
     )
     strategy_node = tr.child("strategy", "gnn-maha")
@@ -316,7 +321,11 @@ def parse_tracker(tr: Node, names: list[str], truth_state: StateLayout = CV_2D) 
         start_tracks=tr.child("start_tracks", "unassigned").string(  # type: ignore[arg-type]
             ("unassigned", "new-track")
         ),
-        birth_gate=tr.child("birth_gate", 0.9999).number(0.0, 1.0, low_open=True),
+        birth_gate=(
+            None
+            if tr.child("birth_gate", 0.9999).value is None
+            else tr.child("birth_gate", 0.9999).number(0.0, 1.0, low_open=True)
+        ),
         reacquire=tr.child("reacquire", True).boolean(),
         initial_tracks=(
             parse_initial_tracks(tr.child("initial_tracks"), names, truth_state.dim)
@@ -324,4 +333,5 @@ def parse_tracker(tr: Node, names: list[str], truth_state: StateLayout = CV_2D) 
             else None
         ),
         score_model=parse_score_model(tr.child("score_model", None)),
+        birth_model=parse_birth_model(tr.child("birth_model", None)),
     )

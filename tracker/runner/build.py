@@ -69,6 +69,7 @@ def tracker_from_spec(
             reacquire = variant.reacquire
     kwargs.setdefault("filter", filter_name)
     kwargs.setdefault("score_model", getattr(spec, "score_model", None))
+    kwargs.setdefault("birth_model", getattr(spec, "birth_model", None))
     return Tracker(
         motion=motion,
         strategy=name,
