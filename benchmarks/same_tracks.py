@@ -80,7 +80,9 @@ def compare(path_a: str, path_b: str) -> int:
     runs = sorted({key.rsplit("|", 2)[0] for key in a.files})
     differ, worst = [], 0.0
     for run in runs:
-        frames = sorted({int(key.rsplit("|", 2)[1]) for key in a.files if key.startswith(run + "|")})
+        frames = sorted(
+            {int(key.rsplit("|", 2)[1]) for key in a.files if key.startswith(run + "|")}
+        )
         for k in frames:
             ids_a, ids_b = a[f"{run}|{k}|ids"], b[f"{run}|{k}|ids"]
             if ids_a.shape != ids_b.shape or np.any(ids_a != ids_b):
