@@ -30,7 +30,9 @@ Two ways of feeding an asynchronous stream to a scan engine:
 
 Tracker configuration (the defaults of ``Config``; ``--tune`` reruns the grid on the first
 half of the recording's time that chose them: gnn-assoll, report by report; the tracker is
-causal, so the first-half columns of the full runs are the first-half runs):
+causal, but its densities and P_D are per scan of the run tracked (below), so the first-half
+columns of the full runs are close to the first-half runs, not the same: with the birth model,
+0.970 / 0.968 against 0.972 / 0.974):
 
 * every report is a measurement of the position and the velocity (``xy-vxvy``,
   :data:`tracker.filters.measurement.XY_VXVY`): its speed and course over ground, turned
