@@ -370,14 +370,15 @@ class Tracker:
         rows = np.concatenate([plan.src, t_rows])
         # the plan's rows in order and the born ones, as new arrays (the update below writes
         # into them), the plan's rows with their detections and counters
+        detection = np.concatenate([plan.det, t_det])
         if _every_row(plan.src, n_pool):  # every predicted row, in order
             kept = predicted.copy(arrays=False)  # the counters below are new arrays
-            _take_detections(kept, np.concatenate([plan.det, t_det]), scan)
+            _take_detections(kept, detection, scan)
             tracks = kept.concat(born)
         else:
             tracks = predicted.select_concat(rows, born)
             kept = tracks.select(slice(0, rows.size))  # views of the kept rows
-            _take_detections(kept, np.concatenate([plan.det, t_det]), scan)
+            _take_detections(kept, detection, scan)
             tracks.write_rows(slice(0, rows.size), kept)
         n_b = len(born)
         none = filled(n_b, -1, np.intp)  # the born rows: no predicted row, no detection
