@@ -391,3 +391,24 @@ def test_a_scenario_tracker_takes_a_birth_model_and_no_birth_gate():
     ):
         with pytest.raises(ScenarioError, match=key):
             built(text)
+
+
+def test_a_runs_summary_records_its_birth_model_and_birth_gate():
+    """summary.json's settings name the birth model (its repr, null without one), the birth
+    gate (null for none), the filter and the score model, so that a run says what made it."""
+    from tracker.runner.run import run_scenario
+    from tracker.simulation.scenario import scenario_from_text
+
+    def settings(text):
+        scenario = scenario_from_text(SCENARIO.replace("BIRTH\n", text))
+        return run_scenario(scenario).summary()["settings"]
+
+    s = settings(
+        "  birth_model: {velocity_mixture: {velocity_volume: 900, weights: [0.25],"
+        " stds: [0.1]}}\n  birth_gate: null\n"
+    )
+    assert s["birth_model"] == repr(VelocityMixtureBirth(900.0, (0.25,), (0.1,)))
+    assert s["birth_gate"] is None
+    assert s["filter"] == "ekf" and s["score_model"] is None
+    plain = settings("")
+    assert plain["birth_model"] is None and plain["birth_gate"] == 0.9999

@@ -404,6 +404,14 @@ def _settings(scenario: Scenario) -> dict[str, Any]:
         "beta_fd": {k: v.beta_fd for k, v in per_sensor.items()},
         "beta_nt": {k: v.beta_nt for k, v in per_sensor.items()},
         "motion": repr(spec.motion),
+        "filter": spec.filter,
         "lifecycle": repr(spec.lifecycle),
         "initiation": repr(spec.initiation),
+        "score_model": _repr_or_none(spec.score_model),
+        "birth_model": _repr_or_none(spec.birth_model),
     }
+
+
+def _repr_or_none(component: object | None) -> str | None:
+    """A component's repr for summary.json, null where there is none."""
+    return None if component is None else repr(component)
