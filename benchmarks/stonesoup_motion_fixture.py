@@ -16,10 +16,10 @@ ours in the test. Stone Soup orders a state by axis (``[x, vx, y, vy]``), we by 
 
 The parameters are chosen where Stone Soup's own arithmetic keeps its digits (its Singer F and Q
 and its KnownTurnRate F cancel catastrophically for small alpha dt and omega dt: with
-alpha dt = 0.005 its Singer Q is off by 1e-11 relative): alpha dt >= 0.1 and |omega dt| >= 0.05
-for every dt below, so that the comparison to 1e-12 relative compares the models, not Stone
-Soup's rounding. Small alpha dt and omega dt are tested against high-precision references in
-the test instead.
+alpha dt = 0.005 its Singer Q is off by 1e-11 relative): alpha dt >= 0.1, the
+Ornstein-Uhlenbeck k dt >= 0.05 and |omega dt| >= 0.05 for every dt below, so that the
+comparison to 1e-12 relative compares the models, not Stone Soup's rounding. Small alpha dt,
+k dt and omega dt are tested against high-precision references in the tests instead.
 """
 
 from __future__ import annotations
@@ -56,6 +56,9 @@ CASES: tuple[dict[str, Any], ...] = (
     {"name": "singer_x", "kind": "singer", "alpha": 1.0, "q": 0.8, "axes": "x"},
     {"name": "singer_xy", "kind": "singer", "alpha": 2.5, "q": 3.0, "axes": "xy"},
     {"name": "singer_xyz", "kind": "singer", "alpha": 1.5, "q": 0.2, "axes": "xyz"},
+    {"name": "ou_x", "kind": "ou", "k": 0.5, "q": 0.9, "axes": "x"},
+    {"name": "ou_xy", "kind": "ou", "k": 2.0, "q": 1.7, "axes": "xy"},
+    {"name": "ou_xyz", "kind": "ou", "k": 1.2, "q": 0.3, "axes": "xyz"},
     {"name": "ktr_ccw", "kind": "ktr", "omega": 0.6, "q": [0.5, 0.5]},
     {"name": "ktr_cw", "kind": "ktr", "omega": -1.1, "q": [0.2, 1.7]},
     {"name": "ct", "kind": "ct", "q": [0.5, 0.9], "q_omega": 0.01},
@@ -93,7 +96,7 @@ def stonesoup_model(spec: dict[str, Any]) -> tuple[Any, list[str], bool]:
     from stonesoup.models.transition.nonlinear import ConstantTurn
 
     kind = spec["kind"]
-    if kind in ("cv", "ca", "singer"):
+    if kind in ("cv", "ca", "singer", "ou"):
         models, names = [], []
         for a in spec["axes"]:
             if kind == "cv":
@@ -102,6 +105,11 @@ def stonesoup_model(spec: dict[str, Any]) -> tuple[Any, list[str], bool]:
             elif kind == "ca":
                 models.append(ssl.ConstantAcceleration(noise_diff_coeff=spec["q"]))
                 names += [a, "v" + a, "a" + a]
+            elif kind == "ou":
+                models.append(
+                    ssl.OrnsteinUhlenbeck(noise_diff_coeff=spec["q"], damping_coeff=spec["k"])
+                )
+                names += [a, "v" + a]
             else:
                 models.append(ssl.Singer(damping_coeff=spec["alpha"], noise_diff_coeff=spec["q"]))
                 names += [a, "v" + a, "a" + a]

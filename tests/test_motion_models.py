@@ -26,6 +26,7 @@ from tracker.filters.motion import (
     CoordinatedTurn,
     KnownTurnRate,
     LinearMotion,
+    OrnsteinUhlenbeck,
     Singer,
     check_motion_model,
     cv_noise_gain,
@@ -60,6 +61,8 @@ def ours(spec):
         return ConstantAcceleration(q=spec["q"], axes=spec["axes"])
     if kind == "singer":
         return Singer(alpha=spec["alpha"], q=spec["q"], axes=spec["axes"])
+    if kind == "ou":
+        return OrnsteinUhlenbeck(k=spec["k"], q=spec["q"], axes=spec["axes"])
     if kind == "ktr":
         return KnownTurnRate(omega=spec["omega"], q=tuple(spec["q"]))
     if kind == "ct":
@@ -235,6 +238,7 @@ def test_state_orders():
         ConstantAcceleration(q=1): "x y vx vy ax ay",
         ConstantAcceleration(q=1, axes="xyz"): "x y z vx vy vz ax ay az",
         Singer(0.5, 1.0, axes="x"): "x vx ax",
+        OrnsteinUhlenbeck(0.5, 1.0, axes="xyz"): "x y z vx vy vz",
         KnownTurnRate(0.1, 1.0): "x y vx vy",
         CoordinatedTurn(1.0, 0.01): "x y vx vy omega",
         Combined(ConstantVelocity(q=1, axes="x"), ConstantVelocity(q=1, axes="y")): "x vx y vy",
@@ -477,6 +481,8 @@ def _all_models():
         ConstantAcceleration(V=np.eye(3), axes="xyz"),
         Singer(0.2, 1.0),
         Singer(0.0, 1.0, axes="xyz"),
+        OrnsteinUhlenbeck(0.05, 1.0),
+        OrnsteinUhlenbeck(2.0, 0.3, axes="xyz"),
         KnownTurnRate(-0.4, (1.0, 2.0)),
         CoordinatedTurn(1.0, 0.01),
         Combined(ConstantVelocity(q=1, axes="x"), ConstantVelocity(q=1, axes="y")),

@@ -50,6 +50,7 @@ from tracker.filters.motion import (
     KnownTurnRate,
     LinearMotion,
     MotionModel,
+    OrnsteinUhlenbeck,
     Singer,
 )
 from tracker.filters.registry import make_filter
@@ -123,6 +124,7 @@ __all__ = [
     "RangeBearing",
     "ScenarioError",
     "ScoreLogic",
+    "OrnsteinUhlenbeck",
     "Singer",
     "StateLayout",
     "Track",

@@ -7,6 +7,7 @@ The tracker's motion model (``tracker.motion``) is its own, apart from the truth
     motion: {model: cv, q: 1}                   # constant velocity in the scenario's dimension
     motion: {model: ca, q: 0.1}                 # constant acceleration (white jerk)
     motion: {model: singer, tau: 20, sigma: 3}  # Singer (or alpha and q)
+    motion: {model: ou, tau: 60, sigma: 5}      # Ornstein-Uhlenbeck velocity (or k and q)
     motion: {model: turn, omega: 0.05, q: 1}    # coordinated turn at a known rate
     motion: {model: ct, q: 1, q_omega: 1.0e-4}  # coordinated turn, omega in the state
     motion: {model: combined, blocks: [{model: ct, q: 1, q_omega: 1.0e-4},
@@ -41,6 +42,7 @@ from tracker.filters.motion import (
     CoordinatedTurn,
     KnownTurnRate,
     MotionModel,
+    OrnsteinUhlenbeck,
     Singer,
     check_motion_model,
 )
@@ -107,11 +109,12 @@ def per_sensor(value: PerSensor, sensor: str) -> float | None:
 #: The tracker's filters by name (``tracker.filter``; tracker.filters.registry.make_filter).
 FILTERS = FILTER_NAMES
 #: The tracker's motion models by name (``tracker.motion.model``).
-MOTION_MODELS = ("cv", "ca", "singer", "turn", "ct", "combined")
+MOTION_MODELS = ("cv", "ca", "singer", "ou", "turn", "ct", "combined")
 _MOTION_KEYS = {
     "cv": ("model", "q", "V", "axes"),
     "ca": ("model", "q", "V", "axes"),
     "singer": ("model", "alpha", "tau", "q", "sigma", "axes"),
+    "ou": ("model", "k", "tau", "q", "sigma", "axes"),
     "turn": ("model", "omega", "q", "q_z"),
     "ct": ("model", "q", "q_omega", "q_z"),
     "combined": ("model", "blocks"),
@@ -165,6 +168,26 @@ def _q_pair(node: Node) -> float | tuple[float, float]:
     return q.number(0.0)
 
 
+def _rate_and_density(node: Node, rate: str, q_unit: str, sigma_unit: str) -> tuple[float, float]:
+    """A Gauss-Markov model's damping and noise density (Singer's ``alpha``, the
+    Ornstein-Uhlenbeck model's ``k``): ``rate`` [1/s] or ``tau`` [s] = 1/rate, and ``q`` or
+    the stationary std ``sigma`` (q = 2 rate sigma^2)."""
+    if node.has(rate) == node.has("tau"):
+        raise node.error(f"give exactly one of '{rate}' [1/s] or 'tau' [s] (tau = 1/{rate})")
+    if node.has("q") == node.has("sigma"):
+        raise node.error(
+            f"give exactly one of 'q' [{q_unit}] or 'sigma' [{sigma_unit}] (q = 2 {rate} sigma^2)"
+        )
+    if node.has("tau"):
+        value = 1.0 / node.child("tau").number(0.0, low_open=True)
+    else:
+        value = node.child(rate).number(0.0)
+    if node.has("sigma"):
+        sigma = node.child("sigma").number(0.0)
+        return value, 2.0 * value * sigma * sigma
+    return value, node.child("q").number(0.0)
+
+
 def parse_motion_model(node: Node, truth_state: StateLayout = CV_2D, whole: bool = True) -> Any:
     """The tracker's motion model of a ``tracker.motion`` mapping (module docstring), in a
     scenario whose truth has the state ``truth_state`` (constant velocity along its axes by
@@ -196,23 +219,12 @@ def parse_motion_model(node: Node, truth_state: StateLayout = CV_2D, whole: bool
         motion = _build(node, lambda: ConstantAcceleration(**kw, axes=axes))
     elif model == "singer":
         axes = _axes(node, axes_default)
-        if node.has("alpha") == node.has("tau"):
-            raise node.error("give exactly one of 'alpha' [1/s] or 'tau' [s] (tau = 1/alpha)")
-        if node.has("q") == node.has("sigma"):
-            raise node.error(
-                "give exactly one of 'q' [m^2/s^5] or 'sigma' [m/s^2] (q = 2 alpha sigma^2)"
-            )
-        if node.has("tau"):
-            tau = node.child("tau").number(0.0, low_open=True)
-            alpha = 1.0 / tau
-        else:
-            alpha = node.child("alpha").number(0.0)
-        if node.has("sigma"):
-            sigma = node.child("sigma").number(0.0)
-            q = 2.0 * alpha * sigma * sigma
-        else:
-            q = node.child("q").number(0.0)
+        alpha, q = _rate_and_density(node, "alpha", "m^2/s^5", "m/s^2")
         motion = _build(node, lambda: Singer(alpha=alpha, q=q, axes=axes))
+    elif model == "ou":
+        axes = _axes(node, axes_default)
+        k, q = _rate_and_density(node, "k", "m^2/s^3", "m/s")
+        motion = _build(node, lambda: OrnsteinUhlenbeck(k=k, q=q, axes=axes))
     elif model in ("turn", "ct"):
         q_xy = _q_pair(node)
         if model == "turn":

@@ -2,7 +2,8 @@
 
 * :mod:`~tracker.filters.state` -- a state's entries by name (:class:`StateLayout`).
 * :mod:`~tracker.filters.motion` -- motion models: constant velocity (the paper's appendix),
-  constant acceleration, Singer, coordinated turns, combined blocks, a user's linear model.
+  constant acceleration, Singer, Ornstein-Uhlenbeck velocity, coordinated turns, combined
+  blocks, a user's linear model.
 * :mod:`~tracker.filters.measurement` -- H1, H2, H11, xyz, any linear H, range-bearing,
   range-azimuth-elevation.
 * :mod:`~tracker.filters.gaussian` -- the Filter protocol and the (extended) Kalman filter;

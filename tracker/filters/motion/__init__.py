@@ -11,6 +11,8 @@ Built in (SI units; ``k`` is the number of axes of a model's ``axes`` string, e.
   discrete Wiener-process acceleration); state ``[positions, velocities, accelerations]``;
 * :class:`Singer` -- acceleration as a first-order Gauss-Markov process (Singer 1970); state as
   ConstantAcceleration's;
+* :class:`OrnsteinUhlenbeck` -- velocity as a first-order Gauss-Markov process (bounded
+  velocity spread over long coasts); state as ConstantVelocity's;
 * :class:`KnownTurnRate` -- coordinated turn at a known rate (linear); state ``[x, y, vx, vy]``;
 * :class:`CoordinatedTurn` -- coordinated turn with the turn rate in the state (nonlinear);
   state ``[x, y, vx, vy, omega]``;
@@ -27,7 +29,8 @@ One module a job: :mod:`~tracker.filters.motion.protocol` (:class:`MotionModel`,
 :func:`check_motion_model`), :mod:`~tracker.filters.motion.params` (the parameters' checks),
 :mod:`~tracker.filters.motion.base` (the F/Q memo and equality), and the models in
 :mod:`~tracker.filters.motion.constant` (constant velocity and acceleration),
-:mod:`~tracker.filters.motion.singer`, :mod:`~tracker.filters.motion.turn` (both turns),
+:mod:`~tracker.filters.motion.singer`, :mod:`~tracker.filters.motion.ornstein`,
+:mod:`~tracker.filters.motion.turn` (both turns),
 :mod:`~tracker.filters.motion.combined` and :mod:`~tracker.filters.motion.linear`
 (:class:`LinearMotion`).
 
@@ -58,6 +61,7 @@ from tracker.filters.motion.constant import (
     cv_transition,
 )
 from tracker.filters.motion.linear import LinearMotion
+from tracker.filters.motion.ornstein import OU_SERIES_BELOW, OrnsteinUhlenbeck, ou_terms
 from tracker.filters.motion.protocol import MotionModel, check_motion_model
 from tracker.filters.motion.singer import SINGER_SERIES_BELOW, Singer, singer_terms
 from tracker.filters.motion.turn import (
@@ -72,6 +76,7 @@ from tracker.filters.motion.turn import (
 __all__ = [
     "CT_2D",
     "MEMO_SIZE",
+    "OU_SERIES_BELOW",
     "SINGER_SERIES_BELOW",
     "STATE_DIM",
     "TURN_SERIES_BELOW",
@@ -82,6 +87,7 @@ __all__ = [
     "KnownTurnRate",
     "LinearMotion",
     "MotionModel",
+    "OrnsteinUhlenbeck",
     "Singer",
     "ca_transition",
     "check_motion_model",
@@ -89,6 +95,7 @@ __all__ = [
     "cv_process_noise",
     "cv_process_noise_continuous",
     "cv_transition",
+    "ou_terms",
     "singer_terms",
     "turn_term_derivatives",
     "turn_terms",
