@@ -2,7 +2,8 @@
 
     python benchmarks/realdata/ais_reports.py [--strategies gnn-maha,gnn-assoll,mht,jpda]
         [--windows 1,10] [--budget 300] [--check gnn-assoll] [--motion imm|cv] [--tune]
-        [--tune-birth] [--birth-rest W] [--birth-rest-std S] [--md FILE] [--save FILE.npz]
+        [--tune-birth] [--tune-damping] [--birth-rest W] [--birth-rest-std S] [--md FILE]
+        [--save FILE.npz]
 
 What it measures: 18,620 AIS position reports of 91 ships over 84 minutes
 (``../shared/realdata/stonesoup_demos/SolentAIS_20160112_130211.csv``, read with
@@ -61,6 +62,16 @@ columns of the full runs are close to the first-half runs, not the same: with th
   comes from was not traced. So the whole-recording figures of the three models are
   not those of a configuration chosen on the first half alone; on the first half the third
   model scores 0.952 / 0.967 against the two models' 0.958 / 0.969;
+* the under-way and turning models' velocities mean-reverting (Ornstein-Uhlenbeck models,
+  :class:`tracker.OrnsteinUhlenbeck`, k = 1/tau with the same q): correlation times 1000 s and
+  30 s, so that a coasting track's velocity spread stays below sqrt(q tau / 2), 7 m/s under way
+  and 5.5 m/s turning (constant velocity's grows as q dt: 45 m/s for the turning model after
+  1000 s of silence, whose gate then covers kilometres and keeps other ships' reports from
+  starting tracks). Chosen on the first half with ``--tune-damping`` (gnn-assoll, report by
+  report, :data:`DAMPING_GRID`; the best mean of purity and completeness, 0.9735 / 0.9796
+  against 0.9718 / 0.9735 for constant velocity; 500 s and 2000 s under way within 1e-4 of
+  it), after the whole recording had been traced (docs/surveillance.md). ``--tune-damping``
+  prints that grid;
 * one-point initiation, position std 1000 m and velocity std 1 m/s: the report's own position
   and velocity fix the new track's;
 * a cooperative sensor: there are no false reports (the one corrupt longitude aside) and a
@@ -140,7 +151,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tracker import H1, AssociationParams, ConstantVelocity, Detection, Tracker
+from tracker import H1, AssociationParams, ConstantVelocity, Detection, OrnsteinUhlenbeck, Tracker
 from tracker.filters.imm import ImmModels
 from tracker.filters.measurement import XY_VXVY
 from tracker.formats.surveillance import read_ais_csv
@@ -153,6 +164,21 @@ from tracker.metrics.identity_scores import identity_scores
 
 REPO = Path(__file__).resolve().parents[2]
 DATA = REPO.parent / "shared" / "realdata" / "stonesoup_demos" / "SolentAIS_20160112_130211.csv"
+#: s: the velocity correlation times of the under-way and turning models (``--tune-damping``)
+TAU_WAY, TAU_TURN = 1000.0, 30.0
+#: the first-half grid of ``--tune-damping``: (tau_way, tau_turn), None for constant velocity
+DAMPING_GRID = (
+    (None, None),
+    (None, 30.0),
+    (2000.0, 30.0),
+    (1000.0, 30.0),
+    (500.0, 30.0),
+    (200.0, 30.0),
+    (1000.0, None),
+    (1000.0, 100.0),
+    (1000.0, 60.0),
+    (1000.0, 10.0),
+)
 
 
 @dataclass(frozen=True)
@@ -169,6 +195,11 @@ class Config:
     sojourn: tuple[float, ...] = (3600.0, 600.0, 30.0)
     #: m^2/s^3: the IMM's third model, for sharp turns (None: the first two models only)
     q_turn: float | None = 2.0
+    #: s: the velocity's correlation time of the under-way and the turning model, each then an
+    #: Ornstein-Uhlenbeck model (tracker.OrnsteinUhlenbeck, k = 1/tau, the same q) whose
+    #: velocity spread stays bounded over a coast (None: constant velocity)
+    tau_way: float | None = TAU_WAY
+    tau_turn: float | None = TAU_TURN
     #: the report's speed and course over ground as a measurement of the velocity (xy-vxvy);
     #: False: positions only
     velocity: bool = True
@@ -234,12 +265,18 @@ def measurements(ships, frame, cfg: Config) -> Measurements:
     return Measurements(z, R, has_v)
 
 
+def _moving(q: float, tau: float | None):
+    """Constant velocity of density ``q``, or the Ornstein-Uhlenbeck model of correlation time
+    ``tau`` with it."""
+    return ConstantVelocity(q=q) if tau is None else OrnsteinUhlenbeck(1.0 / tau, q)
+
+
 def motion_of(cfg: Config):
     if cfg.motion == "cv":
         return ConstantVelocity(q=cfg.q)
-    models = [ConstantVelocity(q=cfg.q_slow), ConstantVelocity(q=cfg.q)]
+    models = [ConstantVelocity(q=cfg.q_slow), _moving(cfg.q, cfg.tau_way)]
     if cfg.q_turn is not None:  # a third model for sharp turns
-        models.append(ConstantVelocity(q=cfg.q_turn))
+        models.append(_moving(cfg.q_turn, cfg.tau_turn))
     return ImmModels(models, sojourn=list(cfg.sojourn), initial=[1.0 / len(models)] * len(models))
 
 
@@ -388,7 +425,14 @@ def main(argv=None):
     ap.add_argument(
         "--tune-birth", action="store_true", help="the first-half grid of the birth model"
     )
-    ap.add_argument("--tune-strategy", default="gnn-assoll", help="the strategy of --tune-birth")
+    ap.add_argument(
+        "--tune-damping",
+        action="store_true",
+        help="the first-half grid of the moving models' velocity correlation times",
+    )
+    ap.add_argument(
+        "--tune-strategy", default="gnn-assoll", help="the strategy of --tune-birth, --tune-damping"
+    )
     ap.add_argument("--birth-weights", default="0.25,0.5,0.75,0.9")
     ap.add_argument("--birth-stds", default="0.1,0.3")
     ap.add_argument("--birth-rest", type=float, help="the birth model's weight at rest (0: none)")
@@ -480,6 +524,28 @@ def main(argv=None):
             args.md.write_text("\n".join(out) + "\n")
         return
 
+    if args.tune_damping:
+        first = t < half
+        tf, sf = t[first], ships.take(first)
+        scans = scans_reports(tf)
+        say(f"\nfirst-half grid of the velocity correlation times, {args.tune_strategy}\n")
+        say(
+            "| tau under way [s] | tau turning [s] | purity | completeness | IDSW | frag | tracks |"
+        )
+        say("|---|---|---|---|---|---|---|")
+        for tau_way, tau_turn in DAMPING_GRID:
+            c = replace(cfg, tau_way=tau_way, tau_turn=tau_turn)
+            ids, made, _ = run(args.tune_strategy, c, tf, measurements(sf, frame, c), scans, area)
+            sc = identity_scores(ident[first], ids, tf)
+            say(
+                f"| {tau_way or 'cv'} | {tau_turn or 'cv'} | {sc.overall_purity:.4f}"
+                f" | {sc.overall_completeness:.4f} | {sc.total_id_switches}"
+                f" | {sc.total_fragmentations} | {made} |"
+            )
+        if args.md:
+            args.md.write_text("\n".join(out) + "\n")
+        return
+
     if args.tune:
         first = t < half
         tf, sf = t[first], ships.take(first)
@@ -538,7 +604,9 @@ def main(argv=None):
     w0 = 0.5 * gap
     say(
         f"\nconfig: {cfg.motion}, q {cfg.q:g} (moored model {cfg.q_slow:g}) m^2/s^3,"
-        f" turning model {cfg.q_turn}, sojourn {' / '.join(f'{x:g}' for x in cfg.sojourn)} s,"
+        f" turning model {cfg.q_turn}, velocity correlation times {cfg.tau_way} / {cfg.tau_turn}"
+        " s (under way / turning; None: constant velocity),"
+        f" sojourn {' / '.join(f'{x:g}' for x in cfg.sojourn)} s,"
         f" position std {cfg.r_rest:g} m at"
         f" rest (< {cfg.rest_speed:g} m/s), {cfg.r_way:g} m under way,"
         + (
