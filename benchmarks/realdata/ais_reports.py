@@ -114,15 +114,20 @@ columns of the full runs are close to the first-half runs, not the same: with th
   tried on the first half: no birth gate, 0.972 / 0.979 (ID switches 98, fragmentations 0,
   against 0.972 / 0.974, 65 and 17 with the gate), and such a report re-acquired by the
   missed track with new impossible inside its gate, 0.953 / 0.968 (185 ID switches). The
-  first scores better on the first half but worse on the whole recording (docs/surveillance.md:
+  first scored better on the first half but worse on the whole recording (docs/surveillance.md:
   a moored ship's report beats its own spread track and starts a duplicate that takes over),
-  so it is not the default;
+  so it was not the default. With the mean-reverting velocities (below) it is: on the first
+  half (``--tune-birth``, weight 0.25, std 0.1) no birth gate has the better mean of purity and
+  completeness under gnn-assoll (0.9729 / 0.9842 against 0.9735 / 0.9796 with the gate) and
+  under the mht (0.9731 / 0.9839 against 0.9731 / 0.9807); ``--no-free-births`` keeps the
+  gate;
 * ``ScoreLogic.from_params`` (Wald alpha 1e-6, beta 1e-3: confirmation after two reports)
   inside ``CovarianceLimit`` (1e7 m^2): a time-based deletion (the engine's logics count
   scans, not seconds); 1e5 was no better on the first half (0.959 / 0.957);
-* the birth gate equals the assignment gate (0.9999): with one report per step every other
-  confirmed track is "missed", and a report between the two gates would be neither assigned nor
-  allowed to start a track (gate 0.999 was worse on the first half).
+* the birth gate, where there is one (gnn-maha, ``--no-free-births``), equals the assignment
+  gate (0.9999): with one report per step every other confirmed track is "missed", and a report
+  between the two gates would be neither assigned nor allowed to start a track (gate 0.999 was
+  worse on the first half).
 
 Every value above was chosen on the first half of the recording's time (``--tune`` prints
 that grid; the choice: the best mean of purity and completeness, 3 m / 8 m at 0.958 / 0.969,
@@ -130,7 +135,8 @@ where 2 m / 10 m had the best smaller of the two, 0.961 / 0.961), then the whole
 scored; the third IMM model and the first reports' density (``first_reports``) were added
 after that (above). The birth model's weight and std were then chosen on the first half alone
 (``--tune-birth``), with everything else as it was, before the whole recording was scored
-with it; ``--free-births`` came after that whole-recording run (above).
+with it; ``--free-births`` came after that whole-recording run (above), and became the
+default when the first half chose it with the mean-reverting velocities.
 
 The script also prints, from the identities (never shown to the tracker), how many reports
 have another ship nearer than 15 / 30 / 50 m at their time: 8 % / 14 % / 20 %, ships alongside
@@ -220,10 +226,10 @@ class Config:
     #: ``velocity_volume`` as beta_NT assumes (0: no birth model, beta_NT for every report)
     birth_rest: float = 0.25
     birth_rest_std: float = 0.1  # m/s
-    #: with the birth model, True (``--free-births``): no birth gate (Tracker(birth_gate=
-    #: None)), a report the hypotheses leave unexplained starts a track wherever it is; gnn-maha,
-    #: whose assignment reads no density, keeps the gate. False: the gate ``gate``
-    free_births: bool = False
+    #: with the birth model, True: no birth gate (Tracker(birth_gate=None)), a report the
+    #: hypotheses leave unexplained starts a track wherever it is; gnn-maha, whose assignment
+    #: reads no density, keeps the gate. False (``--no-free-births``): the gate ``gate``
+    free_births: bool = True
 
 
 @dataclass(frozen=True)
@@ -437,7 +443,11 @@ def main(argv=None):
     ap.add_argument("--birth-stds", default="0.1,0.3")
     ap.add_argument("--birth-rest", type=float, help="the birth model's weight at rest (0: none)")
     ap.add_argument("--birth-rest-std", type=float, help="the birth model's std at rest [m/s]")
-    ap.add_argument("--free-births", action="store_true", help="no birth gate with the birth model")
+    ap.add_argument(
+        "--free-births",
+        action=argparse.BooleanOptionalAction,
+        help="no birth gate with the birth model (the default; --no-free-births keeps it)",
+    )
     ap.add_argument("--md", type=Path, help="also write the tables to this file")
     ap.add_argument("--save", type=Path, help="save every run's track ids (.npz)")
     ap.add_argument("--motion", choices=("imm", "cv"), default="imm")
@@ -456,6 +466,14 @@ def main(argv=None):
     def say(line=""):
         print(line, flush=True)
         out.append(line)
+
+    first = t < half
+    tf, sf = t[first], ships.take(first)
+
+    def first_half(strategy, c):
+        """The first half's reports tracked by ``strategy`` under ``c``: scores, tracks, s."""
+        ids, made, wall = run(strategy, c, tf, measurements(sf, frame, c), scans_reports(tf), area)
+        return identity_scores(ident[first], ids, tf), made, wall
 
     say(
         f"{len(ships)} reports of {np.unique(ident).size} ships over {(t[-1] - t[0]) / 60:.1f} min,"
@@ -480,13 +498,10 @@ def main(argv=None):
         cfg = replace(cfg, birth_rest=args.birth_rest)
     if args.birth_rest_std is not None:
         cfg = replace(cfg, birth_rest_std=args.birth_rest_std)
-    if args.free_births:
-        cfg = replace(cfg, free_births=True)
+    if args.free_births is not None:
+        cfg = replace(cfg, free_births=args.free_births)
 
     if args.tune_birth:
-        first = t < half
-        tf, sf = t[first], ships.take(first)
-        scans = scans_reports(tf)
         # the first reports of the ships that appear in the first half, at rest or not (the
         # identities used to choose the prior's weight only, as the position errors above)
         _, first_idx = np.unique(ident[first], return_index=True)
@@ -495,7 +510,7 @@ def main(argv=None):
             f"\nfirst half: {first_idx.size} ships, {int((spd < cfg.rest_speed).sum())} of them"
             f" first at rest (< {cfg.rest_speed:g} m/s)"
         )
-        say("\nfirst-half grid of the birth model, gnn-assoll, report by report\n")
+        say(f"\nfirst-half grid of the birth model, {args.tune_strategy}, report by report\n")
         say(
             "| at rest: weight | std [m/s] | birth gate | purity | completeness | IDSW | frag"
             " | tracks | wall [s] |"
@@ -509,10 +524,7 @@ def main(argv=None):
         ]
         grid.append(replace(cfg, free_births=True))
         for c in grid:
-            ids, made, wall = run(
-                args.tune_strategy, c, tf, measurements(sf, frame, c), scans, area
-            )
-            sc = identity_scores(ident[first], ids, tf)
+            sc, made, wall = first_half(args.tune_strategy, c)
             say(
                 f"| {c.birth_rest:g} | {c.birth_rest_std:g}"
                 f" | {'no' if c.birth_rest > 0 and c.free_births else 'yes'}"
@@ -525,18 +537,15 @@ def main(argv=None):
         return
 
     if args.tune_damping:
-        first = t < half
-        tf, sf = t[first], ships.take(first)
-        scans = scans_reports(tf)
         say(f"\nfirst-half grid of the velocity correlation times, {args.tune_strategy}\n")
         say(
             "| tau under way [s] | tau turning [s] | purity | completeness | IDSW | frag | tracks |"
         )
         say("|---|---|---|---|---|---|---|")
         for tau_way, tau_turn in DAMPING_GRID:
-            c = replace(cfg, tau_way=tau_way, tau_turn=tau_turn)
-            ids, made, _ = run(args.tune_strategy, c, tf, measurements(sf, frame, c), scans, area)
-            sc = identity_scores(ident[first], ids, tf)
+            # with the birth gate, as they were chosen (no birth gate was chosen after them)
+            c = replace(cfg, tau_way=tau_way, tau_turn=tau_turn, free_births=False)
+            sc, made, _ = first_half(args.tune_strategy, c)
             say(
                 f"| {tau_way or 'cv'} | {tau_turn or 'cv'} | {sc.overall_purity:.4f}"
                 f" | {sc.overall_completeness:.4f} | {sc.total_id_switches}"
@@ -547,9 +556,6 @@ def main(argv=None):
         return
 
     if args.tune:
-        first = t < half
-        tf, sf = t[first], ships.take(first)
-        scans = scans_reports(tf)
         say("\nfirst-half grid, gnn-assoll, report by report\n")
         say(
             "| motion | velocity | r rest / under way [m] | sojourn [s] | q (turn)"
@@ -582,8 +588,7 @@ def main(argv=None):
             cfg,
         ]
         for c in grid:
-            ids, made, wall = run("gnn-assoll", c, tf, measurements(sf, frame, c), scans, area)
-            sc = identity_scores(ident[first], ids, tf)
+            sc, made, wall = first_half("gnn-assoll", c)
             say(
                 f"| {c.motion}{', first reports' if c.first_reports else ''}"
                 f"{f', birth {c.birth_rest:g} / {c.birth_rest_std:g}' if c.birth_rest else ''}"
