@@ -471,9 +471,15 @@ def main(argv=None):
     tf, sf = t[first], ships.take(first)
 
     def first_half(strategy, c):
-        """The first half's reports tracked by ``strategy`` under ``c``: scores, tracks, s."""
+        """The first half's reports tracked by ``strategy`` under ``c``: the table cells of
+        purity, completeness, ID switches, fragmentations and tracks, and the wall time [s]."""
         ids, made, wall = run(strategy, c, tf, measurements(sf, frame, c), scans_reports(tf), area)
-        return identity_scores(ident[first], ids, tf), made, wall
+        sc = identity_scores(ident[first], ids, tf)
+        cells = (
+            f"{sc.overall_purity:.4f} | {sc.overall_completeness:.4f} | {sc.total_id_switches}"
+            f" | {sc.total_fragmentations} | {made}"
+        )
+        return cells, wall
 
     say(
         f"{len(ships)} reports of {np.unique(ident).size} ships over {(t[-1] - t[0]) / 60:.1f} min,"
@@ -524,13 +530,11 @@ def main(argv=None):
         ]
         grid.append(replace(cfg, free_births=True))
         for c in grid:
-            sc, made, wall = first_half(args.tune_strategy, c)
+            cells, wall = first_half(args.tune_strategy, c)
             say(
                 f"| {c.birth_rest:g} | {c.birth_rest_std:g}"
                 f" | {'no' if c.birth_rest > 0 and c.free_births else 'yes'}"
-                f" | {sc.overall_purity:.4f}"
-                f" | {sc.overall_completeness:.4f} | {sc.total_id_switches}"
-                f" | {sc.total_fragmentations} | {made} | {wall:.1f} |"
+                f" | {cells} | {wall:.1f} |"
             )
         if args.md:
             args.md.write_text("\n".join(out) + "\n")
@@ -545,12 +549,8 @@ def main(argv=None):
         for tau_way, tau_turn in DAMPING_GRID:
             # with the birth gate, as they were chosen (no birth gate was chosen after them)
             c = replace(cfg, tau_way=tau_way, tau_turn=tau_turn, free_births=False)
-            sc, made, _ = first_half(args.tune_strategy, c)
-            say(
-                f"| {tau_way or 'cv'} | {tau_turn or 'cv'} | {sc.overall_purity:.4f}"
-                f" | {sc.overall_completeness:.4f} | {sc.total_id_switches}"
-                f" | {sc.total_fragmentations} | {made} |"
-            )
+            cells, _ = first_half(args.tune_strategy, c)
+            say(f"| {tau_way or 'cv'} | {tau_turn or 'cv'} | {cells} |")
         if args.md:
             args.md.write_text("\n".join(out) + "\n")
         return
@@ -588,7 +588,7 @@ def main(argv=None):
             cfg,
         ]
         for c in grid:
-            sc, made, wall = first_half("gnn-assoll", c)
+            cells, wall = first_half("gnn-assoll", c)
             say(
                 f"| {c.motion}{', first reports' if c.first_reports else ''}"
                 f"{f', birth {c.birth_rest:g} / {c.birth_rest_std:g}' if c.birth_rest else ''}"
@@ -596,8 +596,7 @@ def main(argv=None):
                 f" | {' / '.join(f'{x:g}' for x in c.sojourn)} | {c.q:g}"
                 f"{'' if c.q_turn is None else f' ({c.q_turn:g})'} |"
                 f" {c.velocity_volume if c.velocity else '-'} | {c.max_var:g} |"
-                f" {sc.overall_purity:.4f} | {sc.overall_completeness:.4f} |"
-                f" {sc.total_id_switches} | {sc.total_fragmentations} | {made} | {wall:.1f} |"
+                f" {cells} | {wall:.1f} |"
             )
         return
 
