@@ -263,7 +263,7 @@ def test_scan_link_keys_give_the_links_of_scan_links_in_their_order():
 
 
 def test_take_rows_is_indexing():
-    from tracker.mht.runs import take_rows
+    from tracker.arrays import take_rows
 
     rng = np.random.default_rng(12)
     paths = rng.integers(-1, 50, (300, 4))

@@ -33,6 +33,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import take_rows
 from tracker.association.candidates import Candidates, candidate_pairs
 from tracker.association.pairs import ScanPairs, _gate, _GroupPairs, _joined
 from tracker.filters.gaussian import Filter
@@ -49,12 +50,6 @@ from tracker.linalg import cholesky_lower, log_det_from_cholesky, solve_lower
 from tracker.scan import DetectionGroup, Scan
 
 Array = NDArray[np.float64]
-
-
-def _rows(a: NDArray, index: NDArray[np.intp]) -> NDArray:
-    """``a[index]`` for integer ``index`` (a new array of those rows; numpy's take, several
-    times faster than indexing for rows of a few entries)."""
-    return np.take(a, index, axis=0)
 
 
 def _widened_trace(proj: ImmProjection, z_bar: Array, C_bar: Array, threshold: float) -> Array:
@@ -85,8 +80,8 @@ def _group_pairs(
     n = group.model.dim
     bound_C = C_bar if tr is None else tr[:, None, None] * (np.eye(n) / n)
     ti, mj, dz = candidate_pairs(group.model, group.z, group.R, z_bar, bound_C, wide, candidates)
-    R_m = _rows(group.R, mj)
-    L = cholesky_lower(_rows(C_bar, ti) + R_m)
+    R_m = take_rows(group.R, mj)
+    L = cholesky_lower(take_rows(C_bar, ti) + R_m)
     y = solve_lower(L, dz)
     d2 = np.sum(y * y, axis=-1)
     if r == 1:
@@ -95,21 +90,21 @@ def _group_pairs(
     else:
         # every model's factor and d2 for the gate; the densities only for the pairs inside
         L_j, y_j, d2_j = model_factors(
-            _rows(proj.z, ti),
-            _rows(proj.C, ti),
-            _rows(group.z, mj)[:, None, :],
+            take_rows(proj.z, ti),
+            take_rows(proj.C, ti),
+            take_rows(group.z, mj)[:, None, :],
             R_m[:, None],
             proj.residual,
         )
-        log_c = _rows(proj.log_mu, ti)
+        log_c = take_rows(proj.log_mu, ti)
         gate = np.minimum(d2, np.where(np.isneginf(log_c), np.inf, d2_j).min(axis=1))
         inside = gate <= threshold  # nan (a covariance not PD) compares False: dropped
     if not inside.all():
         keep = np.flatnonzero(inside)
-        ti, mj, d2, y, L = ti[keep], mj[keep], d2[keep], _rows(y, keep), _rows(L, keep)
+        ti, mj, d2, y, L = ti[keep], mj[keep], d2[keep], take_rows(y, keep), take_rows(L, keep)
         if gate is not None:
-            gate, log_c = gate[keep], _rows(log_c, keep)
-            L_j, y_j, d2_j = _rows(L_j, keep), _rows(y_j, keep), _rows(d2_j, keep)
+            gate, log_c = gate[keep], take_rows(log_c, keep)
+            L_j, y_j, d2_j = take_rows(L_j, keep), take_rows(y_j, keep), take_rows(d2_j, keep)
     logdet = log_det_from_cholesky(L)
     if gate is not None:
         log_model = log_density(d2_j, L_j)

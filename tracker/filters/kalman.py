@@ -102,7 +102,7 @@ def update_shared(
     k = x.shape[0]
     y = solve_lower(gain.L, dz)
     W = np.repeat(gain.W, k, axis=0)  # update's layout of W: the same summation below
-    return x + np.einsum("...ji,...j->...i", W, y), np.repeat(gain.P, k, axis=0)
+    return _corrected(x, W, y), np.repeat(gain.P, k, axis=0)
 
 
 def update_factored(
@@ -124,8 +124,7 @@ def update_factored(
     if HP is None:
         HP = H @ P
     W, Kt = _whitened_gain(L, HP)
-    x_new = x + np.einsum("...ji,...j->...i", W, y)
-    return x_new, _joseph(P, H, R, Kt)
+    return _corrected(x, W, y), _joseph(P, H, R, Kt)
 
 
 def selection(H: NDArray[np.float64]) -> NDArray[np.intp] | None:
@@ -154,7 +153,6 @@ def update_selected(
     (every term but one of each sum is a zero); the rest is :func:`update_factored`'s."""
     HP = P[..., cols, :]  # a new array: the layout of the product's
     W, Kt = _whitened_gain(L, HP)
-    x_new = x + np.einsum("...ji,...j->...i", W, y)
     K = Kt.swapaxes(-1, -2)
     d = P.shape[-1]
     A = np.empty(K.shape[:-2] + (d, d))
@@ -164,7 +162,7 @@ def update_selected(
         A[..., c0 : c0 + cols.size] -= K
     else:
         A[..., cols] -= K
-    return x_new, symmetrize(A @ P @ A.swapaxes(-1, -2) + K @ R @ K.swapaxes(-1, -2))
+    return _corrected(x, W, y), _joseph_of(A, P, R, K)
 
 
 def _whitened_gain(
@@ -192,5 +190,18 @@ def _joseph(
 ) -> NDArray[np.float64]:
     """P^+ = (I - K H) P (I - K H)^T + K R K^T (Joseph form, as filterpy), symmetrised."""
     K = Kt.swapaxes(-1, -2)
-    A = _eye(P.shape[-1]) - K @ H
+    return _joseph_of(_eye(P.shape[-1]) - K @ H, P, R, K)
+
+
+def _joseph_of(
+    A: NDArray[np.float64], P: NDArray[np.float64], R: NDArray[np.float64], K: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """A P A^T + K R K^T symmetrised, for A = I - K H (:func:`_joseph`)."""
     return symmetrize(A @ P @ A.swapaxes(-1, -2) + K @ R @ K.swapaxes(-1, -2))
+
+
+def _corrected(
+    x: NDArray[np.float64], W: NDArray[np.float64], y: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """x^+ = x^- + K dz = x^- + W^T y per row (W = L^-1 H P, y = L^-1 dz)."""
+    return x + np.einsum("...ji,...j->...i", W, y)

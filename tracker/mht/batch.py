@@ -12,11 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import take_rows
 from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Links, links_with, scan_link_keys
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import kept_in_order
-from tracker.mht.runs import ranges, sorted_unique, take_rows
+from tracker.mht.runs import ranges, sorted_unique
 from tracker.mht.scan_plan import KeptChildren
 from tracker.mht.table import ClusterTable, ancestors, child_paths
 

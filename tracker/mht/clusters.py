@@ -64,6 +64,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import take_rows
 from tracker.association.assoll import neg2_log, pair_costs
 from tracker.association.pairs import ScanPairs
 from tracker.association.plan import ScanPlan
@@ -84,7 +85,7 @@ from tracker.mht.listing import ListedBatch, listed_children
 from tracker.mht.merge_arrays import merged_tables
 from tracker.mht.options import MhtOptions
 from tracker.mht.pruning import SKIP, STOP, Pruning, kept_in_order
-from tracker.mht.runs import ranges, sorted_unique, take_rows
+from tracker.mht.runs import ranges, sorted_unique
 from tracker.mht.scan_graph import Grouped, ScanGraph, scan_graph
 from tracker.mht.scan_plan import KeptChildren, scan_plan
 from tracker.mht.sources import ChildSource, Component, RankedChildren, best_only

@@ -21,8 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import take_rows
 from tracker.mht.merge import merged_hypotheses
-from tracker.mht.runs import ranges, rank_in_run, take_rows, within
+from tracker.mht.runs import ranges, rank_in_run, within
 from tracker.mht.table import ClusterTable, widened
 
 

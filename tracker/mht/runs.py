@@ -58,13 +58,3 @@ def sorted_unique(a: NDArray) -> NDArray:
     keep[0] = True
     np.not_equal(s[1:], s[:-1], out=keep[1:])
     return s[keep]
-
-
-def take_rows(a: NDArray, index: NDArray) -> NDArray:
-    """``a[index]`` for an integer ``index`` by numpy's take (a new array of those rows, several
-    times faster than indexing for rows of a few entries, such as the paths); a boolean mask by
-    indexing."""
-    index = np.asarray(index)
-    if index.dtype == bool:
-        return a[index]
-    return np.take(a, index, axis=0)

@@ -10,11 +10,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import take_rows
 from tracker.association.plan import ScanPlan
 from tracker.association.strategy import FALSE_TRACK
 from tracker.mht.children import ScanInput
 from tracker.mht.hypotheses import Links
-from tracker.mht.runs import ranges, sorted_unique, take_rows
+from tracker.mht.runs import ranges, sorted_unique
 from tracker.mht.table import ClusterTable, joined_paths
 
 

@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import take_rows
 from tracker.mht.hypotheses import Links
-from tracker.mht.runs import ranges, rank_in_run, run_starts, take_rows
+from tracker.mht.runs import ranges, rank_in_run, run_starts
 from tracker.mht.table import ClusterTable
 
 #: The most distinct surviving rows of a cluster settled here (the bits of one uint64, less one).

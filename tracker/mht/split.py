@@ -10,10 +10,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import take_rows
 from tracker.association.graph import component_labels
 from tracker.association.plan import ScanPlan
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
-from tracker.mht.runs import sorted_unique, take_rows
+from tracker.mht.runs import sorted_unique
 from tracker.mht.settle_arrays import linked, settled_arrays
 from tracker.mht.table import ClusterTable, path_tuples
 

@@ -14,8 +14,9 @@ from typing import overload
 import numpy as np
 from numpy.typing import NDArray
 
+from tracker.arrays import take_rows
 from tracker.mht.hypotheses import Cluster, Hypothesis, Links
-from tracker.mht.runs import ranges, take_rows
+from tracker.mht.runs import ranges
 
 
 def path_array(paths: Sequence[tuple[int, ...]], width: int | None = None) -> NDArray[np.int64]:
